@@ -1,0 +1,28 @@
+"""The project's exceptions: one root, a few subclasses (style.md §5).
+
+Every error meant for a user names the file, key or argument and what was expected. The command line
+turns any :class:`TakeapartError` into one line on stderr and exit status 2, without a traceback.
+Input errors also derive from :class:`ValueError`, so library users may catch either.
+"""
+
+from __future__ import annotations
+
+
+class TakeapartError(Exception):
+    """Root of every error the project raises on purpose."""
+
+
+class InputError(TakeapartError, ValueError):
+    """An argument, file or value is not what was expected (the message says which and why)."""
+
+
+class LayoutError(InputError):
+    """A maze layout file is malformed (the message names file, line and column)."""
+
+
+class ConfigError(InputError):
+    """A task file (TOML) has an unknown key or an impossible value (the message names file and key)."""
+
+
+class SkillFileError(InputError):
+    """A skill file is missing, truncated, corrupt, of a newer version or of another task."""
