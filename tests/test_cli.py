@@ -19,7 +19,10 @@ def test_help_lists_commands(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_unknown_command_is_one_line_exit_2() -> None:
     proc = subprocess.run(
-        [sys.executable, "-m", "takeapart.cli", "no-such-command"], capture_output=True, text=True, check=False
+        [sys.executable, "-m", "takeapart.cli", "no-such-command"],
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr

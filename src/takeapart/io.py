@@ -34,7 +34,11 @@ def write_atomic(path: str | os.PathLike[str], writer: Callable[[IO[bytes]], Non
 
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically."""
-    return write_atomic(path, lambda fh: fh.write(data) and None)
+
+    def writer(fh: IO[bytes]) -> None:
+        fh.write(data)
+
+    return write_atomic(path, writer)
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> Path:
