@@ -1,0 +1,122 @@
+"""Typed configuration from TOML tables: one frozen dataclass per concern, validated on load.
+
+A section of a task file (``[scene]``, ``[learning]``, ``[explorer]`` ...) is turned into its dataclass by
+:func:`dataclass_from_table`, which refuses unknown keys and values of the wrong type with a
+:class:`~takeapart.errors.ConfigError` that names the file, the table and the key, and lists what was
+expected. Range checks live with the dataclass (its ``__post_init__`` raises ``ValueError`` naming the
+field); their message is prefixed with the file and table here.
+
+A field whose metadata holds ``relative_path=True`` is a file name that, when it is written as a path
+(it contains a ``/`` or a suffix), is resolved relative to the task file's folder; a bare name (such as
+``"paper"``) is left for the owner of the field to interpret.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, TypeVar
+
+from takeapart.errors import ConfigError
+
+T = TypeVar("T")
+
+
+def _type_name(tp: Any) -> str:
+    if tp is float:
+        return "a number"
+    if tp is int:
+        return "an integer"
+    if tp is bool:
+        return "true or false"
+    if tp is str:
+        return "a string"
+    origin = typing.get_origin(tp)
+    if origin is tuple:
+        args = typing.get_args(tp)
+        return f"a list of {_type_name(args[0])[2:]}s" if args else "a list"
+    if origin is typing.Literal:
+        return "one of " + ", ".join(repr(a) for a in typing.get_args(tp))
+    if origin in (typing.Union, types.UnionType):
+        return " or ".join(_type_name(a) for a in typing.get_args(tp) if a is not type(None))
+    return getattr(tp, "__name__", str(tp))
+
+
+def _coerce(value: Any, tp: Any) -> Any:
+    """``value`` as type ``tp``; raises TypeError when it is not of that type."""
+    if tp is Any:
+        return value
+    if tp is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise TypeError
+        return float(value)
+    if tp is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise TypeError
+        return value
+    if tp is bool or tp is str:
+        if not isinstance(value, tp):
+            raise TypeError
+        return value
+    origin = typing.get_origin(tp)
+    if origin is typing.Literal:
+        if value not in typing.get_args(tp):
+            raise TypeError
+        return value
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise TypeError
+        args = typing.get_args(tp)
+        if len(args) == 2 and args[1] is Ellipsis:
+            return tuple(_coerce(v, args[0]) for v in value)
+        if len(args) != len(value):
+            raise TypeError
+        return tuple(_coerce(v, a) for v, a in zip(value, args, strict=True))
+    if origin in (typing.Union, types.UnionType):
+        for arg in typing.get_args(tp):
+            if arg is type(None):
+                continue
+            try:
+                return _coerce(value, arg)
+            except TypeError:
+                continue
+        raise TypeError
+    raise TypeError
+
+
+def dataclass_from_table(cls: type[T], table: Mapping[str, Any], *, source: str | Path, section: str) -> T:
+    """Build the frozen dataclass ``cls`` from a TOML table, validating keys, types and ranges.
+
+    Args:
+        cls: a dataclass whose fields all have defaults; its ``__post_init__`` checks ranges.
+        table: the parsed TOML table (missing keys take the defaults).
+        source: the file the table came from, for messages and relative paths.
+        section: the table's name, for messages (``"scene"``, ``"explorer"``, ...).
+    """
+    if not isinstance(table, Mapping):
+        raise ConfigError(f"{source}: [{section}] must be a table, got {type(table).__name__}")
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.init}  # type: ignore[arg-type]
+    unknown = sorted(set(table) - set(fields))
+    if unknown:
+        raise ConfigError(
+            f"{source}: [{section}] unknown key {unknown[0]!r}; expected one of: {', '.join(sorted(fields))}"
+        )
+    kwargs: dict[str, Any] = {}
+    for key, value in table.items():
+        tp = hints[key]
+        try:
+            value = _coerce(value, tp)
+        except TypeError:
+            raise ConfigError(f"{source}: [{section}] {key} = {value!r}: expected {_type_name(tp)}") from None
+        is_path = isinstance(value, str) and ("/" in value or Path(value).suffix)
+        if fields[key].metadata.get("relative_path") and is_path:
+            value = str((Path(source).parent / value).resolve())
+        kwargs[key] = value
+    try:
+        return cls(**kwargs)
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(f"{source}: [{section}] {exc}") from None

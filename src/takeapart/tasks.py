@@ -1,0 +1,154 @@
+"""Task files: what to learn, in which scene, with which settings (TOML, validated on load).
+
+A task file has four tables; every key is optional and takes its documented default::
+
+    [task]      scene = "bulb" | "maze";  search = the searched DOFs among x y z rx ry rz;
+                force_limit (N), torque_limit (N·m): the safety limits of the contact wrench
+    [scene]     the scene's parameters (BulbSceneParams / MazeSceneParams)
+    [learning]  alpha, gamma, epsilon, rewards (LearningConfig) and the run's episodes and seed
+    [explorer]  the compliant explorer's tunable defaults (ExplorerConfig, method.md §4)
+
+The bundled tasks ``bulb`` and ``maze`` (``takeapart/data/tasks/*.toml``) are found by name; any other
+argument is a path. Every error names the file, the table and the key (:class:`ConfigError`).
+"""
+
+from __future__ import annotations
+
+import importlib
+import tomllib
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from takeapart.config import dataclass_from_table
+from takeapart.errors import ConfigError
+from takeapart.learning.hierarchical import LearningConfig
+
+SEARCH_AXES = ("x", "y", "z", "rx", "ry", "rz")
+"""Names of the six DOFs of the TCP in the object frame: translations, then rotations about the axes."""
+
+SCENES: dict[str, str] = {
+    "bulb": "takeapart.worlds.sim.bulb_scene:BulbSceneParams",
+    "maze": "takeapart.worlds.sim.maze_scene:MazeSceneParams",
+}
+"""Scene name → ``module:ParamsClass`` of its parameter dataclass (imported only when used)."""
+
+_EXPLORER = "takeapart.control.explorer:ExplorerConfig"
+_TABLES = ("task", "scene", "learning", "explorer")
+
+
+def _import(spec: str) -> Any:
+    module, _, name = spec.partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+@dataclass(frozen=True)
+class TaskSection:
+    """The ``[task]`` table."""
+
+    scene: str = "bulb"
+    """The scene to build: one of :data:`SCENES`."""
+    search: tuple[str, ...] = ("z", "rz")
+    """The DOFs the explorer searches (the only prior knowledge the robot is given, paper Sec. V)."""
+    force_limit: float = 40.0
+    """Safety limit of the contact force magnitude [N]: motion stops and the edge fails above it."""
+    torque_limit: float = 3.0
+    """Safety limit of the contact torque magnitude [N·m]."""
+
+    def __post_init__(self) -> None:
+        if self.scene not in SCENES:
+            raise ValueError(f"scene = {self.scene!r}: expected one of {', '.join(SCENES)}")
+        if not self.search:
+            raise ValueError("search = []: expected at least one of " + " ".join(SEARCH_AXES))
+        for axis in self.search:
+            if axis not in SEARCH_AXES:
+                raise ValueError(f"search: {axis!r} is not a DOF; expected among " + " ".join(SEARCH_AXES))
+        if len(set(self.search)) != len(self.search):
+            raise ValueError(f"search = {list(self.search)}: a DOF is named twice")
+        if self.force_limit <= 0 or self.torque_limit <= 0:
+            raise ValueError("force_limit and torque_limit must be positive")
+
+
+@dataclass(frozen=True)
+class RunSettings:
+    """The run settings kept in the ``[learning]`` table beside :class:`LearningConfig`."""
+
+    episodes: int = 6
+    """Roll-outs (episodes) per learning run."""
+    seed: int = 0
+    """Seed of the run's random generator: the same seed gives the same run."""
+
+    def __post_init__(self) -> None:
+        if self.episodes < 1:
+            raise ValueError(f"episodes = {self.episodes}: expected at least 1")
+        if self.seed < 0:
+            raise ValueError(f"seed = {self.seed}: expected a non-negative integer")
+
+
+@dataclass(frozen=True)
+class Task:
+    """A loaded, validated task file."""
+
+    name: str
+    """The bundled name, or the file's stem."""
+    source: str
+    """The file it was read from."""
+    task: TaskSection
+    scene: Any
+    """The scene's parameter dataclass (see :data:`SCENES`)."""
+    learning: LearningConfig
+    run: RunSettings
+    explorer: Any
+    """The explorer's configuration (``takeapart.control.explorer.ExplorerConfig``)."""
+    raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+    """The parsed TOML, for provenance in results."""
+
+
+def bundled_tasks() -> list[str]:
+    """Names of the task files shipped with the package."""
+    folder = resources.files("takeapart") / "data" / "tasks"
+    return sorted(Path(p.name).stem for p in folder.iterdir() if p.name.endswith(".toml"))
+
+
+def task_path(name_or_path: str | Path) -> Path:
+    """The file of a bundled task name, or the given path."""
+    text = str(name_or_path)
+    if text in bundled_tasks():
+        return Path(str(resources.files("takeapart") / "data" / "tasks" / f"{text}.toml"))
+    return Path(text)
+
+
+def load_task(name_or_path: str | Path) -> Task:
+    """Read and validate a task file (bundled name or path); raises :class:`ConfigError`."""
+    path = task_path(name_or_path)
+    if not path.is_file():
+        raise ConfigError(
+            f"{path}: no such task file (bundled tasks: {', '.join(bundled_tasks())}, or give a path)"
+        )
+    try:
+        raw = tomllib.loads(path.read_bytes().decode("utf-8"))
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not a text file (expected a TOML task file)") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    return task_from_dict(raw, source=path)
+
+
+def task_from_dict(raw: dict[str, Any], *, source: str | Path = "<task>") -> Task:
+    """Validate a parsed task (as from TOML)."""
+    unknown = sorted(set(raw) - set(_TABLES))
+    if unknown:
+        raise ConfigError(f"{source}: unknown table [{unknown[0]}]; expected: {', '.join(_TABLES)}")
+    task = dataclass_from_table(TaskSection, raw.get("task", {}), source=source, section="task")
+    scene_cls = _import(SCENES[task.scene])
+    scene = dataclass_from_table(scene_cls, raw.get("scene", {}), source=source, section="scene")
+    learning_table = dict(raw.get("learning", {}))
+    run_table = {k: learning_table.pop(k) for k in ("episodes", "seed") if k in learning_table}
+    run = dataclass_from_table(RunSettings, run_table, source=source, section="learning")
+    learning = dataclass_from_table(LearningConfig, learning_table, source=source, section="learning")
+    explorer = dataclass_from_table(
+        _import(_EXPLORER), raw.get("explorer", {}), source=source, section="explorer"
+    )
+    name = Path(source).stem
+    return Task(name, str(source), task, scene, learning, run, explorer, raw)
