@@ -1,0 +1,254 @@
+"""Iterative learning control of the assembly force profile (paper Sec. IV, ref. [24]; method.md §5).
+
+Errors of deterministic origin (a displaced casing, a different friction) repeat from trial to trial, so
+the commanded pose can learn to cancel them: after trial j the wrench error on a phase grid,
+``e_j(k) = W_ref(k) − W_j(k)``, corrects the commanded pose offset of the next trial,
+
+    δp_{j+1} = Q[δp_j − γ_L R_p K_p⁻¹ R_pᵀ D(e_j)]      (and δφ likewise with R_o, K_o and the torques)
+
+where W is the contact wrench *on the part* (as :class:`~takeapart.control.robot.Robot` reports it),
+``D`` a deadband, ``Q`` a zero-phase low-pass along the phase grid and γ_L ∈ [0.3, 0.8] the gain.
+
+Why the minus sign: method.md writes ``L = γ_L R_p K_p⁻¹ R_pᵀ`` for the wrench the robot applies. The
+robot's impedance pushes with ``K (p_c − p)`` and, in contact, the environment answers with the opposite
+wrench on the part, so moving the commanded pose by ``δ`` changes the measured contact force by
+``−K δ``; to change it by ``e`` the pose moves by ``−K⁻¹ e``.
+
+Everything is indexed by *phase progress* ``s = −ln(x)/α_x ∈ [0, 1]`` of the edge's DMP, not by time, so
+a slowed-down or stopped trial (force monitoring) still lines up sample for sample with the reference.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+from scipy.signal import butter, sosfiltfilt
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ILCConfig:
+    """Parameters of the force-profile ILC (method.md §5). Defaults are the documented starting point."""
+
+    gain: float = 0.5
+    """γ_L, the learning gain; method.md: 0.3-0.8. Above 1 a trial over-corrects."""
+    cutoff: float = 0.08
+    """Cut-off of the Q-filter as a fraction of the phase grid's Nyquist rate (0 < cutoff < 1)."""
+    order: int = 2
+    """Order of the Butterworth Q-filter (applied forward and backward: zero phase, twice the order)."""
+    force_deadband: float = 0.2
+    """[N] wrench errors smaller than this are not learned (measurement noise, 0.5 N sensor noise
+    averages down over a phase bin)."""
+    torque_deadband: float = 0.01
+    """[N·m] the torque counterpart of ``force_deadband``."""
+    samples: int = 200
+    """Phase-grid samples per edge."""
+    max_offset: float = 0.003
+    """[m] saturation of the learned position offset (a safety bound, well above the clearances)."""
+    max_rotation_deg: float = 3.0
+    """[deg] saturation of the learned orientation offset."""
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.gain <= 1.0:
+            raise ValueError(f"gain = {self.gain}: expected 0 < gain ≤ 1 (method.md: 0.3-0.8)")
+        if not 0.0 < self.cutoff < 1.0:
+            raise ValueError(f"cutoff = {self.cutoff}: expected 0 < cutoff < 1 (fraction of Nyquist)")
+        if self.order < 1:
+            raise ValueError(f"order = {self.order}: expected at least 1")
+        if self.samples < 8 * self.order + 2:
+            raise ValueError(f"samples = {self.samples}: expected at least {8 * self.order + 2}")
+        for name in ("force_deadband", "torque_deadband", "max_offset", "max_rotation_deg"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name} = {getattr(self, name)}: expected a non-negative number")
+
+
+def progress_grid(samples: int) -> FloatArray:
+    """(samples,) phase progress at the centres of ``samples`` equal bins of [0, 1]."""
+    return (np.arange(samples) + 0.5) / samples
+
+
+def bin_by_progress(progress: npt.ArrayLike, values: npt.ArrayLike, samples: int) -> FloatArray:
+    """Average samples over equal bins of phase progress; bins no sample fell in are interpolated.
+
+    Args:
+        progress: (T,) phase progress of each sample, in [0, 1] (clipped).
+        values: (T, d) the signal.
+        samples: number of bins.
+
+    Returns:
+        (samples, d) the binned signal.
+    """
+    s = np.clip(np.asarray(progress, dtype=float), 0.0, 1.0)
+    v = np.asarray(values, dtype=float)
+    if v.ndim != 2 or v.shape[0] != s.shape[0] or s.ndim != 1:
+        raise ValueError(f"progress (T,) and values (T, d) expected, got {s.shape} and {v.shape}")
+    if s.size == 0:
+        raise ValueError("no samples to bin")
+    idx = np.minimum((s * samples).astype(int), samples - 1)
+    counts = np.bincount(idx, minlength=samples).astype(float)
+    out = np.empty((samples, v.shape[1]))
+    for j in range(v.shape[1]):
+        out[:, j] = np.bincount(idx, weights=v[:, j], minlength=samples)
+    filled = counts > 0
+    out[filled] /= counts[filled, None]
+    if not filled.all():
+        grid = progress_grid(samples)
+        for j in range(v.shape[1]):
+            out[~filled, j] = np.interp(grid[~filled], grid[filled], out[filled, j])
+    return out
+
+
+def deadband(error: npt.ArrayLike, width: float) -> FloatArray:
+    """Shrink each row vector of ``error`` (n, 3) by ``width`` in norm; rows shorter than it become 0."""
+    e = np.asarray(error, dtype=float)
+    norm = np.linalg.norm(e, axis=-1, keepdims=True)
+    scale = np.where(norm > width, 1.0 - width / np.maximum(norm, 1e-300), 0.0)
+    return e * scale
+
+
+def q_filter(signal: npt.ArrayLike, cutoff: float, order: int) -> FloatArray:
+    """Zero-phase Butterworth low-pass along axis 0 of (n, d) ``signal`` (the ILC's Q)."""
+    x = np.asarray(signal, dtype=float)
+    sos = butter(order, cutoff, output="sos")
+    return np.asarray(sosfiltfilt(sos, x, axis=0, padtype="even"))
+
+
+def compliance_times(frames: npt.ArrayLike, stiffness: npt.ArrayLike, error: npt.ArrayLike) -> FloatArray:
+    """R K⁻¹ Rᵀ e for every grid sample: the displacement a compliant axis yields under ``e``.
+
+    Args:
+        frames: (n, 3, 3) stiffness frames R (columns = axes) per sample.
+        stiffness: (n, 3) or (3,) stiffness along those axes.
+        error: (n, 3) wrench error.
+    """
+    r = np.asarray(frames, dtype=float)
+    k = np.broadcast_to(np.asarray(stiffness, dtype=float), (r.shape[0], 3))
+    local = np.einsum("nji,nj->ni", r, np.asarray(error, dtype=float)) / k
+    return np.einsum("nij,nj->ni", r, local)
+
+
+def ilc_update(
+    offset: npt.ArrayLike,
+    error: npt.ArrayLike,
+    frames: npt.ArrayLike,
+    stiffness: npt.ArrayLike,
+    *,
+    gain: float,
+    deadband_width: float,
+    cutoff: float,
+    order: int,
+    limit: float,
+) -> FloatArray:
+    """One ILC cycle on a phase grid: δ_{j+1} = Q[δ_j − γ_L R K⁻¹ Rᵀ D(e_j)], saturated at ``limit``.
+
+    Args:
+        offset: (n, 3) current pose offset δ_j (metres, or a rotation vector in radians).
+        error: (n, 3) wrench error e_j = W_ref − W_j on the part (N or N·m).
+        frames: (n, 3, 3) stiffness frames R_p (or R_o) on the grid.
+        stiffness: (n, 3) or (3,) stiffness along the frame axes (N/m or N·m/rad).
+    Returns:
+        (n, 3) the next offset δ_{j+1}.
+    """
+    step = compliance_times(frames, stiffness, deadband(error, deadband_width))
+    new = q_filter(np.asarray(offset, dtype=float) - gain * step, cutoff, order)
+    norm = np.linalg.norm(new, axis=1, keepdims=True)
+    return new * np.minimum(1.0, limit / np.maximum(norm, 1e-300))
+
+
+@dataclass
+class EdgeCorrection:
+    """The learned offsets of one edge on its phase grid (the state of :class:`ForceILC`)."""
+
+    position: FloatArray
+    """(n, 3) δp [m] in the object frame."""
+    rotation: FloatArray
+    """(n, 3) δφ [rad], a rotation vector in the object frame: q_c = exp(½ δφ) ∗ q_DMP."""
+
+    def at(self, progress: float) -> tuple[FloatArray, FloatArray]:
+        """The offsets at phase progress ``progress`` (linear interpolation on the grid)."""
+        n = self.position.shape[0]
+        u = min(max(progress * n - 0.5, 0.0), n - 1.0)
+        i = min(int(u), n - 2) if n > 1 else 0
+        w = u - i if n > 1 else 0.0
+        j = min(i + 1, n - 1)
+        return (
+            (1 - w) * self.position[i] + w * self.position[j],
+            (1 - w) * self.rotation[i] + w * self.rotation[j],
+        )
+
+
+@dataclass
+class ForceILC:
+    """Force-profile ILC over the edges of an assembly (one :class:`EdgeCorrection` per edge)."""
+
+    config: ILCConfig = field(default_factory=ILCConfig)
+    edges: list[EdgeCorrection] = field(default_factory=list)
+    cycles: int = 0
+    """ILC cycles learned so far."""
+
+    @classmethod
+    def zeros(cls, n_edges: int, config: ILCConfig | None = None) -> ForceILC:
+        """No correction yet for ``n_edges`` edges."""
+        cfg = config or ILCConfig()
+        n = cfg.samples
+        return cls(cfg, [EdgeCorrection(np.zeros((n, 3)), np.zeros((n, 3))) for _ in range(n_edges)])
+
+    def update(
+        self,
+        edge: int,
+        force_error: npt.ArrayLike,
+        torque_error: npt.ArrayLike,
+        frames_position: npt.ArrayLike,
+        frames_orientation: npt.ArrayLike,
+        stiffness: npt.ArrayLike,
+    ) -> None:
+        """Learn from one trial of ``edge``: errors (n, 3) and frames (n, 3, 3) on the grid, stiffness
+        (n, 6) or (6,) along the frames' axes (translation then rotation)."""
+        cfg = self.config
+        k = np.asarray(stiffness, dtype=float)
+        corr = self.edges[edge]
+        corr.position = ilc_update(
+            corr.position,
+            force_error,
+            frames_position,
+            k[..., :3],
+            gain=cfg.gain,
+            deadband_width=cfg.force_deadband,
+            cutoff=cfg.cutoff,
+            order=cfg.order,
+            limit=cfg.max_offset,
+        )
+        corr.rotation = ilc_update(
+            corr.rotation,
+            torque_error,
+            frames_orientation,
+            k[..., 3:],
+            gain=cfg.gain,
+            deadband_width=cfg.torque_deadband,
+            cutoff=cfg.cutoff,
+            order=cfg.order,
+            limit=np.deg2rad(cfg.max_rotation_deg),
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data for the skill file (exact round trip with :meth:`from_dict`)."""
+        return {
+            "config": {f: getattr(self.config, f) for f in self.config.__dataclass_fields__},
+            "cycles": self.cycles,
+            "position": np.stack([e.position for e in self.edges]) if self.edges else np.zeros((0, 0, 3)),
+            "rotation": np.stack([e.rotation for e in self.edges]) if self.edges else np.zeros((0, 0, 3)),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> ForceILC:
+        """Inverse of :meth:`to_dict`."""
+        cfg = ILCConfig(**data["config"])
+        pos = np.asarray(data["position"], dtype=float)
+        rot = np.asarray(data["rotation"], dtype=float)
+        edges = [EdgeCorrection(pos[i].copy(), rot[i].copy()) for i in range(pos.shape[0])]
+        return cls(cfg, edges, int(data["cycles"]))

@@ -1,0 +1,120 @@
+"""Properties of the force-profile ILC (method.md §5) on a quasi-static compliant contact."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+
+from takeapart.assembly.ilc import (
+    ForceILC,
+    ILCConfig,
+    bin_by_progress,
+    compliance_times,
+    deadband,
+    ilc_update,
+    progress_grid,
+)
+
+
+def _contact_force(offset: np.ndarray, bias: np.ndarray, k: float) -> np.ndarray:
+    """Contact force on the part when the commanded pose is shifted by ``offset`` against a rigid
+    constraint: the robot's spring K presses, the environment answers with the opposite force."""
+    return bias - k * offset
+
+
+def test_ilc_converges_on_a_compliant_contact() -> None:
+    n = 200
+    grid = progress_grid(n)
+    k = np.array([1500.0, 400.0, 400.0])
+    frames = np.repeat(np.eye(3)[None], n, axis=0)
+    # A deterministic error: a bump of contact force along the path (e.g. a displaced casing).
+    bias = np.stack([4.0 * np.exp(-(((grid - 0.5) / 0.1) ** 2)), 1.5 * np.sin(np.pi * grid), 0 * grid], 1)
+    reference = np.zeros((n, 3))
+    offset = np.zeros((n, 3))
+    rms = []
+    for _ in range(6):
+        force = bias - k * offset
+        error = reference - force
+        rms.append(float(np.sqrt(np.mean(np.sum(error**2, axis=1)))))
+        offset = ilc_update(
+            offset, error, frames, k, gain=0.5, deadband_width=0.05, cutoff=0.1, order=2, limit=0.01
+        )
+    assert all(b < a for a, b in itertools.pairwise(rms)), rms
+    assert rms[5] < 0.1 * rms[0]
+
+
+def test_sign_moves_force_toward_reference() -> None:
+    # One cycle on a single axis: a positive force error must make the next contact force larger.
+    n = 50
+    frames = np.repeat(np.eye(3)[None], n, axis=0)
+    bias = np.zeros((n, 3))
+    error = np.tile([2.0, 0.0, 0.0], (n, 1))
+    offset = ilc_update(
+        np.zeros((n, 3)), error, frames, 1000.0, gain=0.5, deadband_width=0.0, cutoff=0.5, order=1, limit=1.0
+    )
+    force = _contact_force(offset, bias, 1000.0)
+    assert np.allclose(force[:, 0], 1.0, atol=1e-6)
+
+
+def test_rotated_frame_uses_axis_stiffness() -> None:
+    angle = np.deg2rad(30.0)
+    r = np.array([[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]])
+    k = np.array([1000.0, 100.0, 100.0])
+    e_along_t = r[:, 0] * 10.0
+    e_across = r[:, 1] * 10.0
+    d_t = compliance_times(r[None], k, e_along_t[None])[0]
+    d_n = compliance_times(r[None], k, e_across[None])[0]
+    assert np.allclose(d_t, r[:, 0] * 0.01)
+    assert np.allclose(d_n, r[:, 1] * 0.1)
+
+
+def test_deadband_and_saturation() -> None:
+    e = np.array([[0.1, 0.0, 0.0], [3.0, 4.0, 0.0]])
+    out = deadband(e, 0.5)
+    assert np.allclose(out[0], 0.0)
+    assert np.isclose(np.linalg.norm(out[1]), 4.5)
+    n = 40
+    frames = np.repeat(np.eye(3)[None], n, axis=0)
+    big = np.tile([1e4, 0.0, 0.0], (n, 1))
+    offset = ilc_update(
+        np.zeros((n, 3)), big, frames, 100.0, gain=0.5, deadband_width=0.0, cutoff=0.5, order=1, limit=0.002
+    )
+    assert np.all(np.linalg.norm(offset, axis=1) <= 0.002 + 1e-12)
+
+
+def test_bin_by_progress_averages_and_fills_gaps() -> None:
+    s = np.array([0.01, 0.02, 0.95, 0.97])
+    v = np.array([[1.0], [3.0], [10.0], [20.0]])
+    out = bin_by_progress(s, v, 10)
+    assert out[0, 0] == pytest.approx(2.0)
+    assert out[9, 0] == pytest.approx(15.0)
+    assert 2.0 < out[5, 0] < 15.0  # interpolated across the empty bins
+
+
+def test_round_trip_and_interpolation() -> None:
+    ilc = ForceILC.zeros(2, ILCConfig(samples=50))
+    rng = np.random.default_rng(0)
+    frames = np.repeat(np.eye(3)[None], 50, axis=0)
+    ilc.update(
+        0, rng.normal(size=(50, 3)), rng.normal(size=(50, 3)) * 0.1, frames, frames, [1e3] * 3 + [20] * 3
+    )
+    ilc.cycles = 1
+    back = ForceILC.from_dict(ilc.to_dict())
+    assert back.cycles == 1
+    for a, b in zip(ilc.edges, back.edges, strict=True):
+        assert np.array_equal(a.position, b.position)
+        assert np.array_equal(a.rotation, b.rotation)
+    p, _ = back.edges[0].at(0.5)
+    grid = progress_grid(50)
+    assert np.allclose(p, [np.interp(0.5, grid, back.edges[0].position[:, j]) for j in range(3)])
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"gain": 0.0}, {"gain": 1.5}, {"cutoff": 1.0}, {"order": 0}, {"samples": 4}, {"max_offset": -1}],
+)
+def test_config_refuses_impossible_values(kwargs: dict[str, float]) -> None:
+    with pytest.raises(ValueError, match=next(iter(kwargs))):
+        ILCConfig(**kwargs)  # type: ignore[arg-type]
