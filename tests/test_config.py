@@ -1,0 +1,76 @@
+"""Typed TOML tables: unknown keys, wrong types and impossible values are refused by name."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+from takeapart.config import dataclass_from_table
+from takeapart.errors import ConfigError
+
+
+@dataclass(frozen=True)
+class _Example:
+    gain: float = 1.0
+    count: int = 3
+    flag: bool = False
+    axes: tuple[str, ...] = ("x",)
+    offset: tuple[float, float] = (0.0, 0.0)
+    layout: str = field(default="paper", metadata={"relative_path": True})
+    maybe: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.gain <= 0:
+            raise ValueError(f"gain = {self.gain}: expected a positive number")
+
+
+def _load(table: dict[str, object]) -> _Example:
+    return dataclass_from_table(_Example, table, source=Path("/tmp/tasks/t.toml"), section="scene")
+
+
+def test_defaults_and_coercion() -> None:
+    ex = _load({"gain": 2, "axes": ["x", "y"], "offset": [1, 2.5], "maybe": 3})
+    assert ex.gain == 2.0
+    assert isinstance(ex.gain, float)
+    assert ex.axes == ("x", "y")
+    assert ex.offset == (1.0, 2.5)
+    assert ex.maybe == 3.0
+    assert ex.count == 3
+
+
+def test_unknown_key_names_file_table_and_choices() -> None:
+    with pytest.raises(ConfigError, match=r"t\.toml: \[scene\] unknown key 'gian'.*gain"):
+        _load({"gian": 1.0})
+
+
+@pytest.mark.parametrize(
+    ("table", "pattern"),
+    [
+        ({"gain": "fast"}, r"gain = 'fast': expected a number"),
+        ({"count": 2.5}, r"count = 2.5: expected an integer"),
+        ({"count": True}, r"count = True: expected an integer"),
+        ({"flag": 1}, r"flag = 1: expected true or false"),
+        ({"axes": "x"}, r"axes = 'x': expected a list of strings"),
+        ({"offset": [1.0]}, r"offset = \[1.0\]"),
+    ],
+)
+def test_wrong_types_are_refused(table: dict[str, object], pattern: str) -> None:
+    with pytest.raises(ConfigError, match=pattern):
+        _load(table)
+
+
+def test_range_check_gets_file_and_table() -> None:
+    with pytest.raises(ConfigError, match=r"t\.toml: \[scene\] gain = -1.0: expected a positive number"):
+        _load({"gain": -1})
+
+
+def test_relative_paths_resolve_against_the_task_file() -> None:
+    assert _load({"layout": "paper"}).layout == "paper"
+    assert _load({"layout": "mazes/a.txt"}).layout == str(Path("/tmp/tasks/mazes/a.txt"))
+
+
+def test_table_must_be_a_table() -> None:
+    with pytest.raises(ConfigError, match="must be a table"):
+        dataclass_from_table(_Example, [1, 2], source="f.toml", section="scene")  # type: ignore[arg-type]
