@@ -1,0 +1,647 @@
+"""Cartesian dynamic movement primitives with unit quaternions (Ude et al. 2014; Sec. III–IV, method.md §3).
+
+One canonical phase ``x`` drives position, orientation and every
+:class:`~takeapart.primitives.rbf.PhaseSignal` of an edge::
+
+    τ ẋ = −α_x x                                   x(0) = 1, τ = duration of the recorded edge
+    τ ż = α_z (β_z (g_p − p) − z) + f_p(x)         τ ṗ = z
+    τ η̇ = α_z (β_z · 2 log(g_q ∗ q̄) − η) + f_q(x)  q ← exp(Δt η / (2τ)) ∗ q
+    f(x) = x · Σ w_i ψ_i(x) / Σ ψ_i(x)
+
+(Ude et al. 2014, Eqs. 13–14 and 16–17; ``log`` is Eq. 7 of the paper, :func:`~.quaternion.quat_log`.)
+Scaling matrices are the identity (method.md §3). ``z = τ ṗ`` and ``η = τ ω`` (ω in the world frame).
+
+**Temporal scaling** (ref. [22] of the paper): every equation reads ``τ d(·)/dt = F(state)``, so running
+with ``τ/ν`` is integrating with the step ``ν Δt``. :meth:`CartesianDMP.step` does exactly that, and
+integrates the phase exactly (``x ← x exp(−α_x ν Δt / τ)``), so the path as a function of the phase does
+not depend on ``ν``: the robot may slow down, stop (``ν = 0``) and resume without distorting it.
+
+**Phase stopping** (optional; Ijspeert et al. 2013): given the measured pose, the step is further divided
+by ``1 + α_px ‖p̃ − p‖² + α_pq ‖2 log(q̃ ∗ q̄)‖²``. method.md writes that factor on the phase equation
+only; applying it to the phase alone lets the transformation system run on towards the point attractor
+``g + f(x)/(α_z β_z)`` while ``x`` is held, i.e. leave the path. We apply it to the whole system, as a
+temporal scaling, which satisfies method.md's phase equation *and* keeps the path.
+
+**Integration**: semi-implicit Euler (``z`` then ``p`` with the new ``z``; ``η`` then ``q``), the
+quaternion through the exponential map and renormalised each step.
+
+**Reversal** (ref. [23]): a DMP run backwards in time is unstable, so :meth:`CartesianDMP.reversed` fits
+a second DMP, with the same kernels and constants, to the time-reversed samples. It refits from this
+DMP's own rollout rather than keeping the recorded samples: that rollout is the path a forward execution
+actually follows (and is noise-free), and a DMP stays a handful of numbers. Its start is pinned to this
+DMP's goal and its goal is this DMP's start. The phases map as ``x_f · x_r = e^{−α_x}``
+(:func:`reverse_phase`), and :meth:`CartesianDMP.switch_state` moves a running execution from one to the
+other with the pose unchanged and ``z_r = −z_f``, ``η_r = −η_f`` (the commanded velocity reverses).
+
+**Why not movement_primitives' CartesianDMP**: it imitates well, but its ``step`` advances *time* and
+recomputes the phase from time, so it has no temporal-scaling factor and no phase stopping (there is a
+``# TODO tracking error``), and its phase is not exposed for other signals to share; it has no reversal or
+switching; it differentiates the demonstration with ``np.gradient`` unfiltered, so measurement noise goes
+straight into the forcing targets; and its canonical system and kernels (final phase 0.01, overlap 0.8)
+are not those of method.md. ``benchmarks/dmp_vs_movement_primitives.py`` compares the two on the same
+trajectory with the same number of weights.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+from scipy import signal as sps
+
+from takeapart.primitives._errors import PrimitiveInputError
+from takeapart.primitives.quaternion import (
+    check_quaternion,
+    check_quaternions,
+    make_sign_continuous,
+    quat_conj,
+    quat_log,
+    quat_mul,
+)
+from takeapart.primitives.rbf import (
+    _check_dict,
+    _Evaluator,
+    _least_squares,
+    kernel_centers,
+    kernel_widths,
+    rbf_activations,
+)
+
+__all__ = [
+    "DEFAULTS",
+    "CartesianDMP",
+    "DMPDefaults",
+    "DMPRollout",
+    "DMPState",
+    "default_n_kernels",
+    "reverse_phase",
+]
+
+
+@dataclass(frozen=True)
+class DMPDefaults:
+    """Every default of the DMP layer, in one place (method.md §3). :data:`DEFAULTS` is the instance used."""
+
+    alpha_z: float = 48.0
+    """Gain of the transformation system; ``β_z = α_z/4`` makes it critically damped."""
+    alpha_x: float = 2.0
+    """Decay of the canonical system: the phase falls from 1 to ``e^{−α_x}`` over the duration τ."""
+    kernels_per_second: float = 10.0
+    """Kernels per second of recorded motion (``N = max(min_kernels, ⌈kernels_per_second · τ⌉)``)."""
+    min_kernels: int = 20
+    """Fewest kernels of a DMP, however short the edge."""
+    filter_cutoff: float | None = 10.0
+    """Cut-off (Hz) of the zero-phase low-pass (2nd-order Butterworth, forward and backward) applied to the
+    resampled recording before differentiation; ``None`` disables it. Skipped where it would exceed 0.8 of
+    the Nyquist frequency."""
+    ridge: float = 0.0
+    """Tikhonov regularisation of the weight regression (0: plain least squares)."""
+    alpha_px: float = 4.0e4
+    """Phase-stopping gain on the position tracking error (m⁻²): 1 cm of error halves the speed."""
+    alpha_pq: float = 100.0
+    """Phase-stopping gain on the orientation tracking error (rad⁻²): 0.1 rad of error halves the speed."""
+    refit_dt: float = 1.0e-3
+    """Sampling period (s) of the rollout :meth:`CartesianDMP.reversed` refits on."""
+
+
+DEFAULTS = DMPDefaults()
+
+
+def default_n_kernels(duration: float) -> int:
+    """``N = max(20, 10 per second of motion)`` (method.md §3) for an edge of ``duration`` seconds."""
+    return max(DEFAULTS.min_kernels, math.ceil(DEFAULTS.kernels_per_second * duration - 1e-9))
+
+
+def reverse_phase(x: npt.ArrayLike, alpha_x: float = DEFAULTS.alpha_x) -> NDArray[np.float64]:
+    """Phase of the reverse DMP at the same place of the path: ``x_r = e^{−α_x} / x_f`` (ref. [23]).
+
+    The map is its own inverse. Shape of ``x`` in and out (a 0-d array for a scalar).
+    """
+    mapped: NDArray[np.float64] = np.exp(-alpha_x) / np.asarray(x, dtype=np.float64)
+    return mapped
+
+
+@dataclass(slots=True)
+class DMPState:
+    """The integrator state of a running :class:`CartesianDMP` (mutable; :meth:`CartesianDMP.step`
+    updates it in place).
+
+    Attributes:
+        x: phase, 1 at the start, ``e^{−α_x}`` after τ of nominal progress.
+        position: commanded position ``p`` (m), shape ``(3,)``.
+        quaternion: commanded orientation ``q``, wxyz, shape ``(4,)``.
+        z: scaled velocity ``τ ṗ``, shape ``(3,)``.
+        eta: scaled angular velocity ``τ ω`` (world frame), shape ``(3,)``.
+        time: wall-clock time integrated so far (advances by ``dt`` whatever ``ν``).
+    """
+
+    x: float
+    position: NDArray[np.float64]
+    quaternion: NDArray[np.float64]
+    z: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    eta: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
+    time: float = 0.0
+
+    def copy(self) -> DMPState:
+        """An independent copy."""
+        return DMPState(
+            self.x, self.position.copy(), self.quaternion.copy(), self.z.copy(), self.eta.copy(), self.time
+        )
+
+
+@dataclass(frozen=True)
+class DMPRollout:
+    """An open-loop rollout of a :class:`CartesianDMP` at a fixed step.
+
+    Attributes:
+        times: shape ``(T,)``, from 0.
+        phase: shape ``(T,)``.
+        positions: shape ``(T, 3)``.
+        quaternions: wxyz, shape ``(T, 4)``.
+        velocities: ``ṗ = z/τ``, shape ``(T, 3)``.
+        angular_velocities: ``ω = η/τ`` (world frame), shape ``(T, 3)``.
+    """
+
+    times: NDArray[np.float64]
+    phase: NDArray[np.float64]
+    positions: NDArray[np.float64]
+    quaternions: NDArray[np.float64]
+    velocities: NDArray[np.float64]
+    angular_velocities: NDArray[np.float64]
+
+
+def _vector(value: npt.ArrayLike, name: str, size: int) -> NDArray[np.float64]:
+    arr = np.array(value, dtype=np.float64)
+    if arr.shape != (size,):
+        raise PrimitiveInputError(f"{name}: expected shape ({size},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise PrimitiveInputError(f"{name}: contains NaN or infinite values")
+    arr.setflags(write=False)
+    return arr
+
+
+def _stored_quaternion(value: npt.ArrayLike, name: str) -> NDArray[np.float64]:
+    """Validate; keep the bits of an already-unit quaternion (so that from_dict(to_dict()) is exact)."""
+    q = np.array(value, dtype=np.float64)
+    unit = check_quaternion(q, name)
+    if q.shape == (4,) and abs(float(np.linalg.norm(q)) - 1.0) > 1e-12:
+        q = unit
+    q.setflags(write=False)
+    return q
+
+
+def _positive(value: float, name: str) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v > 0.0):
+        raise PrimitiveInputError(f"{name}: expected a finite value > 0, got {value!r}")
+    return v
+
+
+class CartesianDMP:
+    """A Cartesian DMP of position and unit quaternion (see the module docstring for the equations).
+
+    Build one with :meth:`fit` (or :meth:`from_dict`); the constructor takes the parameters themselves.
+
+    Attributes:
+        tau: duration τ of the recorded motion (s).
+        start_position, goal_position: shape ``(3,)``.
+        start_quaternion, goal_quaternion: wxyz, shape ``(4,)``.
+        weights: forcing-term weights, shape ``(N, 6)``: columns 0–2 position, 3–5 orientation.
+        alpha_z, beta_z, alpha_x: the constants of the equations.
+        centers, widths: kernel centres and widths, shape ``(N,)`` (shared with the edge's PhaseSignals).
+    """
+
+    def __init__(
+        self,
+        *,
+        tau: float,
+        start_position: npt.ArrayLike,
+        start_quaternion: npt.ArrayLike,
+        goal_position: npt.ArrayLike,
+        goal_quaternion: npt.ArrayLike,
+        weights: npt.ArrayLike,
+        alpha_z: float = DEFAULTS.alpha_z,
+        beta_z: float | None = None,
+        alpha_x: float = DEFAULTS.alpha_x,
+    ) -> None:
+        self.tau = _positive(tau, "tau")
+        self.alpha_z = _positive(alpha_z, "alpha_z")
+        self.beta_z = self.alpha_z / 4.0 if beta_z is None else _positive(beta_z, "beta_z")
+        self.alpha_x = _positive(alpha_x, "alpha_x")
+        self.start_position = _vector(start_position, "start_position", 3)
+        self.goal_position = _vector(goal_position, "goal_position", 3)
+        self.start_quaternion = _stored_quaternion(start_quaternion, "start_quaternion")
+        self.goal_quaternion = _stored_quaternion(goal_quaternion, "goal_quaternion")
+        w = np.array(weights, dtype=np.float64)
+        if w.ndim != 2 or w.shape[1] != 6 or w.shape[0] < 2:
+            raise PrimitiveInputError(f"weights: expected shape (N, 6) with N ≥ 2, got {w.shape}")
+        if not np.all(np.isfinite(w)):
+            raise PrimitiveInputError("weights: contains NaN or infinite values")
+        w.setflags(write=False)
+        self.weights = w
+        self.centers = kernel_centers(len(w), self.alpha_x)
+        self.widths = kernel_widths(self.centers)
+        self.centers.setflags(write=False)
+        self.widths.setflags(write=False)
+        self._forcing = _Evaluator(self.centers, self.widths, w.T)
+        self._goal = (*self.goal_position.tolist(), *self.goal_quaternion.tolist())
+
+    # ------------------------------------------------------------------ construction
+
+    @classmethod
+    def fit(
+        cls,
+        times: npt.ArrayLike,
+        positions: npt.ArrayLike,
+        quaternions: npt.ArrayLike,
+        *,
+        n_kernels: int | None = None,
+        alpha_z: float = DEFAULTS.alpha_z,
+        beta_z: float | None = None,
+        alpha_x: float = DEFAULTS.alpha_x,
+        filter_cutoff: float | None = DEFAULTS.filter_cutoff,
+        ridge: float = DEFAULTS.ridge,
+    ) -> CartesianDMP:
+        """Fit a DMP to a recorded pose trajectory (imitation; Ude et al. 2014, Sec. IV).
+
+        The samples may be irregular and noisy: they are resampled on a uniform grid at their median
+        period (linear interpolation; normalised linear interpolation for quaternions, after making them
+        sign-continuous), low-pass filtered forward and backward (``filter_cutoff``), and differentiated by
+        central differences (angular velocity ``ω_k = 2 log(q_{k+1} ∗ q̄_{k−1}) / 2Δt``, Eq. 6). The targets
+        ``f_p = τ² p̈ − α_z(β_z(g − p) − τ ṗ)`` and ``f_q = τ² ω̇ − α_z(β_z 2 log(g ∗ q̄) − τ ω)`` are
+        regressed on ``x ψ_i(x)/Σψ``. Start and goal are the first and last filtered samples; the motion
+        is assumed to start at rest.
+
+        Args:
+            times: sample times (s), shape ``(T,)``, strictly increasing.
+            positions: shape ``(T, 3)`` (m).
+            quaternions: wxyz, shape ``(T, 4)`` (signs may flip between samples).
+            n_kernels: ``N``; default :func:`default_n_kernels` of the duration.
+            alpha_z, beta_z, alpha_x: constants (``β_z`` defaults to ``α_z/4``); see :class:`DMPDefaults`.
+            filter_cutoff: low-pass cut-off in Hz, or ``None`` for none.
+            ridge: Tikhonov regularisation of the regression.
+
+        Raises:
+            PrimitiveInputError: mismatched lengths, fewer samples than kernels, times not strictly
+                increasing, NaN, non-unit quaternions; the message names the argument.
+        """
+        t = np.asarray(times, dtype=np.float64)
+        if t.ndim != 1 or len(t) < 3:
+            raise PrimitiveInputError(f"times: expected shape (T,) with T ≥ 3, got {t.shape}")
+        if not np.all(np.isfinite(t)):
+            raise PrimitiveInputError("times: contains NaN or infinite values")
+        steps = np.diff(t)
+        if np.any(steps <= 0.0):
+            k = int(np.argmax(steps <= 0.0))
+            raise PrimitiveInputError(
+                f"times: expected strictly increasing values, but times[{k + 1}] = {t[k + 1]!r} ≤ "
+                f"times[{k}] = {t[k]!r}"
+            )
+        p = np.asarray(positions, dtype=np.float64)
+        if p.shape != (len(t), 3):
+            raise PrimitiveInputError(
+                f"positions: expected shape ({len(t)}, 3) to match times, got {p.shape}"
+            )
+        if not np.all(np.isfinite(p)):
+            raise PrimitiveInputError("positions: contains NaN or infinite values")
+        q_in = np.asarray(quaternions, dtype=np.float64)
+        if q_in.shape != (len(t), 4):
+            raise PrimitiveInputError(
+                f"quaternions: expected shape ({len(t)}, 4) to match times, got {q_in.shape}"
+            )
+        q = make_sign_continuous(check_quaternions(q_in, "quaternions"))
+        tau = float(t[-1] - t[0])
+        n = default_n_kernels(tau) if n_kernels is None else n_kernels
+        if int(n) != n or n < 2:
+            raise PrimitiveInputError(f"n_kernels: expected an integer ≥ 2, got {n_kernels!r}")
+        n = int(n)
+        if len(t) < n:
+            raise PrimitiveInputError(f"times: {len(t)} samples are fewer than the {n} kernels")
+        if filter_cutoff is not None:
+            _positive(filter_cutoff, "filter_cutoff")
+        if not (math.isfinite(ridge) and ridge >= 0.0):
+            raise PrimitiveInputError(f"ridge: expected a finite value ≥ 0, got {ridge!r}")
+        az = _positive(alpha_z, "alpha_z")
+        bz = az / 4.0 if beta_z is None else _positive(beta_z, "beta_z")
+        ax = _positive(alpha_x, "alpha_x")
+
+        grid, p_u, q_u = _resample_uniform(t, p, q)
+        dt = float(grid[1] - grid[0])
+        if filter_cutoff is not None and filter_cutoff < 0.8 * 0.5 / dt:
+            # Even (mirror) padding over three time constants: the motion starts and ends at rest, and
+            # unlike odd padding it does not pin the filtered ends to the noisy end samples.
+            sos = sps.butter(2, filter_cutoff, fs=1.0 / dt, output="sos")
+            pad = min(len(grid) - 1, round(3.0 / (filter_cutoff * dt)))
+            p_u = sps.sosfiltfilt(sos, p_u, axis=0, padtype="even", padlen=pad)
+            q_u = sps.sosfiltfilt(sos, q_u, axis=0, padtype="even", padlen=pad)
+            q_u /= np.linalg.norm(q_u, axis=1, keepdims=True)
+
+        dp = _derivative(p_u, dt)
+        ddp = _derivative(dp, dt)
+        omega = np.empty((len(grid), 3))
+        omega[1:-1] = quat_log(quat_mul(q_u[2:], quat_conj(q_u[:-2]))) / dt
+        omega[0] = 2.0 * quat_log(quat_mul(q_u[1], quat_conj(q_u[0]))) / dt
+        omega[-1] = 2.0 * quat_log(quat_mul(q_u[-1], quat_conj(q_u[-2]))) / dt
+        domega = _derivative(omega, dt)
+
+        g_p, g_q = p_u[-1], q_u[-1]
+        goal_err_q = 2.0 * quat_log(quat_mul(g_q, quat_conj(q_u)))
+        f_p = tau**2 * ddp - az * (bz * (g_p - p_u) - tau * dp)
+        f_q = tau**2 * domega - az * (bz * goal_err_q - tau * omega)
+
+        centers = kernel_centers(n, ax)
+        x = np.exp(-ax * (grid - grid[0]) / tau)
+        design = x[:, np.newaxis] * rbf_activations(x, centers, kernel_widths(centers))
+        weights = _least_squares(design, np.hstack([f_p, f_q]), ridge)
+        return cls(
+            tau=tau,
+            start_position=p_u[0],
+            start_quaternion=q_u[0],
+            goal_position=g_p,
+            goal_quaternion=g_q,
+            weights=weights,
+            alpha_z=az,
+            beta_z=bz,
+            alpha_x=ax,
+        )
+
+    @property
+    def n_kernels(self) -> int:
+        """Number of kernels ``N``."""
+        return len(self.centers)
+
+    # ------------------------------------------------------------------ execution
+
+    def start_state(self) -> DMPState:
+        """The state at the start: ``x = 1``, at the start pose, at rest."""
+        return DMPState(1.0, np.array(self.start_position), np.array(self.start_quaternion))
+
+    def step(
+        self,
+        state: DMPState,
+        dt: float,
+        nu: float = 1.0,
+        actual_position: npt.ArrayLike | None = None,
+        actual_quaternion: npt.ArrayLike | None = None,
+        alpha_px: float = DEFAULTS.alpha_px,
+        alpha_pq: float = DEFAULTS.alpha_pq,
+    ) -> DMPState:
+        """Advance ``state`` in place by ``dt`` seconds of wall time and return it.
+
+        Args:
+            state: from :meth:`start_state`, :meth:`switch_state` or a previous step.
+            dt: step length (s), > 0.
+            nu: temporal scaling ``ν ≥ 0`` (1 nominal, ``ν < 1`` slower, 0 stops): the system is
+                integrated with the step ``ν dt`` (module docstring).
+            actual_position: measured position ``p̃``, shape ``(3,)``; if given, phase stopping divides the
+                step by ``1 + alpha_px ‖p̃ − p‖²``.
+            actual_quaternion: measured orientation ``q̃`` (wxyz); if given, divides it by
+                ``1 + alpha_pq ‖2 log(q̃ ∗ q̄)‖²``.
+            alpha_px, alpha_pq: phase-stopping gains (m⁻², rad⁻²); see :class:`DMPDefaults`.
+
+        Raises:
+            PrimitiveInputError: ``dt ≤ 0`` or ``nu < 0`` or NaN.
+        """
+        if not (dt > 0.0 and nu >= 0.0):
+            raise PrimitiveInputError(f"dt, nu: expected dt > 0 and nu ≥ 0, got dt={dt!r}, nu={nu!r}")
+        state.time += dt
+        h = nu * dt
+        px, py, pz = state.position.tolist()
+        qw, qx, qy, qz = state.quaternion.tolist()
+        if actual_position is not None:
+            ax_, ay_, az_ = np.asarray(actual_position, dtype=np.float64).tolist()
+            h /= 1.0 + alpha_px * ((ax_ - px) ** 2 + (ay_ - py) ** 2 + (az_ - pz) ** 2)
+        if actual_quaternion is not None:
+            aw, ax_, ay_, az_ = np.asarray(actual_quaternion, dtype=np.float64).tolist()
+            # r = q̃ ∗ q̄: its angle is 2 atan2(‖r_vec‖, |r_w|) (hemisphere-flipped)
+            rw = aw * qw + ax_ * qx + ay_ * qy + az_ * qz
+            rx = -aw * qx + ax_ * qw - ay_ * qz + az_ * qy
+            ry = -aw * qy + ax_ * qz + ay_ * qw - az_ * qx
+            rz = -aw * qz - ax_ * qy + ay_ * qx + az_ * qw
+            angle = 2.0 * math.atan2(math.sqrt(rx * rx + ry * ry + rz * rz), abs(rw))
+            h /= 1.0 + alpha_pq * angle * angle
+        if h == 0.0:
+            return state
+        x = state.x
+        f0, f1, f2, f3, f4, f5, norm = self._forcing(x).tolist()
+        k = x / norm
+        zx, zy, zz = state.z.tolist()
+        ex, ey, ez = state.eta.tolist()
+        gx, gy, gz, gw, gqx, gqy, gqz = self._goal
+        a, b = self.alpha_z, self.beta_z
+        c = h / self.tau
+
+        zx += c * (a * (b * (gx - px) - zx) + k * f0)
+        zy += c * (a * (b * (gy - py) - zy) + k * f1)
+        zz += c * (a * (b * (gz - pz) - zz) + k * f2)
+        px += c * zx
+        py += c * zy
+        pz += c * zz
+
+        # 2 log(g ∗ q̄), no hemisphere flip (see quaternion.quat_log)
+        rw = gw * qw + gqx * qx + gqy * qy + gqz * qz
+        rx = -gw * qx + gqx * qw - gqy * qz + gqz * qy
+        ry = -gw * qy + gqx * qz + gqy * qw - gqz * qx
+        rz = -gw * qz - gqx * qy + gqy * qx + gqz * qw
+        rn = math.sqrt(rx * rx + ry * ry + rz * rz)
+        s = 2.0 * math.atan2(rn, rw) / rn if rn > 1e-12 else 2.0
+        ex += c * (a * (b * s * rx - ex) + k * f3)
+        ey += c * (a * (b * s * ry - ey) + k * f4)
+        ez += c * (a * (b * s * rz - ez) + k * f5)
+
+        # q ← exp(h η / 2τ) ∗ q
+        half = 0.5 * c
+        vx, vy, vz = half * ex, half * ey, half * ez
+        vn = math.sqrt(vx * vx + vy * vy + vz * vz)
+        dw = math.cos(vn)
+        sv = math.sin(vn) / vn if vn > 1e-12 else 1.0
+        vx *= sv
+        vy *= sv
+        vz *= sv
+        nw = dw * qw - vx * qx - vy * qy - vz * qz
+        nx = dw * qx + vx * qw + vy * qz - vz * qy
+        ny = dw * qy - vx * qz + vy * qw + vz * qx
+        nz = dw * qz + vx * qy - vy * qx + vz * qw
+        inv = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+
+        state.position[:] = (px, py, pz)
+        state.quaternion[:] = (nw * inv, nx * inv, ny * inv, nz * inv)
+        state.z[:] = (zx, zy, zz)
+        state.eta[:] = (ex, ey, ez)
+        state.x = x * math.exp(-self.alpha_x * c)
+        return state
+
+    def rollout(self, dt: float, *, duration: float | None = None) -> DMPRollout:
+        """Open-loop rollout from :meth:`start_state` with ``ν = 1``, sampled every ``dt``.
+
+        Args:
+            dt: step (s).
+            duration: how long to run (s); default τ. The rollout has ``round(duration/dt) + 1`` samples.
+        """
+        dt = _positive(dt, "dt")
+        run = self.tau if duration is None else _positive(duration, "duration")
+        n = max(1, round(run / dt))
+        pos = np.empty((n + 1, 3))
+        quat = np.empty((n + 1, 4))
+        z = np.empty((n + 1, 3))
+        eta = np.empty((n + 1, 3))
+        phase = np.empty(n + 1)
+        state = self.start_state()
+        for i in range(n + 1):
+            if i:
+                self.step(state, dt)
+            pos[i] = state.position
+            quat[i] = state.quaternion
+            z[i] = state.z
+            eta[i] = state.eta
+            phase[i] = state.x
+        times: NDArray[np.float64] = np.arange(n + 1, dtype=np.float64) * dt
+        return DMPRollout(times, phase, pos, quat, z / self.tau, eta / self.tau)
+
+    # ------------------------------------------------------------------ reversal
+
+    def reverse_phase(self, x: npt.ArrayLike) -> NDArray[np.float64]:
+        """:func:`reverse_phase` with this DMP's ``α_x``."""
+        return reverse_phase(x, self.alpha_x)
+
+    def reversed(self, *, dt: float = DEFAULTS.refit_dt, ridge: float = DEFAULTS.ridge) -> CartesianDMP:
+        """The DMP of the time-reversed motion, fitted anew (ref. [23]; module docstring).
+
+        Refits on this DMP's rollout over ``[0, τ]`` (step ≈ ``dt``, adjusted to divide τ) played
+        backwards, unfiltered, with the same ``N``, ``α_z``, ``β_z``, ``α_x`` and τ, so that the phases map
+        by :func:`reverse_phase`. Its start is this DMP's goal, its goal this DMP's start.
+        """
+        n = max(self.n_kernels, round(self.tau / _positive(dt, "dt")))
+        roll = self.rollout(self.tau / n)
+        times = np.linspace(0.0, self.tau, len(roll.times))
+        rev = CartesianDMP.fit(
+            times,
+            roll.positions[::-1],
+            roll.quaternions[::-1],
+            n_kernels=self.n_kernels,
+            alpha_z=self.alpha_z,
+            beta_z=self.beta_z,
+            alpha_x=self.alpha_x,
+            filter_cutoff=None,
+            ridge=ridge,
+        )
+        goal_q = np.array(self.start_quaternion)
+        if float(np.dot(goal_q, rev.goal_quaternion)) < 0.0:
+            goal_q = -goal_q
+        start_q = np.array(self.goal_quaternion)
+        if float(np.dot(start_q, rev.start_quaternion)) < 0.0:
+            start_q = -start_q
+        return CartesianDMP(
+            tau=self.tau,
+            start_position=self.goal_position,
+            start_quaternion=start_q,
+            goal_position=self.start_position,
+            goal_quaternion=goal_q,
+            weights=rev.weights,
+            alpha_z=self.alpha_z,
+            beta_z=self.beta_z,
+            alpha_x=self.alpha_x,
+        )
+
+    def switch_state(self, state: DMPState, *, to: CartesianDMP) -> DMPState:
+        """The state of ``to`` (the reverse of this DMP, or this DMP's forward one) at the same place.
+
+        Phase ``x' = e^{−α_x}/x`` (clamped to 1 if this execution ran past τ), the same pose (so the
+        commanded pose is continuous), and ``z' = −z τ'/τ``, ``η' = −η τ'/τ`` (the velocity reverses; with
+        equal durations ``z_r = −z_f``). Returns a new state; ``state`` is left as it was.
+
+        Raises:
+            PrimitiveInputError: the two DMPs have different ``α_x`` (no common phase map).
+        """
+        if to.alpha_x != self.alpha_x:
+            raise PrimitiveInputError(
+                f"to: alpha_x {to.alpha_x!r} differs from this DMP's {self.alpha_x!r}; no phase map"
+            )
+        ratio = -to.tau / self.tau
+        return DMPState(
+            x=min(1.0, math.exp(-self.alpha_x) / state.x),
+            position=state.position.copy(),
+            quaternion=state.quaternion.copy(),
+            z=state.z * ratio,
+            eta=state.eta * ratio,
+            time=state.time,
+        )
+
+    # ------------------------------------------------------------------ serialisation
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain numbers and arrays; ``CartesianDMP.from_dict(d.to_dict())`` rolls out bit-identically."""
+        return {
+            "kind": "CartesianDMP",
+            "version": 1,
+            "tau": self.tau,
+            "alpha_z": self.alpha_z,
+            "beta_z": self.beta_z,
+            "alpha_x": self.alpha_x,
+            "n_kernels": self.n_kernels,
+            "start_position": np.array(self.start_position),
+            "start_quaternion": np.array(self.start_quaternion),
+            "goal_position": np.array(self.goal_position),
+            "goal_quaternion": np.array(self.goal_quaternion),
+            "weights": np.array(self.weights),
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> CartesianDMP:
+        """Inverse of :meth:`to_dict`; refuses another kind, a missing key or inconsistent shapes."""
+        keys: tuple[str, ...] = (
+            "tau",
+            "alpha_z",
+            "beta_z",
+            "alpha_x",
+            "n_kernels",
+            "start_position",
+            "start_quaternion",
+        )
+        keys += ("goal_position", "goal_quaternion", "weights")
+        _check_dict(d, "CartesianDMP", keys)
+        weights = np.asarray(d["weights"], dtype=np.float64)
+        if weights.ndim != 2 or len(weights) != d["n_kernels"]:
+            raise PrimitiveInputError(
+                f"d['weights']: expected {d['n_kernels']} rows (n_kernels), got shape {weights.shape}"
+            )
+        return cls(
+            tau=d["tau"],
+            start_position=d["start_position"],
+            start_quaternion=d["start_quaternion"],
+            goal_position=d["goal_position"],
+            goal_quaternion=d["goal_quaternion"],
+            weights=weights,
+            alpha_z=d["alpha_z"],
+            beta_z=d["beta_z"],
+            alpha_x=d["alpha_x"],
+        )
+
+    def __repr__(self) -> str:
+        return f"CartesianDMP(tau={self.tau:g}, n_kernels={self.n_kernels}, alpha_x={self.alpha_x:g})"
+
+
+def _derivative(y: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
+    """Central differences along axis 0 (one-sided at the ends), shape of ``y``."""
+    return np.asarray(np.gradient(y, dt, axis=0), dtype=np.float64)
+
+
+def _resample_uniform(
+    t: NDArray[np.float64], p: NDArray[np.float64], q: NDArray[np.float64]
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Resample on a uniform grid at the median period; unchanged if the samples are uniform already."""
+    steps = np.diff(t)
+    period = float(np.median(steps))
+    if np.max(np.abs(steps - period)) <= 1e-9 * period:
+        return t, p, q
+    n = max(len(t), 3) if period <= 0 else round((t[-1] - t[0]) / period) + 1
+    grid = np.linspace(t[0], t[-1], n)
+    p_u = np.column_stack([np.interp(grid, t, p[:, i]) for i in range(3)])
+    q_u = np.column_stack([np.interp(grid, t, q[:, i]) for i in range(4)])
+    q_u /= np.linalg.norm(q_u, axis=1, keepdims=True)
+    return grid, p_u, q_u

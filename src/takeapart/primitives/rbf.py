@@ -1,0 +1,318 @@
+"""Radial basis functions on the DMP phase, and signals encoded with them (Sec. III of the paper).
+
+The kernels are those of the DMP's forcing term (method.md §3, Ude et al. 2014, Eq. 20 and the text
+after it), for ``i = 1 … N``::
+
+    ψ_i(x) = exp(−h_i (x − c_i)²),   c_i = exp(−α_x (i−1)/(N−1)),   h_i = (c_{i+1} − c_i)^−2,  h_N = h_{N−1}
+
+so the centres are equally spaced in *time* over the recorded duration. A :class:`PhaseSignal` encodes a
+vector signal (force, torque, tangent direction) on the same phase as its DMP, without the DMP's ``x``
+factor::
+
+    s(x) = Σ w_i ψ_i(x) / Σ ψ_i(x)
+
+It is never reversed: a reverse execution evaluates it at the mapped forward phase
+(:func:`takeapart.primitives.dmp.reverse_phase`).
+
+Outside ``[c_N, c_1]`` the normalised activations are held at their edge values (the phase is clamped),
+which is the limit the normalised kernels tend to anyway and keeps ``Σ ψ_i`` away from underflow when a
+DMP runs on past its duration and ``x → 0``.
+
+Evaluation at one phase is the inner loop of a 1 kHz controller, so it is engineered: the exponent is a
+precomputed quadratic in ``x``, evaluated with in-place ufuncs on a preallocated buffer, and the weighted
+sum and the normaliser come out of one matrix–vector product with a row of ones appended to the weights.
+:class:`PhaseSignalStack` evaluates several signals (force, torque, tangent) with a single product.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping, Sequence
+from typing import Any, Protocol
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+from takeapart.primitives._errors import PrimitiveInputError
+
+__all__ = [
+    "HasKernels",
+    "PhaseSignal",
+    "PhaseSignalStack",
+    "kernel_centers",
+    "kernel_widths",
+    "rbf_activations",
+]
+
+
+def kernel_centers(n_kernels: int, alpha_x: float) -> NDArray[np.float64]:
+    """Centres ``c_i = exp(−α_x (i−1)/(N−1))``, shape ``(N,)``, decreasing from 1 to ``e^{−α_x}``."""
+    if int(n_kernels) != n_kernels or n_kernels < 2:
+        raise PrimitiveInputError(f"n_kernels: expected an integer ≥ 2, got {n_kernels!r}")
+    if not (np.isfinite(alpha_x) and alpha_x > 0.0):
+        raise PrimitiveInputError(f"alpha_x: expected a finite value > 0, got {alpha_x!r}")
+    return np.exp(-alpha_x * np.arange(int(n_kernels), dtype=np.float64) / (int(n_kernels) - 1))
+
+
+def kernel_widths(centers: npt.ArrayLike) -> NDArray[np.float64]:
+    """Widths ``h_i = (c_{i+1} − c_i)^−2`` with ``h_N = h_{N−1}``; shape ``(N,)``."""
+    c = np.asarray(centers, dtype=np.float64)
+    h = np.empty_like(c)
+    h[:-1] = np.diff(c) ** -2
+    h[-1] = h[-2]
+    return h
+
+
+def rbf_activations(
+    x: npt.ArrayLike, centers: npt.ArrayLike, widths: npt.ArrayLike, *, normalize: bool = True
+) -> NDArray[np.float64]:
+    """Kernel activations ``ψ_i(x)``, by default normalised to ``ψ_i / Σ_j ψ_j``.
+
+    Args:
+        x: phase, a scalar or shape ``(T,)``; clamped to ``[min c, max c]`` (see the module docstring).
+        centers: ``c_i``, shape ``(N,)``.
+        widths: ``h_i``, shape ``(N,)``.
+        normalize: divide by the sum over kernels.
+
+    Returns:
+        Shape ``(N,)`` for a scalar ``x``, ``(T, N)`` for an array.
+    """
+    c = np.asarray(centers, dtype=np.float64)
+    h = np.asarray(widths, dtype=np.float64)
+    xs = np.clip(np.asarray(x, dtype=np.float64), c.min(), c.max())
+    psi: NDArray[np.float64] = np.exp(-h * (xs[..., np.newaxis] - c) ** 2)
+    if normalize:
+        psi /= psi.sum(axis=-1, keepdims=True)
+    return psi
+
+
+class HasKernels(Protocol):
+    """Anything carrying the kernels of a phase (a :class:`~takeapart.primitives.dmp.CartesianDMP`)."""
+
+    @property
+    def centers(self) -> NDArray[np.float64]: ...
+
+    @property
+    def widths(self) -> NDArray[np.float64]: ...
+
+
+def _as_kernels(centers: npt.ArrayLike, widths: npt.ArrayLike) -> tuple[NDArray[np.float64], ...]:
+    c = np.array(centers, dtype=np.float64)
+    h = np.array(widths, dtype=np.float64)
+    if c.ndim != 1 or c.shape != h.shape or len(c) < 2:
+        raise PrimitiveInputError(
+            f"centers, widths: expected two arrays of the same shape (N,), N ≥ 2; got {c.shape} and {h.shape}"
+        )
+    if not (np.all(np.isfinite(c)) and np.all(np.isfinite(h)) and np.all(h > 0.0)):
+        raise PrimitiveInputError("centers, widths: expected finite values and positive widths")
+    c.setflags(write=False)
+    h.setflags(write=False)
+    return c, h
+
+
+def _validate_samples(
+    phase: npt.ArrayLike, values: npt.ArrayLike, n_kernels: int
+) -> tuple[NDArray[np.float64], ...]:
+    x = np.asarray(phase, dtype=np.float64)
+    v = np.asarray(values, dtype=np.float64)
+    if x.ndim != 1:
+        raise PrimitiveInputError(f"phase: expected shape (T,), got {x.shape}")
+    if v.ndim == 1:
+        v = v[:, np.newaxis]
+    if v.ndim != 2 or len(v) != len(x):
+        raise PrimitiveInputError(
+            f"values: expected shape (T, dim) with T = len(phase) = {len(x)}, got {np.shape(values)}"
+        )
+    if len(x) < n_kernels:
+        raise PrimitiveInputError(f"phase: {len(x)} samples are fewer than the {n_kernels} kernels")
+    for name, arr in (("phase", x), ("values", v)):
+        if not np.all(np.isfinite(arr)):
+            raise PrimitiveInputError(f"{name}: contains NaN or infinite values")
+    return x, v
+
+
+class _Evaluator:
+    """Fast scalar evaluation of ``[Σ w ψ; Σ ψ]`` for given kernels and stacked weights (dim, N)."""
+
+    __slots__ = ("_a", "_b", "_buf", "_c0", "_hi", "_lo", "_w_aug")
+
+    def __init__(
+        self, centers: NDArray[np.float64], widths: NDArray[np.float64], w_rows: NDArray[np.float64]
+    ):
+        # −h (x − c)² = (a x + b) x + c0 with a = −h, b = 2 h c, c0 = −h c²
+        self._a = -widths
+        self._b = 2.0 * widths * centers
+        self._c0 = -widths * centers**2
+        self._lo = float(centers.min())
+        self._hi = float(centers.max())
+        self._w_aug = np.ascontiguousarray(np.vstack([w_rows, np.ones((1, len(centers)))]))
+        self._buf = np.empty(len(centers))
+
+    def __call__(self, x: float) -> NDArray[np.float64]:
+        """Return ``[Σ w_d ψ for each row d] + [Σ ψ]``, shape ``(dim + 1,)``."""
+        x = self._hi if x > self._hi else (self._lo if x < self._lo else x)
+        buf = self._buf
+        np.multiply(self._a, x, out=buf)
+        buf += self._b
+        buf *= x
+        buf += self._c0
+        np.exp(buf, out=buf)
+        out: NDArray[np.float64] = self._w_aug @ buf
+        return out
+
+
+class PhaseSignal:
+    """A vector signal encoded on the DMP phase: ``s(x) = Σ w_i ψ_i(x) / Σ ψ_i(x)`` (Sec. III).
+
+    Attributes:
+        weights: ``w_i``, shape ``(N, dim)`` (read-only).
+        centers: ``c_i``, shape ``(N,)`` (read-only).
+        widths: ``h_i``, shape ``(N,)`` (read-only).
+    """
+
+    __slots__ = ("_eval", "centers", "weights", "widths")
+
+    def __init__(self, weights: npt.ArrayLike, centers: npt.ArrayLike, widths: npt.ArrayLike) -> None:
+        self.centers, self.widths = _as_kernels(centers, widths)
+        w = np.array(weights, dtype=np.float64)
+        if w.ndim != 2 or w.shape[0] != len(self.centers):
+            raise PrimitiveInputError(
+                f"weights: expected shape (N, dim) with N = {len(self.centers)} kernels, got {w.shape}"
+            )
+        if not np.all(np.isfinite(w)):
+            raise PrimitiveInputError("weights: contains NaN or infinite values")
+        w.setflags(write=False)
+        self.weights = w
+        self._eval = _Evaluator(self.centers, self.widths, w.T)
+
+    @classmethod
+    def fit(
+        cls,
+        phase: npt.ArrayLike,
+        values: npt.ArrayLike,
+        *,
+        centers: npt.ArrayLike,
+        widths: npt.ArrayLike,
+        ridge: float = 0.0,
+    ) -> PhaseSignal:
+        """Least-squares fit of the weights to samples of the signal.
+
+        Args:
+            phase: phase of each sample, shape ``(T,)`` (any order; need not be uniform).
+            values: the signal, shape ``(T, dim)`` or ``(T,)`` (then ``dim = 1``).
+            centers: kernel centres, shape ``(N,)``.
+            widths: kernel widths, shape ``(N,)``.
+            ridge: Tikhonov regularisation ``λ ‖w‖²`` added to the squared residual (0: plain
+                least squares).
+
+        Raises:
+            PrimitiveInputError: mismatched lengths, fewer samples than kernels, NaN.
+        """
+        c, h = _as_kernels(centers, widths)
+        x, v = _validate_samples(phase, values, len(c))
+        if not (np.isfinite(ridge) and ridge >= 0.0):
+            raise PrimitiveInputError(f"ridge: expected a finite value ≥ 0, got {ridge!r}")
+        design = rbf_activations(x, c, h)
+        return cls(_least_squares(design, v, ridge), c, h)
+
+    @classmethod
+    def fit_on(
+        cls, kernels: HasKernels, phase: npt.ArrayLike, values: npt.ArrayLike, *, ridge: float = 0.0
+    ) -> PhaseSignal:
+        """:meth:`fit` with the kernels of ``kernels`` (typically the edge's ``CartesianDMP``)."""
+        return cls.fit(phase, values, centers=kernels.centers, widths=kernels.widths, ridge=ridge)
+
+    @property
+    def dim(self) -> int:
+        """Dimension of the signal."""
+        return int(self.weights.shape[1])
+
+    @property
+    def n_kernels(self) -> int:
+        """Number of kernels ``N``."""
+        return len(self.centers)
+
+    def signal(self, x: npt.ArrayLike) -> NDArray[np.float64]:
+        """Evaluate ``s(x)``: shape ``(dim,)`` for a scalar phase, ``(T, dim)`` for an array of phases."""
+        if np.ndim(x) == 0:
+            out = self._eval(float(x))  # type: ignore[arg-type]
+            value: NDArray[np.float64] = out[:-1] / out[-1]
+            return value
+        values: NDArray[np.float64] = rbf_activations(x, self.centers, self.widths) @ self.weights
+        return values
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain arrays and numbers; ``PhaseSignal.from_dict(s.to_dict())`` evaluates bit-identically."""
+        return {
+            "kind": "PhaseSignal",
+            "version": 1,
+            "weights": np.array(self.weights),
+            "centers": np.array(self.centers),
+            "widths": np.array(self.widths),
+        }
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> PhaseSignal:
+        """Inverse of :meth:`to_dict`; refuses a dict of another kind or with a missing key."""
+        _check_dict(d, "PhaseSignal", ("weights", "centers", "widths"))
+        return cls(d["weights"], d["centers"], d["widths"])
+
+    def __repr__(self) -> str:
+        return f"PhaseSignal(dim={self.dim}, n_kernels={self.n_kernels})"
+
+
+class PhaseSignalStack:
+    """Several :class:`PhaseSignal` on the same kernels, evaluated with one matrix–vector product.
+
+    ``stack.signals(x)`` returns one array per signal, in order; ``stack.signal(x)`` the concatenation.
+    """
+
+    __slots__ = ("_eval", "_slices", "signals_")
+
+    def __init__(self, signals: Sequence[PhaseSignal]) -> None:
+        if len(signals) == 0:
+            raise PrimitiveInputError("signals: expected at least one PhaseSignal")
+        first = signals[0]
+        for i, s in enumerate(signals):
+            if not (np.array_equal(s.centers, first.centers) and np.array_equal(s.widths, first.widths)):
+                raise PrimitiveInputError(f"signals[{i}]: its kernels differ from those of signals[0]")
+        self.signals_ = tuple(signals)
+        bounds = np.cumsum([0] + [s.dim for s in signals])
+        self._slices = tuple(slice(int(a), int(b)) for a, b in itertools.pairwise(bounds))
+        w_rows = np.vstack([s.weights.T for s in signals])
+        self._eval = _Evaluator(first.centers, first.widths, w_rows)
+
+    def signal(self, x: float) -> NDArray[np.float64]:
+        """All signals at phase ``x``, concatenated: shape ``(Σ dim,)``."""
+        out = self._eval(float(x))
+        value: NDArray[np.float64] = out[:-1] / out[-1]
+        return value
+
+    def signals(self, x: float) -> tuple[NDArray[np.float64], ...]:
+        """Each signal at phase ``x``: a tuple of arrays of shape ``(dim_k,)`` (views of one array)."""
+        s = self.signal(x)
+        return tuple(s[sl] for sl in self._slices)
+
+
+def _least_squares(
+    design: NDArray[np.float64], targets: NDArray[np.float64], ridge: float
+) -> NDArray[np.float64]:
+    """``argmin_W ‖design W − targets‖² + ridge ‖W‖²``; shapes ``(T, N)``, ``(T, D)`` → ``(N, D)``."""
+    if ridge > 0.0:
+        gram = design.T @ design + ridge * np.eye(design.shape[1])
+        return np.asarray(np.linalg.solve(gram, design.T @ targets), dtype=np.float64)
+    w, *_ = np.linalg.lstsq(design, targets, rcond=None)
+    return np.asarray(w, dtype=np.float64)
+
+
+def _check_dict(d: Mapping[str, Any], kind: str, keys: Sequence[str]) -> None:
+    if not isinstance(d, Mapping):
+        raise PrimitiveInputError(f"d: expected a mapping from to_dict(), got {type(d).__name__}")
+    if d.get("kind") != kind:
+        raise PrimitiveInputError(f"d['kind']: expected {kind!r}, got {d.get('kind')!r}")
+    if d.get("version") != 1:
+        raise PrimitiveInputError(f"d['version']: expected 1, got {d.get('version')!r}")
+    missing = [k for k in keys if k not in d]
+    if missing:
+        raise PrimitiveInputError(f"d: missing key(s) {', '.join(missing)} for a {kind}")
