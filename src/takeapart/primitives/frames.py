@@ -1,0 +1,379 @@
+"""Direction of motion and Frenet–Serret frames along a measured path (Eqs. 4–9, method.md §3).
+
+The compliant controller needs ``R_p = [t_p n_p b_p]`` (Eq. 4) and ``R_o = [t_o n_o b_o]`` (Eq. 9)
+at every control step. With the paper's own simplification only the tangent matters (the robot is
+equally compliant along ``n`` and ``b``), so :func:`frame_from_tangent` completes any tangent to a frame:
+``b = normalize(t × e_m)``, ``e_m`` the world axis least aligned with ``t``, ``n = b × t``. (The frame
+jumps about ``t`` when ``e_m`` changes; harmless for a stiffness that is isotropic in ``n``, ``b``.)
+
+The tangent comes from the spatial filter of Eq. 5, on increments and renormalised (method.md)::
+
+    t ← normalize(t + λ (I − t tᵀ) Δ)
+
+where ``Δ`` is the displacement since the last *accepted* sample (the anchor):
+
+- **freeze at rest**: while ``‖Δ‖`` is below ``rest_threshold`` the tangent and the anchor stay, so
+  sensor noise at rest accumulates nowhere and the tangent does not drift;
+- **re-initialise on reversal**: ``−t`` is a fixed point of the filter (``(I − t tᵀ)(−t) = 0``), so when
+  the motion turns back (angle between ``Δ`` and ``t`` above ``reversal_angle``) the tangent is reset to
+  ``Δ/‖Δ‖``;
+- the gain is per unit of *travel*: ``λ`` (1/m) gives a memory of ``1/λ`` of path whatever the speed
+  or sampling rate (λ = 300 m⁻¹: about 3 mm).
+
+Measured at 1 kHz, the latest sample's noise enters the tangent with weight ``λ σ`` (0.1 mm of noise
+would tilt it by about 2°), so the samples first pass a first-order low-pass of time constant
+``smoothing_time`` (20 ms by default: 0.1 mm of noise becomes about 0.016 mm, for a lag of
+``speed × 20 ms`` along the path, which does not tilt the tangent of a straight path at all).
+
+The rotational counterpart (Eqs. 6–8) is the same filter on the rotation increments
+``2 log(q_k ∗ q̄_anchor)`` (world-frame rotation vectors; Eq. 8's ``dT λ ω`` is ``λ`` times such an
+increment), giving the instantaneous rotation axis ``t_o``.
+
+The update runs inside a 1 kHz Python control loop, so it works on plain floats (3-tuples): numpy's call
+overhead on 3-vectors would cost more than the arithmetic. :func:`spatial_filter_step` is the pure
+update; :class:`DirectionFilter` and :class:`RotationDirectionFilter` hold the state.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+from takeapart.primitives._errors import PrimitiveInputError
+
+__all__ = [
+    "ROTATION_FILTER_DEFAULTS",
+    "TRANSLATION_FILTER_DEFAULTS",
+    "DirectionFilter",
+    "DirectionFilterSettings",
+    "RotationDirectionFilter",
+    "Vec3",
+    "frame_from_tangent",
+    "spatial_filter_step",
+]
+
+Vec3 = tuple[float, float, float]
+Vec3Like = NDArray[np.float64] | Sequence[float]
+"""A 3-vector: a numpy array of shape ``(3,)`` or any sequence of three floats."""
+
+
+@dataclass(frozen=True)
+class DirectionFilterSettings:
+    """Parameters of the spatial direction filter (the defaults of method.md §3)."""
+
+    gain: float = 300.0
+    """λ of Eq. 5, per unit of travel (1/m for translation, 1/rad for rotation); memory ≈ 1/λ of path."""
+    rest_threshold: float = 2.0e-4
+    """Smallest displacement from the anchor that updates the tangent (m or rad); below it, frozen."""
+    initial_distance: float = 1.0e-3
+    """Displacement from the anchor (m or rad) needed to initialise the tangent, or to re-initialise it
+    after a reversal: a single longer increment, so that the fresh tangent is not mostly noise."""
+    reversal_angle: float = 120.0
+    """Angle (degrees) between a displacement and the tangent above which the motion counts as reversed
+    and the tangent is re-initialised to the displacement."""
+    smoothing_time: float = 0.02
+    """Time constant (s) of the first-order low-pass on the samples; 0 disables it."""
+
+    def __post_init__(self) -> None:
+        for name in ("gain", "rest_threshold", "initial_distance"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0.0):
+                raise PrimitiveInputError(f"{name}: expected a finite value > 0, got {value!r}")
+        if not 90.0 <= self.reversal_angle <= 180.0:
+            raise PrimitiveInputError(f"reversal_angle: expected 90…180 degrees, got {self.reversal_angle!r}")
+        if not (math.isfinite(self.smoothing_time) and self.smoothing_time >= 0.0):
+            raise PrimitiveInputError(
+                f"smoothing_time: expected a finite value ≥ 0, got {self.smoothing_time!r}"
+            )
+
+
+TRANSLATION_FILTER_DEFAULTS = DirectionFilterSettings()
+"""For positions: λ = 300 m⁻¹, frozen below 0.2 mm."""
+
+ROTATION_FILTER_DEFAULTS = DirectionFilterSettings(gain=20.0, rest_threshold=3.0e-3, initial_distance=1.5e-2)
+"""For orientations: λ = 20 rad⁻¹ (a memory of about 3°), frozen below 3 mrad (0.17°), (re-)initialised
+after 15 mrad (0.9°)."""
+
+
+def spatial_filter_step(
+    tangent: Vec3 | None,
+    increment: Vec3,
+    gain: float,
+    rest_threshold: float,
+    initial_distance: float,
+    reversal_cos: float,
+) -> Vec3 | None:
+    """One step of the spatial direction filter (Eq. 5 as resolved in method.md §3).
+
+    Args:
+        tangent: current unit tangent, or ``None`` before the first motion.
+        increment: displacement ``Δ`` since the anchor (m, or a rotation vector in rad).
+        gain: λ (per unit of travel).
+        rest_threshold: ``‖Δ‖`` below which nothing changes.
+        initial_distance: ``‖Δ‖`` needed to (re-)initialise the tangent to ``Δ/‖Δ‖``.
+        reversal_cos: cosine of the reversal angle (negative).
+
+    Returns:
+        The new unit tangent, or ``None`` if the increment is not accepted yet (below ``rest_threshold``,
+        or a first or reversed motion shorter than ``initial_distance``): then the caller keeps its
+        tangent *and* its anchor.
+    """
+    dx, dy, dz = increment
+    norm = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if norm < rest_threshold:
+        return None
+    if tangent is None:
+        return None if norm < initial_distance else (dx / norm, dy / norm, dz / norm)
+    tx, ty, tz = tangent
+    along = tx * dx + ty * dy + tz * dz
+    if along < reversal_cos * norm:
+        return None if norm < initial_distance else (dx / norm, dy / norm, dz / norm)
+    ux = tx + gain * (dx - along * tx)
+    uy = ty + gain * (dy - along * ty)
+    uz = tz + gain * (dz - along * tz)
+    inv = 1.0 / math.sqrt(ux * ux + uy * uy + uz * uz)
+    return (ux * inv, uy * inv, uz * inv)
+
+
+def frame_from_tangent(tangent: Vec3Like) -> NDArray[np.float64]:
+    """``R = [t n b]`` with ``b = normalize(t × e_m)``, ``e_m`` the world axis least aligned with ``t``,
+    and ``n = b × t`` (Eq. 4 with the paper's arbitrary binormal): orthonormal and right-handed.
+
+    Args:
+        tangent: direction ``t``, shape ``(3,)``, any non-zero length (it is normalised).
+
+    Returns:
+        Rotation matrix, shape ``(3, 3)``, columns ``t, n, b``.
+    """
+    tx, ty, tz = _unpack(tangent, 3)
+    norm = math.sqrt(tx * tx + ty * ty + tz * tz)
+    if not norm > 1e-12:  # also catches NaN
+        raise PrimitiveInputError(f"tangent: expected a finite non-zero vector, got {(tx, ty, tz)!r}")
+    tx, ty, tz = tx / norm, ty / norm, tz / norm
+    ax, ay, az = abs(tx), abs(ty), abs(tz)
+    # t × e_m for e_m = e_x, e_y, e_z respectively
+    if ax <= ay and ax <= az:
+        bx, by, bz = 0.0, tz, -ty
+    elif ay <= az:
+        bx, by, bz = -tz, 0.0, tx
+    else:
+        bx, by, bz = ty, -tx, 0.0
+    inv = 1.0 / math.sqrt(bx * bx + by * by + bz * bz)
+    bx, by, bz = bx * inv, by * inv, bz * inv
+    nx, ny, nz = by * tz - bz * ty, bz * tx - bx * tz, bx * ty - by * tx
+    return np.array(((tx, nx, bx), (ty, ny, by), (tz, nz, bz)))
+
+
+def _unpack(value: NDArray[np.float64] | Sequence[float], size: int) -> list[float]:
+    """The floats of a short vector, cheaply (``tolist`` for arrays: numpy scalars are slow in math)."""
+    out = value.tolist() if isinstance(value, np.ndarray) else [float(v) for v in value]
+    if len(out) != size:
+        raise PrimitiveInputError(f"expected {size} numbers, got {len(out)}")
+    return out
+
+
+def _as_vec3(value: npt.ArrayLike, name: str) -> Vec3:
+    try:
+        x, y, z = np.asarray(value, dtype=np.float64).tolist()
+    except (TypeError, ValueError):
+        raise PrimitiveInputError(f"{name}: expected 3 numbers, got {value!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        raise PrimitiveInputError(f"{name}: contains NaN or infinite values")
+    return (x, y, z)
+
+
+class DirectionFilter:
+    """Tangent ``t_p`` of a measured position path (Eq. 5); call :meth:`update` once per sample.
+
+    Args:
+        dt: sampling period (s) of the updates (for the low-pass).
+        settings: see :class:`DirectionFilterSettings`.
+        initial_tangent: tangent before any motion (e.g. the probed direction), or ``None``.
+    """
+
+    __slots__ = (
+        "_anchor",
+        "_beta",
+        "_cos",
+        "_gain",
+        "_init",
+        "_rest",
+        "_smooth",
+        "dt",
+        "settings",
+        "tangent",
+    )
+
+    def __init__(
+        self,
+        dt: float,
+        settings: DirectionFilterSettings = TRANSLATION_FILTER_DEFAULTS,
+        initial_tangent: npt.ArrayLike | None = None,
+    ) -> None:
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise PrimitiveInputError(f"dt: expected a finite value > 0, got {dt!r}")
+        self.dt = float(dt)
+        self.settings = settings
+        self._beta = dt / (settings.smoothing_time + dt)
+        self._gain = settings.gain
+        self._rest = settings.rest_threshold
+        self._init = settings.initial_distance
+        self._cos = math.cos(math.radians(settings.reversal_angle))
+        self.reset(initial_tangent)
+
+    def reset(self, initial_tangent: npt.ArrayLike | None = None) -> None:
+        """Forget the path; the next sample becomes the anchor."""
+        self._smooth: Vec3 | None = None
+        self._anchor: Vec3 = (0.0, 0.0, 0.0)
+        self.tangent: Vec3 | None = None
+        """The current unit tangent (a 3-tuple), ``None`` until the first motion."""
+        if initial_tangent is not None:
+            tx, ty, tz = _as_vec3(initial_tangent, "initial_tangent")
+            n = math.sqrt(tx * tx + ty * ty + tz * tz)
+            if n == 0.0:
+                raise PrimitiveInputError("initial_tangent: expected a non-zero vector")
+            self.tangent = (tx / n, ty / n, tz / n)
+
+    def update(self, position: Vec3Like) -> Vec3 | None:
+        """Feed one measured position (m, 3 numbers); return the current tangent (or ``None``)."""
+        px, py, pz = _unpack(position, 3)
+        s = self._smooth
+        if s is None:
+            s = self._anchor = (px, py, pz)
+        else:
+            b = self._beta
+            s = (s[0] + b * (px - s[0]), s[1] + b * (py - s[1]), s[2] + b * (pz - s[2]))
+        self._smooth = s
+        a = self._anchor
+        t = spatial_filter_step(
+            self.tangent,
+            (s[0] - a[0], s[1] - a[1], s[2] - a[2]),
+            self._gain,
+            self._rest,
+            self._init,
+            self._cos,
+        )
+        if t is not None:
+            self.tangent = t
+            self._anchor = s
+        return self.tangent
+
+    def frame(self) -> NDArray[np.float64]:
+        """``R_p`` from the current tangent (:func:`frame_from_tangent`); identity before any motion."""
+        return np.eye(3) if self.tangent is None else frame_from_tangent(self.tangent)
+
+
+class RotationDirectionFilter:
+    """Rotation axis ``t_o`` of a measured orientation path (Eqs. 6–8); one :meth:`update` per sample.
+
+    The same filter as :class:`DirectionFilter` on the rotation increments ``2 log(q ∗ q̄_anchor)``
+    (world frame, hemisphere-flipped), the low-pass being a slerp towards each new sample.
+
+    Args:
+        dt: sampling period (s).
+        settings: see :class:`DirectionFilterSettings` (default :data:`ROTATION_FILTER_DEFAULTS`).
+        initial_tangent: axis before any motion, or ``None``.
+    """
+
+    __slots__ = (
+        "_anchor",
+        "_beta",
+        "_cos",
+        "_gain",
+        "_init",
+        "_rest",
+        "_smooth",
+        "dt",
+        "settings",
+        "tangent",
+    )
+
+    def __init__(
+        self,
+        dt: float,
+        settings: DirectionFilterSettings = ROTATION_FILTER_DEFAULTS,
+        initial_tangent: npt.ArrayLike | None = None,
+    ) -> None:
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise PrimitiveInputError(f"dt: expected a finite value > 0, got {dt!r}")
+        self.dt = float(dt)
+        self.settings = settings
+        self._beta = dt / (settings.smoothing_time + dt)
+        self._gain = settings.gain
+        self._rest = settings.rest_threshold
+        self._init = settings.initial_distance
+        self._cos = math.cos(math.radians(settings.reversal_angle))
+        self.reset(initial_tangent)
+
+    def reset(self, initial_tangent: npt.ArrayLike | None = None) -> None:
+        """Forget the path; the next sample becomes the anchor."""
+        self._smooth: tuple[float, float, float, float] | None = None
+        self._anchor: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+        self.tangent: Vec3 | None = None
+        """The current unit rotation axis (a 3-tuple), ``None`` until the first motion."""
+        if initial_tangent is not None:
+            tx, ty, tz = _as_vec3(initial_tangent, "initial_tangent")
+            n = math.sqrt(tx * tx + ty * ty + tz * tz)
+            if n == 0.0:
+                raise PrimitiveInputError("initial_tangent: expected a non-zero vector")
+            self.tangent = (tx / n, ty / n, tz / n)
+
+    def update(self, quaternion: NDArray[np.float64] | Sequence[float]) -> Vec3 | None:
+        """Feed one measured orientation (wxyz); return the current rotation axis (or ``None``)."""
+        qw, qx, qy, qz = _unpack(quaternion, 4)
+        s: tuple[float, float, float, float] | None = self._smooth
+        if s is None:
+            n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+            s = self._anchor = (qw / n, qx / n, qy / n, qz / n)
+        else:
+            # slerp from s towards q by β: s ← exp(β · log(q ∗ s̄)) ∗ s
+            vx, vy, vz = _rotation_vector(qw, qx, qy, qz, s)
+            s = _apply_rotation_vector(self._beta * vx, self._beta * vy, self._beta * vz, s)
+        self._smooth = s
+        increment = _rotation_vector(s[0], s[1], s[2], s[3], self._anchor)
+        t = spatial_filter_step(self.tangent, increment, self._gain, self._rest, self._init, self._cos)
+        if t is not None:
+            self.tangent = t
+            self._anchor = s
+        return self.tangent
+
+    def frame(self) -> NDArray[np.float64]:
+        """``R_o`` from the current axis (:func:`frame_from_tangent`); identity before any motion."""
+        return np.eye(3) if self.tangent is None else frame_from_tangent(self.tangent)
+
+
+def _rotation_vector(qw: float, qx: float, qy: float, qz: float, ref: tuple[float, ...]) -> Vec3:
+    """``2 log(q ∗ r̄)`` with hemisphere flip, on floats."""
+    rw_, rx_, ry_, rz_ = ref
+    w = qw * rw_ + qx * rx_ + qy * ry_ + qz * rz_
+    x = -qw * rx_ + qx * rw_ - qy * rz_ + qz * ry_
+    y = -qw * ry_ + qx * rz_ + qy * rw_ - qz * rx_
+    z = -qw * rz_ - qx * ry_ + qy * rx_ + qz * rw_
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    n = math.sqrt(x * x + y * y + z * z)
+    k = 2.0 * math.atan2(n, w) / n if n > 1e-15 else 2.0
+    return (k * x, k * y, k * z)
+
+
+def _apply_rotation_vector(
+    vx: float, vy: float, vz: float, q: tuple[float, ...]
+) -> tuple[float, float, float, float]:
+    """``exp(v/2) ∗ q`` on floats, renormalised."""
+    n = math.sqrt(vx * vx + vy * vy + vz * vz)
+    half = 0.5 * n
+    c = math.cos(half)
+    k = math.sin(half) / n if n > 1e-15 else 0.5
+    ax, ay, az = k * vx, k * vy, k * vz
+    qw, qx, qy, qz = q
+    w = c * qw - ax * qx - ay * qy - az * qz
+    x = c * qx + ax * qw + ay * qz - az * qy
+    y = c * qy - ax * qz + ay * qw + az * qx
+    z = c * qz + ax * qy - ay * qx + az * qw
+    inv = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
+    return (w * inv, x * inv, y * inv, z * inv)

@@ -1,0 +1,327 @@
+"""Properties of the Cartesian DMP (method.md §3; issue 3): imitation, goal, stepping, temporal scaling,
+phase stopping, reversal, switching, serialisation, bad input, and a side-by-side with movement_primitives."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from numpy.typing import NDArray
+
+from takeapart.primitives import CartesianDMP, PrimitiveInputError, reverse_phase
+from takeapart.primitives.quaternion import quat_exp, quat_mul, rotation_error
+
+DURATION = 3.0
+RATE = 1000.0
+NOISE_POS = 1e-4  # 0.1 mm
+NOISE_ROT = math.radians(0.1)
+
+
+def reference_trajectory() -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """3 s at 1 kHz: a curved 3-D path and a 90° rotation about a tilted axis, from rest to rest."""
+    t = np.arange(round(DURATION * RATE) + 1) / RATE
+    s = t / DURATION
+    s = 10 * s**3 - 15 * s**4 + 6 * s**5  # minimum jerk
+    p = np.column_stack([0.1 * s, 0.05 * np.sin(np.pi * s), 0.03 * (1 - np.cos(np.pi * s))])
+    axis = np.array([0.3, 0.5, 0.8]) / np.linalg.norm([0.3, 0.5, 0.8])
+    q = quat_mul(quat_exp([0.0, 0.0, 0.2]), quat_exp(0.5 * math.radians(90.0) * s[:, None] * axis))
+    return t, p, q
+
+
+def noisy(p: NDArray[np.float64], q: NDArray[np.float64], seed: int = 0) -> tuple[NDArray, NDArray]:
+    rng = np.random.default_rng(seed)
+    p_n = p + rng.normal(0.0, NOISE_POS, p.shape)
+    q_n = quat_mul(quat_exp(0.5 * rng.normal(0.0, NOISE_ROT, (len(q), 3))), q)
+    return p_n, q_n
+
+
+def rms_errors(p: NDArray, q: NDArray, p_ref: NDArray, q_ref: NDArray) -> tuple[float, float]:
+    """RMS position error (m) and RMS rotation error (degrees)."""
+    ep = np.linalg.norm(p - p_ref, axis=1)
+    eq = np.linalg.norm(rotation_error(q, q_ref), axis=1)
+    return float(np.sqrt(np.mean(ep**2))), math.degrees(float(np.sqrt(np.mean(eq**2))))
+
+
+@pytest.fixture(scope="module")
+def trajectory() -> tuple[NDArray, NDArray, NDArray]:
+    return reference_trajectory()
+
+
+@pytest.fixture(scope="module")
+def dmp(trajectory: tuple[NDArray, NDArray, NDArray]) -> CartesianDMP:
+    t, p, q = trajectory
+    return CartesianDMP.fit(t, *noisy(p, q))
+
+
+def test_defaults_follow_method(dmp: CartesianDMP) -> None:
+    assert dmp.n_kernels == 30  # max(20, 10 per second)
+    assert (dmp.alpha_z, dmp.beta_z, dmp.alpha_x) == (48.0, 12.0, 2.0)
+    assert dmp.tau == pytest.approx(DURATION)
+    assert dmp.centers[0] == 1.0
+    assert dmp.centers[-1] == pytest.approx(math.exp(-2.0))
+
+
+def test_noisy_fit_reproduces_the_trajectory(trajectory: tuple, dmp: CartesianDMP) -> None:
+    t, p, q = trajectory
+    roll = dmp.rollout(1.0 / RATE)
+    assert len(roll.times) == len(t)
+    pos_rms, rot_rms = rms_errors(roll.positions, roll.quaternions, p, q)
+    assert pos_rms <= 1e-3
+    assert rot_rms <= 0.5
+
+
+def test_irregular_sampling_and_sign_flips(trajectory: tuple) -> None:
+    t, p, q = trajectory
+    rng = np.random.default_rng(3)
+    keep = np.sort(
+        np.concatenate([[0, len(t) - 1], rng.choice(np.arange(1, len(t) - 1), 1500, replace=False)])
+    )
+    t_i = t[keep] + np.concatenate([[0.0], rng.uniform(-2e-4, 2e-4, len(keep) - 2), [0.0]])
+    p_n, q_n = noisy(p[keep], q[keep], seed=4)
+    q_n *= rng.choice([-1.0, 1.0], len(q_n))[:, None]  # q and −q are the same orientation
+    roll = CartesianDMP.fit(t_i, p_n, q_n).rollout(1.0 / RATE)
+    pos_rms, rot_rms = rms_errors(roll.positions, roll.quaternions, p, q)
+    assert pos_rms <= 1e-3
+    assert rot_rms <= 0.5
+
+
+def test_reaches_the_goal(dmp: CartesianDMP) -> None:
+    roll = dmp.rollout(1e-3, duration=4 * DURATION)
+    assert np.linalg.norm(roll.positions[-1] - dmp.goal_position) < 1e-5
+    assert np.linalg.norm(rotation_error(roll.quaternions[-1], dmp.goal_quaternion)) < 1e-5
+    assert np.linalg.norm(roll.velocities[-1]) < 1e-5
+    assert roll.positions[0] == pytest.approx(dmp.start_position, abs=0)
+
+
+def test_stepping_equals_rollout(dmp: CartesianDMP) -> None:
+    roll = dmp.rollout(2e-3)
+    state = dmp.start_state()
+    for i in range(1, len(roll.times)):
+        dmp.step(state, 2e-3)
+        if i % 97 == 0 or i == len(roll.times) - 1:
+            np.testing.assert_array_equal(state.position, roll.positions[i])
+            np.testing.assert_array_equal(state.quaternion, roll.quaternions[i])
+            assert state.x == roll.phase[i]
+    assert state.time == pytest.approx(roll.times[-1])
+
+
+def test_phase_decays_exactly(dmp: CartesianDMP) -> None:
+    roll = dmp.rollout(1e-3)
+    np.testing.assert_allclose(roll.phase, np.exp(-dmp.alpha_x * roll.times / dmp.tau), rtol=1e-12)
+
+
+def _pose_at_phase(roll, x: NDArray) -> tuple[NDArray, NDArray]:  # type: ignore[no-untyped-def]
+    """Interpolate the rollout's pose at phases ``x`` (the phase is monotone, log-linear in time)."""
+    u = -np.log(roll.phase)
+    ux = -np.log(x)
+    p = np.column_stack([np.interp(ux, u, roll.positions[:, i]) for i in range(3)])
+    q = np.column_stack([np.interp(ux, u, roll.quaternions[:, i]) for i in range(4)])
+    return p, q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def test_temporal_scaling_keeps_the_path(dmp: CartesianDMP) -> None:
+    dt = 1e-3
+    nominal = dmp.rollout(dt)
+
+    def nu_of(t: float) -> float:  # slow down, stop for 0.5 s, resume slowly, then full speed
+        if t < 0.6:
+            return 1.0
+        if t < 1.0:
+            return 1.0 - (t - 0.6) / 0.4 * 0.8
+        if t < 1.5:
+            return 0.2
+        if t < 2.0:
+            return 0.0
+        if t < 3.0:
+            return 0.4 + 0.3 * math.sin(5 * t) ** 2
+        return 1.0
+
+    state = dmp.start_state()
+    xs, ps, qs, stopped = [], [], [], []
+    while state.x > nominal.phase[-1]:
+        t = state.time
+        before = state.position.copy()
+        dmp.step(state, dt, nu=nu_of(t))
+        if 1.5 <= t < 2.0:
+            stopped.append(np.array_equal(before, state.position))
+        xs.append(state.x)
+        ps.append(state.position.copy())
+        qs.append(state.quaternion.copy())
+    assert all(stopped)
+    assert len(stopped) == 500
+    assert state.time > DURATION + 1.0  # slower, not faster
+    x = np.array(xs)
+    p_ref, q_ref = _pose_at_phase(nominal, np.clip(x, nominal.phase[-1], 1.0))
+    dev_p = np.linalg.norm(np.array(ps) - p_ref, axis=1).max()
+    dev_q = math.degrees(np.linalg.norm(rotation_error(np.array(qs), q_ref), axis=1).max())
+    assert dev_p < 0.2e-3
+    assert dev_q < 0.1
+
+
+def test_phase_stopping_slows_on_tracking_error_and_keeps_the_path(dmp: CartesianDMP) -> None:
+    dt = 1e-3
+    nominal = dmp.rollout(dt)
+    state = dmp.start_state()
+    stuck = dmp.start_position.copy()
+    for _ in range(1000):
+        dmp.step(state, dt, actual_position=stuck)  # the robot does not follow
+    # the tracking error grows, so the phase lags the nominal one, which is at x(1 s)
+    assert state.x > nominal.phase[1000] * 1.02
+    error = np.linalg.norm(state.position - stuck)
+    assert state.x < 1.0
+    assert error > 0.0
+    p_ref, _ = _pose_at_phase(nominal, np.array([state.x]))
+    assert np.linalg.norm(state.position - p_ref[0]) < 0.2e-3
+    # the orientation error slows it as well
+    s2 = dmp.start_state()
+    dmp.step(s2, dt, actual_quaternion=quat_mul(quat_exp([0.1, 0.0, 0.0]), dmp.start_quaternion))
+    s3 = dmp.start_state()
+    dmp.step(s3, dt)
+    # quat_exp([0.1, 0, 0]) turns by 0.2 rad; the default α_pq = 100 rad⁻²
+    assert math.log(s2.x) == pytest.approx(math.log(s3.x) / (1.0 + 100.0 * 0.2**2), rel=1e-9)
+
+
+def test_step_refuses_bad_arguments(dmp: CartesianDMP) -> None:
+    state = dmp.start_state()
+    for dt, nu in ((0.0, 1.0), (-1e-3, 1.0), (1e-3, -0.1), (1e-3, float("nan"))):
+        with pytest.raises(PrimitiveInputError, match="dt, nu"):
+            dmp.step(state, dt, nu=nu)
+
+
+def test_reverse_retraces_the_path(dmp: CartesianDMP) -> None:
+    rev = dmp.reversed()
+    assert rev.tau == dmp.tau
+    assert rev.n_kernels == dmp.n_kernels
+    np.testing.assert_array_equal(rev.start_position, dmp.goal_position)
+    np.testing.assert_array_equal(rev.goal_position, dmp.start_position)
+    fwd = dmp.rollout(1e-3)
+    back = rev.rollout(1e-3)
+    pos_rms, rot_rms = rms_errors(
+        back.positions[::-1], back.quaternions[::-1], fwd.positions, fwd.quaternions
+    )
+    assert pos_rms <= 1e-3
+    assert rot_rms <= 0.5
+    # the phase map: x_f(τ − t) · x_r(t) = e^{−α_x}
+    np.testing.assert_allclose(fwd.phase[::-1] * back.phase, math.exp(-dmp.alpha_x), rtol=1e-9)
+    np.testing.assert_allclose(reverse_phase(reverse_phase(0.3)), 0.3, rtol=1e-15)
+
+
+def test_switch_keeps_the_pose_continuous_and_retraces(dmp: CartesianDMP) -> None:
+    rev = dmp.reversed()
+    dt = 1e-3
+    fwd = dmp.rollout(dt)
+    state = dmp.start_state()
+    for _ in range(1300):  # mid-motion, at speed
+        dmp.step(state, dt)
+    speed = np.linalg.norm(state.z) / dmp.tau
+    assert speed > 0.02
+    switched = dmp.switch_state(state, to=rev)
+    np.testing.assert_array_equal(switched.position, state.position)
+    np.testing.assert_array_equal(switched.quaternion, state.quaternion)
+    np.testing.assert_array_equal(switched.z, -state.z)
+    assert switched.x * state.x == pytest.approx(math.exp(-dmp.alpha_x))
+    before = switched.position.copy()
+    rev.step(switched, dt)
+    assert np.linalg.norm(switched.position - before) < 0.1e-3
+    # it goes back along the path: after 0.5 s it is near where the forward run was 0.5 s earlier
+    for _ in range(499):
+        rev.step(switched, dt)
+    assert np.linalg.norm(switched.position - fwd.positions[800]) < 1e-3
+    # and back again
+    again = rev.switch_state(switched, to=dmp)
+    assert again.x == pytest.approx(math.exp(-2.0) / switched.x)
+    before = again.position.copy()
+    dmp.step(again, dt)
+    assert np.linalg.norm(again.position - before) < 0.1e-3
+
+
+def test_switch_refuses_another_phase(dmp: CartesianDMP) -> None:
+    d = dmp.to_dict()
+    d["alpha_x"] = 3.0
+    other = CartesianDMP.from_dict(d)
+    with pytest.raises(PrimitiveInputError, match="alpha_x"):
+        dmp.switch_state(dmp.start_state(), to=other)
+
+
+def test_round_trip_is_exact(dmp: CartesianDMP) -> None:
+    d = dmp.to_dict()
+    assert all(isinstance(v, (int, float, str, np.ndarray)) for v in d.values())
+    again = CartesianDMP.from_dict(d)
+    a, b = dmp.rollout(1e-3), again.rollout(1e-3)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    np.testing.assert_array_equal(a.quaternions, b.quaternions)
+    # through JSON (lists of floats), as a skill file may store it
+    text = json.dumps({k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in d.items()})
+    c = CartesianDMP.from_dict(json.loads(text)).rollout(1e-3)
+    np.testing.assert_array_equal(a.positions, c.positions)
+    np.testing.assert_array_equal(a.quaternions, c.quaternions)
+
+
+def test_from_dict_refuses_bad_dicts(dmp: CartesianDMP) -> None:
+    d = dmp.to_dict()
+    with pytest.raises(PrimitiveInputError, match="kind"):
+        CartesianDMP.from_dict({**d, "kind": "PhaseSignal"})
+    missing = dict(d)
+    del missing["weights"]
+    with pytest.raises(PrimitiveInputError, match="weights"):
+        CartesianDMP.from_dict(missing)
+    with pytest.raises(PrimitiveInputError, match="n_kernels"):
+        CartesianDMP.from_dict({**d, "n_kernels": 31})
+
+
+@pytest.mark.parametrize(
+    ("mutate", "argument"),
+    [
+        (lambda t, p, q: (t, p[:-1], q), "positions"),
+        (lambda t, p, q: (t, p, q[:-5]), "quaternions"),
+        (lambda t, p, q: (t[:10], p[:10], q[:10]), "times: 10 samples are fewer than the 20 kernels"),
+        (lambda t, p, q: (np.where(np.arange(len(t)) == 50, t[49], t), p, q), "times"),
+        (lambda t, p, q: (t[::-1], p, q), "strictly increasing"),
+        (lambda t, p, q: (np.where(np.arange(len(t)) == 7, np.nan, t), p, q), "times"),
+        (lambda t, p, q: (t, np.where(np.arange(len(t))[:, None] == 7, np.nan, p), q), "positions"),
+        (lambda t, p, q: (t, p, np.where(np.arange(len(t))[:, None] == 7, np.nan, q)), "quaternions"),
+        (lambda t, p, q: (t, p, 2.0 * q), "quaternions: not a unit quaternion"),
+    ],
+)
+def test_fit_refuses_bad_input_by_name(trajectory: tuple, mutate, argument: str) -> None:  # type: ignore[no-untyped-def]
+    t, p, q = trajectory
+    with pytest.raises(PrimitiveInputError, match=argument) as info:
+        CartesianDMP.fit(*mutate(t[:300], p[:300], q[:300]))
+    assert isinstance(info.value, ValueError)
+
+
+def test_fit_refuses_more_kernels_than_samples(trajectory: tuple) -> None:
+    t, p, q = trajectory
+    with pytest.raises(PrimitiveInputError, match="fewer than the 50 kernels"):
+        CartesianDMP.fit(t[:40], p[:40], q[:40], n_kernels=50)
+
+
+def test_rotation_beyond_180_degrees() -> None:
+    """The goal term has no hemisphere flip, so an edge may turn by more than 180° (here 270°)."""
+    t = np.linspace(0.0, 2.0, 2001)
+    s = t / 2.0
+    s = 10 * s**3 - 15 * s**4 + 6 * s**5
+    q = quat_exp(0.5 * math.radians(270.0) * s[:, None] * np.array([0.0, 0.0, 1.0]))
+    p = np.zeros((len(t), 3))
+    roll = CartesianDMP.fit(t, p, q).rollout(1e-3)
+    _, rot_rms = rms_errors(roll.positions, roll.quaternions, p, q)
+    assert rot_rms < 0.5
+
+
+def test_no_worse_than_movement_primitives(trajectory: tuple) -> None:
+    mp_dmp = pytest.importorskip("movement_primitives.dmp")
+    t, p, q = trajectory
+    p_n, q_n = noisy(p, q, seed=11)
+    ours = CartesianDMP.fit(t, p_n, q_n)
+    theirs = mp_dmp.CartesianDMP(execution_time=DURATION, dt=1e-3, n_weights_per_dim=ours.n_kernels)
+    theirs.imitate(t, np.hstack([p_n, q_n]))
+    _, y = theirs.open_loop()
+    n = min(len(y), len(t))
+    roll = ours.rollout(1e-3)
+    ours_err = rms_errors(roll.positions[:n], roll.quaternions[:n], p[:n], q[:n])
+    theirs_err = rms_errors(y[:n, :3], y[:n, 3:], p[:n], q[:n])
+    assert ours.weights.size == theirs.get_weights().size
+    assert ours_err[0] <= theirs_err[0]
+    assert ours_err[1] <= theirs_err[1]
