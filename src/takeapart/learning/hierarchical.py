@@ -1,0 +1,312 @@
+"""Hierarchical learning of a disassembly policy: Algorithm 1 of the paper, over a :class:`LowerLevel`.
+
+The upper level decides only at key states; the lower level (a corridor follower on a grid, the
+compliant explorer on a robot) moves between them, discovers them and records the edges. The learner
+knows nothing of either: it sees places, directions and opaque edges (Table I). A flat learner is the
+same code over a lower level for which every cell is a key state.
+
+One episode (Algorithm 1, lines 2-21, with method.md §2):
+
+1. ``reset()`` the lower level to the start state; choose a_0 ε-greedily (Eq. 3).
+2. Take a_k: explore it if unexplored (lines 4-8), else execute its edge (line 10); at a penalty state
+   the only action is "back", which reverses the edge the state was entered by (line 18).
+3. On arrival, find the state among the known ones or add it with its detected directions (lines
+   11-13); reward it (lines 14-20); choose a_{k+1} ε-greedily, then update Q(s_k, a_k) by Eq. 2 (line
+   21). At the target the episode ends with Q += α (r − Q).
+
+A failed motion (the lower level's ``ok`` False) leaves the part where it was, costs ``reward_failure``
+and counts against the action; an action that failed ``max_failures`` times is dropped.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any, Generic, TypeVar
+
+import numpy as np
+
+from takeapart.errors import InputError, TakeapartError
+from takeapart.learning.graph import DisassemblyGraph
+from takeapart.learning.protocol import LowerLevel, Observation, StateKind, Transition
+from takeapart.learning.sarsa import QTable, epsilon_greedy, sarsa_update, strict_argmax
+
+__all__ = ["EpisodeStats", "HierarchicalLearner", "LearningConfig"]
+
+P = TypeVar("P")
+D = TypeVar("D")
+E = TypeVar("E")
+
+
+@dataclass(frozen=True)
+class LearningConfig:
+    """Parameters of the upper level (method.md §2; defaults are the paper's where it gives them)."""
+
+    alpha: float = 0.5
+    """Learning gain α of Eq. 2, in (0, 1]."""
+    gamma: float = 0.9
+    """Discount factor γ of Eq. 2, in (0, 1]."""
+    epsilon: float = 0.05
+    """Exploration rate ε of Eq. 3, in [0, 1] (the paper: 5 %)."""
+    reward_target: float = 10.0
+    """Reward on arriving at the target state (the part is out)."""
+    reward_penalty: float = -10.0
+    """Reward on arriving at a penalty state (no way on but back)."""
+    reward_failure: float = -10.0
+    """Reward for a failed motion (stuck, time or force limit); the part stays where it was."""
+    max_actions: int = 10_000
+    """Upper bound on high-level actions per episode, so that no episode runs forever; an episode cut
+    off here ends with ``reached_target`` False."""
+    max_failures: int = 2
+    """An action that failed this often is dropped from its state's choices."""
+
+    def __post_init__(self) -> None:
+        def bad(name: str, expected: str) -> InputError:
+            return InputError(f"learning.{name}: {getattr(self, name)!r}, expected {expected}")
+
+        for name in ("alpha", "gamma", "epsilon", "reward_target", "reward_penalty", "reward_failure"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+                raise bad(name, "a finite number")
+        for name in ("max_actions", "max_failures"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise bad(name, "an integer >= 1")
+        if not 0.0 < self.alpha <= 1.0:
+            raise bad("alpha", "a number in (0, 1]")
+        if not 0.0 < self.gamma <= 1.0:
+            raise bad("gamma", "a number in (0, 1]")
+        if not 0.0 <= self.epsilon <= 1.0:
+            raise bad("epsilon", "a number in [0, 1]")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as plain data (the ``[learning]`` table of a task file)."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class EpisodeStats:
+    """What one episode took and found."""
+
+    actions: int
+    """High-level decisions taken (explore, execute or back), failed ones included."""
+    moves: int
+    """Elementary moves made, the sum of the transitions' ``moves`` (cells on a grid)."""
+    duration: float
+    """Time taken, the sum of the transitions' ``duration`` (0 on a grid)."""
+    reached_target: bool
+    """False when the episode was cut off by ``max_actions`` or got stuck (every action dropped)."""
+    path: tuple[int, ...]
+    """Ids of the states passed, from the start; a failed motion adds nothing."""
+    new_states: int
+    """States discovered during the episode."""
+    failures: int
+    """Failed motions during the episode."""
+
+
+class HierarchicalLearner(Generic[P, D, E]):
+    """Algorithm 1: SARSA over a graph of key states that a :class:`LowerLevel` discovers.
+
+    Pass ``graph`` and ``q`` to resume from saved data (they must describe the same states and action
+    lists); otherwise the graph starts with the start state found by the first ``reset()``.
+    """
+
+    def __init__(
+        self,
+        lower: LowerLevel[P, D, E],
+        config: LearningConfig,
+        rng: np.random.Generator,
+        *,
+        graph: DisassemblyGraph[P, D, E] | None = None,
+        q: QTable | None = None,
+    ) -> None:
+        if (graph is None) != (q is None):
+            raise InputError("HierarchicalLearner: pass both graph and q to resume, or neither")
+        self.lower = lower
+        self.config = config
+        self.rng = rng
+        self.graph: DisassemblyGraph[P, D, E] = graph if graph is not None else DisassemblyGraph()
+        self.q: QTable = q if q is not None else QTable()
+        if len(self.q) != len(self.graph) or any(
+            self.q.n_actions(s.id) != len(s.actions) for s in self.graph.states
+        ):
+            raise InputError("HierarchicalLearner: the Q table does not match the graph's action lists")
+        # States with a dropped action, so that choosing elsewhere skips the filtering.
+        self._with_dropped = {s.id for s in self.graph.states if any(a.dropped for a in s.actions)}
+
+    # -- one episode ---------------------------------------------------------------------------------
+
+    def run_episode(self) -> EpisodeStats:
+        """Run one episode from the start until the target, ``max_actions``, or no action is left."""
+        cfg = self.config
+        n_states_before = len(self.graph)
+        s = self._start(self.lower.reset())
+        path = [s]
+        actions = moves = failures = 0
+        duration = 0.0
+        reached = False
+        # The edge by which the current state was entered and the state it came from: what "back"
+        # reverses at a penalty state (a penalty is only ever entered from a state with choices).
+        incoming: tuple[E, int] | None = None
+        a = self._choose(s)
+        while a is not None and actions < cfg.max_actions:
+            state = self.graph.states[s]
+            action = state.actions[a]
+            if action.is_back:
+                if incoming is None:
+                    raise TakeapartError(f"state {s}: 'back' chosen but the state was not entered by an edge")
+                tr = self.lower.back(incoming[0])
+            elif action.edge is None:
+                assert action.direction is not None  # not a back action
+                tr = self.lower.explore(state.place, action.direction)
+            else:
+                tr = self.lower.execute(action.edge)
+            actions += 1
+            moves += tr.moves
+            duration += tr.duration
+
+            if not tr.ok:
+                # The lower level has put the part back at s: the same state, a cost, and a strike.
+                failures += 1
+                action.failures += 1
+                if action.failures >= cfg.max_failures:
+                    action.dropped = True
+                    self._with_dropped.add(s)
+                s_next, r = s, cfg.reward_failure
+            else:
+                if action.is_back:
+                    assert incoming is not None
+                    s_next = incoming[1]
+                    incoming = None
+                else:
+                    s_next = self._arrive(state.id, a, tr)
+                    edge = action.edge
+                    assert edge is not None  # set by _arrive on first exploration
+                    incoming = (edge, s)
+                path.append(s_next)
+                r = self._reward(s_next)
+
+            q_sa = self.q.get(s, a)
+            if self.graph.states[s_next].kind is StateKind.TARGET:
+                self.q.set(s, a, sarsa_update(q_sa, r, 0.0, cfg.alpha, cfg.gamma))
+                reached = True
+                break
+            # Choose a_{k+1} before updating Q(s_k, a_k): SARSA is on-policy (method.md §2).
+            a_next = self._choose(s_next)
+            q_next = 0.0 if a_next is None else self.q.get(s_next, a_next)
+            self.q.set(s, a, sarsa_update(q_sa, r, q_next, cfg.alpha, cfg.gamma))
+            s, a = s_next, a_next
+
+        return EpisodeStats(
+            actions=actions,
+            moves=moves,
+            duration=duration,
+            reached_target=reached,
+            path=tuple(path),
+            new_states=len(self.graph) - n_states_before,
+            failures=failures,
+        )
+
+    def learn(
+        self, episodes: int, callback: Callable[[int, EpisodeStats], None] | None = None
+    ) -> list[EpisodeStats]:
+        """Run ``episodes`` episodes; call ``callback(index, stats)`` after each (index from 0)."""
+        if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 0:
+            raise InputError(f"episodes: {episodes!r}, expected an integer >= 0")
+        history = []
+        for i in range(episodes):
+            stats = self.run_episode()
+            history.append(stats)
+            if callback is not None:
+                callback(i, stats)
+        return history
+
+    # -- the learned policy --------------------------------------------------------------------------
+
+    def greedy_path(self) -> list[tuple[int, int]] | None:
+        """The greedy policy (ε = 0) read off Q from the start: ``[(state_id, action_index), ...]`` up
+        to the target, the last action being the one that arrives there.
+
+        None when the greedy path is undetermined or does not reach the target: through a tie of the
+        best values (the policy would toss a coin), an unexplored or dropped best action (its end is
+        unknown), a penalty state (the greedy path leads into a dead end), or a state visited twice
+        (the greedy path loops). An empty graph has no path either.
+        """
+        if not self.graph.states:
+            return None
+        steps: list[tuple[int, int]] = []
+        seen = set()
+        s = 0
+        while self.graph.states[s].kind is not StateKind.TARGET:
+            state = self.graph.states[s]
+            if s in seen or state.kind is StateKind.PENALTY or not state.actions:
+                return None
+            seen.add(s)
+            a = strict_argmax(self.q.values(s))
+            if a is None:
+                return None
+            action = state.actions[a]
+            if action.dropped or action.destination is None:
+                return None
+            steps.append((s, a))
+            s = action.destination
+        return steps
+
+    # -- helpers -------------------------------------------------------------------------------------
+
+    def _start(self, obs: Observation[P, D]) -> int:
+        """The id of the start state (0), adding it on the first episode."""
+        if not self.graph.states:
+            sid = self.graph.add_state(StateKind.START, obs.place, obs.directions)
+            self.q.add_state(len(self.graph.states[sid].actions))
+            return sid
+        if not self.lower.same_place(self.graph.states[0].place, obs.place):
+            raise TakeapartError(
+                f"reset() reported start {obs.place!r}, expected the learned start "
+                f"{self.graph.states[0].place!r}"
+            )
+        self._merge(0, obs)
+        return 0
+
+    def _arrive(self, s: int, a: int, tr: Transition[P, D, E]) -> int:
+        """The state a successful transition ended in; records a newly explored edge (lines 8, 11-13)."""
+        action = self.graph.states[s].actions[a]
+        if action.edge is not None and action.destination is not None:
+            return action.destination
+        if tr.edge is None:
+            raise TakeapartError(f"state {s}, action {a}: the lower level reported success without an edge")
+        obs = tr.arrival
+        found = self.graph.find(obs.place, self.lower.same_place)
+        if found is None:
+            found = self.graph.add_state(obs.kind, obs.place, obs.directions)
+            self.q.add_state(len(self.graph.states[found].actions))
+        else:
+            self._merge(found, obs)
+        action.edge = tr.edge
+        action.destination = found
+        return found
+
+    def _merge(self, s: int, obs: Observation[P, D]) -> None:
+        """Grow a known state's action list with directions seen for the first time."""
+        added = self.graph.merge_directions(s, obs.directions, self.lower.same_direction)
+        self.q.grow(s, added)
+
+    def _reward(self, s: int) -> float:
+        """Reward on arriving at ``s`` (Algorithm 1, lines 14-20)."""
+        kind = self.graph.states[s].kind
+        if kind is StateKind.TARGET:
+            return self.config.reward_target
+        if kind is StateKind.PENALTY:
+            return self.config.reward_penalty
+        return 0.0
+
+    def _choose(self, s: int) -> int | None:
+        """a_k by ε-greedy (Eq. 3) over the state's listed, not dropped actions; None if none is left."""
+        row = self.q.row(s)
+        if s not in self._with_dropped:
+            return epsilon_greedy(row, self.config.epsilon, self.rng) if row else None
+        available = self.graph.states[s].available()
+        if not available:
+            return None
+        return available[epsilon_greedy([row[i] for i in available], self.config.epsilon, self.rng)]
