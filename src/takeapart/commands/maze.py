@@ -1,0 +1,94 @@
+"""``takeapart maze``: the paper's Fig. 3, flat SARSA against hierarchical RL on a grid maze.
+
+Writes ``DIR/summary.json`` (keys in :func:`takeapart.experiments.maze_learning.summary_from_result`),
+``DIR/learning_curves.png`` (Fig. 3, bottom) and ``DIR/maze.png`` (Fig. 3, top), then prints a short
+table of the result.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+DEFAULT_OUT = Path("runs") / "maze"
+_REPORTED_EPISODES = (1, 2, 5, 10)
+
+
+def add_parser(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "maze",
+        help="flat SARSA vs hierarchical RL on a grid maze (paper Fig. 3)",
+        description=__doc__.splitlines()[0] if __doc__ else None,
+    )
+    parser.add_argument(
+        "--layout",
+        default="paper",
+        metavar="PATH|paper",
+        help="maze layout file (method.md §7), or 'paper' for the shipped 6x9 maze (default: paper)",
+    )
+    parser.add_argument("--runs", type=int, default=100, help="independent runs per method (default: 100)")
+    parser.add_argument("--episodes", type=int, default=30, help="episodes per run (default: 30)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of everything random (default: 0)")
+    parser.add_argument(
+        "--start",
+        choices=("random", "S"),
+        default="random",
+        help="each run's start: a random corridor cell, or the layout's S (default: random)",
+    )
+    parser.add_argument(
+        "--out", type=Path, default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default: {DEFAULT_OUT})"
+    )
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from takeapart.experiments.maze_learning import run_maze_experiment, summary_from_result
+    from takeapart.experiments.plots import plot_maze_learning_curves, plot_maze_states
+    from takeapart.io import save_figure_atomic, write_json_atomic
+    from takeapart.worlds.gridmaze import load_layout
+
+    layout = load_layout(args.layout)
+    with tqdm(total=args.runs, desc="maze runs", unit="run", file=sys.stderr, leave=False) as bar:
+        result = run_maze_experiment(
+            layout,
+            runs=args.runs,
+            episodes=args.episodes,
+            seed=args.seed,
+            start=args.start,
+            progress=lambda: bar.update(1),
+        )
+    summary = summary_from_result(result)
+    out: Path = args.out
+    write_json_atomic(out / "summary.json", summary)
+    save_figure_atomic(plot_maze_learning_curves(result), out / "learning_curves.png", dpi=120)
+    save_figure_atomic(plot_maze_states(result), out / "maze.png", dpi=120)
+    print(format_table(summary))
+    print(f"wrote {out / 'summary.json'}, {out / 'learning_curves.png'}, {out / 'maze.png'}")
+    return 0
+
+
+def format_table(summary: dict[str, Any]) -> str:
+    """A few numbers of ``summary.json`` as a plain-text table."""
+    episodes = [e for e in _REPORTED_EPISODES if e <= summary["episodes"]]
+    if summary["episodes"] not in episodes:
+        episodes.append(summary["episodes"])
+    head = f"{'method':<7} {'states':>13}  " + "  ".join(f"{'ep ' + str(e):>15}" for e in episodes)
+    lines = [
+        f"{summary['layout']}: {summary['runs']} runs x {summary['episodes']} episodes, "
+        f"seed {summary['seed']}, start {summary['start']}; "
+        f"shortest path {summary['optimal_moves_mean']:.1f} moves on average",
+        "each episode column: mean high-level actions / mean cell moves / fraction greedy-optimal",
+        head,
+    ]
+    for method, m in summary["methods"].items():
+        states = f"{m['states_mean']:.1f} [{m['states_min']}-{m['states_max']}]"
+        cells = "  ".join(
+            f"{m['actions_mean'][i]:>5.0f}/{m['moves_mean'][i]:>5.0f}/{m['greedy_optimal_fraction'][i]:.2f}"
+            for i in (e - 1 for e in episodes)
+        )
+        lines.append(f"{method:<7} {states:>13}  {cells}")
+    return "\n".join(lines)
