@@ -4,17 +4,98 @@ Probes for admissible directions in the searched subspace, follows the constrain
 trajectory-aligned stiffness, tests for branches at equally spaced test positions, classifies the key
 states and records every edge as primitives. Implements :class:`takeapart.learning.protocol.LowerLevel`
 on any :class:`takeapart.control.robot.Robot`; imports nothing of MuJoCo.
+
+**The searched subspace.** The task names the DOFs to search among ``x y z rx ry rz`` (paper Sec. V: the
+maze searches x, y; the bulb z and the rotation about z). Poses are measured as six generalised
+coordinates relative to the start pose, ``s = (p − p₀, 2 log(q ∗ q̄₀))``; the searched ones are divided
+by their thresholds (δ for translations, δ_r for rotations), so that one unit means "a detectable motion"
+in every searched DOF. In these *scaled coordinates* a direction is a unit vector (the
+:class:`Observation`'s directions), the spatial filter of Eqs. 5 and 8 runs on the increments, and a
+rotational search is exactly a translational one (method.md §4: "rotational search mirrors
+translational search"). The DOFs that are not searched are held stiffly at the start pose.
+
+**Frames.** Eqs. 4-9 with the paper's own simplification (only the tangent matters, the robot being
+equally compliant across it): the translational part of the scaled tangent gives t_p, the rotational part
+t_o; :func:`subspace_frame` completes each into R_p = [t n b] (R_o likewise) so that every column lies
+either inside the searched subspace (compliant) or outside it (held), which is what the stiffness per
+axis of Eqs. 12-13 needs. The direction filter of :mod:`takeapart.primitives` is not used because it
+filters 3-D positions; here the filtered vector mixes metres and radians (the bulb moves in (z, θ_z)).
+
+**Behaviour** (method.md §4):
+
+- *probe* (:meth:`CompliantExplorer._probe`): hold with low stiffness in the searched subspace and pulse
+  ``f₀ u`` in M directions u (random offset, uniform spacing); u is admissible if the part moved by more
+  than δ within 45° of u. The successes are clustered into directions; the way back is dropped.
+- *follow*: the set point leads the part along t (a "carrot" that advances at the follow speed and
+  never more than ``follow_force/k_t`` ahead), stiff along t and compliant across.
+- *test positions*, equally spaced along the path: hold, pulse ±f₀ across t (n, and b when it lies in
+  the subspace). A pulse that moves the part by more than δ found an opening: advance a little into
+  it, probe, classify.
+- *classification* of a stop or an opening (the way back excluded): none → penalty; one → a bend, not
+  a state: follow on; two or more → decision; free in (nearly) every probed direction without contact →
+  target (Table I).
+- every closed edge is fitted with a :class:`~takeapart.primitives.dmp.CartesianDMP` and
+  :class:`~takeapart.primitives.rbf.PhaseSignal` s of t_p, t_o, force and torque on its phase (end of
+  Sec. III), kept in a :class:`RecordedEdge`. A known edge is replayed from its DMP under impedance
+  control (:meth:`CompliantExplorer.execute`), and reversed with the reverse DMP
+  (:meth:`CompliantExplorer.back`), never explored again.
+- an edge that exceeds its time budget, the safety limits of the contact wrench or the number of bends
+  fails: the part retraces the recorded path to where it started and the learner gets ``ok = False``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
+from takeapart.errors import InputError
+from takeapart.learning.protocol import Observation, StateKind, Transition
+from takeapart.primitives.dmp import CartesianDMP, reverse_phase
+from takeapart.primitives.rbf import PhaseSignal
+
+__all__ = [
+    "AXES",
+    "CompliantExplorer",
+    "Direction",
+    "EdgeSamples",
+    "ExplorerConfig",
+    "Pose",
+    "RecordedEdge",
+    "describe_direction",
+    "filter_tangent",
+    "probe_directions",
+    "subspace_frame",
+]
+
+FloatArray = NDArray[np.float64]
+
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+"""The six DOFs of the TCP in the object frame, in the order of the generalised coordinates."""
+
+Direction = tuple[float, ...]
+"""A unit vector in the scaled searched subspace, one component per searched DOF (in task order)."""
+
+TANGENT, LATERAL, HELD = 0, 1, 2
+"""Roles of the columns of a frame from :func:`subspace_frame`."""
 
 
 @dataclass(frozen=True)
 class ExplorerConfig:
-    """Tunable defaults of the explorer (method.md §4); the ``[explorer]`` table of a task file."""
+    """Tunable defaults of the explorer (method.md §4); the ``[explorer]`` table of a task file.
 
+    Lengths are in m, angles in degrees, times in (simulated) s. Where a value is given for translations
+    and rotations, a mixed motion uses the mixture weighted by the squared components of its scaled
+    tangent.
+    """
+
+    # -- probing (Sec. III: "a random force in a random direction") -----------------------------------
     probe_force: float = 3.0
     """f₀ [N]: magnitude of a probing / test force pulse."""
     probe_torque: float = 0.3
@@ -27,15 +108,1090 @@ class ExplorerConfig:
     """δ [m]: a probe that moves the part further than this found an admissible direction."""
     turn_threshold_deg: float = 3.0
     """δ_r [deg]: the rotational counterpart of δ."""
+    probe_count: int = 8
+    """M: directions probed at a state in a search of two or more DOFs (a 1-DOF search probes ±)."""
+    probe_angle_deg: float = 45.0
+    """A probe counts only if its displacement lies within this angle of the pulse direction."""
+    probe_duration: float = 0.15
+    """Longest pulse [s]; a pulse ends early once the part moved 1.5 δ."""
+    return_duration: float = 0.5
+    """Longest wait [s] for the part to spring back after a pulse."""
+    cluster_angle_deg: float = 40.0
+    """Successful probes closer than this are one admissible direction."""
+    separation_angle_deg: float = 60.0
+    """Two admissible directions closer than this are one (the weaker supported is dropped)."""
+    back_angle_deg: float = 50.0
+    """A direction within this angle of the reversed incoming tangent is the way back (dropped)."""
+    target_fraction: float = 0.85
+    """Target (motion unconstrained): at least this fraction of the probes succeeded ..."""
+    target_force: float = 1.0
+    """... and the contact force at rest is below this [N] (torque below a tenth of it, in N·m)."""
+
+    # -- stiffness (Eqs. 12-13) -----------------------------------------------------------------------
+    hold_stiffness: float = 3000.0
+    """[N/m] of the translations that are not searched (held at the start pose)."""
+    hold_rot_stiffness: float = 40.0
+    """[N·m/rad] of the rotations that are not searched."""
+    follow_stiffness: float = 2000.0
+    """k_t [N/m] along the tangent while following (and executing an edge)."""
+    follow_rot_stiffness: float = 10.0
+    """k_t [N·m/rad] about the rotational tangent."""
+    lateral_stiffness: float = 200.0
+    """[N/m] across the tangent, inside the searched subspace: compliant, the walls guide."""
+    lateral_rot_stiffness: float = 1.0
+    """[N·m/rad] across the rotational tangent."""
+    damping_ratio: float = 1.0
+    """ζ of D = 2ζ√K (critically damped, Sec. III)."""
+
+    # -- following ------------------------------------------------------------------------------------
+    follow_speed: float = 0.02
+    """Speed [m/s] at which the set point leads along a translational tangent."""
+    follow_speed_deg: float = 20.0
+    """Speed [deg/s] along a rotational tangent."""
+    follow_force: float = 5.0
+    """Largest push along the tangent [N]: the lead is at most follow_force / k_t."""
+    follow_torque: float = 0.5
+    """Largest twist along the rotational tangent [N·m]."""
+    filter_gain: float = 300.0
+    """λ [m⁻¹] of the spatial filter of Eq. 5; rotations use the same memory in units of δ_r (Eq. 8)."""
+    stop_window: float = 0.3
+    """The motion has stopped when it moved less than a quarter of δ over this window [s]."""
+    test_spacing: float = 0.004
+    """Distance between test positions [m] along a translation (≤ a third of the narrowest opening)."""
+    test_spacing_deg: float = 0.9
+    """Distance between test positions [deg] along a rotation."""
+    test_both_signs: bool = True
+    """Pulse +f₀ and −f₀ at each test position (False: alternate the sign, as the paper does)."""
+    approach_distance: float = 0.007
+    """After a test found an opening, advance this far [m] (half an opening) before probing."""
+    approach_deg: float = 1.4
+    """The rotational counterpart of ``approach_distance``."""
+    depart_distance: float = 0.015
+    """No test within this distance [m] of where a motion (re)started: leave the junction first."""
+    depart_deg: float = 3.5
+    """The rotational counterpart of ``depart_distance``."""
+    edge_time_limit: float = 60.0
+    """Time budget of one explored edge [s]; beyond it the edge fails and the part returns."""
+    max_bends: int = 40
+    """Most bends one edge may take before it fails (guards against circling)."""
+    settle_time: float = 0.3
+    """Hold at the end of an executed edge [s] before the arrival is checked."""
+
+    # -- matching (method.md §2) ----------------------------------------------------------------------
+    place_tolerance: float = 0.0105
+    """Two key states are the same when their positions are closer than this [m] ..."""
+    place_tolerance_deg: float = 10.0
+    """... and their orientations closer than this [deg]."""
+    direction_tolerance_deg: float = 45.0
+    """Two directions found at one state are the same action when closer than this [deg]."""
+
+    # -- recording ------------------------------------------------------------------------------------
+    sample_stride: int = 4
+    """Fit the primitives on every n-th control-period sample of the recorded edge."""
+    keep_samples: bool = False
+    """Keep the raw samples of each edge (for pictures and analysis; the skill file grows)."""
 
     def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool):
+                continue
+            if not math.isfinite(value) or value <= 0:
+                raise ValueError(f"{f.name} = {value}: expected a positive number")
+        for name in ("target_fraction",):
+            if getattr(self, name) > 1.0:
+                raise ValueError(f"{name} = {getattr(self, name)}: expected a fraction in (0, 1]")
         for name in (
-            "probe_force",
-            "probe_torque",
-            "probe_stiffness",
-            "probe_rot_stiffness",
-            "move_threshold",
-            "turn_threshold_deg",
+            "probe_angle_deg",
+            "cluster_angle_deg",
+            "separation_angle_deg",
+            "back_angle_deg",
+            "direction_tolerance_deg",
         ):
-            if getattr(self, name) <= 0:
-                raise ValueError(f"{name} = {getattr(self, name)}: expected a positive number")
+            if getattr(self, name) >= 180.0:
+                raise ValueError(f"{name} = {getattr(self, name)}: expected an angle below 180")
+        if self.probe_count < 3:
+            raise ValueError(f"probe_count = {self.probe_count}: expected at least 3")
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A TCP pose in the object frame: the place of a key state (Eq. 1, s = (p, q))."""
+
+    position: tuple[float, float, float]
+    """p [m]."""
+    quaternion: tuple[float, float, float, float]
+    """q, unit, wxyz."""
+
+    @classmethod
+    def of(cls, position: npt.ArrayLike, quaternion: npt.ArrayLike) -> Pose:
+        """From arrays."""
+        p = np.asarray(position, dtype=np.float64).tolist()
+        q = np.asarray(quaternion, dtype=np.float64).tolist()
+        return cls((p[0], p[1], p[2]), (q[0], q[1], q[2], q[3]))
+
+    def to_list(self) -> list[float]:
+        """``[x, y, z, qw, qx, qy, qz]`` (plain data)."""
+        return [*self.position, *self.quaternion]
+
+    @classmethod
+    def from_list(cls, values: Sequence[float]) -> Pose:
+        """Inverse of :meth:`to_list`."""
+        v = [float(x) for x in values]
+        if len(v) != 7:
+            raise InputError(f"Pose: expected 7 numbers (x y z qw qx qy qz), got {len(v)}")
+        return cls((v[0], v[1], v[2]), (v[3], v[4], v[5], v[6]))
+
+
+@dataclass(frozen=True)
+class EdgeSamples:
+    """The raw record of an explored edge at the control period (only the following, not the pulses)."""
+
+    times: FloatArray
+    """(T,) s from the edge's start, pulses excluded."""
+    positions: FloatArray
+    """(T, 3)."""
+    quaternions: FloatArray
+    """(T, 4), wxyz."""
+    tangents_p: FloatArray
+    """(T, 3) translational part of the scaled tangent (t_p, Eq. 4)."""
+    tangents_o: FloatArray
+    """(T, 3) rotational part of the scaled tangent (t_o, Eq. 9)."""
+    forces: FloatArray
+    """(T, 3) measured contact force [N]."""
+    torques: FloatArray
+    """(T, 3) measured contact torque [N·m]."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """Arrays by name."""
+        return {f.name: np.array(getattr(self, f.name)) for f in fields(self)}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> EdgeSamples:
+        """Inverse of :meth:`to_dict`."""
+        return cls(**{f.name: np.asarray(d[f.name], dtype=np.float64) for f in fields(cls)})
+
+
+SIGNALS = ("t_p", "t_o", "force", "torque")
+"""Names of an edge's phase signals (Sec. III: tangents, captured forces and torques)."""
+
+
+@dataclass(frozen=True, eq=False)
+class RecordedEdge:
+    """An explored edge: the action's primitive (Sec. II: "actions are given as Cartesian space DMPs ...
+    together with captured forces and torques, which are encoded as RBFs").
+
+    ``dmp`` runs the disassembly motion from ``origin`` to ``arrival``; ``reverse_dmp`` (ref. [23]) runs
+    it back, and is what assembly executes. ``signals`` holds :data:`SIGNALS` on ``dmp``'s phase; a
+    reverse execution evaluates them at the mapped phase (:func:`~takeapart.primitives.dmp.reverse_phase`).
+    Compared by identity (an edge is a recorded event).
+    """
+
+    search: tuple[str, ...]
+    """The searched DOFs the edge was explored in (the components of ``direction``)."""
+    direction: Direction
+    """The admissible direction the exploration started in."""
+    origin: Pose
+    arrival: Pose
+    origin_kind: StateKind
+    arrival_kind: StateKind
+    origin_directions: tuple[Direction, ...]
+    arrival_directions: tuple[Direction, ...]
+    """What the lower level reported at the two ends (the arrival's way back excluded)."""
+    dmp: CartesianDMP
+    reverse_dmp: CartesianDMP
+    signals: dict[str, PhaseSignal]
+    duration: float
+    """Recorded motion time [s] (= the DMP's τ)."""
+    bends: int
+    """Bends followed on the way (not states)."""
+    peak_force: float
+    peak_torque: float
+    """Largest contact wrench magnitudes while exploring."""
+    samples: EdgeSamples | None = None
+
+    @property
+    def is_free_end(self) -> bool:
+        """Whether the edge ends at the target (its last part is a free-space motion, Sec. IV)."""
+        return self.arrival_kind is StateKind.TARGET
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data with numpy arrays (a skill file stores the arrays apart)."""
+        return {
+            "search": list(self.search),
+            "direction": list(self.direction),
+            "origin": self.origin.to_list(),
+            "arrival": self.arrival.to_list(),
+            "origin_kind": self.origin_kind.value,
+            "arrival_kind": self.arrival_kind.value,
+            "origin_directions": [list(d) for d in self.origin_directions],
+            "arrival_directions": [list(d) for d in self.arrival_directions],
+            "dmp": self.dmp.to_dict(),
+            "reverse_dmp": self.reverse_dmp.to_dict(),
+            "signals": {name: s.to_dict() for name, s in self.signals.items()},
+            "duration": self.duration,
+            "bends": self.bends,
+            "peak_force": self.peak_force,
+            "peak_torque": self.peak_torque,
+            "samples": None if self.samples is None else self.samples.to_dict(),
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> RecordedEdge:
+        """Inverse of :meth:`to_dict`; raises :class:`InputError` naming a missing or bad entry."""
+        try:
+            return cls(
+                search=tuple(str(a) for a in d["search"]),
+                direction=tuple(float(x) for x in d["direction"]),
+                origin=Pose.from_list(d["origin"]),
+                arrival=Pose.from_list(d["arrival"]),
+                origin_kind=StateKind(d["origin_kind"]),
+                arrival_kind=StateKind(d["arrival_kind"]),
+                origin_directions=tuple(tuple(float(x) for x in v) for v in d["origin_directions"]),
+                arrival_directions=tuple(tuple(float(x) for x in v) for v in d["arrival_directions"]),
+                dmp=CartesianDMP.from_dict(d["dmp"]),
+                reverse_dmp=CartesianDMP.from_dict(d["reverse_dmp"]),
+                signals={name: PhaseSignal.from_dict(s) for name, s in d["signals"].items()},
+                duration=float(d["duration"]),
+                bends=int(d["bends"]),
+                peak_force=float(d["peak_force"]),
+                peak_torque=float(d["peak_torque"]),
+                samples=None if d.get("samples") is None else EdgeSamples.from_dict(d["samples"]),
+            )
+        except KeyError as exc:
+            raise InputError(f"edge: missing entry {exc.args[0]!r}") from None
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"edge: {exc}") from None
+
+
+# -- pure functions ----------------------------------------------------------------------------------
+
+
+def subspace_frame(tangent: npt.ArrayLike, searched: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """A frame R = [t n b] (Eq. 4) adapted to a searched subspace of the three axes.
+
+    Args:
+        tangent: (3,) the (translational or rotational) tangent; inside the searched span, or zero.
+        searched: (3,) bools, which world axes are searched.
+
+    Returns:
+        ``(R, roles)``: R (3, 3) a rotation matrix whose columns are, in order, the tangent (if nonzero),
+        the other searched directions (Gram-Schmidt on the searched axes) and the held directions;
+        ``roles`` (3,) marks each column :data:`TANGENT`, :data:`LATERAL` or :data:`HELD`.
+    """
+    t = np.asarray(tangent, dtype=np.float64)
+    mask = np.asarray(searched, dtype=bool)
+    cols: list[FloatArray] = []
+    roles: list[int] = []
+    norm = math.sqrt(float(t @ t))
+    if norm > 1e-9 and mask.any():
+        cols.append(t / norm)
+        roles.append(TANGENT)
+    for group, role in ((np.flatnonzero(mask), LATERAL), (np.flatnonzero(~mask), HELD)):
+        for axis in group:
+            v = np.zeros(3)
+            v[axis] = 1.0
+            for c in cols:
+                v -= (v @ c) * c
+            n = math.sqrt(float(v @ v))
+            if n > 1e-6 and len(cols) < 3:
+                cols.append(v / n)
+                roles.append(role)
+    r = np.column_stack(cols)
+    if np.linalg.det(r) < 0.0:
+        r[:, 2] = -r[:, 2]
+    return r, np.array(roles, dtype=np.float64)
+
+
+def filter_tangent(tangent: FloatArray, increment: FloatArray, gain: float) -> FloatArray:
+    """The spatial filter of Eqs. 5 and 8: ``t ← normalize(t + λ (I − t tᵀ) Δs)``.
+
+    ``tangent`` and ``increment`` are (k,) in scaled coordinates; ``gain`` λ per scaled unit. The
+    projection keeps the filter from changing the norm; it turns t towards the motion.
+    """
+    along = float(tangent @ increment)
+    t = tangent + gain * (increment - along * tangent)
+    n = math.sqrt(float(t @ t))
+    return t / n if n > 0.0 else tangent
+
+
+def probe_directions(k: int, count: int, rng: np.random.Generator) -> FloatArray:
+    """Unit vectors to probe in a k-dimensional subspace (method.md §4: random offset, uniform spacing).
+
+    k = 1: ±1. k = 2: ``count`` angles 2πi/count + a random offset. k ≥ 3: ``count`` points of a
+    Fibonacci sphere (its first three dimensions) turned by a random rotation.
+    """
+    if k == 1:
+        return np.array([[1.0], [-1.0]])
+    if k == 2:
+        a = rng.uniform(0.0, 2.0 * math.pi) + 2.0 * math.pi * np.arange(count) / count
+        return np.column_stack([np.cos(a), np.sin(a)])
+    i = np.arange(count) + 0.5
+    z = 1.0 - 2.0 * i / count
+    phi = math.pi * (1.0 + math.sqrt(5.0)) * i
+    pts = np.zeros((count, k))
+    rad = np.sqrt(1.0 - z * z)
+    pts[:, 0], pts[:, 1], pts[:, 2] = rad * np.cos(phi), rad * np.sin(phi), z
+    q, _ = np.linalg.qr(rng.normal(size=(k, k)))
+    out: FloatArray = pts @ q.T
+    return out
+
+
+def _cluster(
+    displacements: Sequence[FloatArray], angle_deg: float, separation_deg: float
+) -> list[FloatArray]:
+    """Distinct admissible directions from the displacements of the successful probes.
+
+    Unit displacements closer than ``angle_deg`` form a group (its mean is a direction); then a group
+    closer than ``separation_deg`` to a better-supported one is dropped: a diagonal probe at a junction
+    moves the part partly along both ways and must not become a way of its own.
+    """
+    cos_max = math.cos(math.radians(angle_deg))
+    groups: list[list[FloatArray]] = []
+    for d in displacements:
+        u = d / np.linalg.norm(d)
+        for g in groups:
+            mean = np.sum(g, axis=0)
+            if float(u @ mean) / float(np.linalg.norm(mean)) >= cos_max:
+                g.append(u)
+                break
+        else:
+            groups.append([u])
+    # Best supported first; among equals the more coherent (longer mean) first.
+    ranked = sorted(groups, key=lambda g: (len(g), float(np.linalg.norm(np.sum(g, axis=0)))), reverse=True)
+    cos_sep = math.cos(math.radians(separation_deg))
+    out: list[FloatArray] = []
+    for g in ranked:
+        m = np.sum(g, axis=0)
+        m = m / np.linalg.norm(m)
+        if all(float(m @ kept) < cos_sep for kept in out):
+            out.append(m)
+    return out
+
+
+def describe_direction(direction: npt.ArrayLike, search: Sequence[str]) -> str:
+    """A short human name: the dominant DOF with its sign (``"+rz"``), or the components."""
+    d = np.asarray(direction, dtype=np.float64)
+    i = int(np.argmax(np.abs(d)))
+    if abs(d[i]) > 0.9:
+        return f"{'+' if d[i] > 0 else '-'}{search[i]}"
+    return "(" + ", ".join(f"{v:+.2f}{a}" for v, a in zip(d.tolist(), search, strict=True)) + ")"
+
+
+def _angle_between(a: Sequence[float], b: Sequence[float]) -> float:
+    u, v = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+    c = float(u @ v) / float(np.linalg.norm(u) * np.linalg.norm(v))
+    return math.degrees(math.acos(min(1.0, max(-1.0, c))))
+
+
+def _quat_mul(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float, float]:
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    )
+
+
+def _rotvec_from_quat(q: Sequence[float]) -> tuple[float, float, float]:
+    """2 log(q) with the hemisphere flip: a rotation vector of norm ≤ π (Eq. 7)."""
+    w, x, y, z = q
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    n = math.sqrt(x * x + y * y + z * z)
+    if n < 1e-12:
+        return (2.0 * x, 2.0 * y, 2.0 * z)
+    s = 2.0 * math.atan2(n, w) / n
+    return (s * x, s * y, s * z)
+
+
+def _quat_from_rotvec(v: Sequence[float]) -> tuple[float, float, float, float]:
+    x, y, z = v
+    a = math.sqrt(x * x + y * y + z * z)
+    if a < 1e-12:
+        return (1.0, 0.5 * x, 0.5 * y, 0.5 * z)
+    s = math.sin(0.5 * a) / a
+    return (math.cos(0.5 * a), s * x, s * y, s * z)
+
+
+class _Abort(Exception):
+    """An explored or executed edge must stop (limit, budget, blocked); the message says why."""
+
+
+@dataclass
+class _Recorder:
+    """Samples of the motion being explored (only while following)."""
+
+    times: list[float] = field(default_factory=list)
+    positions: list[FloatArray] = field(default_factory=list)
+    quaternions: list[FloatArray] = field(default_factory=list)
+    tangents_p: list[FloatArray] = field(default_factory=list)
+    tangents_o: list[FloatArray] = field(default_factory=list)
+    forces: list[FloatArray] = field(default_factory=list)
+    torques: list[FloatArray] = field(default_factory=list)
+
+    def add(self, dt: float, st: RobotState, t_p: FloatArray, t_o: FloatArray) -> None:
+        self.times.append(self.times[-1] + dt if self.times else 0.0)
+        self.positions.append(st.position)
+        self.quaternions.append(st.quaternion)
+        self.tangents_p.append(t_p)
+        self.tangents_o.append(t_o)
+        self.forces.append(st.force)
+        self.torques.append(st.torque)
+
+    def samples(self) -> EdgeSamples:
+        return EdgeSamples(
+            np.array(self.times),
+            np.array(self.positions),
+            np.array(self.quaternions),
+            np.array(self.tangents_p),
+            np.array(self.tangents_o),
+            np.array(self.forces),
+            np.array(self.torques),
+        )
+
+
+@dataclass(frozen=True)
+class _Plan:
+    """An edge's primitives rolled out at the control period: set points and frames per step."""
+
+    positions: FloatArray
+    quaternions: FloatArray
+    frames_p: FloatArray
+    frames_o: FloatArray
+    stiffness: FloatArray
+
+
+class CompliantExplorer:
+    """The lower level on a robot (Table I, right column): implements
+    :class:`~takeapart.learning.protocol.LowerLevel` with places :class:`Pose`, directions
+    :data:`Direction` and edges :class:`RecordedEdge`.
+
+    Args:
+        robot: any :class:`~takeapart.control.robot.Robot` holding the part.
+        search: the searched DOFs among :data:`AXES` (the task's ``search``).
+        config: the tunable defaults.
+        rng: randomness of the probes (seeded: the same seed gives the same run).
+        force_limit, torque_limit: safety limits of the contact wrench [N, N·m]; an edge that exceeds
+            them stops and fails.
+
+    Attributes ``peak_force``, ``peak_torque`` (largest contact wrench ever measured) and ``sim_time``
+    (total simulated time stepped) accumulate over the explorer's life.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        search: Sequence[str],
+        config: ExplorerConfig | None = None,
+        rng: np.random.Generator | None = None,
+        *,
+        force_limit: float = 40.0,
+        torque_limit: float = 3.0,
+    ) -> None:
+        search = tuple(search)
+        if not search or len(set(search)) != len(search) or any(a not in AXES for a in search):
+            raise InputError(f"search = {list(search)}: expected distinct DOFs among {' '.join(AXES)}")
+        if force_limit <= 0 or torque_limit <= 0:
+            raise InputError("force_limit and torque_limit must be positive")
+        self.robot = robot
+        self.search = search
+        self.config = config if config is not None else ExplorerConfig()
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self.force_limit = float(force_limit)
+        self.torque_limit = float(torque_limit)
+        cfg = self.config
+        self._axes = np.array([AXES.index(a) for a in search])
+        self._rot = self._axes >= 3
+        delta_r = math.radians(cfg.turn_threshold_deg)
+        self._scale = np.where(self._rot, delta_r, cfg.move_threshold)
+        self._mask_p = np.zeros(3, dtype=bool)
+        self._mask_o = np.zeros(3, dtype=bool)
+        for a in self._axes:
+            (self._mask_o if a >= 3 else self._mask_p)[a % 3] = True
+        self._pulse_magnitude = np.where(self._rot, cfg.probe_torque, cfg.probe_force)
+        self._ref_p = np.zeros(3)
+        self._ref_q: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+        self._here: Observation[Pose, Direction] | None = None
+        self._plans: dict[int, tuple[RecordedEdge, _Plan, _Plan]] = {}
+        self.peak_force = 0.0
+        self.peak_torque = 0.0
+        self.sim_time = 0.0
+        self._steps = 0
+        self._check_limits = True
+
+    # -- LowerLevel --------------------------------------------------------------------------------------
+
+    def reset(self) -> Observation[Pose, Direction]:
+        """Bring the part to the start and probe there (Table I: start state, "searching for admissible
+        directions"); the start's directions include every way (there is no way back)."""
+        st = self.robot.reset()
+        self._ref_p = np.array(st.position, dtype=np.float64)
+        q = st.quaternion
+        self._ref_q = (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
+        self._settle(self._scaled(st), self.config.settle_time)
+        dirs, _, _ = self._probe(None)
+        obs: Observation[Pose, Direction] = Observation(self._place(), StateKind.START, dirs)
+        self._here = obs
+        return obs
+
+    def explore(self, place: Pose, direction: Direction) -> Transition[Pose, Direction, RecordedEdge]:
+        """Follow the constraints from the state at ``place`` in ``direction`` until the next key state
+        (Algorithm 1, lines 5-8), and record the edge as primitives."""
+        origin = self._here_or(place)
+        u = np.asarray(direction, dtype=np.float64)
+        if u.shape != (len(self.search),) or not math.isclose(float(np.linalg.norm(u)), 1.0, rel_tol=1e-6):
+            raise InputError(
+                f"direction {direction}: expected a unit vector of {len(self.search)} components"
+            )
+        start_steps, start_time = self._steps, self.sim_time
+        rec = _Recorder()
+        try:
+            kind, dirs, bends = self._follow_to_state(u, rec)
+        except _Abort as exc:
+            self._retrace(rec)
+            self._here = origin
+            return Transition(
+                False, origin, None, self._steps - start_steps, self.sim_time - start_time, str(exc)
+            )
+        arrival: Observation[Pose, Direction] = Observation(self._place(), kind, dirs)
+        edge = self._encode(origin, arrival, tuple(float(x) for x in u), rec, bends)
+        self._here = arrival
+        return Transition(True, arrival, edge, self._steps - start_steps, self.sim_time - start_time)
+
+    def execute(self, edge: RecordedEdge) -> Transition[Pose, Direction, RecordedEdge]:
+        """Replay a known edge from its DMP under impedance control (Algorithm 1, line 10)."""
+        origin = self._here_or(edge.origin)
+        forward, _ = self._plans_of(edge)
+        arrival = Observation(edge.arrival, edge.arrival_kind, edge.arrival_directions)
+        return self._run_plan(forward, edge.arrival, arrival, origin, edge)
+
+    def back(self, edge: RecordedEdge) -> Transition[Pose, Direction, RecordedEdge]:
+        """Return along ``edge`` with its reverse DMP (line 18, "turn back"; ref. [23])."""
+        here = self._here_or(edge.arrival)
+        _, backward = self._plans_of(edge)
+        origin = Observation(edge.origin, edge.origin_kind, edge.origin_directions)
+        return self._run_plan(backward, edge.origin, origin, here, edge)
+
+    def same_place(self, a: Pose, b: Pose) -> bool:
+        """Whether two poses are one key state (method.md §2: within the place tolerances)."""
+        cfg = self.config
+        dp = math.dist(a.position, b.position)
+        qa, qb = a.quaternion, b.quaternion
+        dot = abs(sum(x * y for x, y in zip(qa, qb, strict=True)))
+        angle = math.degrees(2.0 * math.acos(min(1.0, dot)))
+        return dp <= cfg.place_tolerance and angle <= cfg.place_tolerance_deg
+
+    def same_direction(self, a: Direction, b: Direction) -> bool:
+        """Whether two directions found at one state are the same action."""
+        return _angle_between(a, b) <= self.config.direction_tolerance_deg
+
+    # -- measuring and commanding -----------------------------------------------------------------------
+
+    def _generalised(self, st: RobotState) -> FloatArray:
+        """(6,) s = (p − p₀, 2 log(q ∗ q̄₀))."""
+        q0 = self._ref_q
+        rel = _quat_mul(st.quaternion.tolist(), (q0[0], -q0[1], -q0[2], -q0[3]))
+        out = np.empty(6)
+        out[:3] = st.position - self._ref_p
+        out[3:] = _rotvec_from_quat(rel)
+        return out
+
+    def _scaled(self, st: RobotState) -> FloatArray:
+        """(k,) the searched coordinates in units of their thresholds."""
+        out: FloatArray = self._generalised(st)[self._axes] / self._scale
+        return out
+
+    def _place(self) -> Pose:
+        st = self.robot.state()
+        return Pose.of(st.position, st.quaternion)
+
+    def _pose_of(self, target: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Set point of the searched coordinates ``target`` (k,), the others held at the start pose."""
+        g = np.zeros(6)
+        g[self._axes] = target * self._scale
+        q = _quat_mul(_quat_from_rotvec(g[3:].tolist()), self._ref_q)
+        return self._ref_p + g[:3], np.array(q)
+
+    def _split(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The translational and rotational parts of a scaled vector, as (3,) world vectors."""
+        g = np.zeros(6)
+        g[self._axes] = t
+        return g[:3], g[3:]
+
+    def _stiffness(
+        self,
+        roles_p: FloatArray,
+        roles_o: FloatArray,
+        t_p: FloatArray,
+        t_o: FloatArray,
+        along: tuple[float, float],
+        across: tuple[float, float],
+    ) -> FloatArray:
+        """(6,) stiffness per frame column: ``along`` on a tangent that carries at least half of the
+        scaled tangent, ``across`` on the other searched columns, the hold stiffness elsewhere."""
+        cfg = self.config
+        k = np.empty(6)
+        weights = (float(t_p @ t_p), float(t_o @ t_o))
+        holds = (cfg.hold_stiffness, cfg.hold_rot_stiffness)
+        for part, roles in enumerate((roles_p, roles_o)):
+            for i, role in enumerate(roles):
+                if role == TANGENT:
+                    k[3 * part + i] = along[part] if weights[part] >= 0.5 else across[part]
+                elif role == LATERAL:
+                    k[3 * part + i] = across[part]
+                else:
+                    k[3 * part + i] = holds[part]
+        return k
+
+    def _frames(
+        self, t: FloatArray, along: tuple[float, float], across: tuple[float, float]
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """R_p, R_o and the stiffness for a scaled tangent t (zero: no tangent, all searched across)."""
+        t_p, t_o = self._split(t)
+        r_p, roles_p = subspace_frame(t_p, self._mask_p)
+        r_o, roles_o = subspace_frame(t_o, self._mask_o)
+        return r_p, r_o, self._stiffness(roles_p, roles_o, t_p, t_o, along, across)
+
+    def _command(
+        self,
+        target: FloatArray,
+        r_p: FloatArray,
+        r_o: FloatArray,
+        k: FloatArray,
+        wrench: FloatArray | None = None,
+    ) -> None:
+        p, q = self._pose_of(target)
+        self._command_pose(p, q, r_p, r_o, k, wrench)
+
+    def _command_pose(
+        self,
+        p: FloatArray,
+        q: FloatArray,
+        r_p: FloatArray,
+        r_o: FloatArray,
+        k: FloatArray,
+        wrench: FloatArray | None = None,
+    ) -> None:
+        self.robot.command(
+            ImpedanceCommand(
+                position=p,
+                quaternion=q,
+                stiffness=k,
+                frame_position=r_p,
+                frame_orientation=r_o,
+                wrench=np.zeros(6) if wrench is None else wrench,
+                damping_ratio=self.config.damping_ratio,
+            )
+        )
+
+    def _step(self) -> RobotState:
+        """One control period; tracks the peak wrench and enforces the safety limits."""
+        st = self.robot.step()
+        self._steps += 1
+        self.sim_time += self.robot.dt
+        f = math.sqrt(float(st.force @ st.force))
+        m = math.sqrt(float(st.torque @ st.torque))
+        self.peak_force = max(self.peak_force, f)
+        self.peak_torque = max(self.peak_torque, m)
+        if self._check_limits and (f > self.force_limit or m > self.torque_limit):
+            raise _Abort(
+                f"contact wrench {f:.1f} N / {m:.2f} N·m exceeded the safety limit "
+                f"{self.force_limit:g} N / {self.torque_limit:g} N·m"
+            )
+        return st
+
+    def _wrench(self, u: FloatArray, magnitude: float = 1.0) -> FloatArray:
+        """(6,) the pulse f₀ u (forces on searched translations, torques on searched rotations)."""
+        w = np.zeros(6)
+        w[self._axes] = u * self._pulse_magnitude * magnitude
+        return w
+
+    def _settle(self, target: FloatArray, duration: float) -> RobotState:
+        """Hold ``target`` with the probe stiffness until at rest (or ``duration``)."""
+        r_p, r_o, k = self._hold_frames()
+        self._command(target, r_p, r_o, k)
+        st = self.robot.state()
+        for _ in range(max(1, round(duration / self.robot.dt))):
+            st = self._step()
+        return st
+
+    def _hold_frames(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        cfg = self.config
+        return self._frames(
+            np.zeros(len(self.search)),
+            (cfg.probe_stiffness, cfg.probe_rot_stiffness),
+            (cfg.probe_stiffness, cfg.probe_rot_stiffness),
+        )
+
+    # -- probing and testing ---------------------------------------------------------------------------
+
+    def _pulse(
+        self, hold: FloatArray, u: FloatArray, frames: tuple[FloatArray, FloatArray, FloatArray]
+    ) -> FloatArray:
+        """Hold at ``hold`` (k,) and apply the pulse f₀ u; return the displacement (k,) at its end, after
+        which the part is let spring back."""
+        cfg = self.config
+        dt = self.robot.dt
+        r_p, r_o, k = frames
+        self._command(hold, r_p, r_o, k, self._wrench(u))
+        disp = np.zeros(len(hold))
+        for _ in range(max(1, round(cfg.probe_duration / dt))):
+            disp = self._scaled(self._step()) - hold
+            if float(disp @ disp) > 2.25:
+                break
+        self._command(hold, r_p, r_o, k)
+        for _ in range(max(1, round(cfg.return_duration / dt))):
+            back = self._scaled(self._step()) - hold
+            if float(back @ back) < 0.04:
+                break
+        return disp
+
+    def _probe(self, incoming: FloatArray | None) -> tuple[tuple[Direction, ...], bool, int]:
+        """Probe the admissible directions at the current pose (method.md §4, "Probe").
+
+        Returns ``(directions, is_target, successes)``: the distinct admissible directions with the way
+        back (the one opposite ``incoming``, the scaled tangent of the arrival) dropped, and whether the
+        motion is unconstrained (Table I, target: "robot stops").
+        """
+        cfg = self.config
+        hold = self._scaled(self.robot.state())
+        frames = self._hold_frames()
+        k = len(self.search)
+        probes = probe_directions(k, cfg.probe_count, self.rng)
+        cos_ok = math.cos(math.radians(cfg.probe_angle_deg))
+        found: list[FloatArray] = []
+        for u in probes:
+            d = self._pulse(hold, u, frames)
+            n = math.sqrt(float(d @ d))
+            if n > 1.0 and float(d @ u) / n >= cos_ok:
+                found.append(d)
+        st = self._settle(hold, 0.05)
+        quiet = (
+            math.sqrt(float(st.force @ st.force)) < cfg.target_force
+            and math.sqrt(float(st.torque @ st.torque)) < 0.1 * cfg.target_force
+        )
+        is_target = quiet and len(found) >= cfg.target_fraction * len(probes)
+        dirs = _cluster(found, cfg.cluster_angle_deg, cfg.separation_angle_deg)
+        if incoming is not None:
+            cos_back = math.cos(math.radians(cfg.back_angle_deg))
+            dirs = [d for d in dirs if float(d @ -incoming) < cos_back]
+        return tuple(tuple(float(x) for x in d) for d in dirs), is_target, len(found)
+
+    def _lateral_basis(self, t: FloatArray) -> list[FloatArray]:
+        """Unit vectors of the searched subspace orthogonal to the tangent (n, and b when k ≥ 3)."""
+        k = len(t)
+        out: list[FloatArray] = []
+        for i in range(k):
+            v = np.zeros(k)
+            v[i] = 1.0
+            v -= (v @ t) * t
+            for c in out:
+                v -= (v @ c) * c
+            n = math.sqrt(float(v @ v))
+            if n > 1e-6:
+                out.append(v / n)
+            if len(out) == k - 1:
+                break
+        return out
+
+    def _mix(self, t: FloatArray, translational: float, rotational: float) -> float:
+        """A value per scaled unit along t: the translational and rotational ones weighted by t's parts."""
+        w_rot = float(np.sum(t[self._rot] ** 2))
+        return (1.0 - w_rot) * translational + w_rot * rotational
+
+    # -- following -------------------------------------------------------------------------------------
+
+    def _follow_to_state(self, u: FloatArray, rec: _Recorder) -> tuple[StateKind, tuple[Direction, ...], int]:
+        """Follow from the current state in ``u`` through bends to the next key state (Sec. III)."""
+        cfg = self.config
+        t0 = self.sim_time
+        bends = 0
+        t = u.copy()
+        sign = 1.0
+        origin = self._scaled(self.robot.state())
+        while True:
+            outcome, t, sign = self._follow(t, rec, t0, sign)
+            moved = self._scaled(self.robot.state()) - origin
+            if outcome == "stop" and bends == 0 and float(moved @ moved) < 1.0:
+                raise _Abort(f"direction {describe_direction(u, self.search)} is blocked")
+            if outcome == "opening":
+                # Advance into the opening (half its width), then look around.
+                approach = self._mix(
+                    t, cfg.approach_distance / cfg.move_threshold, cfg.approach_deg / cfg.turn_threshold_deg
+                )
+                _, t, sign = self._follow(t, rec, t0, sign, limit=approach)
+            dirs, is_target, _ = self._probe(t)
+            if is_target:
+                return StateKind.TARGET, (), bends
+            if not dirs:
+                return StateKind.PENALTY, (), bends
+            if len(dirs) >= 2:
+                return StateKind.DECISION, dirs, bends
+            # One way on: a bend (or a false alarm on a straight), not a state (method.md §2).
+            new = np.asarray(dirs[0])
+            if float(new @ t) < math.cos(math.radians(cfg.cluster_angle_deg)):
+                bends += 1
+                if bends > cfg.max_bends:
+                    raise _Abort(f"more than {cfg.max_bends} bends on one edge")
+            t = new
+            if self.sim_time - t0 > cfg.edge_time_limit:
+                raise _Abort(f"no key state within the time budget of {cfg.edge_time_limit:g} s")
+
+    def _follow(
+        self,
+        t: FloatArray,
+        rec: _Recorder,
+        t0: float,
+        sign: float,
+        limit: float | None = None,
+    ) -> tuple[str, FloatArray, float]:
+        """Follow along ``t`` until the motion stops, a test pulse finds an opening, or (when ``limit``
+        is given) the part has advanced ``limit`` scaled units. Returns ``(outcome, tangent, sign)``,
+        outcome ``"stop"``, ``"opening"`` or ``"advanced"``; ``sign`` is the next test pulse's sign."""
+        cfg = self.config
+        dt = self.robot.dt
+        along = (cfg.follow_stiffness, cfg.follow_rot_stiffness)
+        across = (cfg.lateral_stiffness, cfg.lateral_rot_stiffness)
+        speed = self._mix(
+            t, cfg.follow_speed / cfg.move_threshold, cfg.follow_speed_deg / cfg.turn_threshold_deg
+        )
+        lead_max = self._mix(
+            t,
+            cfg.follow_force / cfg.follow_stiffness / cfg.move_threshold,
+            math.degrees(cfg.follow_torque / cfg.follow_rot_stiffness) / cfg.turn_threshold_deg,
+        )
+        spacing = self._mix(
+            t, cfg.test_spacing / cfg.move_threshold, cfg.test_spacing_deg / cfg.turn_threshold_deg
+        )
+        depart = self._mix(
+            t, cfg.depart_distance / cfg.move_threshold, cfg.depart_deg / cfg.turn_threshold_deg
+        )
+        gain = cfg.filter_gain * cfg.move_threshold
+        window = max(2, round(cfg.stop_window / dt))
+        history = np.empty((window, len(t)))
+        s = self._scaled(self.robot.state())
+        start = s.copy()
+        carrot = 0.0
+        travelled = 0.0
+        since_test = 0.0
+        n = 0
+        frames = self._frames(t, along, across)
+        frame_t = t.copy()
+        limit_steps = round(cfg.edge_time_limit / dt)
+        for _ in range(limit_steps):
+            if self.sim_time - t0 > cfg.edge_time_limit:
+                raise _Abort(f"no key state within the time budget of {cfg.edge_time_limit:g} s")
+            target = s + carrot * t
+            if float(frame_t @ t) < 0.9998:
+                frames = self._frames(t, along, across)
+                frame_t = t.copy()
+            self._command(target, *frames)
+            st = self._step()
+            s_new = self._scaled(st)
+            ds = s_new - s
+            s = s_new
+            progress = float(ds @ t)
+            travelled += max(progress, 0.0)
+            since_test += max(progress, 0.0)
+            carrot = min(carrot + speed * dt - progress, lead_max)
+            carrot = max(carrot, 0.0)
+            if float(ds @ ds) > 1e-8:
+                t = filter_tangent(t, ds, gain)
+            t_p, t_o = self._split(t)
+            rec.add(dt, st, t_p, t_o)
+            history[n % window] = s
+            n += 1
+            if limit is not None and float((s - start) @ t) >= limit:
+                return "advanced", t, sign
+            if n >= window:
+                moved = s - history[n % window]
+                if float(moved @ moved) < 0.0625:
+                    return "stop", t, sign
+            if limit is None and len(t) > 1 and travelled >= depart and since_test >= spacing:
+                since_test = 0.0
+                hold = s.copy()
+                test_frames = self._frames(t, along, (cfg.probe_stiffness, cfg.probe_rot_stiffness))
+                for lateral in self._lateral_basis(t):
+                    signs = (sign, -sign) if cfg.test_both_signs else (sign,)
+                    for sg in signs:
+                        d = self._pulse(hold, sg * lateral, test_frames)
+                        if float(d @ (sg * lateral)) > 1.0:
+                            return "opening", t, -sign
+                sign = -sign
+                s = self._scaled(self.robot.state())
+                n = 0
+                carrot = 0.0
+        raise _Abort(f"no key state within the time budget of {cfg.edge_time_limit:g} s")
+
+    def _retrace(self, rec: _Recorder) -> None:
+        """After a failure, run the recorded path backwards to where the edge started."""
+        cfg = self.config
+        self._check_limits = False
+        try:
+            r_p, r_o, k = self._frames(
+                np.zeros(len(self.search)),
+                (cfg.follow_stiffness, cfg.follow_rot_stiffness),
+                (cfg.follow_stiffness, cfg.follow_rot_stiffness),
+            )
+            for p, q in zip(reversed(rec.positions), reversed(rec.quaternions), strict=True):
+                self._command_pose(p, q, r_p, r_o, k)
+                self._step()
+            for _ in range(max(1, round(cfg.settle_time / self.robot.dt))):
+                self._step()
+        finally:
+            self._check_limits = True
+
+    # -- primitives ------------------------------------------------------------------------------------
+
+    def _encode(
+        self,
+        origin: Observation[Pose, Direction],
+        arrival: Observation[Pose, Direction],
+        direction: Direction,
+        rec: _Recorder,
+        bends: int,
+    ) -> RecordedEdge:
+        """Fit the DMP and the phase signals of t_p, t_o, force and torque (Sec. III, last paragraph)."""
+        cfg = self.config
+        raw = rec.samples()
+        stride = cfg.sample_stride
+        idx = np.arange(0, len(raw.times), stride)
+        if idx[-1] != len(raw.times) - 1:
+            idx = np.append(idx, len(raw.times) - 1)
+        times = raw.times[idx]
+        if len(times) < 25:  # a very short edge: fit on every sample
+            idx = np.arange(len(raw.times))
+            times = raw.times
+        dmp = CartesianDMP.fit(times, raw.positions[idx], raw.quaternions[idx])
+        phase = np.exp(-dmp.alpha_x * times / dmp.tau)
+        values = {
+            "t_p": raw.tangents_p[idx],
+            "t_o": raw.tangents_o[idx],
+            "force": raw.forces[idx],
+            "torque": raw.torques[idx],
+        }
+        signals = {name: PhaseSignal.fit_on(dmp, phase, v) for name, v in values.items()}
+        forces = np.linalg.norm(raw.forces, axis=1)
+        torques = np.linalg.norm(raw.torques, axis=1)
+        return RecordedEdge(
+            search=self.search,
+            direction=direction,
+            origin=origin.place,
+            arrival=arrival.place,
+            origin_kind=origin.kind,
+            arrival_kind=arrival.kind,
+            origin_directions=origin.directions,
+            arrival_directions=arrival.directions,
+            dmp=dmp,
+            reverse_dmp=dmp.reversed(),
+            signals=signals,
+            duration=dmp.tau,
+            bends=bends,
+            peak_force=float(forces.max()),
+            peak_torque=float(torques.max()),
+            samples=raw if cfg.keep_samples else None,
+        )
+
+    def _plans_of(self, edge: RecordedEdge) -> tuple[_Plan, _Plan]:
+        """The forward and reverse set-point plans of an edge (cached)."""
+        cached = self._plans.get(id(edge))
+        if cached is not None and cached[0] is edge:
+            return cached[1], cached[2]
+        dt = self.robot.dt
+        fwd = edge.dmp.rollout(dt)
+        rev = edge.reverse_dmp.rollout(dt)
+        forward = self._plan(edge, fwd.positions, fwd.quaternions, fwd.phase)
+        backward = self._plan(
+            edge, rev.positions, rev.quaternions, reverse_phase(rev.phase, edge.dmp.alpha_x)
+        )
+        self._plans[id(edge)] = (edge, forward, backward)
+        return forward, backward
+
+    def _plan(
+        self, edge: RecordedEdge, positions: FloatArray, quaternions: FloatArray, phase: FloatArray
+    ) -> _Plan:
+        """Set points and frames at every step: R_p, R_o from the tangent signals at the forward phase
+        (Sec. IV: "used for on-line calculation of the rotation matrices R_p and R_o")."""
+        cfg = self.config
+        t_p = edge.signals["t_p"].signal(np.clip(phase, 0.0, 1.0))
+        t_o = edge.signals["t_o"].signal(np.clip(phase, 0.0, 1.0))
+        n = len(positions)
+        frames_p = np.empty((n, 3, 3))
+        frames_o = np.empty((n, 3, 3))
+        stiffness = np.empty((n, 6))
+        along = (cfg.follow_stiffness, cfg.follow_rot_stiffness)
+        across = (cfg.lateral_stiffness, cfg.lateral_rot_stiffness)
+        every = 10
+        for i in range(0, n, every):
+            r_p, roles_p = subspace_frame(t_p[i], self._mask_p)
+            r_o, roles_o = subspace_frame(t_o[i], self._mask_o)
+            k = self._stiffness(roles_p, roles_o, t_p[i], t_o[i], along, across)
+            frames_p[i : i + every] = r_p
+            frames_o[i : i + every] = r_o
+            stiffness[i : i + every] = k
+        return _Plan(positions, quaternions, frames_p, frames_o, stiffness)
+
+    def _run_plan(
+        self,
+        plan: _Plan,
+        goal: Pose,
+        arrival: Observation[Pose, Direction],
+        origin: Observation[Pose, Direction],
+        edge: RecordedEdge,
+    ) -> Transition[Pose, Direction, RecordedEdge]:
+        """Track a plan's set points, hold at its end, check the arrival; on a limit, retrace."""
+        cfg = self.config
+        start_steps, start_time = self._steps, self.sim_time
+        done = 0
+        reason = ""
+        try:
+            for i in range(len(plan.positions)):
+                self._command_pose(
+                    plan.positions[i],
+                    plan.quaternions[i],
+                    plan.frames_p[i],
+                    plan.frames_o[i],
+                    plan.stiffness[i],
+                )
+                self._step()
+                done = i
+            for _ in range(max(1, round(cfg.settle_time / self.robot.dt))):
+                self._step()
+        except _Abort as exc:
+            reason = str(exc)
+        if not reason and self.same_place(self._place(), goal):
+            self._here = arrival
+            return Transition(True, arrival, edge, self._steps - start_steps, self.sim_time - start_time)
+        if not reason:
+            here = self._place()
+            reason = (
+                f"the motion ended {math.dist(here.position, goal.position) * 1e3:.1f} mm from the recorded "
+                f"end of the edge (tolerance {cfg.place_tolerance * 1e3:.1f} mm)"
+            )
+        rec = _Recorder()
+        for i in range(done + 1):
+            rec.positions.append(plan.positions[i])
+            rec.quaternions.append(plan.quaternions[i])
+        self._retrace(rec)
+        self._here = origin
+        return Transition(False, origin, None, self._steps - start_steps, self.sim_time - start_time, reason)
+
+    def _here_or(self, place: Pose) -> Observation[Pose, Direction]:
+        """The observation of the state the part is at (what the last transition reported)."""
+        if self._here is None:
+            raise InputError("CompliantExplorer: call reset() before moving")
+        if not self.same_place(self._here.place, place):
+            # The caller's idea of where the part is differs from ours: trust the caller's place.
+            return Observation(place, self._here.kind, self._here.directions)
+        return self._here
+
+
+def iter_edges(graph_states: Sequence[Any]) -> Iterator[RecordedEdge]:
+    """Every explored edge of a learned graph (``DisassemblyGraph.states``), in discovery order."""
+    for state in graph_states:
+        for action in state.actions:
+            if isinstance(action.edge, RecordedEdge):
+                yield action.edge

@@ -1,0 +1,428 @@
+"""A fake :class:`~takeapart.control.robot.Robot` without MuJoCo: a point mass in a constraint.
+
+The part is a point (position x, y, z and a rotation about z) with mass and inertia, driven by the same
+:class:`~takeapart.control.robot.ImpedanceCommand` as the simulated Panda (Eqs. 12-13 treated as a
+wrench, method.md §4) and stopped by walls that are real spring-dampers with Coulomb friction, not
+teleports. It exists so that the compliant explorer (and the assembly executor) can be tested quickly
+and without a physics engine.
+
+The free space is a union of axis-aligned boxes in the *metric* configuration space
+``u = (x, y, z, r·θ_z)``: the rotation enters as the arc length travelled by a pin at radius ``r``, so a
+wall in the rotation is a wall for that pin, and its contact force ``k·r·Δθ`` acts with lever ``r`` (the
+torque is ``k·r²·Δθ``). Outside the union the nearest point of the union is the contact point; the wall
+pushes the part back towards it. Two geometries are provided:
+
+- :func:`bulb_slot`: the bayonet of the paper's car bulb (Fig. 5) unrolled into (θ_z, z): a
+  circumferential slot from the locked start to a dead end, with an axial exit channel at the lock angle
+  that frees the part once lifted out (the T-shaped free space of sim-notes.md).
+- :func:`grid_maze`: corridors of a grid layout (method.md §7) in (x, y), with an open half-plane behind
+  the exit (Fig. 4).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+from takeapart.control.robot import ImpedanceCommand, RobotState
+from takeapart.errors import InputError
+
+__all__ = [
+    "Box",
+    "ConstraintGeometry",
+    "PointMassParams",
+    "PointMassRobot",
+    "bulb_slot",
+    "grid_maze",
+]
+
+FloatArray = NDArray[np.float64]
+_INF = math.inf
+
+
+@dataclass(frozen=True)
+class Box:
+    """An axis-aligned box of free space in ``u = (x, y, z, r·θ_z)`` [m]; bounds may be infinite."""
+
+    lower: tuple[float, float, float, float]
+    upper: tuple[float, float, float, float]
+
+    def __post_init__(self) -> None:
+        if len(self.lower) != 4 or len(self.upper) != 4:
+            raise InputError("Box: lower and upper need 4 bounds each (x, y, z, r·θ_z)")
+        if any(lo > hi for lo, hi in zip(self.lower, self.upper, strict=True)):
+            raise InputError(f"Box: a lower bound exceeds its upper bound: {self.lower} > {self.upper}")
+
+
+@dataclass(frozen=True)
+class ConstraintGeometry:
+    """The free space of the point: a union of :class:`Box` es, and where the part starts."""
+
+    boxes: tuple[Box, ...]
+    """The free space; the part is in contact wherever it is outside all of them."""
+    start_position: tuple[float, float, float]
+    """TCP position at reset [m], inside the free space."""
+    start_angle: float = 0.0
+    """Rotation about z at reset [rad]."""
+    radius: float = 0.01
+    """Lever of the rotation [m]: a rotation by θ moves the contact point by r·θ."""
+    name: str = ""
+    """For pictures and logs."""
+    key_states: tuple[tuple[str, tuple[float, float, float, float]], ...] = ()
+    """Ground truth ``(kind, (x, y, z, θ_z))`` of the geometry's key states, for tests and pictures."""
+
+    def __post_init__(self) -> None:
+        if not self.boxes:
+            raise InputError("ConstraintGeometry: expected at least one box of free space")
+        if self.radius <= 0:
+            raise InputError(f"ConstraintGeometry.radius = {self.radius}: expected a positive length")
+
+    def bounds(self) -> tuple[FloatArray, FloatArray]:
+        """``(lower, upper)``: (N, 4) arrays of the boxes' bounds."""
+        lower = np.array([b.lower for b in self.boxes], dtype=np.float64)
+        upper = np.array([b.upper for b in self.boxes], dtype=np.float64)
+        return lower, upper
+
+    def contains(self, u: npt.ArrayLike, tolerance: float = 0.0) -> bool:
+        """Whether the configuration ``u`` (4,) lies in the free space (up to ``tolerance``)."""
+        lower, upper = self.bounds()
+        x = np.asarray(u, dtype=np.float64)
+        return bool(np.any(np.all((x >= lower - tolerance) & (x <= upper + tolerance), axis=1)))
+
+
+@dataclass(frozen=True)
+class PointMassParams:
+    """Physical constants of the point-mass robot."""
+
+    mass: float = 2.0
+    """Mass of the part and the hand [kg] (the Panda's task-space inertia is a few kg)."""
+    inertia: float = 2e-3
+    """Inertia about z [kg·m²]."""
+    wall_stiffness: float = 5e4
+    """k_w [N/m] of a wall (a contact spring; stable with 1 ms steps for the default mass)."""
+    wall_damping_ratio: float = 1.0
+    """ζ_w of a wall's damper (on the normal penetration velocity)."""
+    friction: float = 0.2
+    """Coulomb friction coefficient μ along the wall (smoothed below :attr:`stiction_speed`)."""
+    stiction_speed: float = 1e-3
+    """Speed [m/s] below which friction fades linearly (avoids chattering at rest)."""
+    dt: float = 1e-3
+    """Control period = integration step [s]."""
+    force_noise: float = 0.0
+    """Standard deviation of the measured contact force [N] (and, scaled by r, the torque)."""
+    max_force: float = 200.0
+    """Saturation of the commanded force per axis [N] (the arm's limit)."""
+    max_torque: float = 10.0
+    """Saturation of the commanded torque [N·m]."""
+
+    def __post_init__(self) -> None:
+        for name in ("mass", "inertia", "wall_stiffness", "dt", "stiction_speed", "max_force", "max_torque"):
+            if not getattr(self, name) > 0:
+                raise InputError(
+                    f"PointMassParams.{name} = {getattr(self, name)}: expected a positive number"
+                )
+        for name in ("wall_damping_ratio", "friction", "force_noise"):
+            if getattr(self, name) < 0:
+                raise InputError(f"PointMassParams.{name} = {getattr(self, name)}: expected >= 0")
+
+
+@dataclass
+class _Command:
+    """The current command, unpacked into the arrays the step needs (filled by ``command``)."""
+
+    position: FloatArray = field(default_factory=lambda: np.zeros(3))
+    angle: float = 0.0
+    k_p: FloatArray = field(default_factory=lambda: np.zeros((3, 3)))
+    d_p: FloatArray = field(default_factory=lambda: np.zeros((3, 3)))
+    k_z: float = 0.0
+    d_z: float = 0.0
+    wrench: FloatArray = field(default_factory=lambda: np.zeros(6))
+
+
+def _yaw_quaternion(theta: float) -> FloatArray:
+    return np.array([math.cos(0.5 * theta), 0.0, 0.0, math.sin(0.5 * theta)])
+
+
+def _yaw_of(q: npt.ArrayLike) -> float:
+    """Rotation about z of a quaternion (wxyz); exact for a pure yaw."""
+    w, x, y, z = (float(v) for v in np.asarray(q, dtype=np.float64))
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+class PointMassRobot:
+    """A point mass with a rotation about z under Cartesian impedance control inside a constraint.
+
+    Implements :class:`~takeapart.control.robot.Robot`. The impedance law is Eqs. 12-13 of the paper
+    as a wrench (method.md §4): ``F = R_p (K R_pᵀ e_p − D R_pᵀ ṗ) + f_c`` with ``D = 2ζ√(m K)`` per axis,
+    and likewise about z with the inertia. Only the rotation about z is a degree of freedom: torques
+    about x and y are taken up by the (ideal) guide, so the orientation stays a pure yaw.
+    """
+
+    def __init__(
+        self,
+        geometry: ConstraintGeometry,
+        params: PointMassParams | None = None,
+        *,
+        seed: int = 0,
+    ) -> None:
+        self.geometry = geometry
+        self.params = params if params is not None else PointMassParams()
+        self._rng = np.random.default_rng(seed)
+        self._lower, self._upper = geometry.bounds()
+        self._cmd = _Command()
+        self._u = np.zeros(4)
+        self._v = np.zeros(4)
+        self._time = 0.0
+        self._state = self.reset()
+
+    @property
+    def dt(self) -> float:
+        """Control period [s]."""
+        return self.params.dt
+
+    def reset(self) -> RobotState:
+        """Put the part at the geometry's start, at rest, holding it there stiffly."""
+        g = self.geometry
+        self._u = np.array([*g.start_position, g.radius * g.start_angle], dtype=np.float64)
+        self._v = np.zeros(4)
+        self._time = 0.0
+        self.command(
+            ImpedanceCommand(
+                position=np.array(g.start_position, dtype=np.float64),
+                quaternion=_yaw_quaternion(g.start_angle),
+                stiffness=np.array([2000.0, 2000.0, 2000.0, 20.0, 20.0, 20.0]),
+            )
+        )
+        self._state = self._measure(np.zeros(4))
+        return self._state
+
+    def state(self) -> RobotState:
+        """The latest measurement."""
+        return self._state
+
+    def command(self, cmd: ImpedanceCommand) -> None:
+        """Take a new set point (Eqs. 12-13): precompute the frame-rotated stiffness and damping."""
+        p = self.params
+        k = np.asarray(cmd.stiffness, dtype=np.float64)
+        if k.shape != (6,) or np.any(k < 0) or not np.all(np.isfinite(k)):
+            raise InputError(f"ImpedanceCommand.stiffness: expected 6 finite values >= 0, got {k}")
+        r_p = np.asarray(cmd.frame_position, dtype=np.float64)
+        r_o = np.asarray(cmd.frame_orientation, dtype=np.float64)
+        zeta = float(cmd.damping_ratio)
+        c = self._cmd
+        c.position = np.asarray(cmd.position, dtype=np.float64).copy()
+        c.angle = _yaw_of(cmd.quaternion)
+        c.k_p = (r_p * k[:3]) @ r_p.T
+        c.d_p = (r_p * (2.0 * zeta * np.sqrt(p.mass * k[:3]))) @ r_p.T
+        # About z: the z-z entry of R_o K_o R_oᵀ (the guide takes the other axes).
+        row = r_o[2]
+        c.k_z = float(np.dot(row * k[3:], row))
+        c.d_z = float(np.dot(row * (2.0 * zeta * np.sqrt(p.inertia * k[3:])), row))
+        c.wrench = np.asarray(cmd.wrench, dtype=np.float64).copy()
+
+    def _contact(self) -> FloatArray:
+        """The wall's generalised force in u-space (4,): spring-damper along the penetration, friction
+        along the wall."""
+        u = self._u
+        nearest = np.clip(u, self._lower, self._upper)
+        gap = nearest - u
+        d2 = np.einsum("ij,ij->i", gap, gap)
+        i = int(np.argmin(d2))
+        if d2[i] == 0.0:
+            return np.zeros(4)
+        p = self.params
+        depth = math.sqrt(float(d2[i]))
+        normal = gap[i] / depth
+        # The effective mass of u: m for the translations, I/r² for the arc coordinate.
+        r = self.geometry.radius
+        m_eff = np.array([p.mass, p.mass, p.mass, p.inertia / (r * r)])
+        m_n = 1.0 / float(np.dot(normal * normal, 1.0 / m_eff))
+        v_n = float(np.dot(self._v, normal))
+        f_n = p.wall_stiffness * depth - 2.0 * p.wall_damping_ratio * math.sqrt(p.wall_stiffness * m_n) * v_n
+        f_n = max(f_n, 0.0)
+        force = f_n * normal
+        if p.friction > 0.0:
+            v_t = self._v - v_n * normal
+            speed = float(np.linalg.norm(v_t))
+            if speed > 0.0:
+                scale = min(speed / p.stiction_speed, 1.0)
+                force -= p.friction * f_n * scale * v_t / speed
+        return force
+
+    def _measure(self, contact: FloatArray) -> RobotState:
+        r = self.geometry.radius
+        force = contact[:3].copy()
+        torque = np.array([0.0, 0.0, r * contact[3]])
+        noise = self.params.force_noise
+        if noise > 0.0:
+            force += self._rng.normal(0.0, noise, 3)
+            torque[2] += r * self._rng.normal(0.0, noise)
+        theta = self._u[3] / r
+        return RobotState(
+            time=self._time,
+            position=self._u[:3].copy(),
+            quaternion=_yaw_quaternion(theta),
+            velocity=self._v[:3].copy(),
+            angular_velocity=np.array([0.0, 0.0, self._v[3] / r]),
+            force=force,
+            torque=torque,
+        )
+
+    def step(self) -> RobotState:
+        """Advance one control period (semi-implicit Euler) and measure."""
+        p = self.params
+        c = self._cmd
+        r = self.geometry.radius
+        pos = self._u[:3]
+        vel = self._v[:3]
+        theta = self._u[3] / r
+        omega = self._v[3] / r
+        f_cmd = c.k_p @ (c.position - pos) - c.d_p @ vel + c.wrench[:3]
+        np.clip(f_cmd, -p.max_force, p.max_force, out=f_cmd)
+        # Shortest angular error, as 2 log(q_d ∗ q̄) does.
+        err = math.remainder(c.angle - theta, 2.0 * math.pi)
+        tau = c.k_z * err - c.d_z * omega + float(c.wrench[5])
+        tau = min(max(tau, -p.max_torque), p.max_torque)
+        contact = self._contact()
+        acc = np.empty(4)
+        acc[:3] = (f_cmd + contact[:3]) / p.mass
+        # Arc coordinate: r θ̈ = r (τ + r F_arc) / I.
+        acc[3] = r * (tau + r * contact[3]) / p.inertia
+        self._v += p.dt * acc
+        self._u += p.dt * self._v
+        self._time += p.dt
+        self._state = self._measure(contact)
+        return self._state
+
+
+# -- geometries --------------------------------------------------------------------------------------
+
+
+def bulb_slot(
+    *,
+    lock_angle_deg: float = 30.0,
+    dead_end_deg: float = 20.0,
+    play_deg: float = 1.5,
+    clearance: float = 3e-4,
+    channel_half_width_deg: float = 1.4,
+    exit_height: float = 0.013,
+    radius: float = 0.025,
+) -> ConstraintGeometry:
+    """The bayonet of the car bulb (paper Fig. 5) unrolled into (θ_z, z), as a point-mass constraint.
+
+    The part starts locked at θ = 0, z = 0, in a circumferential slot of axial play ± ``clearance``
+    that runs from ``-play_deg`` to ``lock_angle_deg + dead_end_deg`` (a negative ``lock_angle_deg``
+    mirrors the geometry; ``dead_end_deg = 0`` removes the dead end). At the lock angle an axial
+    channel of half-width ``channel_half_width_deg`` leads up; above ``exit_height`` the part is free.
+    Laterally (x, y) the part is held in the bore with ± ``clearance``.
+    The four key states: start (θ = 0), decision (the junction), penalty (the dead end), target (out).
+    """
+    if exit_height <= 0 or clearance <= 0 or channel_half_width_deg <= 0 or play_deg < 0 or dead_end_deg < 0:
+        raise InputError("bulb_slot: exit_height, clearance, channel width must be > 0; play, dead end >= 0")
+    if abs(lock_angle_deg) <= channel_half_width_deg:
+        raise InputError("bulb_slot: |lock_angle_deg| must exceed the channel's half-width")
+    sign = 1.0 if lock_angle_deg > 0 else -1.0
+    r = radius
+    arc = math.radians
+    lock = abs(lock_angle_deg)
+    end = lock + max(dead_end_deg, channel_half_width_deg)
+    lo_bar, hi_bar = -play_deg, end
+    lo_ch, hi_ch = lock - channel_half_width_deg, lock + channel_half_width_deg
+    if sign < 0:
+        lo_bar, hi_bar = -hi_bar, -lo_bar
+        lo_ch, hi_ch = -hi_ch, -lo_ch
+    c = clearance
+    boxes = (
+        Box((-c, -c, -c, r * arc(lo_bar)), (c, c, c, r * arc(hi_bar))),
+        Box((-c, -c, -c, r * arc(lo_ch)), (c, c, exit_height, r * arc(hi_ch))),
+        Box((-_INF, -_INF, exit_height, -_INF), (_INF, _INF, _INF, _INF)),
+    )
+    key: tuple[tuple[str, tuple[float, float, float, float]], ...] = (
+        ("start", (0.0, 0.0, 0.0, 0.0)),
+        ("decision", (0.0, 0.0, 0.0, sign * arc(lock))),
+        ("target", (0.0, 0.0, exit_height, sign * arc(lock))),
+    )
+    if dead_end_deg > channel_half_width_deg:
+        key = (*key, ("penalty", (0.0, 0.0, 0.0, sign * arc(end))))
+    return ConstraintGeometry(boxes, (0.0, 0.0, 0.0), 0.0, r, "bulb slot", key)
+
+
+def _read_layout(layout: str | Sequence[str]) -> list[str]:
+    rows = layout.strip().splitlines() if isinstance(layout, str) else list(layout)
+    rows = [row.rstrip("\n") for row in rows]
+    if not rows or any(len(row) != len(rows[0]) for row in rows):
+        raise InputError("grid_maze: the layout needs rows of equal length")
+    bad = {ch for row in rows for ch in row} - set("#.ES")
+    if bad:
+        raise InputError(f"grid_maze: unknown layout characters {sorted(bad)}; expected # . E S")
+    return rows
+
+
+def grid_maze(
+    layout: str | Sequence[str],
+    *,
+    start_cell: tuple[int, int] | None = None,
+    pitch: float = 0.03,
+    corridor: float = 0.014,
+    clearance: float = 3e-4,
+) -> ConstraintGeometry:
+    """Corridors of a grid layout (method.md §7) in (x, y), with an open half-plane behind the exit.
+
+    Cell (row, col) is centred at ``x = col·pitch``, ``y = −row·pitch``. Each corridor cell is a free
+    square of side ``corridor`` (the pin's free space, i.e. the corridor width minus the pin), joined to
+    its corridor neighbours by free strips of the same width. The exit cell ``E`` on the border opens
+    into the half-plane beyond that border (rows first: an exit in a corner opens upward or downward).
+    The pin is held in the maze's depth (z ± ``clearance``). ``start_cell`` defaults to ``S`` or else
+    the first corridor cell.
+    """
+    rows = _read_layout(layout)
+    n_rows, n_cols = len(rows), len(rows[0])
+    free = {(i, j) for i in range(n_rows) for j in range(n_cols) if rows[i][j] != "#"}
+    exits = [(i, j) for (i, j) in free if rows[i][j] == "E"]
+    if len(exits) != 1:
+        raise InputError(f"grid_maze: expected exactly one exit E, found {len(exits)}")
+    if start_cell is None:
+        starts = [(i, j) for (i, j) in free if rows[i][j] == "S"]
+        start_cell = starts[0] if starts else min(free - set(exits))
+    if start_cell not in free:
+        raise InputError(f"grid_maze: start cell {start_cell} is not a corridor cell")
+    if not 0 < corridor < pitch:
+        raise InputError("grid_maze: expected 0 < corridor < pitch")
+    h = 0.5 * corridor
+    c = clearance
+
+    def centre(i: int, j: int) -> tuple[float, float]:
+        return j * pitch, -i * pitch
+
+    boxes: list[Box] = []
+    for i, j in sorted(free):
+        x, y = centre(i, j)
+        boxes.append(Box((x - h, y - h, -c, -_INF), (x + h, y + h, c, _INF)))
+        if (i, j + 1) in free:
+            boxes.append(Box((x, y - h, -c, -_INF), (x + pitch, y + h, c, _INF)))
+        if (i + 1, j) in free:
+            boxes.append(Box((x - h, y - pitch, -c, -_INF), (x + h, y, c, _INF)))
+    ei, ej = exits[0]
+    ex, ey = centre(ei, ej)
+    half = 0.5 * pitch
+    if ei == 0:
+        boxes.append(Box((ex - h, ey, -c, -_INF), (ex + h, ey + half, c, _INF)))
+        boxes.append(Box((-_INF, ey + half, -_INF, -_INF), (_INF, _INF, _INF, _INF)))
+    elif ei == n_rows - 1:
+        boxes.append(Box((ex - h, ey - half, -c, -_INF), (ex + h, ey, c, _INF)))
+        boxes.append(Box((-_INF, -_INF, -_INF, -_INF), (_INF, ey - half, _INF, _INF)))
+    elif ej == 0:
+        boxes.append(Box((ex - half, ey - h, -c, -_INF), (ex, ey + h, c, _INF)))
+        boxes.append(Box((-_INF, -_INF, -_INF, -_INF), (ex - half, _INF, _INF, _INF)))
+    elif ej == n_cols - 1:
+        boxes.append(Box((ex, ey - h, -c, -_INF), (ex + half, ey + h, c, _INF)))
+        boxes.append(Box((ex + half, -_INF, -_INF, -_INF), (_INF, _INF, _INF, _INF)))
+    else:
+        raise InputError(f"grid_maze: the exit {exits[0]} is not on the border")
+    sx, sy = centre(*start_cell)
+    return ConstraintGeometry(tuple(boxes), (sx, sy, 0.0), 0.0, 0.01, "grid maze", ())
