@@ -58,8 +58,9 @@ __all__ = [
 ]
 
 Vec3 = tuple[float, float, float]
+Quat = tuple[float, float, float, float]
 Vec3Like = NDArray[np.float64] | Sequence[float]
-"""A 3-vector: a numpy array of shape ``(3,)`` or any sequence of three floats."""
+"""A short vector: a numpy array or any sequence of floats (3 for a vector, 4 for a quaternion)."""
 
 
 @dataclass(frozen=True)
@@ -150,7 +151,7 @@ def frame_from_tangent(tangent: Vec3Like) -> NDArray[np.float64]:
     Returns:
         Rotation matrix, shape ``(3, 3)``, columns ``t, n, b``.
     """
-    tx, ty, tz = _unpack(tangent, 3)
+    tx, ty, tz = _unpack(tangent, 3, "tangent")
     norm = math.sqrt(tx * tx + ty * ty + tz * tz)
     if not norm > 1e-12:  # also catches NaN
         raise PrimitiveInputError(f"tangent: expected a finite non-zero vector, got {(tx, ty, tz)!r}")
@@ -169,11 +170,11 @@ def frame_from_tangent(tangent: Vec3Like) -> NDArray[np.float64]:
     return np.array(((tx, nx, bx), (ty, ny, by), (tz, nz, bz)))
 
 
-def _unpack(value: NDArray[np.float64] | Sequence[float], size: int) -> list[float]:
+def _unpack(value: NDArray[np.float64] | Sequence[float], size: int, name: str) -> list[float]:
     """The floats of a short vector, cheaply (``tolist`` for arrays: numpy scalars are slow in math)."""
     out = value.tolist() if isinstance(value, np.ndarray) else [float(v) for v in value]
-    if len(out) != size:
-        raise PrimitiveInputError(f"expected {size} numbers, got {len(out)}")
+    if len(out) != size or not math.isfinite(math.fsum(out)):
+        raise PrimitiveInputError(f"{name}: expected {size} finite numbers, got {value!r}")
     return out
 
 
@@ -187,39 +188,25 @@ def _as_vec3(value: npt.ArrayLike, name: str) -> Vec3:
     return (x, y, z)
 
 
-class DirectionFilter:
-    """Tangent ``t_p`` of a measured position path (Eq. 5); call :meth:`update` once per sample.
+class _AnchoredFilter:
+    """State and settings shared by the two filters: the tangent, the anchor and the low-pass warm-up.
 
-    Args:
-        dt: sampling period (s) of the updates (for the low-pass).
-        settings: see :class:`DirectionFilterSettings`.
-        initial_tangent: tangent before any motion (e.g. the probed direction), or ``None``.
+    The low-pass starts as a running mean (gain ``max(β, 1/k)`` at the ``k``-th sample) and the anchor
+    follows it until the mean has settled (``1/β`` samples), so the first noisy sample does not tilt the
+    first tangent.
     """
 
-    __slots__ = (
-        "_anchor",
-        "_beta",
-        "_cos",
-        "_gain",
-        "_init",
-        "_rest",
-        "_smooth",
-        "dt",
-        "settings",
-        "tangent",
-    )
+    __slots__ = ("_beta", "_cos", "_count", "_gain", "_init", "_rest", "_warmup", "dt", "settings", "tangent")
 
     def __init__(
-        self,
-        dt: float,
-        settings: DirectionFilterSettings = TRANSLATION_FILTER_DEFAULTS,
-        initial_tangent: npt.ArrayLike | None = None,
+        self, dt: float, settings: DirectionFilterSettings, initial_tangent: npt.ArrayLike | None
     ) -> None:
         if not (math.isfinite(dt) and dt > 0.0):
             raise PrimitiveInputError(f"dt: expected a finite value > 0, got {dt!r}")
         self.dt = float(dt)
         self.settings = settings
         self._beta = dt / (settings.smoothing_time + dt)
+        self._warmup = round(1.0 / self._beta)
         self._gain = settings.gain
         self._rest = settings.rest_threshold
         self._init = settings.initial_distance
@@ -227,9 +214,8 @@ class DirectionFilter:
         self.reset(initial_tangent)
 
     def reset(self, initial_tangent: npt.ArrayLike | None = None) -> None:
-        """Forget the path; the next sample becomes the anchor."""
-        self._smooth: Vec3 | None = None
-        self._anchor: Vec3 = (0.0, 0.0, 0.0)
+        """Forget the path (the next samples start a new anchor); optionally set the tangent."""
+        self._count = 0
         self.tangent: Vec3 | None = None
         """The current unit tangent (a 3-tuple), ``None`` until the first motion."""
         if initial_tangent is not None:
@@ -239,40 +225,70 @@ class DirectionFilter:
                 raise PrimitiveInputError("initial_tangent: expected a non-zero vector")
             self.tangent = (tx / n, ty / n, tz / n)
 
-    def update(self, position: Vec3Like) -> Vec3 | None:
-        """Feed one measured position (m, 3 numbers); return the current tangent (or ``None``)."""
-        px, py, pz = _unpack(position, 3)
-        s = self._smooth
-        if s is None:
-            s = self._anchor = (px, py, pz)
-        else:
-            b = self._beta
-            s = (s[0] + b * (px - s[0]), s[1] + b * (py - s[1]), s[2] + b * (pz - s[2]))
-        self._smooth = s
-        a = self._anchor
-        t = spatial_filter_step(
-            self.tangent,
-            (s[0] - a[0], s[1] - a[1], s[2] - a[2]),
-            self._gain,
-            self._rest,
-            self._init,
-            self._cos,
-        )
-        if t is not None:
-            self.tangent = t
-            self._anchor = s
-        return self.tangent
+    def _gain_now(self) -> float:
+        """Low-pass gain for this sample; counts the sample."""
+        self._count += 1
+        k = self._count
+        return 1.0 / k if k * self._beta < 1.0 else self._beta
+
+    def _step(self, increment: Vec3) -> bool:
+        """Apply the filter to ``increment``; True if accepted (the caller then moves its anchor)."""
+        if self._count <= self._warmup:
+            return True
+        t = spatial_filter_step(self.tangent, increment, self._gain, self._rest, self._init, self._cos)
+        if t is None:
+            return False
+        self.tangent = t
+        return True
 
     def frame(self) -> NDArray[np.float64]:
-        """``R_p`` from the current tangent (:func:`frame_from_tangent`); identity before any motion."""
+        """The frame ``[t n b]`` of the current tangent (:func:`frame_from_tangent`); identity before any
+        motion."""
         return np.eye(3) if self.tangent is None else frame_from_tangent(self.tangent)
 
 
-class RotationDirectionFilter:
+class DirectionFilter(_AnchoredFilter):
+    """Tangent ``t_p`` of a measured position path (Eq. 5); call :meth:`update` once per sample.
+
+    :meth:`frame` gives ``R_p``.
+
+    Args:
+        dt: sampling period (s) of the updates (for the low-pass).
+        settings: see :class:`DirectionFilterSettings`.
+        initial_tangent: tangent before any motion (e.g. the probed direction), or ``None``.
+    """
+
+    __slots__ = ("_anchor", "_smooth")
+
+    def __init__(
+        self,
+        dt: float,
+        settings: DirectionFilterSettings = TRANSLATION_FILTER_DEFAULTS,
+        initial_tangent: npt.ArrayLike | None = None,
+    ) -> None:
+        self._smooth: Vec3 = (0.0, 0.0, 0.0)
+        self._anchor: Vec3 = (0.0, 0.0, 0.0)
+        super().__init__(dt, settings, initial_tangent)
+
+    def update(self, position: Vec3Like) -> Vec3 | None:
+        """Feed one measured position (m, 3 numbers); return the current tangent (or ``None``)."""
+        px, py, pz = _unpack(position, 3, "position")
+        b = self._gain_now()
+        s = self._smooth
+        s = (s[0] + b * (px - s[0]), s[1] + b * (py - s[1]), s[2] + b * (pz - s[2]))
+        self._smooth = s
+        a = self._anchor
+        if self._step((s[0] - a[0], s[1] - a[1], s[2] - a[2])):
+            self._anchor = s
+        return self.tangent
+
+
+class RotationDirectionFilter(_AnchoredFilter):
     """Rotation axis ``t_o`` of a measured orientation path (Eqs. 6–8); one :meth:`update` per sample.
 
     The same filter as :class:`DirectionFilter` on the rotation increments ``2 log(q ∗ q̄_anchor)``
-    (world frame, hemisphere-flipped), the low-pass being a slerp towards each new sample.
+    (world frame, hemisphere-flipped), the low-pass being a slerp towards each new sample. :meth:`frame`
+    gives ``R_o``.
 
     Args:
         dt: sampling period (s).
@@ -280,18 +296,7 @@ class RotationDirectionFilter:
         initial_tangent: axis before any motion, or ``None``.
     """
 
-    __slots__ = (
-        "_anchor",
-        "_beta",
-        "_cos",
-        "_gain",
-        "_init",
-        "_rest",
-        "_smooth",
-        "dt",
-        "settings",
-        "tangent",
-    )
+    __slots__ = ("_anchor", "_smooth")
 
     def __init__(
         self,
@@ -299,55 +304,28 @@ class RotationDirectionFilter:
         settings: DirectionFilterSettings = ROTATION_FILTER_DEFAULTS,
         initial_tangent: npt.ArrayLike | None = None,
     ) -> None:
-        if not (math.isfinite(dt) and dt > 0.0):
-            raise PrimitiveInputError(f"dt: expected a finite value > 0, got {dt!r}")
-        self.dt = float(dt)
-        self.settings = settings
-        self._beta = dt / (settings.smoothing_time + dt)
-        self._gain = settings.gain
-        self._rest = settings.rest_threshold
-        self._init = settings.initial_distance
-        self._cos = math.cos(math.radians(settings.reversal_angle))
-        self.reset(initial_tangent)
+        self._smooth: Quat = (1.0, 0.0, 0.0, 0.0)
+        self._anchor: Quat = (1.0, 0.0, 0.0, 0.0)
+        super().__init__(dt, settings, initial_tangent)
 
-    def reset(self, initial_tangent: npt.ArrayLike | None = None) -> None:
-        """Forget the path; the next sample becomes the anchor."""
-        self._smooth: tuple[float, float, float, float] | None = None
-        self._anchor: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
-        self.tangent: Vec3 | None = None
-        """The current unit rotation axis (a 3-tuple), ``None`` until the first motion."""
-        if initial_tangent is not None:
-            tx, ty, tz = _as_vec3(initial_tangent, "initial_tangent")
-            n = math.sqrt(tx * tx + ty * ty + tz * tz)
-            if n == 0.0:
-                raise PrimitiveInputError("initial_tangent: expected a non-zero vector")
-            self.tangent = (tx / n, ty / n, tz / n)
-
-    def update(self, quaternion: NDArray[np.float64] | Sequence[float]) -> Vec3 | None:
-        """Feed one measured orientation (wxyz); return the current rotation axis (or ``None``)."""
-        qw, qx, qy, qz = _unpack(quaternion, 4)
-        s: tuple[float, float, float, float] | None = self._smooth
-        if s is None:
+    def update(self, quaternion: Vec3Like) -> Vec3 | None:
+        """Feed one measured orientation (wxyz, 4 numbers); return the current axis (or ``None``)."""
+        qw, qx, qy, qz = _unpack(quaternion, 4, "quaternion")
+        b = self._gain_now()
+        if b == 1.0:
             n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-            s = self._anchor = (qw / n, qx / n, qy / n, qz / n)
+            s = (qw / n, qx / n, qy / n, qz / n)
         else:
-            # slerp from s towards q by β: s ← exp(β · log(q ∗ s̄)) ∗ s
-            vx, vy, vz = _rotation_vector(qw, qx, qy, qz, s)
-            s = _apply_rotation_vector(self._beta * vx, self._beta * vy, self._beta * vz, s)
+            # slerp from s towards q by b: s ← exp(b · log(q ∗ s̄)) ∗ s
+            vx, vy, vz = _rotation_vector(qw, qx, qy, qz, self._smooth)
+            s = _apply_rotation_vector(b * vx, b * vy, b * vz, self._smooth)
         self._smooth = s
-        increment = _rotation_vector(s[0], s[1], s[2], s[3], self._anchor)
-        t = spatial_filter_step(self.tangent, increment, self._gain, self._rest, self._init, self._cos)
-        if t is not None:
-            self.tangent = t
+        if self._step(_rotation_vector(s[0], s[1], s[2], s[3], self._anchor)):
             self._anchor = s
         return self.tangent
 
-    def frame(self) -> NDArray[np.float64]:
-        """``R_o`` from the current axis (:func:`frame_from_tangent`); identity before any motion."""
-        return np.eye(3) if self.tangent is None else frame_from_tangent(self.tangent)
 
-
-def _rotation_vector(qw: float, qx: float, qy: float, qz: float, ref: tuple[float, ...]) -> Vec3:
+def _rotation_vector(qw: float, qx: float, qy: float, qz: float, ref: Quat) -> Vec3:
     """``2 log(q ∗ r̄)`` with hemisphere flip, on floats."""
     rw_, rx_, ry_, rz_ = ref
     w = qw * rw_ + qx * rx_ + qy * ry_ + qz * rz_
