@@ -1,0 +1,223 @@
+"""Algorithm 1 over a hand-built lower level: convergence, listed actions only, failures, growth, resume."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+from toyworld import ToyEdge, ToyWorld, fork_world
+
+from takeapart.errors import InputError
+from takeapart.learning.graph import Codec, DisassemblyGraph
+from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
+from takeapart.learning.protocol import StateKind
+from takeapart.learning.sarsa import QTable
+
+
+def learner(world: ToyWorld, seed: int = 0, **config: object) -> HierarchicalLearner[str, str, ToyEdge]:
+    return HierarchicalLearner(world, LearningConfig(**config), np.random.default_rng(seed))  # type: ignore[arg-type]
+
+
+def place_of(lrn: HierarchicalLearner[str, str, ToyEdge], s: int) -> str:
+    return lrn.graph.states[s].place
+
+
+def named_path(lrn: HierarchicalLearner[str, str, ToyEdge]) -> list[tuple[str, str]] | None:
+    path = lrn.greedy_path()
+    if path is None:
+        return None
+    return [(place_of(lrn, s), str(lrn.graph.states[s].actions[a].direction)) for s, a in path]
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_converges_to_the_known_optimal_policy(seed: int) -> None:
+    # SARSA with Q₀ = 0 may first lock onto the long way B→C→T (its value is positive, the short
+    # way's unexplored 0); only ε-exploration finds the short way, so convergence takes a few hundred
+    # episodes here, not a few: the test is of the limit, not of the speed.
+    lrn = learner(fork_world(), seed)
+    history = lrn.learn(1000)
+    assert named_path(lrn) == [("A", "right"), ("B", "up")]
+    assert all(h.reached_target for h in history)
+    assert min(h.actions for h in history[-50:]) == 2
+
+
+def test_values_reach_the_fixed_point_without_exploration() -> None:
+    # With ε = 0 the greedy policy is deterministic once learned, so Eq. 2 converges to
+    # Q(B, up) = 10 and Q(A, right) = γ · 10, and the dead end to −10 + γ Q(P, back) = −10 + γ² · 10.
+    lrn = learner(fork_world(), 3, epsilon=0.0)
+    lrn.learn(200)
+    ids = {s.place: s.id for s in lrn.graph.states}
+    dirs = {s.place: [a.direction for a in s.actions] for s in lrn.graph.states}
+    q = lrn.q
+    assert q.get(ids["B"], dirs["B"].index("up")) == pytest.approx(10.0)
+    assert q.get(ids["A"], dirs["A"].index("right")) == pytest.approx(9.0)
+    if "P" in ids:
+        assert q.get(ids["A"], dirs["A"].index("left")) < 0
+
+
+def test_terminal_update_is_alpha_times_reward_error() -> None:
+    world = ToyWorld(
+        start="A", links={"A": {"go": ("T", 1)}}, kinds={"A": StateKind.START, "T": StateKind.TARGET}
+    )
+    lrn = learner(world)
+    lrn.run_episode()
+    assert lrn.q.values(0).tolist() == [5.0]  # 0 + 0.5 (10 − 0)
+    lrn.run_episode()
+    assert lrn.q.values(0).tolist() == [7.5]
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_only_listed_actions_are_taken(seed: int) -> None:
+    world = fork_world()
+    lrn = learner(world, seed, epsilon=0.5)
+    lrn.learn(30)
+    for kind, place, direction in world.log:
+        if kind != "back":
+            assert direction in world.reported[place], (kind, place, direction)
+    # "back" is taken at penalty states only, and only there.
+    backs = {place for kind, place, _ in world.log if kind == "back"}
+    assert backs <= {p for p, k in world.kinds.items() if k is StateKind.PENALTY}
+
+
+def test_episode_stats_add_up() -> None:
+    world = fork_world()
+    lrn = learner(world, 1)
+    stats = lrn.run_episode()
+    edges = [e for e in world.log]
+    assert stats.actions == len(edges)
+    assert stats.path[0] == 0
+    assert lrn.graph.states[stats.path[-1]].kind is StateKind.TARGET
+    assert len(stats.path) == stats.actions + 1
+    moves = {("A", "left"): 2, ("A", "right"): 4, ("B", "up"): 3, ("B", "down"): 2, ("B", "back"): 4}
+    moves |= {("C", "on"): 2, ("C", "back"): 2, ("P", "left"): 2}
+    assert stats.moves == sum(moves[(p, d)] for _, p, d in world.log)
+    assert stats.duration == pytest.approx(0.5 * stats.moves)
+    assert stats.new_states == len(lrn.graph)
+    assert lrn.run_episode().new_states <= len(lrn.graph) - stats.new_states
+
+
+def test_failing_action_is_dropped_and_the_target_still_reached() -> None:
+    world = fork_world()
+    world.failing.add(("B", "up"))
+    lrn = learner(world, 2, max_failures=2)
+    history = lrn.learn(40)
+    tries = [entry for entry in world.log if entry[1:] == ("B", "up")]
+    assert len(tries) == 2
+    b = next(s for s in lrn.graph.states if s.place == "B")
+    up = next(a for a in b.actions if a.direction == "up")
+    assert up.dropped
+    assert up.failures == 2
+    assert up.edge is None
+    assert sum(h.failures for h in history) == 2
+    assert named_path(lrn) == [("A", "right"), ("B", "down"), ("C", "on")]
+
+
+def test_later_arrival_grows_the_action_list() -> None:
+    world = fork_world()
+    world.late["B"] = ("up",)  # the first probe at B misses the short way
+    lrn = learner(world, 4)
+    lrn.learn(1)
+    b = next(s for s in lrn.graph.states if s.place == "B")
+    assert "up" not in [a.direction for a in b.actions]
+    lrn.learn(1000)
+    b = next(s for s in lrn.graph.states if s.place == "B")
+    assert sorted(str(a.direction) for a in b.actions) == ["back", "down", "up"]
+    assert len(lrn.q.values(b.id)) == 3
+    assert named_path(lrn) == [("A", "right"), ("B", "up")]
+
+
+def test_max_actions_ends_an_episode_without_a_target() -> None:
+    world = ToyWorld(
+        start="A",
+        links={"A": {"x": ("B", 1)}, "B": {"y": ("A", 1)}},
+        kinds={"A": StateKind.START, "B": StateKind.DECISION},
+    )
+    stats = learner(world, max_actions=25).run_episode()
+    assert stats.actions == 25
+    assert not stats.reached_target
+
+
+def test_greedy_path_is_undetermined_through_ties_and_unexplored_actions() -> None:
+    lrn = learner(fork_world(), 0)
+    assert lrn.greedy_path() is None  # nothing learned yet
+    lrn.learn(40)
+    assert lrn.greedy_path() is not None
+    b = next(s for s in lrn.graph.states if s.place == "B")
+    best = int(np.argmax(lrn.q.values(b.id)))
+    other = next(i for i in range(len(b.actions)) if i != best)
+    lrn.q.set(b.id, other, lrn.q.get(b.id, best))  # a tie
+    assert lrn.greedy_path() is None
+    lrn.q.set(b.id, other, lrn.q.get(b.id, best) + 1.0)  # best is now another action...
+    b.actions[other].edge, b.actions[other].destination = None, None  # ...and unexplored
+    assert lrn.greedy_path() is None
+
+
+def test_resumed_learner_continues_exactly() -> None:
+    world = fork_world()
+    lrn = learner(world, 5)
+    lrn.learn(3)
+    codec: Codec[str, str, ToyEdge] = Codec(
+        encode_edge=dataclasses.asdict, decode_edge=lambda d: ToyEdge(**d)
+    )
+    saved = json.loads(json.dumps({"graph": lrn.graph.to_dict(codec), "q": lrn.q.to_dict()}))
+    rng_state = copy.deepcopy(lrn.rng.bit_generator.state)
+
+    graph = DisassemblyGraph.from_dict(saved["graph"], codec)
+    assert graph.to_dict(codec) == lrn.graph.to_dict(codec)
+    rng = np.random.default_rng()
+    rng.bit_generator.state = rng_state
+    resumed = HierarchicalLearner(fork_world(), lrn.config, rng, graph=graph, q=QTable.from_dict(saved["q"]))
+    assert resumed.learn(5) == lrn.learn(5)
+    assert resumed.q.to_dict() == lrn.q.to_dict()
+    assert resumed.graph.to_dict(codec) == lrn.graph.to_dict(codec)
+
+
+def test_resume_refuses_a_q_table_of_another_graph() -> None:
+    lrn = learner(fork_world(), 0)
+    lrn.learn(2)
+    q = QTable()
+    q.add_state(1)
+    with pytest.raises(InputError, match="does not match"):
+        HierarchicalLearner(fork_world(), lrn.config, np.random.default_rng(0), graph=lrn.graph, q=q)
+
+
+def test_reset_to_another_start_is_refused() -> None:
+    lrn = learner(fork_world(), 0)
+    lrn.learn(1)
+    other = fork_world()
+    other.start = "B"
+    lrn.lower = other
+    with pytest.raises(Exception, match="expected the learned start"):
+        lrn.run_episode()
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("alpha", 0.0),
+        ("alpha", 1.5),
+        ("gamma", 0.0),
+        ("gamma", 2.0),
+        ("epsilon", -0.1),
+        ("epsilon", 1.1),
+        ("reward_target", float("nan")),
+        ("reward_penalty", "x"),
+        ("reward_failure", True),
+        ("max_actions", 0),
+        ("max_actions", 2.5),
+        ("max_failures", 0),
+    ],
+)
+def test_config_names_the_bad_field(field: str, value: object) -> None:
+    with pytest.raises(InputError, match=rf"learning\.{field}: "):
+        LearningConfig(**{field: value})  # type: ignore[arg-type]
+
+
+def test_config_defaults_are_the_papers() -> None:
+    cfg = LearningConfig()
+    assert (cfg.alpha, cfg.gamma, cfg.epsilon) == (0.5, 0.9, 0.05)
+    assert (cfg.reward_target, cfg.reward_penalty) == (10.0, -10.0)
+    assert LearningConfig(**cfg.to_dict()) == cfg

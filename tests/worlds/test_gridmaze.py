@@ -1,0 +1,240 @@
+"""The grid maze: layout validation, the corridor follower, the flat stepper, the maze generator."""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from takeapart.errors import InputError, LayoutError
+from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
+from takeapart.learning.protocol import StateKind
+from takeapart.worlds.gridmaze import (
+    EXIT_SIDES,
+    STEPS,
+    CellStepper,
+    CorridorFollower,
+    Layout,
+    generate_maze,
+    load_layout,
+    paper_layout,
+    parse_layout,
+)
+
+
+def layouts() -> list[Layout]:
+    rng = np.random.default_rng(11)
+    return [
+        paper_layout(),
+        generate_maze(4, 5, rng, exit_side="east"),
+        generate_maze(5, 4, rng, loops=4, exit_side="south"),
+        generate_maze(3, 7, rng, loops=2, exit_side="west"),
+    ]
+
+
+def test_paper_layout_is_the_documented_tree() -> None:
+    layout = paper_layout()
+    assert layout.shape == (6, 9)
+    assert len(layout.corridor_cells) == 32
+    assert layout.exits == ((0, 8),)
+    degrees = [len(d) for c, d in layout.open_directions.items() if c not in layout.exits]
+    assert degrees.count(1) == 4  # dead ends
+    assert sum(d >= 3 for d in degrees) == 3  # junctions
+    links = sum(len(d) for d in layout.open_directions.values()) // 2
+    assert links == len(layout.corridor_cells) - 1  # a tree
+
+
+def test_load_layout_reads_files_and_the_paper(tmp_path: Path) -> None:
+    path = tmp_path / "m.txt"
+    path.write_text("#E#\n#S#\n", encoding="utf-8")
+    layout = load_layout(path)
+    assert layout.start == (1, 1)
+    assert layout.exits == ((0, 1),)
+    assert load_layout("paper").rows == paper_layout().rows
+    assert parse_layout(paper_layout().text()).rows == paper_layout().rows
+
+
+MALFORMED = [
+    ("ragged", b"#E#\n#.#\n#.\n", 3, 3, "row of 2 characters; expected 3"),
+    ("ragged long", b"#E#\n#..#\n", 2, 4, "row of 4 characters; expected 3"),
+    ("unknown", b"#E#\n#x#\n", 2, 2, "unknown character 'x'"),
+    ("tab", b"#E#\n#.\t\n", 2, 3, "unknown character '\\t'"),
+    ("no exit", b"###\n#.#\n", 1, 1, "no exit 'E'"),
+    ("exit inside", b"#####\n#.E.#\n#####\n", 2, 3, "exit 'E' inside the maze"),
+    ("exit walled in", b"#E###\n###.#\n#...#\n", 1, 2, "exit 'E' unreachable"),
+    ("S cut off", b"#E###\n#.#S#\n#####\n", 2, 4, "start 'S' cut off"),
+    ("cell cut off", b"#E###\n#.#.#\n#####\n", 2, 4, "corridor cell cut off"),
+    ("two S", b"#E#\n#S#\n#S#\n", 3, 2, "a second start 'S' (the first is at 2:2)"),
+    ("empty", b"", 1, 1, "the layout is empty"),
+    ("blank lines", b"\n\n", 1, 1, "the layout is empty"),
+    ("empty row", b"#E#\n\n#.#\n", 2, 1, "row of 0 characters"),
+    ("binary NUL", b"#E#\n#.\x00\n", 2, 3, "binary data"),
+    ("binary bytes", b"#E#\n\xff\xfe..\n", 2, 1, "binary data"),
+]
+
+
+@pytest.mark.parametrize(
+    ("content", "line", "col", "what"), [m[1:] for m in MALFORMED], ids=[m[0] for m in MALFORMED]
+)
+def test_malformed_layout_names_file_line_column(
+    tmp_path: Path, content: bytes, line: int, col: int, what: str
+) -> None:
+    path = tmp_path / "bad.txt"
+    path.write_bytes(content)
+    with pytest.raises(LayoutError) as exc:
+        load_layout(path)
+    message = str(exc.value)
+    assert message.startswith(f"{path}:{line}:{col}: ")
+    assert what in message
+    assert "expected" in message
+    assert "\n" not in message
+
+
+def test_missing_file_is_an_input_error(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match="no such file"):
+        load_layout(tmp_path / "nope.txt")
+    with pytest.raises(InputError, match="is a directory"):
+        load_layout(tmp_path)
+
+
+def test_crlf_and_trailing_newlines_are_accepted() -> None:
+    assert parse_layout(b"#E#\r\n#S#\r\n\r\n").rows == ("#E#", "#S#")
+
+
+def test_two_exits_are_allowed_and_the_nearest_counts() -> None:
+    layout = parse_layout("E...E\n")
+    assert layout.exits == ((0, 0), (0, 4))
+    assert layout.exit_distance[(0, 1)] == 1
+    assert layout.exit_distance[(0, 2)] == 2
+
+
+@pytest.mark.parametrize("layout", layouts(), ids=lambda lay: lay.name)
+def test_follower_stops_exactly_at_key_cells_and_passes_bends(layout: Layout) -> None:
+    for start in layout.start_cells:
+        follower = CorridorFollower(layout, start)
+        key_cells = [c for c in layout.start_cells if layout.is_key_cell(c, start)]
+        for origin in key_cells:
+            for step in layout.open_directions[origin]:
+                follower.position = origin
+                tr = follower.explore(origin, step)
+                cells = tr.edge.cells if tr.edge is not None else ()
+                assert cells[0] == origin
+                assert cells[1] == (origin[0] + step[0], origin[1] + step[1])
+                for a, b in itertools.pairwise(cells):
+                    assert abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1
+                    assert layout.is_open(b)
+                # Every cell passed is a bend or a straight: two open neighbours, not the start, no exit.
+                assert all(not layout.is_key_cell(c, start) for c in cells[1:-1])
+                assert layout.is_key_cell(cells[-1], start)
+                assert tr.moves == len(cells) - 1
+                end = cells[-1]
+                expected = (
+                    StateKind.TARGET
+                    if end in layout.exits
+                    else StateKind.START
+                    if end == start
+                    else StateKind.PENALTY
+                    if len(layout.open_directions[end]) == 1
+                    else StateKind.DECISION
+                )
+                assert tr.arrival.kind is expected
+                assert follower.position == end
+
+
+def test_follower_goes_round_bends_to_the_exit() -> None:
+    layout = parse_layout("E..#\n##.#\n#S.#\n####\n")
+    follower = CorridorFollower(layout, (2, 1))
+    start = follower.reset()
+    assert start.kind is StateKind.START
+    assert start.directions == ((0, 1),)
+    tr = follower.explore((2, 1), (0, 1))
+    assert tr.edge is not None
+    assert tr.edge.cells == ((2, 1), (2, 2), (1, 2), (0, 2), (0, 1), (0, 0))
+    assert tr.arrival.kind is StateKind.TARGET
+
+
+def test_follower_stops_at_a_junction_and_a_dead_end() -> None:
+    layout = parse_layout("#E###\n#.#.#\nS....\n#####\n".replace("S....", "S...#"))
+    follower = CorridorFollower(layout, (2, 0))
+    tr = follower.explore((2, 0), (0, 1))
+    assert tr.edge is not None
+    assert tr.edge.end == (2, 1)
+    assert tr.arrival.kind is StateKind.DECISION
+    assert set(tr.arrival.directions) == {(-1, 0), (0, 1), (0, -1)}
+    tr = follower.explore((2, 1), (0, 1))
+    assert tr.edge is not None
+    assert tr.edge.cells == ((2, 1), (2, 2), (2, 3), (1, 3))
+    assert tr.arrival.kind is StateKind.PENALTY
+    assert tr.arrival.directions == ()
+    back = follower.back(tr.edge)
+    assert back.arrival.place == (2, 1)
+    assert follower.position == (2, 1)
+
+
+def test_lower_levels_refuse_impossible_requests() -> None:
+    layout = paper_layout()
+    follower = CorridorFollower(layout, (4, 0))
+    follower.reset()
+    with pytest.raises(InputError, match="a wall"):
+        follower.explore((4, 0), (1, 0 + 1))
+    with pytest.raises(InputError, match="the part is at"):
+        follower.explore((0, 0), (0, 1))
+    with pytest.raises(InputError, match="not a corridor cell"):
+        CorridorFollower(layout, (1, 1))
+    with pytest.raises(InputError, match="not a corridor cell"):
+        CellStepper(layout, (0, 8))
+
+
+@pytest.mark.parametrize("layout", layouts(), ids=lambda lay: lay.name)
+@pytest.mark.parametrize("seed", range(3))
+def test_states_found_are_the_key_cells_visited(layout: Layout, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    start = layout.start_cells[int(rng.integers(len(layout.start_cells)))]
+    hrl = HierarchicalLearner(CorridorFollower(layout, start), LearningConfig(), rng)
+    flat = HierarchicalLearner(CellStepper(layout, start), LearningConfig(), rng)
+    hrl.learn(5)
+    flat.learn(2)
+    for lrn, is_state in ((hrl, lambda c: layout.is_key_cell(c, start)), (flat, lambda c: True)):
+        visited = {start}
+        for state in lrn.graph.states:
+            for action in state.actions:
+                if action.edge is not None:
+                    visited.update(action.edge.cells)
+        places = [s.place for s in lrn.graph.states]
+        assert len(places) == len(set(places))  # a place is one state
+        assert set(places) == {c for c in visited if is_state(c)}
+        assert lrn.graph.states[0].place == start
+        assert lrn.graph.states[0].kind is StateKind.START
+        for state in lrn.graph.states[1:]:
+            assert state.kind is CorridorFollower(layout, start).observe(state.place).kind or lrn is flat
+
+
+@pytest.mark.parametrize("side", EXIT_SIDES)
+@pytest.mark.parametrize(("rows", "cols", "loops"), [(3, 4, 0), (5, 5, 0), (4, 6, 3)])
+def test_generated_mazes_are_valid_with_the_asked_exit_and_loops(
+    side: str, rows: int, cols: int, loops: int
+) -> None:
+    layout = generate_maze(
+        rows, cols, np.random.default_rng(rows * cols + loops), loops=loops, exit_side=side
+    )
+    assert layout.shape == (2 * rows + 1, 2 * cols + 1)
+    (exit_cell,) = layout.exits
+    r, c = exit_cell
+    assert {"north": r == 0, "south": r == 2 * rows, "west": c == 0, "east": c == 2 * cols}[side]
+    n_cells = len(layout.corridor_cells)
+    n_links = sum(len(d) for d in layout.open_directions.values()) // 2
+    assert n_links - n_cells + 1 == loops  # independent cycles: 0 is a perfect maze (a tree)
+    assert len(layout.exit_distance) == n_cells  # connected (parse_layout checked it too)
+
+
+def test_generator_is_seeded_and_checks_its_arguments() -> None:
+    a = generate_maze(4, 4, np.random.default_rng(1), loops=2)
+    assert a.rows == generate_maze(4, 4, np.random.default_rng(1), loops=2).rows
+    assert a.rows != generate_maze(4, 4, np.random.default_rng(2), loops=2).rows
+    with pytest.raises(InputError, match="exit_side"):
+        generate_maze(3, 3, np.random.default_rng(0), exit_side="up")
+    with pytest.raises(InputError, match="loops"):
+        generate_maze(2, 2, np.random.default_rng(0), loops=99)
+    assert set(STEPS) == {(-1, 0), (1, 0), (0, -1), (0, 1)}
