@@ -237,7 +237,9 @@ class CartesianDMP:
         self.goal_position = _vector(goal_position, "goal_position", 3)
         self.start_quaternion = _stored_quaternion(start_quaternion, "start_quaternion")
         self.goal_quaternion = _stored_quaternion(goal_quaternion, "goal_quaternion")
-        w = np.array(weights, dtype=np.float64)
+        w = np.array(
+            weights, dtype=np.float64, order="C"
+        )  # C order: BLAS sums, so the last bits, follow the layout
         if w.ndim != 2 or w.shape[1] != 6 or w.shape[0] < 2:
             raise PrimitiveInputError(f"weights: expected shape (N, 6) with N ≥ 2, got {w.shape}")
         if not np.all(np.isfinite(w)):

@@ -32,6 +32,7 @@ from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
+import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from takeapart.primitives._errors import PrimitiveInputError
@@ -44,6 +45,12 @@ __all__ = [
     "kernel_widths",
     "rbf_activations",
 ]
+
+
+_MIN_EXPONENT = -600.0
+"""Floor of the kernels' exponent: ``e^{−600} ≈ 1e−261`` is nothing next to the nearest kernel's ~1, but
+unlike ``e^{−745}`` it is not a subnormal number, which slows every product it enters (least squares
+on a design matrix full of subnormals ran 2–40× slower here)."""
 
 
 def kernel_centers(n_kernels: int, alpha_x: float) -> NDArray[np.float64]:
@@ -81,7 +88,7 @@ def rbf_activations(
     c = np.asarray(centers, dtype=np.float64)
     h = np.asarray(widths, dtype=np.float64)
     xs = np.clip(np.asarray(x, dtype=np.float64), c.min(), c.max())
-    psi: NDArray[np.float64] = np.exp(-h * (xs[..., np.newaxis] - c) ** 2)
+    psi: NDArray[np.float64] = np.exp(np.maximum(-h * (xs[..., np.newaxis] - c) ** 2, _MIN_EXPONENT))
     if normalize:
         psi /= psi.sum(axis=-1, keepdims=True)
     return psi
@@ -157,6 +164,7 @@ class _Evaluator:
         buf += self._b
         buf *= x
         buf += self._c0
+        np.maximum(buf, _MIN_EXPONENT, out=buf)
         np.exp(buf, out=buf)
         out: NDArray[np.float64] = self._w_aug @ buf
         return out
@@ -175,7 +183,9 @@ class PhaseSignal:
 
     def __init__(self, weights: npt.ArrayLike, centers: npt.ArrayLike, widths: npt.ArrayLike) -> None:
         self.centers, self.widths = _as_kernels(centers, widths)
-        w = np.array(weights, dtype=np.float64)
+        w = np.array(
+            weights, dtype=np.float64, order="C"
+        )  # C order: BLAS sums, so the last bits, follow the layout
         if w.ndim != 2 or w.shape[0] != len(self.centers):
             raise PrimitiveInputError(
                 f"weights: expected shape (N, dim) with N = {len(self.centers)} kernels, got {w.shape}"
@@ -298,10 +308,24 @@ class PhaseSignalStack:
 def _least_squares(
     design: NDArray[np.float64], targets: NDArray[np.float64], ridge: float
 ) -> NDArray[np.float64]:
-    """``argmin_W ‖design W − targets‖² + ridge ‖W‖²``; shapes ``(T, N)``, ``(T, D)`` → ``(N, D)``."""
+    """``argmin_W ‖design W − targets‖² + ridge ‖W‖²``; shapes ``(T, N)``, ``(T, D)`` → ``(N, D)``.
+
+    Solved through the normal equations (Cholesky): the normalised kernels make the design matrix very
+    well conditioned (condition number ≈ 50 for N = 100 on a 10 s edge, so ≈ 2500 for the Gram matrix,
+    far from losing digits that matter), and this is several times faster than an SVD. Falls back to
+    ``lstsq`` if the Gram matrix is singular (kernels with no samples under them and no ridge).
+    """
+    gram = design.T @ design
     if ridge > 0.0:
-        gram = design.T @ design + ridge * np.eye(design.shape[1])
-        return np.asarray(np.linalg.solve(gram, design.T @ targets), dtype=np.float64)
+        gram[np.diag_indices_from(gram)] += ridge
+    rhs = design.T @ targets
+    try:
+        factor = sla.cho_factor(gram, check_finite=False)
+        w = sla.cho_solve(factor, rhs, check_finite=False)
+        if np.all(np.isfinite(w)):
+            return np.asarray(w, dtype=np.float64)
+    except np.linalg.LinAlgError:
+        pass
     w, *_ = np.linalg.lstsq(design, targets, rcond=None)
     return np.asarray(w, dtype=np.float64)
 
