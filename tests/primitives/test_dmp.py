@@ -325,3 +325,19 @@ def test_no_worse_than_movement_primitives(trajectory: tuple) -> None:
     assert ours.weights.size == theirs.get_weights().size
     assert ours_err[0] <= theirs_err[0]
     assert ours_err[1] <= theirs_err[1]
+
+
+@pytest.mark.parametrize("duration", [0.2, 0.5, 10.0])
+def test_short_and_long_edges(duration: float) -> None:
+    """The low-pass never cuts below the kernel rate, so a fast 0.2 s edge is not flattened."""
+    t = np.arange(round(duration * RATE) + 1) / RATE
+    s = t / duration
+    s = 10 * s**3 - 15 * s**4 + 6 * s**5
+    p = np.column_stack([0.05 * s, 0.02 * np.sin(np.pi * s), np.zeros_like(s)])
+    q = quat_exp(0.5 * 1.0 * s[:, None] * np.array([0.0, 0.0, 1.0]))
+    d = CartesianDMP.fit(t, *noisy(p, q, seed=7))
+    assert d.n_kernels == max(20, math.ceil(10 * duration))
+    roll = d.rollout(1.0 / RATE)
+    pos_rms, rot_rms = rms_errors(roll.positions, roll.quaternions, p, q)
+    assert pos_rms <= 1e-3
+    assert rot_rms <= 0.5

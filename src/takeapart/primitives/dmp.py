@@ -97,8 +97,9 @@ class DMPDefaults:
     """Fewest kernels of a DMP, however short the edge."""
     filter_cutoff: float | None = 10.0
     """Cut-off (Hz) of the zero-phase low-pass (2nd-order Butterworth, forward and backward) applied to the
-    resampled recording before differentiation; ``None`` disables it. Skipped where it would exceed 0.8 of
-    the Nyquist frequency."""
+    resampled recording before differentiation; ``None`` disables it. Raised to the kernel rate ``N/τ``
+    for short edges (the filter must not remove what the DMP can represent), skipped where it would
+    exceed 0.8 of the Nyquist frequency."""
     ridge: float = 0.0
     """Tikhonov regularisation of the weight regression (0: plain least squares)."""
     alpha_px: float = 4.0e4
@@ -334,11 +335,13 @@ class CartesianDMP:
 
         grid, p_u, q_u = _resample_uniform(t, p, q)
         dt = float(grid[1] - grid[0])
-        if filter_cutoff is not None and filter_cutoff < 0.8 * 0.5 / dt:
+        # never cut below the kernels' own rate N/τ: what the DMP could represent is not noise
+        cutoff = None if filter_cutoff is None else max(filter_cutoff, n / tau)
+        if cutoff is not None and cutoff < 0.8 * 0.5 / dt:
             # Even (mirror) padding over three time constants: the motion starts and ends at rest, and
             # unlike odd padding it does not pin the filtered ends to the noisy end samples.
-            sos = sps.butter(2, filter_cutoff, fs=1.0 / dt, output="sos")
-            pad = min(len(grid) - 1, round(3.0 / (filter_cutoff * dt)))
+            sos = sps.butter(2, cutoff, fs=1.0 / dt, output="sos")
+            pad = min(len(grid) - 1, round(3.0 / (cutoff * dt)))
             p_u = sps.sosfiltfilt(sos, p_u, axis=0, padtype="even", padlen=pad)
             q_u = sps.sosfiltfilt(sos, q_u, axis=0, padtype="even", padlen=pad)
             q_u /= np.linalg.norm(q_u, axis=1, keepdims=True)
