@@ -1,1 +1,29 @@
-"""worlds/sim."""
+"""worlds/sim: the simulated Franka Panda (MuJoCo) and the two scenes of the paper's Sec. V.
+
+- :mod:`.panda`: :class:`~.panda.PandaRobot`, the :class:`~takeapart.control.robot.Robot` of a scene.
+- :mod:`.bulb_scene`: the car bulb in its bayonet casing (Fig. 5).
+- :mod:`.maze_scene`: the physical maze (Fig. 4).
+- :mod:`.render`: offscreen pictures.
+
+Importing this package does not import MuJoCo; the modules do.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from takeapart.worlds.sim.scene import Scene
+
+
+def build_scene(name: str, params: Any = None) -> Scene:
+    """Build a scene by name (``"bulb"`` or ``"maze"``) from its parameter dataclass (default: defaults)."""
+    if name == "bulb":
+        from takeapart.worlds.sim.bulb_scene import build_bulb_scene
+
+        return build_bulb_scene(params)
+    if name == "maze":
+        from takeapart.worlds.sim.maze_scene import build_maze_scene
+
+        return build_maze_scene(params)
+    raise ValueError(f"scene {name!r}: expected 'bulb' or 'maze'")

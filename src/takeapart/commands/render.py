@@ -1,0 +1,29 @@
+"""``takeapart render TASK --out FILE.png``: a picture of a task's scene in its start state (offscreen)."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+
+def add_parser(subparsers: Any) -> None:
+    """Register the ``render`` subcommand."""
+    parser = subparsers.add_parser(
+        "render",
+        help="draw a task's scene (the Panda holding the part, assembled) to a PNG",
+        description=__doc__,
+    )
+    parser.add_argument("task", metavar="TASK", help="a bundled task (bulb, maze) or a task file")
+    parser.add_argument("--out", required=True, metavar="FILE.png", help="the PNG to write")
+    parser.add_argument("--width", type=int, default=640, help="image width in pixels (default 640)")
+    parser.add_argument("--height", type=int, default=480, help="image height in pixels (default 480)")
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Render and write the picture; prints its path."""
+    from takeapart.worlds.sim.render import render_task
+
+    path = render_task(args.task, args.out, width=args.width, height=args.height)
+    print(path)
+    return 0

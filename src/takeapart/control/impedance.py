@@ -1,0 +1,386 @@
+"""The Cartesian impedance law of the compliant controller (paper Eqs. 11–13, method.md §4).
+
+For a rigid-joint arm (Eq. 10 reduces to ρ_c = u), with the task command of Eqs. 12–13 treated as a
+wrench, as the authors' Franka controller does::
+
+    F = [ R_p (K_p R_pᵀ e_p − D_p R_pᵀ ṗ) ;  R_o (K_o R_oᵀ e_ω − D_o R_oᵀ ω) ] + f_c        (Eqs. 12–13)
+    τ = Jᵀ F + c(q, q̇) + g(q) + N (K_n (q_n − q) − D_n q̇),   N = I − Jᵀ Λ J M⁻¹          (Eq. 11)
+
+with e_p = p_d − p, e_ω = 2 log(q_d ∗ q̄), D = 2ζ√K per axis and Λ = (J M⁻¹ Jᵀ)⁻¹ (dynamically consistent
+null space). The torque is then limited in rate and magnitude (the Panda's limits).
+
+The maths are pure functions on numpy arrays (most accept an ``out`` buffer so that a 1 kHz loop
+allocates nothing); :class:`ImpedanceController` holds the buffers and the precomputed gain matrices of
+the current command. Nothing here imports MuJoCo: the arm supplies J, J M⁻¹ and c + g, whichever way
+it computes them (:func:`jminv_from_mass_matrix` for a backend that has M).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from numpy.typing import NDArray
+
+from takeapart.control.robot import ImpedanceCommand
+
+FloatArray = NDArray[np.float64]
+
+PANDA_TORQUE_LIMITS: tuple[float, ...] = (87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0)
+"""τ_max [N·m] of the Franka Emika Panda's joints 1–7."""
+
+PANDA_TORQUE_RATE_LIMIT = 1000.0
+"""dτ/dt max [N·m/s] of the Franka Emika Panda (libfranka's documented limit)."""
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """Gains of the impedance law that are not part of a command (method.md §4)."""
+
+    posture_stiffness: float = 10.0
+    """K_n [N·m/rad]: the null-space pull toward the posture q_n (Eq. 11), the same on every joint."""
+    posture_damping: float = 2.0
+    """D_n [N·m·s/rad]: null-space joint damping (Eq. 11)."""
+    torque_limits: tuple[float, ...] = PANDA_TORQUE_LIMITS
+    """τ_max [N·m] per joint; commanded torques are clipped to ±τ_max."""
+    torque_rate_limit: float = PANDA_TORQUE_RATE_LIMIT
+    """dτ/dt max [N·m/s]; the torque changes by at most this × dt per control period."""
+
+    def __post_init__(self) -> None:
+        if not self.posture_stiffness >= 0:
+            raise ValueError(f"posture_stiffness = {self.posture_stiffness}: expected ≥ 0")
+        if not self.posture_damping >= 0:
+            raise ValueError(f"posture_damping = {self.posture_damping}: expected ≥ 0")
+        if not self.torque_limits or min(self.torque_limits) <= 0:
+            raise ValueError(f"torque_limits = {self.torque_limits}: expected positive numbers")
+        if not self.torque_rate_limit > 0:
+            raise ValueError(f"torque_rate_limit = {self.torque_rate_limit}: expected > 0")
+
+
+def quaternion_error(q_d: npt.ArrayLike, q: npt.ArrayLike) -> FloatArray:
+    """e_ω = 2 log(q_d ∗ q̄) [rad] (Eq. 13 as resolved in method.md §4), the rotation vector from q to q_d.
+
+    Args:
+        q_d: (4,) desired orientation, wxyz (flipped to the hemisphere of ``q``, so the short way round).
+        q: (4,) current orientation, wxyz.
+
+    Returns:
+        (3,) rotation vector in the frame both are expressed in.
+    """
+    a = np.asarray(q_d, dtype=float)
+    b = np.asarray(q, dtype=float)
+    return np.array(_quaternion_error(*a.tolist(), *b.tolist()))
+
+
+def _quaternion_error(
+    dw: float, dx: float, dy: float, dz: float, w: float, x: float, y: float, z: float
+) -> tuple[float, float, float]:
+    """Scalar core of :func:`quaternion_error` (small maths in floats: no array overhead at 1 kHz)."""
+    if dw * w + dx * x + dy * y + dz * z < 0.0:
+        dw, dx, dy, dz = -dw, -dx, -dy, -dz
+    # e = q_d ∗ conj(q)
+    ew = dw * w + dx * x + dy * y + dz * z
+    ex = -dw * x + dx * w - dy * z + dz * y
+    ey = -dw * y + dx * z + dy * w - dz * x
+    ez = -dw * z - dx * y + dy * x + dz * w
+    s = math.sqrt(ex * ex + ey * ey + ez * ez)
+    if s < 1e-12:
+        return (2.0 * ex, 2.0 * ey, 2.0 * ez)
+    k = 2.0 * math.atan2(s, ew) / s
+    return (k * ex, k * ey, k * ez)
+
+
+def axis_gain_matrix(frame: npt.ArrayLike, gains: npt.ArrayLike) -> FloatArray:
+    """R diag(k) Rᵀ: a gain k_i along (or about) the i-th column of the frame R (Eqs. 12–13).
+
+    Args:
+        frame: (3, 3) rotation matrix R, columns = axes, in the object frame.
+        gains: (3,) gains along those axes.
+    """
+    r = np.asarray(frame, dtype=float)
+    return (r * np.asarray(gains, dtype=float)) @ r.T
+
+
+def damping_from_stiffness(stiffness: npt.ArrayLike, damping_ratio: float = 1.0) -> FloatArray:
+    """D = 2ζ√K per axis (paper Sec. III: D = 2√K for a critically damped system)."""
+    return 2.0 * damping_ratio * np.sqrt(np.asarray(stiffness, dtype=float))
+
+
+def impedance_wrench(
+    e_p: npt.ArrayLike,
+    velocity: npt.ArrayLike,
+    e_w: npt.ArrayLike,
+    angular_velocity: npt.ArrayLike,
+    stiffness: npt.ArrayLike,
+    damping: npt.ArrayLike,
+    feedforward: npt.ArrayLike,
+    out: FloatArray | None = None,
+) -> FloatArray:
+    """F = K e − D ẋ + f_c (Eqs. 12–13 as a wrench, method.md §4).
+
+    Args:
+        e_p: (3,) position error p_d − p.
+        velocity: (3,) ṗ.
+        e_w: (3,) orientation error 2 log(q_d ∗ q̄).
+        angular_velocity: (3,) ω.
+        stiffness: (6, 6) block-diagonal [R_p K_p R_pᵀ, 0; 0, R_o K_o R_oᵀ] (see :func:`axis_gain_matrix`).
+        damping: (6, 6) the same for D.
+        feedforward: (6,) f_c = [force, torque].
+        out: optional (6,) buffer for the result.
+
+    Returns:
+        (6,) the wrench [force, torque] the robot applies at the TCP, in the object frame.
+    """
+    k = np.asarray(stiffness, dtype=float)
+    d = np.asarray(damping, dtype=float)
+    e = np.concatenate([np.asarray(e_p, dtype=float), np.asarray(e_w, dtype=float)])
+    xd = np.concatenate([np.asarray(velocity, dtype=float), np.asarray(angular_velocity, dtype=float)])
+    result = np.dot(k, e, out=out)
+    result -= d @ xd
+    result += np.asarray(feedforward, dtype=float)
+    return result
+
+
+def jminv_from_mass_matrix(mass_matrix: npt.ArrayLike, jacobian: npt.ArrayLike) -> FloatArray:
+    """J M⁻¹ (6 × n) by a solve, for a backend that has the joint-space mass matrix M (n × n)."""
+    m = np.asarray(mass_matrix, dtype=float)
+    j = np.asarray(jacobian, dtype=float)
+    return np.linalg.solve(m, j.T).T
+
+
+def nullspace_torque(
+    jacobian: npt.ArrayLike, jminv: npt.ArrayLike, tau0: npt.ArrayLike, out: FloatArray | None = None
+) -> FloatArray:
+    """N τ₀ with the dynamically consistent projector N = I − Jᵀ Λ J M⁻¹, Λ = (J M⁻¹ Jᵀ)⁻¹ (Eq. 11).
+
+    Uses one 6 × 6 solve and no inverse: N τ₀ = τ₀ − Jᵀ Λ (J M⁻¹ τ₀). The result produces no
+    acceleration of the TCP (J M⁻¹ N τ₀ = 0).
+
+    Args:
+        jacobian: (6, n) J.
+        jminv: (6, n) J M⁻¹.
+        tau0: (n,) the joint torque to project.
+        out: optional (n,) buffer for the result.
+    """
+    j = np.asarray(jacobian, dtype=float)
+    jm = np.asarray(jminv, dtype=float)
+    t0 = np.asarray(tau0, dtype=float)
+    y = np.linalg.solve(jm @ j.T, jm @ t0)
+    if out is None:
+        out = np.empty_like(t0)
+    np.dot(j.T, y, out=out)
+    np.subtract(t0, out, out=out)
+    return out
+
+
+def posture_torque(
+    q: npt.ArrayLike, qd: npt.ArrayLike, q_n: npt.ArrayLike, stiffness: float, damping: float
+) -> FloatArray:
+    """τ₀ = K_n (q_n − q) − D_n q̇, the posture term of Eq. 11 before projection."""
+    return stiffness * (np.asarray(q_n, dtype=float) - np.asarray(q, dtype=float)) - damping * np.asarray(
+        qd, dtype=float
+    )
+
+
+def limit_torque(
+    tau: npt.ArrayLike,
+    tau_prev: npt.ArrayLike,
+    max_torque: npt.ArrayLike,
+    max_step: float,
+    out: FloatArray | None = None,
+) -> FloatArray:
+    """Clip τ to τ_prev ± max_step (rate limit over one period), then to ±max_torque (magnitude)."""
+    t = np.asarray(tau, dtype=float)
+    prev = np.asarray(tau_prev, dtype=float)
+    lim = np.asarray(max_torque, dtype=float)
+    if out is None:
+        out = np.empty_like(t)
+    np.subtract(t, prev, out=out)
+    np.minimum(out, max_step, out=out)
+    np.maximum(out, -max_step, out=out)
+    out += prev
+    np.minimum(out, lim, out=out)
+    np.maximum(out, -lim, out=out)
+    return out
+
+
+def validate_command(cmd: ImpedanceCommand) -> None:
+    """Raise ValueError naming the field when a command is malformed (shapes, non-finite, K < 0)."""
+    shapes = {
+        "position": (3,),
+        "quaternion": (4,),
+        "stiffness": (6,),
+        "frame_position": (3, 3),
+        "frame_orientation": (3, 3),
+        "wrench": (6,),
+    }
+    for name, shape in shapes.items():
+        value = np.asarray(getattr(cmd, name), dtype=float)
+        if value.shape != shape:
+            raise ValueError(f"ImpedanceCommand.{name}: expected shape {shape}, got {value.shape}")
+        if not np.all(np.isfinite(value)):
+            raise ValueError(f"ImpedanceCommand.{name}: expected finite numbers, got {value.tolist()}")
+    if np.any(np.asarray(cmd.stiffness) < 0):
+        raise ValueError(f"ImpedanceCommand.stiffness = {list(cmd.stiffness)}: expected ≥ 0")
+    norm = float(np.linalg.norm(cmd.quaternion))
+    if abs(norm - 1.0) > 1e-3:
+        raise ValueError(f"ImpedanceCommand.quaternion: expected a unit quaternion, norm is {norm:.6f}")
+    for name in ("frame_position", "frame_orientation"):
+        r = np.asarray(getattr(cmd, name), dtype=float)
+        if not np.allclose(r.T @ r, np.eye(3), atol=1e-6) or np.linalg.det(r) < 0:
+            raise ValueError(f"ImpedanceCommand.{name}: expected a rotation matrix (orthonormal, det +1)")
+    if not cmd.damping_ratio >= 0:
+        raise ValueError(f"ImpedanceCommand.damping_ratio = {cmd.damping_ratio}: expected ≥ 0")
+
+
+Solve6 = Callable[[FloatArray, FloatArray, FloatArray], None]
+"""``solve(a, b, out)``: write the solution x of a x = b (a symmetric positive definite, 6 × 6) to ``out``."""
+
+
+def numpy_solve6(a: FloatArray, b: FloatArray, out: FloatArray) -> None:
+    """The default :data:`Solve6`: ``numpy.linalg.solve``."""
+    out[:] = np.linalg.solve(a, b)
+
+
+class ImpedanceController:
+    """The impedance law with its buffers: set a command, then call :meth:`torque` every period.
+
+    The gain matrices R K Rᵀ and R D Rᵀ are computed once per command, so a step costs a few small
+    products and one 6 × 6 solve (pluggable, so a backend may bring a faster one; no inverse anywhere).
+
+    Args:
+        n_joints: number of joints n.
+        dt: control period [s] (sets the torque step the rate limit allows).
+        config: posture gains and limits.
+        solve: the 6 × 6 SPD solver used for Λ (default :func:`numpy_solve6`).
+    """
+
+    def __init__(
+        self, n_joints: int, dt: float, config: ControllerConfig | None = None, solve: Solve6 | None = None
+    ) -> None:
+        self.config = config if config is not None else ControllerConfig()
+        if len(self.config.torque_limits) != n_joints:
+            raise ValueError(
+                f"torque_limits has {len(self.config.torque_limits)} entries: "
+                f"expected {n_joints} (one a joint)"
+            )
+        self.n = n_joints
+        self._solve = solve if solve is not None else numpy_solve6
+        self.max_torque = np.asarray(self.config.torque_limits, dtype=float)
+        self._neg_max_torque = -self.max_torque
+        self.max_step = self.config.torque_rate_limit * dt
+        self._kn = float(self.config.posture_stiffness)
+        self._dn = float(self.config.posture_damping)
+        self.posture = np.zeros(n_joints)
+        self.tau_prev = np.zeros(n_joints)
+        self._k = np.zeros((6, 6))
+        self._d = np.zeros((6, 6))
+        self._ff = np.zeros(6)
+        self._pd = np.zeros(3)
+        self._qd: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+        self._e = np.zeros(12)
+        self._kd = np.zeros((6, 12))
+        self._wrench = np.zeros(6)
+        self._tmp6 = np.zeros(6)
+        self._y6 = np.zeros(6)
+        self._lam_inv = np.zeros((6, 6))
+        self._jt = np.zeros((n_joints, 6))
+        self._tau0 = np.zeros(n_joints)
+        self._tau = np.zeros(n_joints)
+        self._tmpn = np.zeros(n_joints)
+
+    @property
+    def wrench(self) -> FloatArray:
+        """(6,) the task wrench F of the last :meth:`torque` call (before torque limiting)."""
+        return self._wrench
+
+    def set_command(self, cmd: ImpedanceCommand) -> None:
+        """Take a new set point; precompute its gain matrices (Eqs. 12–13)."""
+        validate_command(cmd)
+        k = np.asarray(cmd.stiffness, dtype=float)
+        d = damping_from_stiffness(k, cmd.damping_ratio)
+        self._k.fill(0.0)
+        self._d.fill(0.0)
+        self._k[:3, :3] = axis_gain_matrix(cmd.frame_position, k[:3])
+        self._k[3:, 3:] = axis_gain_matrix(cmd.frame_orientation, k[3:])
+        self._d[:3, :3] = axis_gain_matrix(cmd.frame_position, d[:3])
+        self._d[3:, 3:] = axis_gain_matrix(cmd.frame_orientation, d[3:])
+        self._kd[:, :6] = self._k
+        self._kd[:, 6:] = -self._d
+        self._ff[:] = cmd.wrench
+        self._pd[:] = cmd.position
+        qd = np.asarray(cmd.quaternion, dtype=float)
+        qd = qd / np.linalg.norm(qd)
+        self._qd = (float(qd[0]), float(qd[1]), float(qd[2]), float(qd[3]))
+
+    def set_posture(self, q_n: npt.ArrayLike) -> None:
+        """Set q_n, the null-space posture (Eq. 11)."""
+        self.posture[:] = q_n
+
+    def reset(self, tau: npt.ArrayLike) -> None:
+        """Start the rate limiter from the torque ``tau`` (e.g. g(q) at rest)."""
+        self.tau_prev[:] = tau
+
+    def torque(
+        self,
+        position: FloatArray,
+        quaternion: FloatArray,
+        twist: FloatArray,
+        q: FloatArray,
+        qd: FloatArray,
+        jacobian: FloatArray,
+        jminv: FloatArray,
+        bias: FloatArray,
+    ) -> FloatArray:
+        """τ of Eq. 11, rate- and magnitude-limited; returns an internal buffer (copy to keep it).
+
+        The same sums as :func:`impedance_wrench`, :func:`posture_torque`, :func:`nullspace_torque` and
+        :func:`limit_torque`, fused into preallocated buffers (a test checks they agree).
+
+        Args:
+            position: (3,) TCP position p.
+            quaternion: (4,) TCP orientation q, wxyz.
+            twist: (6,) [ṗ, ω] = J q̇.
+            q: (n,) joint positions.
+            qd: (n,) joint velocities.
+            jacobian: (6, n) J of the TCP (object frame).
+            jminv: (6, n) J M⁻¹.
+            bias: (n,) c(q, q̇) + g(q).
+        """
+        e = self._e
+        np.subtract(self._pd, position, out=e[:3])
+        w, x, y, z = quaternion.tolist()
+        e[3], e[4], e[5] = _quaternion_error(*self._qd, w, x, y, z)
+        e[6:] = twist
+        f = self._wrench
+        tmp6 = self._tmp6
+        np.dot(self._kd, e, out=f)
+        f += self._ff
+        tau0 = self._tau0
+        np.subtract(self.posture, q, out=tau0)
+        tau0 *= self._kn
+        tmpn = self._tmpn
+        np.multiply(qd, self._dn, out=tmpn)
+        tau0 -= tmpn
+        # N τ₀ = τ₀ − Jᵀ Λ J M⁻¹ τ₀ folded into the task term: τ = Jᵀ (F − Λ J M⁻¹ τ₀) + τ₀ + c + g
+        jt = self._jt
+        jt[:] = jacobian.T
+        np.dot(jminv, jt, out=self._lam_inv)
+        self._solve(self._lam_inv, np.dot(jminv, tau0, out=tmp6), self._y6)
+        np.subtract(f, self._y6, out=tmp6)
+        tau = self._tau
+        np.dot(jt, tmp6, out=tau)
+        tau += tau0
+        tau += bias
+        # rate limit, then magnitude limit
+        prev = self.tau_prev
+        tau -= prev
+        np.minimum(tau, self.max_step, out=tau)
+        np.maximum(tau, -self.max_step, out=tau)
+        prev += tau
+        np.minimum(prev, self.max_torque, out=prev)
+        np.maximum(prev, self._neg_max_torque, out=prev)
+        return prev

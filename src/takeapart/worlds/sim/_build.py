@@ -1,0 +1,77 @@
+"""Helpers shared by the scene builders: frames, contact settings, the floor and the light."""
+
+from __future__ import annotations
+
+import math
+from functools import cache
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from takeapart.worlds.sim import panda
+
+FloatArray = NDArray[np.float64]
+
+
+def contact_settings(friction: float, *, part: bool) -> dict[str, Any]:
+    """Geom attributes for contact: the part's geoms collide with the fixed part's and nothing else.
+
+    The collision bits make exactly the pairs (part, fixed part) candidates: the part has
+    contype = PART_CONTYPE, conaffinity 0; the fixed part contype 0, conaffinity = PART_CONTYPE; the
+    arm has both 0. Solver settings from sim-notes (hold a 0.3 mm fit, margin 0).
+    """
+    return {
+        "contype": panda.PART_CONTYPE if part else 0,
+        "conaffinity": 0 if part else panda.PART_CONTYPE,
+        "condim": 3,
+        "friction": [friction, 0.005, 0.0001],
+        "solref": list(panda.CONTACT_SOLREF),
+        "solimp": list(panda.CONTACT_SOLIMP),
+        "margin": 0.0,
+    }
+
+
+@cache
+def _home_gripper_frame_cached() -> tuple[tuple[float, ...], tuple[float, ...]]:
+    spec, _ = panda.panda_spec()
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    data.qpos[:7] = panda.HOME_QPOS
+    mujoco.mj_kinematics(model, data)
+    gid = model.body("gripper").id
+    return tuple(data.xpos[gid].tolist()), tuple(data.xmat[gid].tolist())
+
+
+def home_gripper_frame() -> tuple[FloatArray, FloatArray]:
+    """World position and rotation of the gripper frame in the design posture (computed once)."""
+    pos, rot = _home_gripper_frame_cached()
+    return np.array(pos), np.array(rot).reshape(3, 3)
+
+
+def add_floor_and_light(spec: mujoco.MjSpec) -> None:
+    spec.worldbody.add_geom(
+        name="floor",
+        type=mujoco.mjtGeom.mjGEOM_PLANE,
+        size=[1.5, 1.5, 0.01],
+        rgba=[0.82, 0.82, 0.8, 1],
+        contype=0,
+        conaffinity=0,
+    )
+    spec.worldbody.add_light(name="key", pos=[0.6, -0.6, 1.6], dir=[-0.3, 0.3, -1])
+
+
+def rot_z(a: float) -> FloatArray:
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def quat_z(a: float) -> FloatArray:
+    return np.array([math.cos(a / 2), 0.0, 0.0, math.sin(a / 2)])
+
+
+def quat_from_matrix(rot: FloatArray) -> FloatArray:
+    q = np.zeros(4)
+    mujoco.mju_mat2Quat(q, np.ascontiguousarray(rot).ravel())
+    return q

@@ -1,0 +1,436 @@
+"""The car bulb in its bayonet casing (paper Sec. V, Fig. 5), built from primitives with ``MjSpec``.
+
+The bulb is a capsule with ``pins`` radial capsule pins (capsules, not cylinders: sim-notes). The casing
+is a tube of box segments around a bore of radius ``bulb_radius + clearance``, with a slot cut through
+its wall for every pin. Unrolled into (rotation about z, z) coordinates of the bulb, each slot is the
+paper's Fig. 5 with exactly four key states::
+
+      z ^        exit channel (width of a pin + 2 clearance), open at the casing top → target
+        |            | |
+        |  [=========+=+=====]      groove (height of a pin + 2 clearance)
+        |  start     junction  dead end
+        +---0---------L-------L±D----> rotation about z (signed like L)
+
+start (locked: pulling straight out or turning the other way is blocked), decision (the junction),
+target (out of the casing) and penalty (the dead end; ``dead_end_angle_deg = 0`` removes it). Ring
+segments tile the tube; where a slot face is, a filler box is turned to the pin's angle so that the face
+is flat and parallel to the pin. Only the bulb and its pins collide with the casing.
+
+Coordinates: the object frame is the casing's nominal frame, its axes parallel to the world's, z up the
+bulb axis, origin on the axis at the height of the pins' centre line in the locked state. The assembled
+TCP pose (nominal) is the origin with the identity orientation.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from takeapart.worlds.sim import panda
+from takeapart.worlds.sim._build import (
+    add_floor_and_light,
+    contact_settings,
+    home_gripper_frame,
+    quat_from_matrix,
+    quat_z,
+    rot_z,
+)
+from takeapart.worlds.sim.scene import Pose, Scene
+
+FloatArray = NDArray[np.float64]
+
+MAX_SEGMENT_DEG = 30.0
+"""Largest arc [deg] one ring box spans (few segments keep collision cheap; the fillers define the slot)."""
+
+WRIST_RANGE_DEG = 150.0
+"""Largest |lock| + dead end [deg]: joint 7 turns ±166° and the start posture has it at 0."""
+
+MIN_DEAD_END_DEG = 10.0
+"""Smallest non-zero dead end [deg], so that the penalty state is apart from the junction."""
+
+GRASP_DEPTH = 0.030
+"""Fingertips to TCP [m] along the bulb axis (the gripper holds the top of the bulb)."""
+
+BELOW_PINS = 0.008
+"""Length [m] of the bulb's cylinder below the pins' centre line (guided by the bore)."""
+
+
+@dataclass(frozen=True)
+class BulbSceneParams:
+    """Parameters of the bulb scene: the ``[scene]`` table of a bulb task (SI units, angles in degrees)."""
+
+    lock_angle_deg: float = 30.0
+    """Signed rotation about z from the locked start to the junction, where the exit channel opens."""
+    dead_end_angle_deg: float = 20.0
+    """Length of the groove past the junction (same sense as the lock angle); 0 removes the penalty."""
+    insert_depth: float = 0.012
+    """Axial length [m] of the exit channel, from the pins' centre line to the top of the casing."""
+    pins: int = 2
+    """Number of radial pins, equally spaced around the bulb (one slot each)."""
+    clearance: float = 0.0003
+    """Radial gap [m] between bulb and bore, and gap on each side of a pin in its slot (tight fit)."""
+    friction: float = 0.3
+    """Sliding friction coefficient of bulb and casing."""
+    bulb_radius: float = 0.010
+    """Radius [m] of the bulb's cylinder."""
+    pin_radius: float = 0.002
+    """Radius [m] of a pin."""
+    wall_thickness: float = 0.006
+    """Radial thickness [m] of the casing wall (the pins reach half-way into it)."""
+    offset: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    """Where the casing really is relative to its nominal pose (dx, dy, dz [m], rz [deg]); the robot is
+    not told (a deterministic perturbation for the assembly)."""
+    grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """Where the bulb really sits in the gripper relative to the nominal grasp (x, y, z [m], TCP axes)."""
+    force_noise: float = 0.0
+    """Std [N] of Gaussian noise on each force axis of the wrist sensor."""
+    torque_noise: float = 0.0
+    """Std [N·m] of Gaussian noise on each torque axis of the wrist sensor."""
+    noise_seed: int = 0
+    """Seed of the sensor noise (the same seed gives the same noise)."""
+
+    def __post_init__(self) -> None:
+        _positive(self, "insert_depth", "bulb_radius", "pin_radius", "wall_thickness")
+        if not self.clearance > 0:
+            raise ValueError(f"clearance = {self.clearance}: expected a positive gap in metres (e.g. 0.0003)")
+        if self.clearance > self.pin_radius:
+            raise ValueError(
+                f"clearance = {self.clearance}: expected at most pin_radius = {self.pin_radius} "
+                "(a looser fit no longer holds the pins in the groove)"
+            )
+        if not 0 <= self.friction <= 2:
+            raise ValueError(f"friction = {self.friction}: expected a coefficient between 0 and 2")
+        if isinstance(self.pins, bool) or self.pins < 1:
+            raise ValueError(f"pins = {self.pins}: expected at least 1 pin")
+        if self.pin_radius * 2 >= self.wall_thickness or self.pin_radius >= self.bulb_radius / 2:
+            raise ValueError(
+                f"pin_radius = {self.pin_radius}: expected less than half the wall thickness "
+                f"({self.wall_thickness / 2}) and a quarter of the bulb's diameter"
+            )
+        if self.insert_depth < 2 * (self.pin_radius + self.clearance):
+            raise ValueError(
+                f"insert_depth = {self.insert_depth}: expected at least "
+                f"{2 * (self.pin_radius + self.clearance):.4f} m "
+                "(the exit channel must be longer than the groove is high)"
+            )
+        if self.dead_end_angle_deg < 0 or 0 < self.dead_end_angle_deg < MIN_DEAD_END_DEG:
+            raise ValueError(
+                f"dead_end_angle_deg = {self.dead_end_angle_deg}: expected 0 (no penalty state) or "
+                f"at least {MIN_DEAD_END_DEG}°"
+            )
+        geo = _SlotGeometry.of(self)
+        min_lock = math.degrees(geo.min_lock)
+        if abs(self.lock_angle_deg) < min_lock:
+            raise ValueError(
+                f"lock_angle_deg = {self.lock_angle_deg}: the exit channel would overlap the pin's start, "
+                f"so the start would not be locked; expected |lock_angle_deg| ≥ {min_lock:.1f}°"
+            )
+        reach = abs(self.lock_angle_deg) + self.dead_end_angle_deg
+        if reach > WRIST_RANGE_DEG:
+            raise ValueError(
+                f"lock_angle_deg = {self.lock_angle_deg} with dead_end_angle_deg = "
+                f"{self.dead_end_angle_deg}: "
+                f"the pins cannot reach {reach:.0f}° (the wrist turns at most {WRIST_RANGE_DEG:.0f}°)"
+            )
+        per_slot = reach + 2 * math.degrees(geo.wall_angle)
+        if per_slot * self.pins > 360.0 + 1e-9:
+            raise ValueError(
+                f"pins = {self.pins}: {self.pins} slots of {per_slot:.0f}° each (groove {reach:.0f}° "
+                f"plus its walls) do not fit around the casing; expected at most "
+                f"{int(360 // per_slot)} pins, or shorter grooves"
+            )
+        if len(self.offset) != 4 or len(self.grasp_offset) != 3:
+            raise ValueError(
+                "offset = (dx, dy, dz, rz_deg) and grasp_offset = (x, y, z): expected 4 and 3 numbers"
+            )
+        if max(abs(v) for v in (*self.offset[:3], *self.grasp_offset)) > 0.01 or abs(self.offset[3]) > 10:
+            raise ValueError(
+                f"offset = {list(self.offset)}, grasp_offset = {list(self.grasp_offset)}: expected "
+                "perturbations within 10 mm and 10°"
+            )
+        if self.force_noise < 0 or self.torque_noise < 0:
+            raise ValueError("force_noise and torque_noise: expected a standard deviation ≥ 0")
+        if self.noise_seed < 0:
+            raise ValueError(f"noise_seed = {self.noise_seed}: expected a non-negative integer")
+
+
+def _positive(obj: object, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not value > 0:
+            raise ValueError(f"{name} = {value}: expected a positive number")
+
+
+@dataclass(frozen=True)
+class _SlotGeometry:
+    """Derived dimensions of the casing (radii, slot half-width, margins), all in m and rad."""
+
+    r_bore: float
+    r_out: float
+    r_pin_tip: float
+    half_width: float
+    """t₀: half-width of a slot, the pin's radius plus the clearance."""
+    edge_inner: float
+    """Angle from a pin's centre line to its slot face at the bore radius."""
+    wall_angle: float
+    """Angular margin beyond a slot end before a plain ring segment may start."""
+    filler_length: float
+    """Tangential length of a filler box."""
+    min_lock: float
+    """Smallest |lock angle| at which the exit channel clears the pin's start."""
+
+    @classmethod
+    def of(cls, p: BulbSceneParams) -> _SlotGeometry:
+        r_bore = p.bulb_radius + p.clearance
+        r_out = r_bore + p.wall_thickness
+        t0 = p.pin_radius + p.clearance
+        half_seg = math.radians(MAX_SEGMENT_DEG) / 2
+        overreach = math.atan(r_out / r_bore * math.tan(half_seg)) - half_seg
+        edge_inner = math.atan(t0 / r_bore)
+        wall = edge_inner + overreach + math.radians(2.0)
+        filler = r_out * math.tan(wall + math.radians(3.0)) - t0
+        min_lock = (t0 + p.pin_radius) / r_bore + math.radians(3.0)
+        return cls(r_bore, r_out, r_bore + p.wall_thickness / 2, t0, edge_inner, wall, filler, min_lock)
+
+
+@dataclass(frozen=True)
+class BulbSlot:
+    """The free space of one pin, unrolled into (rotation about z [deg], z [m]) of the bulb (paper Fig. 5).
+
+    Coordinates are those of the bulb relative to its locked start, in the casing's frame. ``outline`` is
+    the gap cut in the casing (groove plus exit channel) as a closed polygon, to draw like Fig. 5 top.
+    """
+
+    start: tuple[float, float]
+    """The locked start (state 1)."""
+    junction: tuple[float, float]
+    """Where the exit channel leaves the groove (state 2, decision)."""
+    exit: tuple[float, float]
+    """Where the pins leave the casing at the top of the exit channel (towards state 3, target)."""
+    dead_end: tuple[float, float] | None
+    """The end of the groove past the junction (state 4, penalty); None without one."""
+    outline: tuple[tuple[float, float], ...]
+    """Polygon of the slot in the casing wall (rotation [deg], z [m]) at the pins' mid radius."""
+    angular_play_deg: float
+    """± rotation the pin has at a groove end (clearance over the pin's lever)."""
+    axial_play: float
+    """± axial play [m] of the pin in the groove."""
+    casing_top: float
+    """z [m] of the casing's top face."""
+
+
+def build_bulb_scene(params: BulbSceneParams | None = None) -> Scene:
+    """Compile the bulb scene: the Panda holding the bulb locked in its casing (start state, Fig. 5 (1)).
+
+    Returns:
+        The scene; ``free_space`` is a :class:`BulbSlot`; ``key_states`` has ``start``, ``decision``,
+        ``target`` and (with a dead end) ``penalty`` TCP poses in the object frame.
+    """
+    p = params if params is not None else BulbSceneParams()
+    geo = _SlotGeometry.of(p)
+    spec, gripper = panda.panda_spec()
+    flange_pos, flange_rot = home_gripper_frame()
+    tcp_depth = panda.GRIPPER_LENGTH + GRASP_DEPTH
+    origin = flange_pos + flange_rot[:, 2] * tcp_depth
+
+    # The part body sits at the nominal grasp with its axes = the object frame at the start; the
+    # bulb's geoms are shifted by the grasp offset inside it (the robot does not know that shift).
+    part = gripper.add_body(name="part", pos=[0, 0, tcp_depth], quat=quat_from_matrix(flange_rot.T).tolist())
+    part.add_site(name="tcp", size=[0.003, 0, 0], rgba=[1, 0, 0, 1], group=4)
+    g = np.asarray(p.grasp_offset, dtype=float)
+    contact = contact_settings(p.friction, part=True)
+    top = p.insert_depth + 0.020
+    part.add_geom(
+        name="bulb",
+        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+        fromto=[g[0], g[1], g[2] - BELOW_PINS, g[0], g[1], g[2] + top],
+        size=[p.bulb_radius, 0, 0],
+        mass=0.030,
+        rgba=[0.95, 0.93, 0.75, 1],
+        **contact,
+    )
+    for k in range(p.pins):
+        a = 2 * math.pi * k / p.pins
+        u = np.array([math.cos(a), math.sin(a), 0.0])
+        inner = g + u * (p.bulb_radius - p.pin_radius)
+        outer = g + u * (geo.r_pin_tip - p.pin_radius)
+        part.add_geom(
+            name=f"pin{k}",
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            fromto=[*inner, *outer],
+            size=[p.pin_radius, 0, 0],
+            mass=0.002,
+            rgba=[0.55, 0.35, 0.2, 1],
+            **contact,
+        )
+
+    dx, dy, dz, rz = p.offset
+    casing_pos = origin + np.array([dx, dy, dz])
+    casing = spec.worldbody.add_body(
+        name="fixed", pos=casing_pos.tolist(), quat=quat_z(math.radians(rz)).tolist()
+    )
+    fixed = contact_settings(p.friction, part=False)
+    floor_z = -BELOW_PINS - p.bulb_radius - 0.004
+    for i, (pos, quat, half) in enumerate(casing_boxes(p, floor_z)):
+        casing.add_geom(
+            name=f"casing{i}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=pos.tolist(),
+            quat=quat.tolist(),
+            size=half.tolist(),
+            rgba=[0.30, 0.45, 0.65, 1],
+            **fixed,
+        )
+    casing.add_geom(
+        name="casing_floor",
+        type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+        pos=[0, 0, floor_z - 0.003],
+        size=[geo.r_out, 0.003, 0],
+        rgba=[0.30, 0.45, 0.65, 1],
+        contype=0,
+        conaffinity=0,
+    )
+    stand_top = casing_pos[2] + floor_z - 0.006
+    spec.worldbody.add_geom(
+        name="stand",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=[casing_pos[0], casing_pos[1], stand_top / 2],
+        size=[0.05, 0.05, stand_top / 2],
+        rgba=[0.6, 0.6, 0.62, 1],
+        contype=0,
+        conaffinity=0,
+    )
+    add_floor_and_light(spec)
+    model = panda.add_hang_com_site(spec.compile(), spec)
+
+    slot = _slot(p, geo)
+    sign = 1.0 if p.lock_angle_deg >= 0 else -1.0
+    key = {
+        "start": _tcp_pose(p, origin, 0.0, 0.0),
+        "decision": _tcp_pose(p, origin, p.lock_angle_deg, 0.0),
+        "target": _tcp_pose(p, origin, p.lock_angle_deg, p.insert_depth + BELOW_PINS + 0.005),
+    }
+    if p.dead_end_angle_deg > 0:
+        key["penalty"] = _tcp_pose(p, origin, p.lock_angle_deg + sign * p.dead_end_angle_deg, 0.0)
+    start = key["start"]
+    q0 = np.array(panda.HOME_QPOS)
+    if np.linalg.norm(start.position) > 1e-12 or abs(start.quaternion[0] - 1) > 1e-12:
+        q0 = panda.solve_ik(model, "tcp", start.position + origin, start.quaternion, q0)
+    return Scene(
+        name="bulb",
+        model=model,
+        params=p,
+        object_origin=origin,
+        start_tcp=start,
+        start_qpos=q0,
+        free_space=slot,
+        key_states=key,
+        camera=(150.0, -25.0, 0.30, 0.0),
+    )
+
+
+def casing_boxes(p: BulbSceneParams, floor_z: float) -> list[tuple[FloatArray, FloatArray, FloatArray]]:
+    """The casing's collision boxes (position, quaternion, half-sizes) in the casing frame."""
+    geo = _SlotGeometry.of(p)
+    t0, lf, s = geo.half_width, geo.filler_length, geo.wall_angle
+    z_top = p.insert_depth
+    groove_lo, groove_hi = -t0, t0
+    lock = math.radians(p.lock_angle_deg)
+    sign = 1.0 if lock >= 0 else -1.0
+    far = lock + sign * math.radians(p.dead_end_angle_deg)
+    a, b = min(0.0, far), max(0.0, far)
+    boxes: list[tuple[FloatArray, FloatArray, FloatArray]] = []
+    pitch = 2 * math.pi / p.pins
+    for k in range(p.pins):
+        psi = k * pitch
+        # Plain wall (full height) between this slot and the next.
+        boxes += _ring(geo, psi + b + s, psi + pitch + a - s, floor_z, z_top)
+        # Groove ends: filler boxes turned to the pin's angle there.
+        boxes.append(_filler(geo, psi + a, -t0 - lf, -t0, floor_z, z_top))
+        boxes.append(_filler(geo, psi + b, t0, t0 + lf, floor_z, z_top))
+        # Below the groove: its floor.
+        boxes += _ring(geo, psi + a - s, psi + b + s, floor_z, groove_lo)
+        # Above the groove: its ceiling, cut by the exit channel.
+        boxes.append(_filler(geo, psi + lock, -t0 - lf, -t0, groove_hi, z_top))
+        boxes.append(_filler(geo, psi + lock, t0, t0 + lf, groove_hi, z_top))
+        boxes += _ring(geo, psi + a - s, psi + lock - s, groove_hi, z_top)
+        boxes += _ring(geo, psi + lock + s, psi + b + s, groove_hi, z_top)
+    return boxes
+
+
+def _ring(
+    geo: _SlotGeometry, start: float, stop: float, z0: float, z1: float
+) -> list[tuple[FloatArray, FloatArray, FloatArray]]:
+    """Box segments tiling the arc [start, stop] [rad] of the tube between heights z0 and z1."""
+    span = stop - start
+    if span <= 1e-9:
+        return []
+    n = max(1, math.ceil(span / math.radians(MAX_SEGMENT_DEG) - 1e-9))
+    h = span / n / 2
+    r_mid = (geo.r_bore + geo.r_out) / 2
+    half = np.array([(geo.r_out - geo.r_bore) / 2, geo.r_out * math.tan(h), (z1 - z0) / 2])
+    out = []
+    for i in range(n):
+        mu = start + (2 * i + 1) * h
+        pos = np.array([r_mid * math.cos(mu), r_mid * math.sin(mu), (z0 + z1) / 2])
+        out.append((pos, quat_z(mu), half))
+    return out
+
+
+def _filler(
+    geo: _SlotGeometry, angle: float, t_lo: float, t_hi: float, z0: float, z1: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """A box turned to a pin at ``angle``, covering tangential offsets [t_lo, t_hi] from its centre line."""
+    r_mid = (geo.r_bore + geo.r_out) / 2
+    radial = np.array([math.cos(angle), math.sin(angle), 0.0])
+    tangent = np.array([-math.sin(angle), math.cos(angle), 0.0])
+    pos = r_mid * radial + (t_lo + t_hi) / 2 * tangent
+    pos[2] = (z0 + z1) / 2
+    half = np.array([(geo.r_out - geo.r_bore) / 2, (t_hi - t_lo) / 2, (z1 - z0) / 2])
+    return pos, quat_z(angle), half
+
+
+def _slot(p: BulbSceneParams, geo: _SlotGeometry) -> BulbSlot:
+    lock = p.lock_angle_deg
+    sign = 1.0 if lock >= 0 else -1.0
+    far = lock + sign * p.dead_end_angle_deg
+    r_mid = (geo.r_bore + geo.r_pin_tip) / 2
+    w = math.degrees(geo.half_width / r_mid)
+    h = geo.half_width
+    a, b = min(0.0, far), max(0.0, far)
+    top = p.insert_depth
+    outline = (
+        (a - w, -h),
+        (b + w, -h),
+        (b + w, h),
+        (lock + w, h),
+        (lock + w, top),
+        (lock - w, top),
+        (lock - w, h),
+        (a - w, h),
+    )
+    lever = geo.r_pin_tip - p.pin_radius
+    return BulbSlot(
+        start=(0.0, 0.0),
+        junction=(lock, 0.0),
+        exit=(lock, top + geo.half_width),
+        dead_end=(far, 0.0) if p.dead_end_angle_deg > 0 else None,
+        outline=outline,
+        angular_play_deg=math.degrees(p.clearance / lever),
+        axial_play=p.clearance,
+        casing_top=top,
+    )
+
+
+def _tcp_pose(p: BulbSceneParams, origin: FloatArray, theta_deg: float, z: float) -> Pose:
+    """The TCP pose (object frame) when the bulb is at slot coordinates (θ, z) in the real casing."""
+    dx, dy, dz, rz = p.offset
+    rot_c = rot_z(math.radians(rz))
+    rot_p = rot_z(math.radians(theta_deg))
+    g = np.asarray(p.grasp_offset, dtype=float)
+    pos = np.array([dx, dy, dz]) + rot_c @ (np.array([0.0, 0.0, z]) - rot_p @ g)
+    return Pose(pos, quat_z(math.radians(rz + theta_deg)))

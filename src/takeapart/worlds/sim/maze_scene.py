@@ -1,0 +1,306 @@
+"""The physical maze (paper Sec. V, Fig. 4): walls on a plate, a pin held by the gripper in the corridors.
+
+The layout is a grid maze file of method.md §7 (the same files as the grid maze, parsed by
+:func:`takeapart.worlds.gridmaze.load_layout`): every ``#`` cell becomes a wall block of ``cell_size``
+(runs of wall cells in a row are merged into one box), and a ring of wall one cell thick surrounds the
+grid except beside the exits, so that an exit opens into free space. The pin is a vertical capsule of
+radius ``cell_size / 2 − clearance``, its tip just above the plate; only the pin meets walls and plate.
+
+Coordinates: the object frame is the plate's nominal frame, axes parallel to the world's; x along the
+columns, y against the rows (row 0, the first line of the file, is the far side, +y), origin at the
+outer corner of the last row and first column, at half the wall height. A cell (r, c) has its centre at
+((c + ½) s, (rows − r − ½) s, 0). The TCP is on the pin axis at half the wall height, its axes those of
+the object frame at the start.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from takeapart.worlds.gridmaze import STEPS, Cell, Layout, load_layout
+from takeapart.worlds.sim import panda
+from takeapart.worlds.sim._build import (
+    add_floor_and_light,
+    contact_settings,
+    home_gripper_frame,
+    quat_from_matrix,
+    quat_z,
+    rot_z,
+)
+from takeapart.worlds.sim.scene import Pose, Scene
+
+FloatArray = NDArray[np.float64]
+
+PIN_LIFT = 0.002
+"""Gap [m] between the pin's tip and the plate."""
+
+MAZE_SHIFT_X = 0.04
+"""The maze's centre lies this far [m] beyond the design posture's TCP (away from the base), which keeps
+every cell of the largest maze ≥ 0.5 rad inside the joint limits."""
+
+MAX_EXTENT = 0.40
+"""Largest side [m] of the maze with its surrounding wall that the Panda reaches from the start posture."""
+
+
+@dataclass(frozen=True)
+class MazeSceneParams:
+    """Parameters of the maze scene: the ``[scene]`` table of a maze task (SI units, angles in degrees)."""
+
+    layout: str = field(default="paper", metadata={"relative_path": True})
+    """The maze: ``"paper"`` (the reconstruction of the paper's 6×9 maze) or a layout file (method.md §7),
+    relative to the task file."""
+    cell_size: float = 0.030
+    """Side [m] of a grid cell: corridor width and wall block size."""
+    clearance: float = 0.0005
+    """Gap [m] between the pin and a corridor wall on each side (pin radius = cell_size/2 − clearance)."""
+    friction: float = 0.3
+    """Sliding friction coefficient of pin and walls."""
+    wall_height: float = 0.015
+    """Height [m] of the walls above the plate."""
+    start_cell: tuple[int, int] | None = None
+    """(row, col) of the start, row 0 the file's first line; default the layout's ``S``, else the corridor
+    cell farthest from the exit."""
+    offset: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    """Where the plate really is relative to its nominal pose (dx, dy, dz [m], rz [deg]); the robot is not
+    told (a deterministic perturbation)."""
+    grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """Where the pin really sits in the gripper relative to the nominal grasp (x, y, z [m], TCP axes)."""
+    force_noise: float = 0.0
+    """Std [N] of Gaussian noise on each force axis of the wrist sensor."""
+    torque_noise: float = 0.0
+    """Std [N·m] of Gaussian noise on each torque axis of the wrist sensor."""
+    noise_seed: int = 0
+    """Seed of the sensor noise (the same seed gives the same noise)."""
+
+    def __post_init__(self) -> None:
+        if not 0.010 <= self.cell_size <= 0.060:
+            raise ValueError(f"cell_size = {self.cell_size}: expected between 0.010 and 0.060 m")
+        if not 0 < self.clearance <= self.cell_size / 4:
+            raise ValueError(
+                f"clearance = {self.clearance}: expected a positive gap of at most "
+                f"cell_size/4 = {self.cell_size / 4} m"
+            )
+        if not 0 <= self.friction <= 2:
+            raise ValueError(f"friction = {self.friction}: expected a coefficient between 0 and 2")
+        if not 0.004 <= self.wall_height <= 0.05:
+            raise ValueError(f"wall_height = {self.wall_height}: expected between 0.004 and 0.05 m")
+        if len(self.offset) != 4 or len(self.grasp_offset) != 3:
+            raise ValueError(
+                "offset = (dx, dy, dz, rz_deg) and grasp_offset = (x, y, z): expected 4 and 3 numbers"
+            )
+        if max(abs(v) for v in (*self.offset[:3], *self.grasp_offset)) > 0.01 or abs(self.offset[3]) > 10:
+            raise ValueError(
+                f"offset = {list(self.offset)}, grasp_offset = {list(self.grasp_offset)}: expected "
+                "perturbations within 10 mm and 10°"
+            )
+        if self.force_noise < 0 or self.torque_noise < 0:
+            raise ValueError("force_noise and torque_noise: expected a standard deviation ≥ 0")
+        if self.noise_seed < 0:
+            raise ValueError(f"noise_seed = {self.noise_seed}: expected a non-negative integer")
+        try:
+            layout = load_layout(self.layout)
+        except ValueError as exc:
+            raise ValueError(f"layout = {self.layout!r}: {exc}") from None
+        rows, cols = layout.shape
+        extent = (max(rows, cols) + 2) * self.cell_size
+        if extent > MAX_EXTENT:
+            raise ValueError(
+                f"cell_size = {self.cell_size}: a {rows}×{cols} maze with its wall is {extent:.2f} m across; "
+                f"expected at most {MAX_EXTENT} m (the arm's reach)"
+            )
+        if self.start_cell is not None and (
+            not layout.is_open(self.start_cell) or self.start_cell in layout.exits
+        ):
+            raise ValueError(
+                f"start_cell = {list(self.start_cell)}: expected a corridor cell (not a wall or an "
+                f"exit) of the {rows}×{cols} layout"
+            )
+
+
+@dataclass(frozen=True)
+class MazeMap:
+    """The maze's free space for pictures and tests: the layout placed in the object frame."""
+
+    layout: Layout
+    """The grid (rows of ``#.ES``)."""
+    cell_size: float
+    """Side [m] of a cell."""
+    start: Cell
+    """The start cell."""
+    pin_radius: float
+    """Radius [m] of the pin."""
+
+    @property
+    def origin(self) -> tuple[float, float]:
+        """(x, y) [m] of the grid's outer corner at the last row and first column (object frame)."""
+        return (0.0, 0.0)
+
+    def cell_center(self, cell: Cell) -> FloatArray:
+        """(3,) object-frame position of a cell's centre at TCP height."""
+        rows = self.layout.shape[0]
+        r, c = cell
+        return np.array([(c + 0.5) * self.cell_size, (rows - r - 0.5) * self.cell_size, 0.0])
+
+    def cell_of(self, position: FloatArray) -> Cell:
+        """The cell (row, col) containing an object-frame position (may lie outside the grid)."""
+        rows = self.layout.shape[0]
+        return (rows - 1 - math.floor(position[1] / self.cell_size), math.floor(position[0] / self.cell_size))
+
+
+def _default_start(layout: Layout) -> Cell:
+    if layout.start is not None:
+        return layout.start
+    dist = layout.exit_distance
+    return max(layout.start_cells, key=lambda cell: (dist[cell], -cell[0], -cell[1]))
+
+
+def _exit_out(layout: Layout, cell: Cell) -> tuple[int, int]:
+    """The step from an exit cell out of the grid (the first border side it lies on)."""
+    rows, cols = layout.shape
+    r, c = cell
+    for dr, dc in STEPS:
+        if not (0 <= r + dr < rows and 0 <= c + dc < cols):
+            return dr, dc
+    raise AssertionError("exit not on the border")  # parse_layout guarantees it
+
+
+def build_maze_scene(params: MazeSceneParams | None = None) -> Scene:
+    """Compile the maze scene: the Panda holding the pin in the start cell.
+
+    Returns:
+        The scene; ``free_space`` is a :class:`MazeMap`; ``key_states`` has ``start``, ``target`` (1.5
+        cells out of the exit) and one ``junction r,c`` / ``dead end r,c`` per key cell (object frame).
+    """
+    p = params if params is not None else MazeSceneParams()
+    layout = load_layout(p.layout)
+    rows, cols = layout.shape
+    s = p.cell_size
+    start = p.start_cell if p.start_cell is not None else _default_start(layout)
+    pin_radius = s / 2 - p.clearance
+    fmap = MazeMap(layout, s, start, pin_radius)
+
+    spec, gripper = panda.panda_spec()
+    flange_pos, flange_rot = home_gripper_frame()
+    # The pin: from the fingertips down to PIN_LIFT above the plate; the TCP at half the wall height.
+    pin_length = 0.030 + p.wall_height / 2
+    tcp_depth = panda.GRIPPER_LENGTH + pin_length
+    home_tcp = flange_pos + flange_rot[:, 2] * tcp_depth
+    centre = np.array([cols * s / 2, rows * s / 2, 0.0])
+    origin = home_tcp - centre + np.array([MAZE_SHIFT_X, 0.0, 0.0])
+    origin[2] = home_tcp[2]
+
+    part = gripper.add_body(name="part", pos=[0, 0, tcp_depth], quat=quat_from_matrix(flange_rot.T).tolist())
+    part.add_site(name="tcp", size=[0.003, 0, 0], rgba=[1, 0, 0, 1], group=4)
+    g = np.asarray(p.grasp_offset, dtype=float)
+    bottom = -p.wall_height / 2 + PIN_LIFT + pin_radius
+    part.add_geom(
+        name="pin",
+        type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+        fromto=[g[0], g[1], g[2] + bottom, g[0], g[1], g[2] + pin_length],
+        size=[pin_radius, 0, 0],
+        mass=0.05,
+        rgba=[0.8, 0.45, 0.15, 1],
+        **contact_settings(p.friction, part=True),
+    )
+
+    dx, dy, dz, rz = p.offset
+    plate = spec.worldbody.add_body(
+        name="fixed", pos=(origin + np.array([dx, dy, dz])).tolist(), quat=quat_z(math.radians(rz)).tolist()
+    )
+    fixed = contact_settings(p.friction, part=False)
+    half_h = p.wall_height / 2
+    for i, (x0, x1, y0, y1) in enumerate(_wall_boxes(layout, s)):
+        plate.add_geom(
+            name=f"wall{i}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=[(x0 + x1) / 2, (y0 + y1) / 2, 0.0],
+            size=[(x1 - x0) / 2, (y1 - y0) / 2, half_h],
+            rgba=[0.30, 0.45, 0.65, 1],
+            **fixed,
+        )
+    plate_half = np.array([(cols + 4) * s / 2, (rows + 4) * s / 2, 0.004])
+    plate.add_geom(
+        name="plate",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=[cols * s / 2, rows * s / 2, -half_h - plate_half[2]],
+        size=plate_half.tolist(),
+        rgba=[0.85, 0.85, 0.8, 1],
+        **fixed,
+    )
+    stand_top = origin[2] + dz - half_h - 2 * plate_half[2]
+    spec.worldbody.add_geom(
+        name="stand",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=[origin[0] + dx + centre[0], origin[1] + dy + centre[1], stand_top / 2],
+        size=[0.08, 0.08, stand_top / 2],
+        rgba=[0.6, 0.6, 0.62, 1],
+        contype=0,
+        conaffinity=0,
+    )
+    add_floor_and_light(spec)
+    model = panda.add_hang_com_site(spec.compile(), spec)
+
+    def pose_at(position: FloatArray) -> Pose:
+        """TCP pose (object frame) with the pin at ``position`` of the real plate (grasp offset removed)."""
+        rot = rot_z(math.radians(rz))
+        return Pose(np.array([dx, dy, dz]) + rot @ (position - g), quat_z(math.radians(rz)))
+
+    key = {"start": pose_at(fmap.cell_center(start))}
+    for exit_cell in layout.exits:
+        dr, dc = _exit_out(layout, exit_cell)
+        out = fmap.cell_center(exit_cell) + 1.5 * s * np.array([dc, -dr, 0.0])
+        key["target" if len(layout.exits) == 1 else f"target {exit_cell[0]},{exit_cell[1]}"] = pose_at(out)
+    for cell, dirs in layout.open_directions.items():
+        if cell in layout.exits or cell == start:
+            continue
+        if len(dirs) >= 3:
+            key[f"junction {cell[0]},{cell[1]}"] = pose_at(fmap.cell_center(cell))
+        elif len(dirs) == 1:
+            key[f"dead end {cell[0]},{cell[1]}"] = pose_at(fmap.cell_center(cell))
+    q0 = panda.solve_ik(
+        model, "tcp", key["start"].position + origin, key["start"].quaternion, np.array(panda.HOME_QPOS)
+    )
+    return Scene(
+        name="maze",
+        model=model,
+        params=p,
+        object_origin=origin,
+        start_tcp=key["start"],
+        start_qpos=q0,
+        free_space=fmap,
+        key_states=key,
+        camera=(90.0, -60.0, 0.55, 0.0),
+    )
+
+
+def _wall_boxes(layout: Layout, s: float) -> list[tuple[float, float, float, float]]:
+    """Wall boxes (x0, x1, y0, y1) in the plate frame: runs of wall cells per row, plus the outer ring
+    (open beside every exit)."""
+    rows, cols = layout.shape
+    exits = set(layout.exits)
+    boxes = []
+
+    def is_wall(r: int, c: int) -> bool:
+        if 0 <= r < rows and 0 <= c < cols:
+            return layout.rows[r][c] == "#"
+        # Outside the grid: the surrounding ring, open where it borders an exit; beyond it, nothing.
+        if not (-1 <= r <= rows and -1 <= c <= cols):
+            return False
+        return not any((r - dr, c - dc) in exits for dr, dc in STEPS)
+
+    for r in range(-1, rows + 1):
+        c = -1
+        while c <= cols:
+            if is_wall(r, c):
+                c0 = c
+                while c + 1 <= cols and is_wall(r, c + 1):
+                    c += 1
+                y1 = (rows - r) * s
+                boxes.append((c0 * s, (c + 1) * s, y1 - s, y1))
+            c += 1
+    return boxes

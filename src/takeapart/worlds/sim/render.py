@@ -1,0 +1,122 @@
+"""Offscreen pictures of a scene (EGL; no window): frames for reports and ``takeapart render``.
+
+Shadows and multisampling are off by default: about 22 ms a 640 × 480 frame on the 2-core machine
+(shadows alone cost about 40 ms).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from takeapart.errors import InputError
+from takeapart.io import write_bytes_atomic
+from takeapart.worlds.sim.scene import Scene
+
+
+class Renderer:
+    """An offscreen renderer of one model with a fixed free camera.
+
+    Args:
+        model: the compiled model.
+        width, height: image size in pixels (at most the model's offscreen buffer, enlarged if needed).
+        shadows: render shadows (slow).
+        multisample: antialias (slow).
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        width: int = 640,
+        height: int = 480,
+        *,
+        shadows: bool = False,
+        multisample: bool = False,
+    ) -> None:
+        if width < 16 or height < 16:
+            raise InputError(f"Renderer: width × height = {width} × {height}; expected at least 16 × 16")
+        model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
+        model.vis.global_.offheight = max(model.vis.global_.offheight, height)
+        if not multisample:
+            model.vis.quality.offsamples = 0
+        self.model = model
+        try:
+            self._renderer = mujoco.Renderer(model, height=height, width=width)
+        except Exception as exc:  # the GL backend's own error types vary
+            raise InputError(
+                f"offscreen rendering is unavailable ({exc}); set MUJOCO_GL=egl (or osmesa) "
+                "and check the GPU/EGL driver"
+            ) from None
+        self._option = mujoco.MjvOption()
+        self._option.sitegroup[4] = 0
+        self._shadows = shadows
+        self.camera = mujoco.MjvCamera()
+        self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+
+    def look_at(self, target: NDArray[np.float64], azimuth: float, elevation: float, distance: float) -> None:
+        """Point the free camera at ``target`` (world, m) from azimuth/elevation [deg] and distance [m]."""
+        self.camera.lookat[:] = target
+        self.camera.azimuth = azimuth
+        self.camera.elevation = elevation
+        self.camera.distance = distance
+
+    def frame(self, data: mujoco.MjData) -> NDArray[np.uint8]:
+        """Render ``data`` (kinematics must be current, e.g. after a step) to an (H, W, 3) uint8 image."""
+        self._renderer.update_scene(data, camera=self.camera, scene_option=self._option)
+        self._renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = self._shadows
+        return self._renderer.render()
+
+    def close(self) -> None:
+        """Release the GL context."""
+        self._renderer.close()
+
+
+def scene_renderer(scene: Scene, width: int = 640, height: int = 480) -> Renderer:
+    """A :class:`Renderer` with the scene's own fixed camera."""
+    r = Renderer(scene.model, width, height)
+    azimuth, elevation, distance, dz = scene.camera
+    target = np.array(scene.object_origin, dtype=float) + np.array([0.0, 0.0, dz])
+    if scene.name == "maze":
+        fmap = scene.free_space
+        rows, cols = fmap.layout.shape
+        target = target + np.array([cols * fmap.cell_size / 2, rows * fmap.cell_size / 2, 0.0])
+    r.look_at(target, azimuth, elevation, distance)
+    return r
+
+
+def render_task(
+    task_name_or_path: str | Path, out_png: str | Path, width: int = 640, height: int = 480
+) -> Path:
+    """Build a task's scene in its start state, draw it offscreen and write a PNG (atomically)."""
+    from takeapart.tasks import load_task
+    from takeapart.worlds.sim import build_scene
+
+    task = load_task(task_name_or_path)
+    scene = build_scene(task.task.scene, task.scene)
+    data = mujoco.MjData(scene.model)
+    data.qpos[:7] = scene.start_qpos
+    mujoco.mj_forward(scene.model, data)
+    renderer = scene_renderer(scene, width, height)
+    try:
+        image = renderer.frame(data)
+    finally:
+        renderer.close()
+    return write_bytes_atomic(out_png, png_bytes(image))
+
+
+def png_bytes(image: NDArray[np.uint8]) -> bytes:
+    """Encode an (H, W, 3) uint8 image as PNG (matplotlib's writer, no figure)."""
+    import io
+
+    import matplotlib.image
+
+    buf = io.BytesIO()
+    matplotlib.image.imsave(buf, image, format="png")
+    return buf.getvalue()

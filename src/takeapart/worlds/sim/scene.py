@@ -1,0 +1,80 @@
+"""What a scene builder hands to the robot, the renderer and the pictures: a compiled model plus metadata.
+
+Frames (method.md conventions): the *object frame* is the nominal frame of the fixed part (casing or maze
+plate); its axes are parallel to the world's, so a pose in it is the world pose shifted by
+``object_origin``. The fixed part may be placed off its nominal pose on purpose (a perturbation the
+robot is not told about): the object frame stays nominal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A TCP pose: position [m] and unit quaternion (w, x, y, z)."""
+
+    position: FloatArray
+    """(3,) position."""
+    quaternion: FloatArray
+    """(4,) orientation, wxyz."""
+
+
+@dataclass(frozen=True)
+class SceneNames:
+    """Names of the model elements the robot needs (MuJoCo names, fixed by the builders)."""
+
+    part_body: str = "part"
+    """The grasped part (rigid child of the gripper)."""
+    gripper_body: str = "gripper"
+    """The rigid gripper at the flange; the wrist sensor measures the wrench link7 exerts on it."""
+    tcp_site: str = "tcp"
+    """The TCP site, on the part at its nominal grasp, axes aligned with the object frame at the start."""
+    wrist_site: str = "wrist_ft"
+    """The wrist force/torque sensor site (flange)."""
+    hang_com_site: str = "hang_com"
+    """A site at the centre of mass of everything below the wrist sensor (gripper + part)."""
+    force_sensor: str = "wrist_force"
+    """Force sensor at the wrist site [N], site frame."""
+    torque_sensor: str = "wrist_torque"
+    """Torque sensor at the wrist site [N·m], about the site, site frame."""
+    fixed_body: str = "fixed"
+    """The fixed part (casing or maze plate)."""
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A compiled scene: the Panda holding the part in the assembled start state, and its metadata."""
+
+    name: str
+    """"bulb" or "maze"."""
+    model: mujoco.MjModel = field(repr=False)
+    """The compiled model (1 ms timestep, 7 torque motors, nv = 7)."""
+    params: Any
+    """The parameter dataclass it was built from (BulbSceneParams / MazeSceneParams)."""
+    object_origin: FloatArray
+    """(3,) world position of the object frame's origin (axes parallel to the world's)."""
+    start_tcp: Pose
+    """The assembled start pose of the TCP, in the object frame (the part where the fixed part really
+    is, seen through the nominal grasp)."""
+    start_qpos: FloatArray
+    """(7,) joint posture at the start (found by IK, well inside the joint limits)."""
+    free_space: Any
+    """Description of the free space for pictures (:class:`~.bulb_scene.BulbSlot` or
+    :class:`~.maze_scene.MazeMap`)."""
+    key_states: dict[str, Pose]
+    """Ground-truth key states by name (object frame). For tests and pictures only: the learner must
+    never read them."""
+    camera: tuple[float, float, float, float]
+    """A good fixed camera: (azimuth [deg], elevation [deg], distance [m], vertical look-at offset [m]),
+    looking at the object origin."""
+    names: SceneNames = field(default_factory=SceneNames)
+    """Names of the model elements."""
