@@ -12,6 +12,13 @@ Prints a table, then (last line) one JSON object with the same figures.
 
 from __future__ import annotations
 
+import os
+
+# One BLAS thread unless told otherwise: a control process should not spawn BLAS threads, and on a shared
+# machine OpenBLAS's threads made a 10001 x 100 Gram matrix take 400 ms instead of 3 ms.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
 import json
 import math
 import time

@@ -8,6 +8,13 @@ Prints a table, then (last line) one JSON object with the same figures.
 
 from __future__ import annotations
 
+import os
+
+# One BLAS thread unless told otherwise: a control process should not spawn BLAS threads, and on a shared
+# machine OpenBLAS's threads made a 10001 x 100 Gram matrix take 400 ms instead of 3 ms.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
 import argparse
 import json
 import math
@@ -160,6 +167,8 @@ def main() -> None:
     for key, label, us in rows:
         figures[key] = us
         print(f"{label + ' (µs)':<42} {us:>10.2f}")
+    figures["openblas_threads"] = int(os.environ["OPENBLAS_NUM_THREADS"])
+    print(f"{'OpenBLAS threads':<42} {figures['openblas_threads']:>10d}")
     print(json.dumps({k: round(v, 3) if isinstance(v, float) else v for k, v in figures.items()}))
 
 

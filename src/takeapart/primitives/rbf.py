@@ -47,10 +47,11 @@ __all__ = [
 ]
 
 
-_MIN_EXPONENT = -600.0
-"""Floor of the kernels' exponent: ``e^{−600} ≈ 1e−261`` is nothing next to the nearest kernel's ~1, but
-unlike ``e^{−745}`` it is not a subnormal number, which slows every product it enters (least squares
-on a design matrix full of subnormals ran 2–40× slower here)."""
+_MIN_EXPONENT = -300.0
+"""Kernels whose exponent is below this are exactly 0 in :func:`rbf_activations` (and floored to
+``e^{−300} ≈ 1e−130`` in the fast scalar path): nothing next to the nearest kernel's ≳ 0.78, but never a
+subnormal number, nor a product of two (the Gram matrix of the fit), which slow every operation they
+enter; a design matrix with subnormals made the least squares 2–40× slower here."""
 
 
 def kernel_centers(n_kernels: int, alpha_x: float) -> NDArray[np.float64]:
@@ -88,7 +89,9 @@ def rbf_activations(
     c = np.asarray(centers, dtype=np.float64)
     h = np.asarray(widths, dtype=np.float64)
     xs = np.clip(np.asarray(x, dtype=np.float64), c.min(), c.max())
-    psi: NDArray[np.float64] = np.exp(np.maximum(-h * (xs[..., np.newaxis] - c) ** 2, _MIN_EXPONENT))
+    exponent = -h * (xs[..., np.newaxis] - c) ** 2
+    psi: NDArray[np.float64] = np.exp(exponent)
+    psi[exponent < _MIN_EXPONENT] = 0.0
     if normalize:
         psi /= psi.sum(axis=-1, keepdims=True)
     return psi
