@@ -46,13 +46,23 @@ def add_parser(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from takeapart.experiments.maze_learning import run_maze_experiment, summary_from_result
+    from takeapart.experiments.maze_learning import (
+        check_experiment_arguments,
+        run_maze_experiment,
+        summary_from_result,
+    )
     from takeapart.experiments.plots import plot_maze_learning_curves, plot_maze_states
     from takeapart.io import save_figure_atomic, write_json_atomic
     from takeapart.worlds.gridmaze import load_layout
 
     layout = load_layout(args.layout)
-    with tqdm(total=args.runs, desc="maze runs", unit="run", file=sys.stderr, leave=False) as bar:
+    check_experiment_arguments(
+        layout, runs=args.runs, episodes=args.episodes, seed=args.seed, start=args.start
+    )
+    # disable=None: a bar on a terminal only, so that a log or a pipe gets no carriage-return litter.
+    with tqdm(
+        total=args.runs, desc="maze runs", unit="run", file=sys.stderr, leave=False, disable=None
+    ) as bar:
         result = run_maze_experiment(
             layout,
             runs=args.runs,

@@ -32,7 +32,9 @@ __all__ = [
     "METHODS",
     "MazeResult",
     "MethodRuns",
+    "check_experiment_arguments",
     "greedy_is_optimal",
+    "greedy_route_moves",
     "run_maze_experiment",
     "summary_from_result",
 ]
@@ -54,6 +56,8 @@ class MethodRuns:
     """Cell moves per episode."""
     greedy_optimal: NDArray[np.bool_]
     """After each episode, whether the greedy policy is a shortest path (:func:`greedy_is_optimal`)."""
+    greedy_exits: NDArray[np.bool_]
+    """After each episode, whether the greedy policy gets out at all, by any route."""
     reached: NDArray[np.bool_]
     """Whether the episode reached the exit (False only if cut off by ``max_actions``)."""
     states: NDArray[np.int64]
@@ -67,6 +71,7 @@ class MethodRuns:
             "moves_mean": self.moves.mean(axis=0).tolist(),
             "moves_std": self.moves.std(axis=0).tolist(),
             "greedy_optimal_fraction": self.greedy_optimal.mean(axis=0).tolist(),
+            "greedy_exit_fraction": self.greedy_exits.mean(axis=0).tolist(),
             "reached_fraction": self.reached.mean(axis=0).tolist(),
             "states_mean": float(self.states.mean()),
             "states_min": int(self.states.min()),
@@ -94,21 +99,23 @@ class MazeResult:
     """The graphs learned in run 0, per method (for the picture of Fig. 3, top)."""
 
 
-def greedy_is_optimal(graph: MazeGraph, q: QTable, optimal_moves: int) -> bool:
-    """Whether the greedy policy (ε = 0 in Eq. 3) goes from the start to an exit by a shortest path,
-    however it breaks its ties.
+def greedy_route_moves(graph: MazeGraph, q: QTable) -> frozenset[int] | None:
+    """The cell moves of the greedy policy's (ε = 0 in Eq. 3) route from the start to an exit, over
+    every way it may break its ties; None if some way does not get out.
 
-    Every branch through a tie of best values is followed; each must use explored actions only, pass
-    no penalty state, visit no state twice, and arrive at a target after exactly ``optimal_moves``
-    cell moves. (Exact ties of positive values are rare but do occur between equally short routes.)
+    Every branch through a tie of best values is followed (exact ties of positive values do occur,
+    between equally short routes); each must use explored actions only, pass no penalty state and visit
+    no state twice. A single number in the set means the greedy route's length is determined.
     """
+    lengths: set[int] = set()
 
     def branch(s: int, moves: int, seen: frozenset[int]) -> bool:
         state = graph.states[s]
         if state.kind is StateKind.TARGET:
-            return moves == optimal_moves
+            lengths.add(moves)
+            return True
         row = q.row(s)
-        if s in seen or state.kind is StateKind.PENALTY or not row or moves >= optimal_moves:
+        if s in seen or state.kind is StateKind.PENALTY or not row:
             return False
         best = max(row)
         for i, value in enumerate(row):
@@ -121,11 +128,31 @@ def greedy_is_optimal(graph: MazeGraph, q: QTable, optimal_moves: int) -> bool:
                 return False
         return True
 
-    return bool(graph.states) and branch(0, 0, frozenset())
+    if not graph.states or not branch(0, 0, frozenset()):
+        return None
+    return frozenset(lengths)
+
+
+def greedy_is_optimal(graph: MazeGraph, q: QTable, optimal_moves: int) -> bool:
+    """Whether the greedy policy goes from the start to an exit by a shortest path (of
+    ``optimal_moves`` cell moves), however it breaks its ties (:func:`greedy_route_moves`)."""
+    return greedy_route_moves(graph, q) == {optimal_moves}
 
 
 def _lower_level(method: str, layout: Layout, start: Cell) -> CellStepper | CorridorFollower:
     return CellStepper(layout, start) if method == "sarsa" else CorridorFollower(layout, start)
+
+
+def check_experiment_arguments(layout: Layout, *, runs: int, episodes: int, seed: int, start: str) -> None:
+    """Raise :class:`InputError` (or :class:`LayoutError`) naming the first impossible argument of
+    :func:`run_maze_experiment`, so that a command can check before it starts a progress bar."""
+    for name, value, low in (("runs", runs, 1), ("episodes", episodes, 1), ("seed", seed, 0)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            raise InputError(f"{name}: {value!r}, expected an integer >= {low}")
+    if start not in START_MODES:
+        raise InputError(f"start: {start!r}, expected one of {', '.join(START_MODES)}")
+    if start == "S" and layout.start is None:
+        raise LayoutError(f"{layout.name}:1:1: no start 'S' in the layout; expected one with --start S")
 
 
 def run_maze_experiment(
@@ -144,13 +171,7 @@ def run_maze_experiment(
     cell, flat SARSA, hierarchical RL), so a run's result does not depend on the other runs and the
     same seed gives the same result. ``progress`` is called after every run.
     """
-    for name, value, low in (("runs", runs, 1), ("episodes", episodes, 1), ("seed", seed, 0)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
-            raise InputError(f"{name}: {value!r}, expected an integer >= {low}")
-    if start not in START_MODES:
-        raise InputError(f"start: {start!r}, expected one of {', '.join(START_MODES)}")
-    if start == "S" and layout.start is None:
-        raise LayoutError(f"{layout.name}:1:1: no start 'S' in the layout; expected one with --start S")
+    check_experiment_arguments(layout, runs=runs, episodes=episodes, seed=seed, start=start)
     cfg = config if config is not None else LearningConfig()
 
     shape = (runs, episodes)
@@ -159,6 +180,7 @@ def run_maze_experiment(
             "actions": np.zeros(shape, dtype=np.int64),
             "moves": np.zeros(shape, dtype=np.int64),
             "greedy_optimal": np.zeros(shape, dtype=bool),
+            "greedy_exits": np.zeros(shape, dtype=bool),
             "reached": np.zeros(shape, dtype=bool),
             "states": np.zeros(runs, dtype=np.int64),
         }
@@ -185,7 +207,9 @@ def run_maze_experiment(
                 s["actions"][run, e] = ep.actions
                 s["moves"][run, e] = ep.moves
                 s["reached"][run, e] = ep.reached_target
-                s["greedy_optimal"][run, e] = greedy_is_optimal(learner.graph, learner.q, int(optimal[run]))
+                route = greedy_route_moves(learner.graph, learner.q)
+                s["greedy_exits"][run, e] = route is not None
+                s["greedy_optimal"][run, e] = route == {optimal[run]}
             s["states"][run] = len(learner.graph)
             if run == 0:
                 examples[method] = learner.graph
@@ -206,6 +230,7 @@ def run_maze_experiment(
                 actions=stats[m]["actions"],
                 moves=stats[m]["moves"],
                 greedy_optimal=stats[m]["greedy_optimal"],
+                greedy_exits=stats[m]["greedy_exits"],
                 reached=stats[m]["reached"],
                 states=stats[m]["states"],
             )

@@ -1,0 +1,178 @@
+"""The maze experiment (Fig. 3): what it must show, and that it is reproducible."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from takeapart.errors import InputError, LayoutError
+from takeapart.experiments.maze_learning import (
+    MazeGraph,
+    greedy_is_optimal,
+    greedy_route_moves,
+    run_maze_experiment,
+    summary_from_result,
+)
+from takeapart.learning.graph import DisassemblyGraph
+from takeapart.learning.protocol import StateKind
+from takeapart.learning.sarsa import QTable
+from takeapart.worlds.gridmaze import Corridor, Layout, generate_maze, paper_layout, parse_layout
+
+EPISODE = 5  # "by episode 5" (issue 2)
+
+
+def fractions_at_episode_5(layout: Layout, runs: int = 100) -> tuple[dict[str, float], dict[str, float]]:
+    summary = summary_from_result(run_maze_experiment(layout, runs=runs, episodes=EPISODE, seed=0))
+    optimal = {m: v["greedy_optimal_fraction"][EPISODE - 1] for m, v in summary["methods"].items()}
+    exits = {m: v["greedy_exit_fraction"][EPISODE - 1] for m, v in summary["methods"].items()}
+    return optimal, exits
+
+
+def test_hrl_learns_the_paper_maze_in_a_few_episodes_and_flat_sarsa_does_not() -> None:
+    optimal, _ = fractions_at_episode_5(paper_layout())
+    assert optimal["hrl"] >= 0.95
+    assert optimal["sarsa"] <= optimal["hrl"] - 0.4
+
+
+# Perfect mazes of other shapes, each exit side once; sizes near the paper's (30-40 corridor cells).
+# The same LearningConfig as for the paper maze: nothing is retuned.
+PERFECT = [(3, 5, "north"), (4, 4, "east"), (5, 3, "south"), (3, 6, "west")]
+
+
+@pytest.mark.parametrize(("rows", "cols", "side"), PERFECT, ids=[f"{r}x{c}-{s}" for r, c, s in PERFECT])
+def test_the_same_holds_on_generated_perfect_mazes(rows: int, cols: int, side: str) -> None:
+    layout = generate_maze(rows, cols, np.random.default_rng(0), exit_side=side)
+    optimal, _ = fractions_at_episode_5(layout, runs=60)
+    assert optimal["hrl"] >= 0.95
+    assert optimal["sarsa"] <= optimal["hrl"] - 0.4
+
+
+LOOPY = [(4, 4, 1, "east", 6), (4, 5, 2, "south", 7), (3, 6, 2, "north", 9), (4, 4, 3, "west", 10)]
+LOOPY_IDS = [f"{r}x{c}-{n}loops-{s}" for r, c, n, s, _ in LOOPY]
+
+
+@pytest.mark.parametrize(("rows", "cols", "loops", "side", "seed"), LOOPY, ids=LOOPY_IDS)
+def test_with_loops_hrl_gets_out_and_beats_flat_sarsa(
+    rows: int, cols: int, loops: int, side: str, seed: int
+) -> None:
+    layout = generate_maze(rows, cols, np.random.default_rng(seed), loops=loops, exit_side=side)
+    optimal, exits = fractions_at_episode_5(layout, runs=60)
+    assert exits["hrl"] >= 0.95
+    assert exits["sarsa"] <= exits["hrl"] - 0.4
+    assert optimal["sarsa"] <= optimal["hrl"] - 0.2
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known limitation: with loops, SARSA with Q0 = 0 keeps the first route it found to the exit "
+    "(the unexplored alternatives stay at 0, below any positive value), so the greedy route is often "
+    "not the shortest by episode 5 (README, 'Grid maze')",
+)
+@pytest.mark.parametrize(("rows", "cols", "loops", "side", "seed"), LOOPY[1:], ids=LOOPY_IDS[1:])
+def test_with_loops_hrl_finds_the_shortest_route_by_episode_5(
+    rows: int, cols: int, loops: int, side: str, seed: int
+) -> None:
+    layout = generate_maze(rows, cols, np.random.default_rng(seed), loops=loops, exit_side=side)
+    optimal, _ = fractions_at_episode_5(layout, runs=60)
+    assert optimal["hrl"] >= 0.95
+
+
+def test_same_seed_same_summary_different_seed_different() -> None:
+    def summary(seed: int) -> str:
+        result = run_maze_experiment(paper_layout(), runs=6, episodes=4, seed=seed)
+        return json.dumps(summary_from_result(result), sort_keys=True)
+
+    assert summary(3) == summary(3)
+    assert summary(3) != summary(4)
+
+
+def test_summary_has_the_issue_keys_and_consistent_values() -> None:
+    layout = paper_layout()
+    result = run_maze_experiment(layout, runs=8, episodes=6, seed=1)
+    s = summary_from_result(result)
+    assert {"layout", "runs", "episodes", "seed", "methods", "optimal_moves_mean"} <= set(s)
+    assert (s["layout"], s["runs"], s["episodes"], s["seed"]) == ("paper", 8, 6, 1)
+    for m in ("sarsa", "hrl"):
+        v = s["methods"][m]
+        for key in ("actions_mean", "actions_std", "moves_mean", "moves_std", "greedy_optimal_fraction"):
+            assert len(v[key]) == 6
+        assert v["states_min"] <= v["states_mean"] <= v["states_max"]
+    # A flat action is one cell move; a hierarchical one is a whole corridor.
+    assert s["methods"]["sarsa"]["actions_mean"] == s["methods"]["sarsa"]["moves_mean"]
+    assert s["methods"]["hrl"]["moves_mean"][0] >= s["methods"]["hrl"]["actions_mean"][0]
+    # Flat SARSA's states are cells, at most all corridor cells; HRL's are key cells (paper: 3
+    # junctions, 4 dead ends, the exit, and the start).
+    assert s["methods"]["sarsa"]["states_max"] <= len(layout.corridor_cells)
+    assert s["methods"]["hrl"]["states_max"] <= 3 + 4 + 1 + 1
+    starts = result.start_cells
+    assert s["optimal_moves_mean"] == pytest.approx(np.mean([layout.exit_distance[c] for c in starts]))
+
+
+def test_start_s_uses_the_layouts_start_and_is_refused_without_one() -> None:
+    layout = parse_layout("#E####\n#....#\n##.#.#\n#S...#\n######\n", "small.txt")
+    result = run_maze_experiment(layout, runs=3, episodes=3, start="S")
+    assert set(result.start_cells) == {(3, 1)}
+    with pytest.raises(LayoutError, match=r"^paper:1:1: no start 'S'"):
+        run_maze_experiment(paper_layout(), runs=1, episodes=1, start="S")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"runs": 0}, "runs"),
+        ({"episodes": -1}, "episodes"),
+        ({"seed": -2}, "seed"),
+        ({"start": "x"}, "start"),
+    ],
+)
+def test_bad_arguments_are_named(kwargs: dict[str, object], name: str) -> None:
+    with pytest.raises(InputError, match=rf"^{name}: "):
+        run_maze_experiment(paper_layout(), **kwargs)  # type: ignore[arg-type]
+
+
+def hand_built(west_moves: int, east_moves: int) -> tuple[MazeGraph, QTable]:
+    """Start 0 with two routes (west, east) to junction 1, whose north edge reaches target 2."""
+
+    def corridor(n: int) -> Corridor:
+        return Corridor(tuple((0, i) for i in range(n + 1)))
+
+    graph: MazeGraph = DisassemblyGraph()
+    graph.add_state(StateKind.START, (5, 5), [(0, -1), (0, 1)])
+    graph.add_state(StateKind.DECISION, (1, 5), [(-1, 0), (0, 1)])
+    graph.add_state(StateKind.TARGET, (0, 5), [])
+    for action, n, dest in zip(graph.states[0].actions, (west_moves, east_moves), (1, 1), strict=True):
+        action.edge, action.destination = corridor(n), dest
+    north = graph.states[1].actions[0]
+    north.edge, north.destination = corridor(1), 2
+    q = QTable()
+    q.add_state(2)
+    q.add_state(2)
+    q.add_state(0)
+    for s, a, v in ((0, 0, 9.0), (0, 1, 9.0), (1, 0, 10.0)):
+        q.set(s, a, v)
+    return graph, q
+
+
+def test_greedy_route_check_follows_ties_and_rejects_detours() -> None:
+    graph, q = hand_built(4, 4)
+    assert greedy_route_moves(graph, q) == {5}  # a tie between two equally short routes
+    assert greedy_is_optimal(graph, q, 5)
+    assert not greedy_is_optimal(graph, q, 4)
+
+    graph, q = hand_built(4, 6)
+    assert greedy_route_moves(graph, q) == {5, 7}  # the tie may take the long way
+    assert not greedy_is_optimal(graph, q, 5)
+    q.set(0, 0, 9.5)
+    assert greedy_is_optimal(graph, q, 5)
+
+    graph, q = hand_built(4, 4)
+    graph.states[0].actions[1].edge = graph.states[0].actions[1].destination = None
+    assert greedy_route_moves(graph, q) is None  # through a tie with an unexplored action
+
+    graph, q = hand_built(4, 4)
+    q.set(0, 1, 8.0)
+    q.set(1, 1, 11.0)
+    graph.states[1].actions[1].edge, graph.states[1].actions[1].destination = Corridor(((1, 5), (5, 5))), 0
+    assert greedy_route_moves(graph, q) is None  # the greedy route loops back to the start

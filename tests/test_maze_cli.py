@@ -1,0 +1,85 @@
+"""``takeapart maze`` end to end, in a subprocess, at a small budget (cleanrl-style smoke test)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+
+def takeapart(*args: str | Path) -> subprocess.CompletedProcess[str]:
+    env = dict(os.environ, MPLBACKEND="Agg")
+    return subprocess.run(
+        [sys.executable, "-m", "takeapart.cli", *map(str, args)],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=False,
+        timeout=300,
+    )
+
+
+def test_maze_command_writes_summary_and_pictures(tmp_path: Path) -> None:
+    out = tmp_path / "maze"
+    proc = takeapart("maze", "--runs", "4", "--episodes", "5", "--seed", "2", "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert (summary["layout"], summary["runs"], summary["episodes"], summary["seed"]) == ("paper", 4, 5, 2)
+    assert set(summary["methods"]) == {"sarsa", "hrl"}
+    assert len(summary["methods"]["hrl"]["greedy_optimal_fraction"]) == 5
+    for name in ("learning_curves.png", "maze.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "hrl" in proc.stdout
+    assert "sarsa" in proc.stdout
+
+    again = takeapart("maze", "--runs", "4", "--episodes", "5", "--seed", "2", "--out", tmp_path / "again")
+    assert again.returncode == 0, again.stderr
+    assert (tmp_path / "again" / "summary.json").read_bytes() == (out / "summary.json").read_bytes()
+
+
+def test_maze_command_with_a_layout_file_and_its_start(tmp_path: Path) -> None:
+    layout = tmp_path / "small.txt"
+    layout.write_text("#E####\n#....#\n##.#.#\n#S...#\n######\n", encoding="utf-8")
+    out = tmp_path / "out"
+    proc = takeapart(
+        "maze", "--layout", layout, "--start", "S", "--runs", "2", "--episodes", "3", "--out", out
+    )
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    assert summary["layout"] == str(layout)
+    assert summary["start"] == "S"
+
+
+@pytest.mark.parametrize(
+    ("content", "args", "expected"),
+    [
+        (b"#E#\n#.\n", (), ":2:3: row of 2 characters"),
+        (b"#E#\n#\x00#\n", (), ":2:2: binary data"),
+        (b"#E#\n#.#\n", ("--start", "S"), ":1:1: no start 'S'"),
+        (b"#E#\n#.#\n", ("--runs", "0"), "runs: 0, expected an integer >= 1"),
+    ],
+    ids=["ragged", "binary", "no-S", "runs"],
+)
+def test_bad_input_is_one_line_and_exit_2(
+    tmp_path: Path, content: bytes, args: tuple[str, ...], expected: str
+) -> None:
+    layout = tmp_path / "bad.txt"
+    layout.write_bytes(content)
+    proc = takeapart("maze", "--layout", layout, "--out", tmp_path / "out", *args)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert expected in lines[0]
+    assert not (tmp_path / "out" / "summary.json").exists()
+
+
+def test_missing_layout_file_is_one_line_and_exit_2(tmp_path: Path) -> None:
+    proc = takeapart("maze", "--layout", tmp_path / "none.txt", "--out", tmp_path / "out")
+    assert proc.returncode == 2
+    expected = f"{tmp_path / 'none.txt'}: no such file; expected a maze layout file or 'paper'"
+    assert proc.stderr.strip().splitlines() == [f"takeapart maze: error: {expected}"]
