@@ -238,9 +238,8 @@ class CartesianDMP:
         self.goal_position = _vector(goal_position, "goal_position", 3)
         self.start_quaternion = _stored_quaternion(start_quaternion, "start_quaternion")
         self.goal_quaternion = _stored_quaternion(goal_quaternion, "goal_quaternion")
-        w = np.array(
-            weights, dtype=np.float64, order="C"
-        )  # C order: BLAS sums, so the last bits, follow the layout
+        # C order always: the BLAS summation order, hence the last bits of every rollout, follow the layout
+        w = np.array(weights, dtype=np.float64, order="C")
         if w.ndim != 2 or w.shape[1] != 6 or w.shape[0] < 2:
             raise PrimitiveInputError(f"weights: expected shape (N, 6) with N ≥ 2, got {w.shape}")
         if not np.all(np.isfinite(w)):
@@ -293,31 +292,7 @@ class CartesianDMP:
             PrimitiveInputError: mismatched lengths, fewer samples than kernels, times not strictly
                 increasing, NaN, non-unit quaternions; the message names the argument.
         """
-        t = np.asarray(times, dtype=np.float64)
-        if t.ndim != 1 or len(t) < 3:
-            raise PrimitiveInputError(f"times: expected shape (T,) with T ≥ 3, got {t.shape}")
-        if not np.all(np.isfinite(t)):
-            raise PrimitiveInputError("times: contains NaN or infinite values")
-        steps = np.diff(t)
-        if np.any(steps <= 0.0):
-            k = int(np.argmax(steps <= 0.0))
-            raise PrimitiveInputError(
-                f"times: expected strictly increasing values, but times[{k + 1}] = {t[k + 1]!r} ≤ "
-                f"times[{k}] = {t[k]!r}"
-            )
-        p = np.asarray(positions, dtype=np.float64)
-        if p.shape != (len(t), 3):
-            raise PrimitiveInputError(
-                f"positions: expected shape ({len(t)}, 3) to match times, got {p.shape}"
-            )
-        if not np.all(np.isfinite(p)):
-            raise PrimitiveInputError("positions: contains NaN or infinite values")
-        q_in = np.asarray(quaternions, dtype=np.float64)
-        if q_in.shape != (len(t), 4):
-            raise PrimitiveInputError(
-                f"quaternions: expected shape ({len(t)}, 4) to match times, got {q_in.shape}"
-            )
-        q = make_sign_continuous(check_quaternions(q_in, "quaternions"))
+        t, p, q = _checked_recording(times, positions, quaternions)
         tau = float(t[-1] - t[0])
         n = default_n_kernels(tau) if n_kernels is None else n_kernels
         if int(n) != n or n < 2:
@@ -336,22 +311,11 @@ class CartesianDMP:
         grid, p_u, q_u = _resample_uniform(t, p, q)
         dt = float(grid[1] - grid[0])
         # never cut below the kernels' own rate N/τ: what the DMP could represent is not noise
-        cutoff = None if filter_cutoff is None else max(filter_cutoff, n / tau)
-        if cutoff is not None and cutoff < 0.8 * 0.5 / dt:
-            # Even (mirror) padding over three time constants: the motion starts and ends at rest, and
-            # unlike odd padding it does not pin the filtered ends to the noisy end samples.
-            sos = sps.butter(2, cutoff, fs=1.0 / dt, output="sos")
-            pad = min(len(grid) - 1, round(3.0 / (cutoff * dt)))
-            p_u = sps.sosfiltfilt(sos, p_u, axis=0, padtype="even", padlen=pad)
-            q_u = sps.sosfiltfilt(sos, q_u, axis=0, padtype="even", padlen=pad)
-            q_u /= np.linalg.norm(q_u, axis=1, keepdims=True)
-
+        if filter_cutoff is not None:
+            p_u, q_u = _low_pass(p_u, q_u, dt, max(filter_cutoff, n / tau))
         dp = _derivative(p_u, dt)
         ddp = _derivative(dp, dt)
-        omega = np.empty((len(grid), 3))
-        omega[1:-1] = quat_log(quat_mul(q_u[2:], quat_conj(q_u[:-2]))) / dt
-        omega[0] = 2.0 * quat_log(quat_mul(q_u[1], quat_conj(q_u[0]))) / dt
-        omega[-1] = 2.0 * quat_log(quat_mul(q_u[-1], quat_conj(q_u[-2]))) / dt
+        omega = _angular_velocity(q_u, dt)
         domega = _derivative(omega, dt)
 
         g_p, g_q = p_u[-1], q_u[-1]
@@ -629,6 +593,61 @@ class CartesianDMP:
 
     def __repr__(self) -> str:
         return f"CartesianDMP(tau={self.tau:g}, n_kernels={self.n_kernels}, alpha_x={self.alpha_x:g})"
+
+
+def _checked_recording(
+    times: npt.ArrayLike, positions: npt.ArrayLike, quaternions: npt.ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Validate a recorded pose trajectory; quaternions normalised and made sign-continuous."""
+    t = np.asarray(times, dtype=np.float64)
+    if t.ndim != 1 or len(t) < 3:
+        raise PrimitiveInputError(f"times: expected shape (T,) with T ≥ 3, got {t.shape}")
+    if not np.all(np.isfinite(t)):
+        raise PrimitiveInputError("times: contains NaN or infinite values")
+    steps = np.diff(t)
+    if np.any(steps <= 0.0):
+        k = int(np.argmax(steps <= 0.0))
+        raise PrimitiveInputError(
+            f"times: expected strictly increasing values, but times[{k + 1}] = {t[k + 1]!r} ≤ "
+            f"times[{k}] = {t[k]!r}"
+        )
+    p = np.asarray(positions, dtype=np.float64)
+    if p.shape != (len(t), 3):
+        raise PrimitiveInputError(f"positions: expected shape ({len(t)}, 3) to match times, got {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise PrimitiveInputError("positions: contains NaN or infinite values")
+    q = np.asarray(quaternions, dtype=np.float64)
+    if q.shape != (len(t), 4):
+        raise PrimitiveInputError(f"quaternions: expected shape ({len(t)}, 4) to match times, got {q.shape}")
+    return t, p, make_sign_continuous(check_quaternions(q, "quaternions"))
+
+
+def _low_pass(
+    p: NDArray[np.float64], q: NDArray[np.float64], dt: float, cutoff: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Zero-phase 2nd-order Butterworth low-pass of positions and quaternions (renormalised).
+
+    Even (mirror) padding over three time constants: the motion starts and ends at rest, and unlike odd
+    padding it does not pin the filtered ends to the noisy end samples. Skipped (the input returned) if
+    ``cutoff`` exceeds 0.8 of the Nyquist frequency.
+    """
+    if cutoff >= 0.8 * 0.5 / dt:
+        return p, q
+    sos = sps.butter(2, cutoff, fs=1.0 / dt, output="sos")
+    pad = min(len(p) - 1, round(3.0 / (cutoff * dt)))
+    p_f = np.asarray(sps.sosfiltfilt(sos, p, axis=0, padtype="even", padlen=pad), dtype=np.float64)
+    q_f = np.asarray(sps.sosfiltfilt(sos, q, axis=0, padtype="even", padlen=pad), dtype=np.float64)
+    return p_f, q_f / np.linalg.norm(q_f, axis=1, keepdims=True)
+
+
+def _angular_velocity(q: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
+    """World-frame ω from uniformly sampled quaternions, shape ``(T, 4)`` → ``(T, 3)``: central
+    differences ``2 log(q_{k+1} ∗ q̄_{k−1}) / 2Δt`` (Eq. 6), one-sided at the ends."""
+    omega = np.empty((len(q), 3))
+    omega[1:-1] = quat_log(quat_mul(q[2:], quat_conj(q[:-2]))) / dt
+    omega[0] = 2.0 * quat_log(quat_mul(q[1], quat_conj(q[0]))) / dt
+    omega[-1] = 2.0 * quat_log(quat_mul(q[-1], quat_conj(q[-2]))) / dt
+    return omega
 
 
 def _derivative(y: NDArray[np.float64], dt: float) -> NDArray[np.float64]:

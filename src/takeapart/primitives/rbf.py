@@ -186,9 +186,8 @@ class PhaseSignal:
 
     def __init__(self, weights: npt.ArrayLike, centers: npt.ArrayLike, widths: npt.ArrayLike) -> None:
         self.centers, self.widths = _as_kernels(centers, widths)
-        w = np.array(
-            weights, dtype=np.float64, order="C"
-        )  # C order: BLAS sums, so the last bits, follow the layout
+        # C order always: the BLAS summation order, hence the last bits of every value, follow the layout
+        w = np.array(weights, dtype=np.float64, order="C")
         if w.ndim != 2 or w.shape[0] != len(self.centers):
             raise PrimitiveInputError(
                 f"weights: expected shape (N, dim) with N = {len(self.centers)} kernels, got {w.shape}"
