@@ -224,7 +224,9 @@ def test_switch_keeps_the_pose_continuous_and_retraces(dmp: CartesianDMP) -> Non
     assert switched.x * state.x == pytest.approx(math.exp(-dmp.alpha_x))
     before = switched.position.copy()
     rev.step(switched, dt)
-    assert np.linalg.norm(switched.position - before) < 0.1e-3
+    moved = np.linalg.norm(switched.position - before)
+    assert moved < 0.1e-3
+    assert moved <= speed * dt * 1.01  # one step of motion, no jump on top
     # it goes back along the path: after 0.5 s it is near where the forward run was 0.5 s earlier
     for _ in range(499):
         rev.step(switched, dt)

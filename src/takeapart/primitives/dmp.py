@@ -135,7 +135,9 @@ class DMPState:
     Attributes:
         x: phase, 1 at the start, ``e^{−α_x}`` after τ of nominal progress.
         position: commanded position ``p`` (m), shape ``(3,)``.
-        quaternion: commanded orientation ``q``, wxyz, shape ``(4,)``.
+        quaternion: commanded orientation ``q``, wxyz, shape ``(4,)``. The goal term takes no hemisphere
+            choice, so if you overwrite it, keep the sign it had (``q · q_old ≥ 0``); ``−q`` would make
+            the DMP turn the long way round.
         z: scaled velocity ``τ ṗ``, shape ``(3,)``.
         eta: scaled angular velocity ``τ ω`` (world frame), shape ``(3,)``.
         time: wall-clock time integrated so far (advances by ``dt`` whatever ``ν``).
