@@ -1,0 +1,380 @@
+"""Force-monitored execution of edges on any :class:`~takeapart.control.robot.Robot` (paper Sec. IV).
+
+Assembly runs each edge's reverse DMP under the compliance it was recorded with, watching the contact
+wrench against the reference (the sign-flipped disassembly wrench at the mapped phase):
+
+- **slow down** (refs. [22], [4]): the DMP is integrated with the temporal scaling
+  ``ν = 1 / (1 + α_F max(0, ‖e_F‖ − F_tol))`` (torque deviations count through ``F_tol / M_tol``),
+  low-pass filtered, so the path as a function of phase is kept while the robot waits for the contact
+  to give;
+- **back off and retry** (ref. [11]): if the deviation still rises while slowed down (or a safety limit
+  is reached), the forward DMP takes over at the mapped phase and runs for a short time, away from the
+  contact, then the reverse DMP resumes (ref. [23]: the switch keeps the commanded pose continuous) a
+  little slower than before;
+- after a bounded number of retries the edge **gives up**: the set point is brought to the measured pose
+  so the robot stops pushing, and the failure is reported, never hidden.
+
+Every slow-down, back-off, retry and give-up is an :class:`Event` with its time and phase. The same loop
+replays an edge forward (disassembly) without monitoring, to measure the disassembly wrench.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from takeapart.assembly.ilc import EdgeCorrection
+from takeapart.assembly.policy import AssemblyEdge, AssemblyPolicy
+from takeapart.control.explorer import Pose
+from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
+from takeapart.primitives.dmp import CartesianDMP, DMPState
+from takeapart.primitives.quaternion import quat_exp, quat_mul
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ExecutionConfig:
+    """Force monitoring and exception strategy (method.md §5). Defaults are the tuned values."""
+
+    force_tolerance: float = 2.0
+    """F_tol [N]: force deviations below this do not slow the motion."""
+    torque_tolerance: float = 0.15
+    """M_tol [N·m]: the torque counterpart."""
+    slowdown_gain: float = 0.2
+    """α_F [1/N] of ν = 1 / (1 + α_F max(0, ‖e_F‖ − F_tol))."""
+    nu_time_constant: float = 0.03
+    """[s] low-pass of ν (a step in force does not jerk the DMP)."""
+    slowdown_nu: float = 0.8
+    """ν below this counts as a slow-down (one event each time it is crossed downwards)."""
+    backoff_nu: float = 0.25
+    """Back off when slowed below this and the deviation still rises ..."""
+    rise_window: float = 0.1
+    """... over this window [s]."""
+    backoff_time: float = 0.5
+    """[s] of forward motion in a back-off."""
+    retry_slowdown: float = 0.6
+    """Each retry runs at most at this factor of the previous retry's speed."""
+    max_retries: int = 3
+    """Back-offs allowed per edge; one more gives up."""
+    force_limit: float = 40.0
+    """[N] safety limit: an immediate back-off (and, after the retries, the give-up)."""
+    torque_limit: float = 3.0
+    """[N·m] safety limit."""
+    settle_time: float = 0.3
+    """[s] held at the end of each edge."""
+    time_factor: float = 8.0
+    """An edge fails when it takes longer than this × its recorded duration (plus back-offs)."""
+    position_tolerance: float = 0.0015
+    """[m] the assembly succeeded when the part ends this close to the assembled pose ..."""
+    angle_tolerance_deg: float = 3.0
+    """... and this close in orientation."""
+    damping_ratio: float = 1.0
+    """ζ of the impedance law."""
+
+    def __post_init__(self) -> None:
+        for name, value in self.__dict__.items():
+            if not math.isfinite(value) or value <= 0:
+                raise ValueError(f"{name} = {value}: expected a positive number")
+        if self.slowdown_nu > 1.0 or self.backoff_nu >= self.slowdown_nu:
+            raise ValueError("expected 0 < backoff_nu < slowdown_nu ≤ 1")
+        if self.retry_slowdown > 1.0:
+            raise ValueError(f"retry_slowdown = {self.retry_slowdown}: expected at most 1")
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something the exception strategy did."""
+
+    kind: str
+    """``slowdown``, ``backoff``, ``retry``, ``giveup`` or ``timeout``."""
+    time: float
+    """[s] since the execution began."""
+    edge: int
+    """Index of the edge on the disassembly path."""
+    progress: float
+    """Forward phase progress s ∈ [0, 1] where it happened."""
+    force: float
+    """[N] contact force magnitude at that moment."""
+
+
+@dataclass(frozen=True)
+class EdgeTrace:
+    """What was measured on one edge, on the forward phase of the edge."""
+
+    edge: int
+    progress: FloatArray
+    """(T,) forward phase progress of every sample on the edge's own motion (back-offs excluded)."""
+    wrench: FloatArray
+    """(T, 6) contact force and torque on the part."""
+
+
+@dataclass(frozen=True)
+class ExecutionResult:
+    """The outcome of running a sequence of edges."""
+
+    success: bool
+    reason: str
+    """Why it failed; empty on success."""
+    events: tuple[Event, ...]
+    traces: tuple[EdgeTrace, ...]
+    peak_force: float
+    peak_torque: float
+    duration: float
+    """[s] of robot time."""
+    final: Pose
+    final_force: float
+    """[N] contact force magnitude when the execution ended."""
+
+    def count(self, kind: str) -> int:
+        """Number of events of ``kind``."""
+        return sum(e.kind == kind for e in self.events)
+
+
+@dataclass
+class _Run:
+    """Mutable bookkeeping of one execution."""
+
+    robot: Robot
+    config: ExecutionConfig
+    time: float = 0.0
+    peak_force: float = 0.0
+    peak_torque: float = 0.0
+    events: list[Event] = field(default_factory=list)
+    command_p: FloatArray | None = None
+    command_q: FloatArray | None = None
+
+    def step(self, cmd: ImpedanceCommand) -> RobotState:
+        self.robot.command(cmd)
+        st = self.robot.step()
+        self.time += self.robot.dt
+        self.peak_force = max(self.peak_force, math.sqrt(float(st.force @ st.force)))
+        self.peak_torque = max(self.peak_torque, math.sqrt(float(st.torque @ st.torque)))
+        return st
+
+
+def _progress(x: float, alpha_x: float) -> float:
+    return min(max(-math.log(max(x, 1e-300)) / alpha_x, 0.0), 1.0)
+
+
+def _command(
+    edge: AssemblyEdge,
+    i: int,
+    state: DMPState,
+    correction: EdgeCorrection | None,
+    s: float,
+    damping: float,
+) -> ImpedanceCommand:
+    p = state.position
+    q = state.quaternion
+    if correction is not None:
+        dp, dphi = correction.at(s)
+        p = p + dp
+        if float(dphi @ dphi) > 0.0:
+            q = quat_mul(quat_exp(0.5 * dphi), q)
+    return ImpedanceCommand(
+        position=np.array(p),
+        quaternion=np.array(q),
+        stiffness=edge.stiffness[i],
+        frame_position=edge.frames_p[i],
+        frame_orientation=edge.frames_o[i],
+        damping_ratio=damping,
+    )
+
+
+def _give_up(run: _Run, edge: AssemblyEdge, i: int, reason: str, kind: str, s: float) -> str:
+    """Stop pushing: set point to the measured pose, hold, and report."""
+    st = run.robot.state()
+    run.events.append(Event(kind, run.time, edge.index, s, float(np.linalg.norm(st.force))))
+    hold = ImpedanceCommand(
+        position=np.array(st.position),
+        quaternion=np.array(st.quaternion),
+        stiffness=edge.stiffness[i],
+        frame_position=edge.frames_p[i],
+        frame_orientation=edge.frames_o[i],
+        damping_ratio=run.config.damping_ratio,
+    )
+    for _ in range(max(1, round(run.config.settle_time / run.robot.dt))):
+        run.step(hold)
+    return reason
+
+
+def _run_edge(
+    run: _Run, edge: AssemblyEdge, *, reverse: bool, monitor: bool, correction: EdgeCorrection | None
+) -> tuple[EdgeTrace, str]:
+    """Execute one edge (reverse DMP for assembly, forward for a disassembly replay)."""
+    cfg = run.config
+    robot = run.robot
+    dt = robot.dt
+    own: CartesianDMP = edge.reverse if reverse else edge.forward
+    other: CartesianDMP = edge.forward if reverse else edge.reverse
+    alpha_x = own.alpha_x
+    n = edge.samples
+    state = own.start_state()
+    if run.command_p is not None and run.command_q is not None:
+        # Continue from where the previous edge's set point ended (the same key state), no jump.
+        state.position[:] = run.command_p
+        q = run.command_q if float(run.command_q @ state.quaternion) >= 0 else -run.command_q
+        state.quaternion[:] = q
+    nu = 1.0
+    nu_cap = 1.0
+    blend = min(1.0, dt / cfg.nu_time_constant)
+    window = max(1, round(cfg.rise_window / dt))
+    history = [0.0] * window
+    slowed = False
+    retries = 0
+    backoff_left = 0.0
+    settle_left = cfg.settle_time
+    budget = cfg.time_factor * own.tau + cfg.settle_time
+    elapsed = 0.0
+    progress: list[float] = []
+    wrench: list[FloatArray] = []
+    tol_ratio = cfg.force_tolerance / cfg.torque_tolerance
+    ref = edge.reference
+    reason = ""
+    k = 0
+    while True:
+        backing = backoff_left > 0.0
+        x = state.x
+        s_own = _progress(x, alpha_x)
+        s = (1.0 - s_own) if (reverse != backing) else s_own
+        i = min(int(s * n), n - 1)
+        st = run.step(_command(edge, i, state, correction, s, cfg.damping_ratio))
+        elapsed += dt
+        f_mag = math.sqrt(float(st.force @ st.force))
+        m_mag = math.sqrt(float(st.torque @ st.torque))
+        if not backing:
+            progress.append(s)
+            wrench.append(np.concatenate([st.force, st.torque]))
+        if monitor:
+            e_f = st.force - ref[i, :3]
+            e_m = st.torque - ref[i, 3:]
+            dev = max(math.sqrt(float(e_f @ e_f)) - cfg.force_tolerance, 0.0) + tol_ratio * max(
+                math.sqrt(float(e_m @ e_m)) - cfg.torque_tolerance, 0.0
+            )
+            nu += blend * (min(1.0 / (1.0 + cfg.slowdown_gain * dev), nu_cap) - nu)
+            rising = dev > history[k % window] + 1e-9
+            history[k % window] = dev
+            k += 1
+            if nu < cfg.slowdown_nu and not slowed:
+                run.events.append(Event("slowdown", run.time, edge.index, s, f_mag))
+            slowed = nu < cfg.slowdown_nu
+            over = f_mag > cfg.force_limit or m_mag > cfg.torque_limit
+            if not backing and (over or (nu < cfg.backoff_nu and rising and dev > 0.0)):
+                retries += 1
+                if retries > cfg.max_retries:
+                    why = "safety limit" if over else "the force kept rising"
+                    reason = _give_up(
+                        run,
+                        edge,
+                        i,
+                        f"edge {edge.index}: gave up after {cfg.max_retries} retries at phase progress "
+                        f"{s:.2f} ({why}; {f_mag:.1f} N)",
+                        "giveup",
+                        s,
+                    )
+                    break
+                run.events.append(Event("backoff", run.time, edge.index, s, f_mag))
+                state = own.switch_state(state, to=other)
+                backoff_left = cfg.backoff_time
+                budget += cfg.backoff_time
+                nu = 1.0
+                continue
+        if backing:
+            other.step(state, dt, 1.0)
+            backoff_left -= dt
+            if backoff_left <= 0.0:
+                state = other.switch_state(state, to=own)
+                nu_cap *= cfg.retry_slowdown
+                nu = nu_cap
+                run.events.append(Event("retry", run.time, edge.index, s, f_mag))
+            continue
+        own.step(state, dt, nu)
+        if s_own >= 1.0:
+            settle_left -= dt
+            if settle_left <= 0.0:
+                break
+        if elapsed > budget:
+            reason = _give_up(
+                run, edge, i, f"edge {edge.index}: did not finish within {budget:.1f} s", "timeout", s
+            )
+            break
+    run.command_p = state.position.copy()
+    run.command_q = state.quaternion.copy()
+    trace = EdgeTrace(
+        edge.index,
+        np.asarray(progress, dtype=np.float64),
+        np.asarray(wrench, dtype=np.float64).reshape(-1, 6),
+    )
+    return trace, reason
+
+
+def _angle_deg(a: Sequence[float], b: Sequence[float]) -> float:
+    dot = abs(sum(x * y for x, y in zip(a, b, strict=True)))
+    return math.degrees(2.0 * math.acos(min(1.0, dot)))
+
+
+def _execute(
+    robot: Robot,
+    policy: AssemblyPolicy,
+    config: ExecutionConfig,
+    *,
+    reverse: bool,
+    corrections: Sequence[EdgeCorrection] | None,
+) -> ExecutionResult:
+    run = _Run(robot, config)
+    edges = policy.edges if reverse else tuple(reversed(policy.edges))
+    traces = []
+    reason = ""
+    for edge in edges:
+        corr = None if corrections is None else corrections[edge.index]
+        trace, reason = _run_edge(run, edge, reverse=reverse, monitor=reverse, correction=corr)
+        traces.append(trace)
+        if reason:
+            break
+    st = robot.state()
+    final = Pose.of(st.position, st.quaternion)
+    goal = policy.goal if reverse else policy.start
+    if not reason:
+        dp = math.dist(final.position, goal.position)
+        da = _angle_deg(final.quaternion, goal.quaternion)
+        if dp > config.position_tolerance or da > config.angle_tolerance_deg:
+            which = "assembled" if reverse else "disassembled"
+            reason = (
+                f"ended {dp * 1e3:.2f} mm and {da:.2f}° from the {which} "
+                f"pose (tolerance {config.position_tolerance * 1e3:.2f} mm, {config.angle_tolerance_deg:g}°)"
+            )
+    return ExecutionResult(
+        success=not reason,
+        reason=reason,
+        events=tuple(run.events),
+        traces=tuple(traces),
+        peak_force=run.peak_force,
+        peak_torque=run.peak_torque,
+        duration=run.time,
+        final=final,
+        final_force=float(np.linalg.norm(st.force)),
+    )
+
+
+def assemble(
+    robot: Robot,
+    policy: AssemblyPolicy,
+    config: ExecutionConfig | None = None,
+    corrections: Sequence[EdgeCorrection] | None = None,
+) -> ExecutionResult:
+    """Run the assembly policy from the disassembled pose (where the part must be) to the assembled one,
+    with force monitoring and the exception strategy; ``corrections`` are the ILC's pose offsets per
+    edge (indexed by the edge's position on the disassembly path)."""
+    return _execute(robot, policy, config or ExecutionConfig(), reverse=True, corrections=corrections)
+
+
+def disassemble(
+    robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig | None = None
+) -> ExecutionResult:
+    """Replay the learned disassembly path forward (no monitoring), measuring its wrench profile."""
+    return _execute(robot, policy, config or ExecutionConfig(), reverse=False, corrections=None)

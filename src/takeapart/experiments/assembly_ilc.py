@@ -1,0 +1,230 @@
+"""Assembly from the learned disassembly, with ILC and the exception strategy (paper Sec. IV, Fig. 6).
+
+One *trial* starts, like the paper's experiments, with the part assembled: the robot replays the learned
+disassembly (measuring its wrench: the dotted lines of Fig. 6), then assembles with the reversed policy
+under force monitoring. ILC cycles run on the deterministic scene first (the offset of ``--offset``, no
+random perturbation), each cycle one assembly whose wrench error against the sign-flipped disassembly
+wrench updates the commanded pose offsets; then the trials run with the learned correction and the
+per-trial random perturbations of ``--perturb`` (errors of stochastic origin, left to the exception
+strategy). The experiment knows robots only through a factory, so the same code runs the simulated
+Panda and the point-mass robot of the tests.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from takeapart.assembly.executor import ExecutionConfig, ExecutionResult, assemble, disassemble
+from takeapart.assembly.ilc import ForceILC, ILCConfig, bin_by_progress
+from takeapart.assembly.policy import AssemblyPolicy
+from takeapart.control.robot import Robot
+
+FloatArray = NDArray[np.float64]
+
+RobotFactory = Callable[[int], Robot]
+"""``factory(trial) -> Robot``: trial −1 is the deterministic scene of the ILC cycles, 0… the trials."""
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """One trial: disassembly replay, then assembly."""
+
+    disassembly: ExecutionResult
+    assembly: ExecutionResult | None
+    """None when the disassembly replay itself failed (the assembly was then not attempted)."""
+    disassembly_wrench: FloatArray
+    """(E·n, 6) binned on the path grid (see :func:`path_profile`)."""
+    assembly_wrench: FloatArray | None
+
+    @property
+    def success(self) -> bool:
+        """Whether the part ended assembled."""
+        return self.assembly is not None and self.assembly.success
+
+
+@dataclass(frozen=True)
+class AssemblyExperiment:
+    """All the figures of the assembly experiment."""
+
+    ilc_rms_force_error: tuple[float, ...]
+    """RMS force error [N] against the reference on the path grid, per ILC cycle (0 = before ILC)."""
+    ilc_rms_torque_error: tuple[float, ...]
+    cycle_results: tuple[ExecutionResult, ...]
+    before_ilc_wrench: FloatArray
+    """(E·n, 6) assembly wrench of cycle 0."""
+    last_cycle_wrench: FloatArray
+    trials: tuple[TrialResult, ...]
+    ilc: ForceILC
+    reference: FloatArray
+    """(E·n, 6) the reference wrench (minus the recorded disassembly wrench) on the path grid."""
+    path_progress: FloatArray
+    """(E·n,) position on the disassembly path: edge e covers [e, e+1), from the assembled state out."""
+
+
+def path_profile(result: ExecutionResult, policy: AssemblyPolicy, samples: int) -> FloatArray:
+    """The wrench of an execution binned on each edge's phase grid, edges in disassembly order.
+
+    Edges the execution did not reach are NaN.
+    """
+    out = np.full((policy.path_length * samples, 6), np.nan)
+    for trace in result.traces:
+        if trace.progress.size:
+            i = trace.edge
+            out[i * samples : (i + 1) * samples] = bin_by_progress(trace.progress, trace.wrench, samples)
+    return out
+
+
+def reference_profile(policy: AssemblyPolicy) -> FloatArray:
+    """(E·n, 6) the reference wrench of every edge on its grid, in disassembly order."""
+    by_index = sorted(policy.edges, key=lambda e: e.index)
+    return np.vstack([e.reference for e in by_index])
+
+
+def _rms(error: FloatArray) -> float:
+    return float(np.sqrt(np.nanmean(np.sum(error**2, axis=1))))
+
+
+def _learn_cycle(ilc: ForceILC, policy: AssemblyPolicy, measured: FloatArray) -> None:
+    n = ilc.config.samples
+    for edge in policy.edges:
+        block = measured[edge.index * n : (edge.index + 1) * n]
+        if np.isnan(block).any():
+            continue  # an edge the assembly never reached teaches nothing
+        error = edge.reference - block
+        ilc.update(edge.index, error[:, :3], error[:, 3:], edge.frames_p, edge.frames_o, edge.stiffness)
+    ilc.cycles += 1
+
+
+def run_experiment(
+    policy: AssemblyPolicy,
+    factory: RobotFactory,
+    *,
+    trials: int,
+    ilc_cycles: int,
+    ilc: ForceILC | None = None,
+    ilc_config: ILCConfig | None = None,
+    execution: ExecutionConfig | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> AssemblyExperiment:
+    """ILC cycles on the deterministic scene, then ``trials`` perturbed trials with the correction.
+
+    Args:
+        policy: the reversed disassembly path; its grids must have ``ilc_config.samples`` samples.
+        factory: makes the robot of each trial (−1: the deterministic scene of the ILC cycles).
+        ilc: a correction learned before (from the skill file): the cycles continue from it.
+        progress: called with a short label after every cycle and trial.
+    """
+    cfg = ilc_config or (ilc.config if ilc is not None else ILCConfig())
+    if any(e.samples != cfg.samples for e in policy.edges):
+        raise ValueError(f"policy grids have {policy.edges[0].samples} samples, the ILC {cfg.samples}")
+    learner = ilc if ilc is not None else ForceILC.zeros(policy.path_length, cfg)
+    exe = execution or ExecutionConfig()
+    n = cfg.samples
+    reference = reference_profile(policy)
+    rms_f: list[float] = []
+    rms_m: list[float] = []
+    cycles: list[ExecutionResult] = []
+    profiles: list[FloatArray] = []
+    for cycle in range(ilc_cycles + 1):
+        robot = factory(-1)
+        robot.reset()
+        replay = disassemble(robot, policy, exe)
+        if not replay.success:
+            raise RuntimeError(f"ILC cycle {cycle}: the disassembly replay failed: {replay.reason}")
+        result = assemble(robot, policy, exe, learner.edges)
+        measured = path_profile(result, policy, n)
+        error = reference - measured
+        rms_f.append(_rms(error[:, :3]))
+        rms_m.append(_rms(error[:, 3:]))
+        cycles.append(result)
+        profiles.append(measured)
+        if cycle < ilc_cycles:
+            _learn_cycle(learner, policy, measured)
+        if progress:
+            progress(f"ILC cycle {cycle}: RMS force error {rms_f[-1]:.3f} N")
+    results: list[TrialResult] = []
+    for trial in range(trials):
+        robot = factory(trial)
+        robot.reset()
+        replay = disassemble(robot, policy, exe)
+        dis_profile = path_profile(replay, policy, n)
+        if not replay.success:
+            results.append(TrialResult(replay, None, dis_profile, None))
+        else:
+            result = assemble(robot, policy, exe, learner.edges)
+            results.append(TrialResult(replay, result, dis_profile, path_profile(result, policy, n)))
+        if progress:
+            progress(f"trial {trial}: {'assembled' if results[-1].success else 'FAILED'}")
+    grid = np.concatenate([e + (np.arange(n) + 0.5) / n for e in range(policy.path_length)])
+    return AssemblyExperiment(
+        tuple(rms_f),
+        tuple(rms_m),
+        tuple(cycles),
+        profiles[0],
+        profiles[-1],
+        tuple(results),
+        learner,
+        reference,
+        grid,
+    )
+
+
+def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
+    """The ``summary.json`` figures (issue 6): per-trial success, forces, exception counts, ILC curve."""
+    trials = experiment.trials
+    assembled = [t.assembly for t in trials]
+
+    def mean_profile(profiles: list[FloatArray]) -> list[list[float]]:
+        if not profiles:
+            return []
+        stack = np.stack(profiles)
+        with np.errstate(invalid="ignore"):
+            mean = np.nanmean(stack, axis=0) if not np.isnan(stack).all() else stack[0]
+        return [[round(float(v), 5) if np.isfinite(v) else 0.0 for v in row] for row in mean]
+
+    ok_dis = [t.disassembly_wrench for t in trials if t.disassembly.success]
+    ok_asm = [t.assembly_wrench for t in trials if t.assembly_wrench is not None]
+    return {
+        "trials": len(trials),
+        "success": [t.success for t in trials],
+        "success_rate": sum(t.success for t in trials) / len(trials) if trials else 0.0,
+        "failure_reasons": [
+            "" if t.success else (t.assembly.reason if t.assembly else t.disassembly.reason) for t in trials
+        ],
+        "peak_force_N": [round(a.peak_force, 4) if a else None for a in assembled],
+        "peak_torque_Nm": [round(a.peak_torque, 5) if a else None for a in assembled],
+        "final_force_N": [round(a.final_force, 4) if a else None for a in assembled],
+        "slowdowns": [a.count("slowdown") if a else 0 for a in assembled],
+        "backoffs": [a.count("backoff") if a else 0 for a in assembled],
+        "retries": [a.count("retry") if a else 0 for a in assembled],
+        "events": [
+            [
+                {
+                    "kind": e.kind,
+                    "time_s": round(e.time, 4),
+                    "edge": e.edge,
+                    "phase": round(e.progress, 4),
+                    "force_N": round(e.force, 3),
+                }
+                for e in a.events
+            ]
+            if a
+            else []
+            for a in assembled
+        ],
+        "assembly_time_s": [round(a.duration, 4) if a else None for a in assembled],
+        "ilc_cycles": len(experiment.ilc_rms_force_error) - 1,
+        "ilc_rms_force_error_N": [round(v, 5) for v in experiment.ilc_rms_force_error],
+        "ilc_rms_torque_error_Nm": [round(v, 6) for v in experiment.ilc_rms_torque_error],
+        "ilc_cycle_success": [c.success for c in experiment.cycle_results],
+        "path_progress": [round(float(v), 5) for v in experiment.path_progress],
+        "wrench_columns": ["fx", "fy", "fz", "mx", "my", "mz"],
+        "reference_wrench": mean_profile([experiment.reference]),
+        "disassembly_force_mean": mean_profile(ok_dis),
+        "assembly_force_mean_before_ilc": mean_profile([experiment.before_ilc_wrench]),
+        "assembly_force_mean_after_ilc": mean_profile(ok_asm) or mean_profile([experiment.last_cycle_wrench]),
+    }
