@@ -343,3 +343,32 @@ def test_short_and_long_edges(duration: float) -> None:
     pos_rms, rot_rms = rms_errors(roll.positions, roll.quaternions, p, q)
     assert pos_rms <= 1e-3
     assert rot_rms <= 0.5
+
+
+def test_rollout_matches_an_independent_integration_of_the_equations(dmp: CartesianDMP) -> None:
+    """Integrate the DMP's ODE (module docstring of dmp.py) with scipy's RK45 at tight tolerances, from
+    the equations alone, and compare with the semi-implicit Euler rollout at 1 ms."""
+    from scipy.integrate import solve_ivp
+
+    from takeapart.primitives import quat_conj, quat_log, rbf_activations
+
+    a, b, tau = dmp.alpha_z, dmp.beta_z, dmp.tau
+
+    def rhs(_t: float, y: NDArray) -> NDArray:
+        p, z, q, eta, x = y[:3], y[3:6], y[6:10], y[10:13], y[13]
+        f = x * rbf_activations(x, dmp.centers, dmp.widths) @ dmp.weights
+        goal_q = 2.0 * quat_log(quat_mul(dmp.goal_quaternion, quat_conj(q / np.linalg.norm(q))))
+        dz = (a * (b * (dmp.goal_position - p) - z) + f[:3]) / tau
+        deta = (a * (b * goal_q - eta) + f[3:]) / tau
+        dq = 0.5 * quat_mul(np.concatenate([[0.0], eta / tau]), q)
+        return np.concatenate([z / tau, dz, dq, deta, [-dmp.alpha_x * x / tau]])
+
+    y0 = np.concatenate([dmp.start_position, np.zeros(3), dmp.start_quaternion, np.zeros(3), [1.0]])
+    times = np.linspace(0.0, tau, 31)
+    sol = solve_ivp(rhs, (0.0, tau), y0, t_eval=times, rtol=1e-10, atol=1e-12)
+    roll = dmp.rollout(1e-3)
+    idx = np.round(times / 1e-3).astype(int)
+    q_ref = sol.y[6:10].T / np.linalg.norm(sol.y[6:10].T, axis=1, keepdims=True)
+    assert np.max(np.linalg.norm(roll.positions[idx] - sol.y[:3].T, axis=1)) < 0.05e-3
+    assert math.degrees(np.max(np.linalg.norm(rotation_error(roll.quaternions[idx], q_ref), axis=1))) < 0.05
+    np.testing.assert_allclose(roll.phase[idx], sol.y[13], rtol=1e-8)
