@@ -216,7 +216,8 @@ class BulbSlot:
     outline: tuple[tuple[float, float], ...]
     """Polygon of the slot in the casing wall (rotation [deg], z [m]) at the pins' mid radius."""
     angular_play_deg: float
-    """± rotation the pin has at a groove end (clearance over the pin's lever)."""
+    """± rotation the bulb has at a groove end (slot gap over the pin's lever; with a single pin the
+    bore's radial gap adds to it)."""
     axial_play: float
     """± axial play [m] of the pin in the groove."""
     casing_top: float
@@ -329,7 +330,7 @@ def build_bulb_scene(params: BulbSceneParams | None = None) -> Scene:
         start_qpos=q0,
         free_space=slot,
         key_states=key,
-        camera=(150.0, -25.0, 0.30, 0.0),
+        camera=(160.0, -22.0, 0.38, 0.03),
     )
 
 
@@ -420,7 +421,8 @@ def _slot(p: BulbSceneParams, geo: _SlotGeometry) -> BulbSlot:
         exit=(lock, top + geo.half_width),
         dead_end=(far, 0.0) if p.dead_end_angle_deg > 0 else None,
         outline=outline,
-        angular_play_deg=math.degrees(p.clearance / lever),
+        # one pin: the bulb also shifts sideways in the bore, which adds the radial gap to the play
+        angular_play_deg=math.degrees(p.clearance * (2 if p.pins == 1 else 1) / lever),
         axial_play=p.clearance,
         casing_top=top,
     )

@@ -1,10 +1,12 @@
 """The physical maze (paper Sec. V, Fig. 4): walls on a plate, a pin held by the gripper in the corridors.
 
 The layout is a grid maze file of method.md §7 (the same files as the grid maze, parsed by
-:func:`takeapart.worlds.gridmaze.load_layout`): every ``#`` cell becomes a wall block of ``cell_size``
-(runs of wall cells in a row are merged into one box), and a ring of wall one cell thick surrounds the
-grid except beside the exits, so that an exit opens into free space. The pin is a vertical capsule of
-radius ``cell_size / 2 − clearance``, its tip just above the plate; only the pin meets walls and plate.
+:func:`takeapart.worlds.gridmaze.load_layout`). The corridors are grooves of width
+2 (pin_radius + clearance) along the centre lines of the open cells, so the pin has only ``clearance`` of
+play across a corridor whatever the cell pitch; everything else up to the wall height is solid (boxes,
+merged). A ring of wall one cell thick surrounds the grid except beside the exits, so that an exit opens
+into free space. The pin is a vertical capsule (capsules, not cylinders: sim-notes) whose straight part
+meets the walls, its tip just above the plate; only the pin meets walls and plate.
 
 Coordinates: the object frame is the plate's nominal frame, axes parallel to the world's; x along the
 columns, y against the rows (row 0, the first line of the file, is the far side, +y), origin at the
@@ -57,7 +59,10 @@ class MazeSceneParams:
     cell_size: float = 0.030
     """Side [m] of a grid cell: corridor width and wall block size."""
     clearance: float = 0.0005
-    """Gap [m] between the pin and a corridor wall on each side (pin radius = cell_size/2 − clearance)."""
+    """Gap [m] between the pin and a corridor wall on each side (corridor width = 2 (pin_radius +
+    clearance), centred on the cells; the walls fill the rest of the cell pitch)."""
+    pin_radius: float = 0.005
+    """Radius [m] of the pin (a capsule whose straight part spans the upper walls)."""
     friction: float = 0.3
     """Sliding friction coefficient of pin and walls."""
     wall_height: float = 0.015
@@ -78,17 +83,25 @@ class MazeSceneParams:
     """Seed of the sensor noise (the same seed gives the same noise)."""
 
     def __post_init__(self) -> None:
+        if not 0.004 <= self.wall_height <= 0.05:
+            raise ValueError(f"wall_height = {self.wall_height}: expected between 0.004 and 0.05 m")
         if not 0.010 <= self.cell_size <= 0.060:
             raise ValueError(f"cell_size = {self.cell_size}: expected between 0.010 and 0.060 m")
-        if not 0 < self.clearance <= self.cell_size / 4:
+        if not 0 < self.clearance <= 0.005:
+            raise ValueError(f"clearance = {self.clearance}: expected a positive gap of at most 0.005 m")
+        if not 0.002 <= self.pin_radius <= self.wall_height / 2:
             raise ValueError(
-                f"clearance = {self.clearance}: expected a positive gap of at most "
-                f"cell_size/4 = {self.cell_size / 4} m"
+                f"pin_radius = {self.pin_radius}: expected between 0.002 m and half the wall height "
+                f"({self.wall_height / 2} m), so that the pin's straight side meets the walls"
+            )
+        if 2 * (self.pin_radius + self.clearance) > self.cell_size - 0.004:
+            raise ValueError(
+                f"pin_radius = {self.pin_radius}, clearance = {self.clearance}: a corridor "
+                f"{2 * (self.pin_radius + self.clearance) * 1e3:.1f} mm wide leaves walls under 4 mm in a "
+                f"{self.cell_size * 1e3:.0f} mm cell; expected a smaller pin or a larger cell_size"
             )
         if not 0 <= self.friction <= 2:
             raise ValueError(f"friction = {self.friction}: expected a coefficient between 0 and 2")
-        if not 0.004 <= self.wall_height <= 0.05:
-            raise ValueError(f"wall_height = {self.wall_height}: expected between 0.004 and 0.05 m")
         if len(self.offset) != 4 or len(self.grasp_offset) != 3:
             raise ValueError(
                 "offset = (dx, dy, dz, rz_deg) and grasp_offset = (x, y, z): expected 4 and 3 numbers"
@@ -134,6 +147,8 @@ class MazeMap:
     """The start cell."""
     pin_radius: float
     """Radius [m] of the pin."""
+    corridor_width: float
+    """Width [m] of a corridor (the pin's diameter plus twice the clearance), centred on the cells."""
 
     @property
     def origin(self) -> tuple[float, float]:
@@ -181,8 +196,7 @@ def build_maze_scene(params: MazeSceneParams | None = None) -> Scene:
     rows, cols = layout.shape
     s = p.cell_size
     start = p.start_cell if p.start_cell is not None else _default_start(layout)
-    pin_radius = s / 2 - p.clearance
-    fmap = MazeMap(layout, s, start, pin_radius)
+    fmap = MazeMap(layout, s, start, p.pin_radius, 2 * (p.pin_radius + p.clearance))
 
     spec, gripper = panda.panda_spec()
     flange_pos, flange_rot = home_gripper_frame()
@@ -197,12 +211,12 @@ def build_maze_scene(params: MazeSceneParams | None = None) -> Scene:
     part = gripper.add_body(name="part", pos=[0, 0, tcp_depth], quat=quat_from_matrix(flange_rot.T).tolist())
     part.add_site(name="tcp", size=[0.003, 0, 0], rgba=[1, 0, 0, 1], group=4)
     g = np.asarray(p.grasp_offset, dtype=float)
-    bottom = -p.wall_height / 2 + PIN_LIFT + pin_radius
+    bottom = -p.wall_height / 2 + PIN_LIFT + p.pin_radius
     part.add_geom(
         name="pin",
         type=mujoco.mjtGeom.mjGEOM_CAPSULE,
         fromto=[g[0], g[1], g[2] + bottom, g[0], g[1], g[2] + pin_length],
-        size=[pin_radius, 0, 0],
+        size=[p.pin_radius, 0, 0],
         mass=0.05,
         rgba=[0.8, 0.45, 0.15, 1],
         **contact_settings(p.friction, part=True),
@@ -214,7 +228,7 @@ def build_maze_scene(params: MazeSceneParams | None = None) -> Scene:
     )
     fixed = contact_settings(p.friction, part=False)
     half_h = p.wall_height / 2
-    for i, (x0, x1, y0, y1) in enumerate(_wall_boxes(layout, s)):
+    for i, (x0, x1, y0, y1) in enumerate(_wall_boxes(layout, s, fmap.corridor_width)):
         plate.add_geom(
             name=f"wall{i}",
             type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -274,33 +288,87 @@ def build_maze_scene(params: MazeSceneParams | None = None) -> Scene:
         start_qpos=q0,
         free_space=fmap,
         key_states=key,
-        camera=(90.0, -60.0, 0.55, 0.0),
+        camera=(180.0, -65.0, 0.50, 0.0),
     )
 
 
-def _wall_boxes(layout: Layout, s: float) -> list[tuple[float, float, float, float]]:
-    """Wall boxes (x0, x1, y0, y1) in the plate frame: runs of wall cells per row, plus the outer ring
-    (open beside every exit)."""
+def _wall_boxes(layout: Layout, s: float, width: float) -> list[tuple[float, float, float, float]]:
+    """Solid boxes (x0, x1, y0, y1) of the plate frame: everything but the corridors.
+
+    Each cell of the grid (and of the ring around it) is split 3 × 3 into a centre square of side
+    ``width`` (the corridor width) and margins: corners are always solid; the centre is solid in a wall
+    cell; an edge strip is solid unless the cell and its neighbour that way are both open. Beyond the
+    ring, and beside an exit, there is nothing (the exit opens into free space). Runs of solid sub-cells
+    are merged per sub-row, then identical runs of consecutive sub-rows are merged into one box.
+    """
     rows, cols = layout.shape
     exits = set(layout.exits)
-    boxes = []
+    margin = (s - width) / 2
+    outside = {(r - dr, c - dc) for r, c in exits for dr, dc in STEPS} - {
+        (r, c) for r in range(rows) for c in range(cols)
+    }
 
-    def is_wall(r: int, c: int) -> bool:
+    def is_open(r: int, c: int) -> bool:
         if 0 <= r < rows and 0 <= c < cols:
-            return layout.rows[r][c] == "#"
-        # Outside the grid: the surrounding ring, open where it borders an exit; beyond it, nothing.
-        if not (-1 <= r <= rows and -1 <= c <= cols):
-            return False
-        return not any((r - dr, c - dc) in exits for dr, dc in STEPS)
+            return layout.rows[r][c] != "#"
+        return (r, c) in outside or not (-1 <= r <= rows and -1 <= c <= cols)
 
+    def free_beyond(r: int, c: int) -> bool:
+        """Whether a cell is open space outside the ring (no walls at all there)."""
+        return not (-1 <= r <= rows and -1 <= c <= cols)
+
+    def solid(r: int, c: int, i: int, j: int) -> bool:
+        """Sub-cell (i, j) ∈ {0, 1, 2}² of cell (r, c); i runs down the rows, j along the columns."""
+        if free_beyond(r, c):
+            return False
+        if (r, c) in outside:  # the opening in the ring beside an exit: open towards the exit and beyond
+            return False
+        if i != 1 and j != 1:
+            return True
+        if not is_open(r, c):
+            return True
+        if i == 1 and j == 1:
+            return False
+        dr, dc = (i - 1, j - 1)
+        return not is_open(r + dr, c + dc)
+
+    sizes = (margin, width, margin)
+    xs: list[float] = []
+    x = -s
+    for _c in range(-1, cols + 1):
+        for w in sizes:
+            xs.append(x)
+            x += w
+    xs.append(x)
+    runs_by_row: list[tuple[float, float, list[tuple[float, float]]]] = []
+    y_top = (rows + 1) * s
     for r in range(-1, rows + 1):
-        c = -1
-        while c <= cols:
-            if is_wall(r, c):
-                c0 = c
-                while c + 1 <= cols and is_wall(r, c + 1):
-                    c += 1
-                y1 = (rows - r) * s
-                boxes.append((c0 * s, (c + 1) * s, y1 - s, y1))
-            c += 1
+        for i, h in enumerate(sizes):
+            flags = [solid(r, c, i, j) for c in range(-1, cols + 1) for j in range(3)]
+            runs = []
+            k = 0
+            while k < len(flags):
+                if flags[k]:
+                    k0 = k
+                    while k + 1 < len(flags) and flags[k + 1]:
+                        k += 1
+                    runs.append((xs[k0], xs[k + 1]))
+                k += 1
+            runs_by_row.append((y_top - h, y_top, runs))
+            y_top -= h
+    boxes: list[tuple[float, float, float, float]] = []
+    open_boxes: dict[tuple[float, float], list[float]] = {}
+    for y0, y1, runs in runs_by_row:
+        current = set(runs)
+        for key in list(open_boxes):
+            if key not in current:
+                ylo, yhi = open_boxes.pop(key)
+                boxes.append((key[0], key[1], ylo, yhi))
+        for run in runs:
+            if run in open_boxes:
+                open_boxes[run][0] = y0
+            else:
+                open_boxes[run] = [y0, y1]
+    for key, (ylo, yhi) in open_boxes.items():
+        boxes.append((key[0], key[1], ylo, yhi))
     return boxes
