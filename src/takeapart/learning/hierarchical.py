@@ -134,6 +134,8 @@ class HierarchicalLearner(Generic[P, D, E]):
             raise InputError("HierarchicalLearner: the Q table does not match the graph's action lists")
         # States with a dropped action, so that choosing elsewhere skips the filtering.
         self._with_dropped = {s.id for s in self.graph.states if any(a.dropped for a in s.actions)}
+        # The directions last merged into each state (see _merge).
+        self._merged: dict[int, tuple[D, ...]] = {}
 
     # -- one episode ---------------------------------------------------------------------------------
 
@@ -184,6 +186,7 @@ class HierarchicalLearner(Generic[P, D, E]):
                     edge = action.edge
                     assert edge is not None  # set by _arrive on first exploration
                     incoming = (edge, s)
+                self._merge(s_next, tr.arrival)
                 path.append(s_next)
                 r = self._reward(s_next)
 
@@ -281,14 +284,18 @@ class HierarchicalLearner(Generic[P, D, E]):
         if found is None:
             found = self.graph.add_state(obs.kind, obs.place, obs.directions)
             self.q.add_state(len(self.graph.states[found].actions))
-        else:
-            self._merge(found, obs)
         action.edge = tr.edge
         action.destination = found
         return found
 
     def _merge(self, s: int, obs: Observation[P, D]) -> None:
-        """Grow a known state's action list with directions seen for the first time."""
+        """Grow a known state's action list with directions reported there for the first time (on any
+        arrival: a probe may find a way on that an earlier one missed)."""
+        # A lower level that reports the very same tuple as last time has nothing new to say; skipping
+        # the pairwise same_direction comparisons matters to the flat baseline's millions of arrivals.
+        if self._merged.get(s) is obs.directions:
+            return
+        self._merged[s] = obs.directions
         added = self.graph.merge_directions(s, obs.directions, self.lower.same_direction)
         self.q.grow(s, added)
 
