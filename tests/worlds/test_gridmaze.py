@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import itertools
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from takeapart.errors import InputError, LayoutError
+from takeapart.learning.graph import DisassemblyGraph
 from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
 from takeapart.learning.protocol import StateKind
 from takeapart.worlds.gridmaze import (
     EXIT_SIDES,
+    GRID_CODEC,
     STEPS,
     CellStepper,
     CorridorFollower,
@@ -238,3 +241,17 @@ def test_generator_is_seeded_and_checks_its_arguments() -> None:
     with pytest.raises(InputError, match="loops"):
         generate_maze(2, 2, np.random.default_rng(0), loops=99)
     assert set(STEPS) == {(-1, 0), (1, 0), (0, -1), (0, 1)}
+
+
+def test_grid_graph_round_trips_through_json_exactly() -> None:
+    layout = paper_layout()
+    lrn = HierarchicalLearner(CorridorFollower(layout, (4, 0)), LearningConfig(), np.random.default_rng(0))
+    lrn.learn(5)
+    data = json.loads(json.dumps(lrn.graph.to_dict(GRID_CODEC)))
+    back = DisassemblyGraph.from_dict(data, GRID_CODEC)
+    assert [(s.id, s.kind, s.place, s.actions) for s in back.states] == [
+        (s.id, s.kind, s.place, s.actions) for s in lrn.graph.states
+    ]
+    data["states"][0]["place"] = [4, "0"]
+    with pytest.raises(InputError, match="grid cell"):
+        DisassemblyGraph.from_dict(data, GRID_CODEC)

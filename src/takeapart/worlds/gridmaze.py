@@ -33,11 +33,13 @@ from pathlib import Path
 import numpy as np
 
 from takeapart.errors import InputError, LayoutError
+from takeapart.learning.graph import Codec
 from takeapart.learning.protocol import Observation, StateKind, Transition
 
 __all__ = [
     "DIRECTION_NAMES",
     "EXIT_SIDES",
+    "GRID_CODEC",
     "STEPS",
     "Cell",
     "CellStepper",
@@ -88,6 +90,30 @@ class Corridor:
 
     def reversed(self) -> Corridor:
         return Corridor(self.cells[::-1])
+
+
+def _cell_from_data(data: object) -> Cell:
+    if not (isinstance(data, list | tuple) and len(data) == 2 and all(type(v) is int for v in data)):
+        raise InputError(f"grid cell: {data!r}, expected [row, column] integers")
+    return (data[0], data[1])
+
+
+def _corridor_from_data(data: object) -> Corridor:
+    if not isinstance(data, list | tuple) or len(data) < 2:
+        raise InputError(f"grid corridor: {data!r}, expected a list of at least two [row, column] cells")
+    return Corridor(tuple(_cell_from_data(c) for c in data))
+
+
+GRID_CODEC: Codec[Cell, Step, Corridor] = Codec(
+    encode_place=list,
+    decode_place=_cell_from_data,
+    encode_direction=list,
+    decode_direction=_cell_from_data,
+    encode_edge=lambda edge: [list(c) for c in edge.cells],
+    decode_edge=_corridor_from_data,
+)
+"""Plain data for a grid graph (:meth:`DisassemblyGraph.to_dict`): cells and steps as ``[row, col]``,
+a corridor as its list of cells; decoding checks the shapes and restores tuples exactly."""
 
 
 @dataclass(frozen=True)
