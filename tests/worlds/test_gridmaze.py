@@ -12,14 +12,17 @@ import pytest
 from takeapart.errors import InputError, LayoutError
 from takeapart.learning.graph import DisassemblyGraph
 from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
-from takeapart.learning.protocol import StateKind
+from takeapart.learning.protocol import Observation, StateKind, Transition
 from takeapart.worlds.gridmaze import (
     EXIT_SIDES,
     GRID_CODEC,
     STEPS,
+    Cell,
     CellStepper,
+    Corridor,
     CorridorFollower,
     Layout,
+    Step,
     generate_maze,
     load_layout,
     paper_layout,
@@ -195,23 +198,53 @@ def test_lower_levels_refuse_impossible_requests() -> None:
 def test_states_found_are_the_key_cells_visited(layout: Layout, seed: int) -> None:
     rng = np.random.default_rng(seed)
     start = layout.start_cells[int(rng.integers(len(layout.start_cells)))]
-    hrl = HierarchicalLearner(CorridorFollower(layout, start), LearningConfig(), rng)
-    flat = HierarchicalLearner(CellStepper(layout, start), LearningConfig(), rng)
-    hrl.learn(5)
-    flat.learn(2)
-    for lrn, is_state in ((hrl, lambda c: layout.is_key_cell(c, start)), (flat, lambda c: True)):
-        visited = {start}
-        for state in lrn.graph.states:
-            for action in state.actions:
-                if action.edge is not None:
-                    visited.update(action.edge.cells)
+    for level, episodes, is_state in (
+        (CorridorFollower(layout, start), 5, lambda c: layout.is_key_cell(c, start)),
+        (CellStepper(layout, start), 2, lambda c: True),
+    ):
+        recorder = Recording(level)
+        lrn = HierarchicalLearner(recorder, LearningConfig(), rng)
+        lrn.learn(episodes)
         places = [s.place for s in lrn.graph.states]
         assert len(places) == len(set(places))  # a place is one state
-        assert set(places) == {c for c in visited if is_state(c)}
+        assert set(places) == {c for c in recorder.cells if is_state(c)}
         assert lrn.graph.states[0].place == start
         assert lrn.graph.states[0].kind is StateKind.START
         for state in lrn.graph.states[1:]:
-            assert state.kind is CorridorFollower(layout, start).observe(state.place).kind or lrn is flat
+            assert state.kind is level.observe(state.place).kind
+
+
+class Recording:
+    """A lower level that notes every cell the part passes through."""
+
+    def __init__(self, inner: CorridorFollower | CellStepper) -> None:
+        self.inner = inner
+        self.cells: set[Cell] = set()
+
+    def _note(self, tr: Transition[Cell, Step, Corridor]) -> Transition[Cell, Step, Corridor]:
+        assert tr.edge is not None
+        self.cells.update(tr.edge.cells)
+        return tr
+
+    def reset(self) -> Observation[Cell, Step]:
+        obs = self.inner.reset()
+        self.cells.add(obs.place)
+        return obs
+
+    def explore(self, place: Cell, direction: Step) -> Transition[Cell, Step, Corridor]:
+        return self._note(self.inner.explore(place, direction))
+
+    def execute(self, edge: Corridor) -> Transition[Cell, Step, Corridor]:
+        return self._note(self.inner.execute(edge))
+
+    def back(self, edge: Corridor) -> Transition[Cell, Step, Corridor]:
+        return self._note(self.inner.back(edge))
+
+    def same_place(self, a: Cell, b: Cell) -> bool:
+        return a == b
+
+    def same_direction(self, a: Step, b: Step) -> bool:
+        return a == b
 
 
 @pytest.mark.parametrize("side", EXIT_SIDES)
