@@ -46,7 +46,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -127,10 +127,13 @@ def reverse_phase(x: npt.ArrayLike, alpha_x: float = DEFAULTS.alpha_x) -> NDArra
     return mapped
 
 
-@dataclass(slots=True)
 class DMPState:
     """The integrator state of a running :class:`CartesianDMP` (mutable; :meth:`CartesianDMP.step`
     updates it in place).
+
+    The four vectors are views of one array of 13 numbers, so that a step reads and writes the state
+    with one call each (this is a 1 kHz inner loop); assigning to them copies into that array, and a
+    view you hold follows the state as it is stepped (``.copy()`` it to keep a value).
 
     Attributes:
         x: phase, 1 at the start, ``e^{−α_x}`` after τ of nominal progress.
@@ -143,17 +146,70 @@ class DMPState:
         time: wall-clock time integrated so far (advances by ``dt`` whatever ``ν``).
     """
 
-    x: float
-    position: NDArray[np.float64]
-    quaternion: NDArray[np.float64]
-    z: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
-    eta: NDArray[np.float64] = field(default_factory=lambda: np.zeros(3))
-    time: float = 0.0
+    __slots__ = ("_buf", "time", "x")
+
+    def __init__(
+        self,
+        x: float,
+        position: npt.ArrayLike,
+        quaternion: npt.ArrayLike,
+        z: npt.ArrayLike = (0.0, 0.0, 0.0),
+        eta: npt.ArrayLike = (0.0, 0.0, 0.0),
+        time: float = 0.0,
+    ) -> None:
+        self.x = float(x)
+        self.time = float(time)
+        self._buf = np.empty(13)
+        self.position = position
+        self.quaternion = quaternion
+        self.z = z
+        self.eta = eta
+
+    @property
+    def position(self) -> NDArray[np.float64]:
+        """``p``, shape ``(3,)`` (a view)."""
+        return self._buf[0:3]
+
+    @position.setter
+    def position(self, value: npt.ArrayLike) -> None:
+        self._buf[0:3] = value
+
+    @property
+    def quaternion(self) -> NDArray[np.float64]:
+        """``q``, wxyz, shape ``(4,)`` (a view)."""
+        return self._buf[3:7]
+
+    @quaternion.setter
+    def quaternion(self, value: npt.ArrayLike) -> None:
+        self._buf[3:7] = value
+
+    @property
+    def z(self) -> NDArray[np.float64]:
+        """``z = τ ṗ``, shape ``(3,)`` (a view)."""
+        return self._buf[7:10]
+
+    @z.setter
+    def z(self, value: npt.ArrayLike) -> None:
+        self._buf[7:10] = value
+
+    @property
+    def eta(self) -> NDArray[np.float64]:
+        """``η = τ ω``, shape ``(3,)`` (a view)."""
+        return self._buf[10:13]
+
+    @eta.setter
+    def eta(self, value: npt.ArrayLike) -> None:
+        self._buf[10:13] = value
 
     def copy(self) -> DMPState:
         """An independent copy."""
-        return DMPState(
-            self.x, self.position.copy(), self.quaternion.copy(), self.z.copy(), self.eta.copy(), self.time
+        return DMPState(self.x, self.position, self.quaternion, self.z, self.eta, self.time)
+
+    def __repr__(self) -> str:
+        return (
+            f"DMPState(x={self.x!r}, position={self.position.tolist()}, "
+            f"quaternion={self.quaternion.tolist()}, z={self.z.tolist()}, eta={self.eta.tolist()}, "
+            f"time={self.time!r})"
         )
 
 
@@ -382,8 +438,8 @@ class CartesianDMP:
             raise PrimitiveInputError(f"dt, nu: expected dt > 0 and nu ≥ 0, got dt={dt!r}, nu={nu!r}")
         state.time += dt
         h = nu * dt
-        px, py, pz = state.position.tolist()
-        qw, qx, qy, qz = state.quaternion.tolist()
+        buf = state._buf
+        px, py, pz, qw, qx, qy, qz, zx, zy, zz, ex, ey, ez = buf.tolist()
         if actual_position is not None:
             ax_, ay_, az_ = np.asarray(actual_position, dtype=np.float64).tolist()
             h /= 1.0 + alpha_px * ((ax_ - px) ** 2 + (ay_ - py) ** 2 + (az_ - pz) ** 2)
@@ -401,8 +457,6 @@ class CartesianDMP:
         x = state.x
         f0, f1, f2, f3, f4, f5, norm = self._forcing(x).tolist()
         k = x / norm
-        zx, zy, zz = state.z.tolist()
-        ex, ey, ez = state.eta.tolist()
         gx, gy, gz, gw, gqx, gqy, gqz = self._goal
         a, b = self.alpha_z, self.beta_z
         c = h / self.tau
@@ -440,10 +494,7 @@ class CartesianDMP:
         nz = dw * qz + vx * qy - vy * qx + vz * qw
         inv = 1.0 / math.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
 
-        state.position[:] = (px, py, pz)
-        state.quaternion[:] = (nw * inv, nx * inv, ny * inv, nz * inv)
-        state.z[:] = (zx, zy, zz)
-        state.eta[:] = (ex, ey, ez)
+        buf[:] = (px, py, pz, nw * inv, nx * inv, ny * inv, nz * inv, zx, zy, zz, ex, ey, ez)
         state.x = x * math.exp(-self.alpha_x * c)
         return state
 
@@ -457,22 +508,23 @@ class CartesianDMP:
         dt = _positive(dt, "dt")
         run = self.tau if duration is None else _positive(duration, "duration")
         n = max(1, round(run / dt))
-        pos = np.empty((n + 1, 3))
-        quat = np.empty((n + 1, 4))
-        z = np.empty((n + 1, 3))
-        eta = np.empty((n + 1, 3))
+        buf = np.empty((n + 1, 13))
         phase = np.empty(n + 1)
         state = self.start_state()
         for i in range(n + 1):
             if i:
                 self.step(state, dt)
-            pos[i] = state.position
-            quat[i] = state.quaternion
-            z[i] = state.z
-            eta[i] = state.eta
+            buf[i] = state._buf
             phase[i] = state.x
         times: NDArray[np.float64] = np.arange(n + 1, dtype=np.float64) * dt
-        return DMPRollout(times, phase, pos, quat, z / self.tau, eta / self.tau)
+        return DMPRollout(
+            times,
+            phase,
+            positions=buf[:, 0:3].copy(),
+            quaternions=buf[:, 3:7].copy(),
+            velocities=buf[:, 7:10] / self.tau,
+            angular_velocities=buf[:, 10:13] / self.tau,
+        )
 
     # ------------------------------------------------------------------ reversal
 

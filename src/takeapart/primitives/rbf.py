@@ -48,10 +48,10 @@ __all__ = [
 
 
 _MIN_EXPONENT = -300.0
-"""Kernels whose exponent is below this are exactly 0 in :func:`rbf_activations` (and floored to
-``e^{−300} ≈ 1e−130`` in the fast scalar path): nothing next to the nearest kernel's ≳ 0.78, but never a
-subnormal number, nor a product of two (the Gram matrix of the fit), which slow every operation they
-enter; a design matrix with subnormals made the least squares 2–40× slower here."""
+"""Kernels whose exponent is below this are exactly 0 in :func:`rbf_activations`: nothing next to the
+nearest kernel's ≳ 0.78, but never a subnormal number, nor a product of two (the Gram matrix of the fit),
+which slow every operation they enter; a design matrix with subnormals made the least squares 2–40×
+slower here."""
 
 
 def kernel_centers(n_kernels: int, alpha_x: float) -> NDArray[np.float64]:
@@ -143,17 +143,23 @@ def _validate_samples(
 
 
 class _Evaluator:
-    """Fast scalar evaluation of ``[Σ w ψ; Σ ψ]`` for given kernels and stacked weights (dim, N)."""
+    """Fast scalar evaluation of ``[Σ w ψ; Σ ψ]`` for given kernels and stacked weights ``(dim, N)``.
 
-    __slots__ = ("_a", "_b", "_buf", "_c0", "_hi", "_lo", "_w_aug")
+    The exponents ``−h (x − c)² = a x² + b x + c0`` (``a = −h``, ``b = 2 h c``, ``c0 = −h c²``) come out of
+    one ``(N, 3) @ (3,)`` product, then one in-place ``exp`` and one ``(dim + 1, N) @ (N,)`` product: three
+    numpy calls, whose overhead, not their arithmetic, is the cost at N ≈ 100. Subnormal kernels are
+    harmless here (100 numbers); only the fit's large products need :data:`_MIN_EXPONENT`.
+    """
+
+    __slots__ = ("_buf", "_hi", "_lo", "_poly", "_quad", "_w_aug")
 
     def __init__(
         self, centers: NDArray[np.float64], widths: NDArray[np.float64], w_rows: NDArray[np.float64]
     ):
-        # −h (x − c)² = (a x + b) x + c0 with a = −h, b = 2 h c, c0 = −h c²
-        self._a = -widths
-        self._b = 2.0 * widths * centers
-        self._c0 = -widths * centers**2
+        self._quad = np.ascontiguousarray(
+            np.column_stack([-widths, 2.0 * widths * centers, -widths * centers**2])
+        )
+        self._poly = np.ones(3)
         self._lo = float(centers.min())
         self._hi = float(centers.max())
         self._w_aug = np.ascontiguousarray(np.vstack([w_rows, np.ones((1, len(centers)))]))
@@ -162,12 +168,11 @@ class _Evaluator:
     def __call__(self, x: float) -> NDArray[np.float64]:
         """Return ``[Σ w_d ψ for each row d] + [Σ ψ]``, shape ``(dim + 1,)``."""
         x = self._hi if x > self._hi else (self._lo if x < self._lo else x)
+        poly = self._poly
+        poly[0] = x * x
+        poly[1] = x
         buf = self._buf
-        np.multiply(self._a, x, out=buf)
-        buf += self._b
-        buf *= x
-        buf += self._c0
-        np.maximum(buf, _MIN_EXPONENT, out=buf)
+        np.dot(self._quad, poly, out=buf)
         np.exp(buf, out=buf)
         out: NDArray[np.float64] = self._w_aug @ buf
         return out
