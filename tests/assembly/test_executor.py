@@ -1,0 +1,152 @@
+"""Force-monitored assembly on the point-mass bayonet (no MuJoCo): the learned disassembly, reversed."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from takeapart.assembly.executor import ExecutionConfig, assemble, disassemble
+from takeapart.assembly.policy import AssemblyPolicy, assembly_policy
+from takeapart.control.explorer import CompliantExplorer, ExplorerConfig, RecordedEdge
+from takeapart.errors import InputError
+from takeapart.experiments.assembly_ilc import run_experiment, summary_of
+from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
+from takeapart.learning.protocol import StateKind
+from takeapart.worlds.pointmass import Box, ConstraintGeometry, PointMassParams, PointMassRobot, bulb_slot
+
+GEOMETRY = bulb_slot()
+
+
+def shifted(geometry: ConstraintGeometry, dx: float = 0.0, drz_deg: float = 0.0) -> ConstraintGeometry:
+    """The same constraint displaced by ``dx`` along x and turned by ``drz_deg`` about z (a casing that is
+    not where the skill was learned)."""
+    d = (dx, 0.0, 0.0, geometry.radius * math.radians(drz_deg))
+
+    def move(t: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
+        return (t[0] + d[0], t[1] + d[1], t[2] + d[2], t[3] + d[3])
+
+    p = geometry.start_position
+    return dataclasses.replace(
+        geometry,
+        boxes=tuple(Box(move(b.lower), move(b.upper)) for b in geometry.boxes),
+        start_position=(p[0] + dx, p[1], p[2]),
+        start_angle=geometry.start_angle + math.radians(drz_deg),
+    )
+
+
+@pytest.fixture(scope="module")
+def learned() -> tuple[list[RecordedEdge], ExplorerConfig]:
+    config = ExplorerConfig()
+    explorer = CompliantExplorer(PointMassRobot(GEOMETRY), ("z", "rz"), config, np.random.default_rng(0))
+    learner = HierarchicalLearner(explorer, LearningConfig(), np.random.default_rng(1))
+    learner.learn(4)
+    path = learner.greedy_path()
+    assert path is not None
+    return [learner.graph.states[s].actions[a].edge for s, a in path], config
+
+
+@pytest.fixture(scope="module")
+def policy(learned: tuple[list[RecordedEdge], ExplorerConfig]) -> AssemblyPolicy:
+    edges, config = learned
+    return assembly_policy(edges, config)
+
+
+def test_policy_reverses_the_path(
+    learned: tuple[list[RecordedEdge], ExplorerConfig], policy: AssemblyPolicy
+) -> None:
+    edges, _ = learned
+    assert [e.index for e in policy.edges] == list(range(len(edges)))[::-1]
+    assert policy.goal == edges[0].origin
+    assert policy.start == edges[-1].arrival
+    for a in policy.edges:
+        # reference = minus the recorded disassembly force at the same phase
+        x = np.exp(-a.forward.alpha_x * 0.5)
+        recorded = edges[a.index].signals["force"].signal(x)
+        assert np.allclose(a.reference[a.samples // 2, :3], -recorded, atol=0.05)
+    # the free-space approach is stiff in every direction, the rest keeps the recorded compliance
+    last = policy.edges[0]
+    assert np.all(
+        last.stiffness[-1] >= min(ExplorerConfig().hold_stiffness, ExplorerConfig().hold_rot_stiffness)
+    )
+    assert last.stiffness[: last.samples // 2].min() < ExplorerConfig().hold_rot_stiffness
+
+
+def test_nominal_assembly_locks_the_part(policy: AssemblyPolicy) -> None:
+    robot = PointMassRobot(GEOMETRY, seed=3)
+    robot.reset()
+    replay = disassemble(robot, policy)
+    assert replay.success, replay.reason
+    result = assemble(robot, policy)
+    assert result.success, result.reason
+    assert math.dist(result.final.position, policy.goal.position) < ExecutionConfig().position_tolerance
+    assert result.peak_force < ExecutionConfig().force_limit
+    assert result.count("giveup") == 0
+    assert [t.edge for t in result.traces] == [e.index for e in policy.edges]
+
+
+def test_impossible_assembly_gives_up_below_the_force_limit(policy: AssemblyPolicy) -> None:
+    # The casing turned by 6°: its exit channel (±1.4°) is nowhere near where the skill expects it.
+    # The part starts where assembly begins, at the disassembled pose, in free space above it.
+    q = policy.start.quaternion
+    blocked = dataclasses.replace(
+        shifted(GEOMETRY, drz_deg=6.0),
+        start_position=policy.start.position,
+        start_angle=2.0 * math.atan2(q[3], q[0]),
+    )
+    robot = PointMassRobot(blocked, seed=4)
+    robot.reset()
+    config = ExecutionConfig(max_retries=2)
+    result = assemble(robot, policy, config)
+    assert not result.success
+    assert "gave up after 2 retries" in result.reason
+    assert result.count("backoff") == config.max_retries
+    assert result.count("retry") == config.max_retries
+    assert result.final_force < config.force_limit
+    kinds = [e.kind for e in result.events]
+    assert kinds[-1] == "giveup"
+    assert kinds.index("slowdown") < kinds.index("backoff")
+    times = [e.time for e in result.events]
+    assert times == sorted(times)
+    assert all(0.0 <= e.progress <= 1.0 for e in result.events)
+    # bounded: it gives up within the time budget of the edges plus the back-offs
+    budget = sum(config.time_factor * e.reverse.tau + config.settle_time for e in policy.edges)
+    assert result.duration <= budget + (config.max_retries + 1) * config.backoff_time
+
+
+def test_lateral_offset_ilc_reduces_force_error(policy: AssemblyPolicy) -> None:
+    world = shifted(GEOMETRY, dx=0.0005)
+    experiment = run_experiment(
+        policy, lambda trial: PointMassRobot(world, seed=10 + trial), trials=2, ilc_cycles=3
+    )
+    rms = experiment.ilc_rms_force_error
+    assert rms[-1] < 0.8 * rms[0], rms
+    summary = summary_of(experiment)
+    assert summary["success"] == [True, True]
+    assert len(summary["ilc_rms_force_error_N"]) == 4  # type: ignore[arg-type]
+    assert len(summary["disassembly_force_mean"]) == policy.path_length * 200  # type: ignore[arg-type]
+
+
+def test_noisy_sensor_and_friction_still_assemble(policy: AssemblyPolicy) -> None:
+    rng = np.random.default_rng(7)
+
+    def factory(trial: int) -> PointMassRobot:
+        params = PointMassParams(force_noise=0.5, friction=float(rng.uniform(0.1, 0.5)))
+        return PointMassRobot(GEOMETRY, params, seed=100 + trial)
+
+    experiment = run_experiment(policy, factory, trials=4, ilc_cycles=0)
+    assert sum(t.success for t in experiment.trials) >= 4
+
+
+def test_policy_refuses_a_path_that_is_not_a_disassembly(
+    learned: tuple[list[RecordedEdge], ExplorerConfig],
+) -> None:
+    edges, config = learned
+    with pytest.raises(InputError, match="empty"):
+        assembly_policy([], config)
+    first = edges[0]
+    assert first.arrival_kind is not StateKind.TARGET
+    with pytest.raises(InputError, match="not the target"):
+        assembly_policy([first], config)
