@@ -8,7 +8,8 @@ One canonical phase ``x`` drives position, orientation and every
     τ η̇ = α_z (β_z · 2 log(g_q ∗ q̄) − η) + f_q(x)  q ← exp(Δt η / (2τ)) ∗ q
     f(x) = x · Σ w_i ψ_i(x) / Σ ψ_i(x)
 
-(Ude et al. 2014, Eqs. 13–14 and 16–17; ``log`` is Eq. 7 of the paper, :func:`~.quaternion.quat_log`.)
+(method.md §3, after Ude et al., ICRA 2014, whose Eq. 16 is the orientation system; ``log`` is Eq. 7 of
+the paper, :func:`~.quaternion.quat_log`.)
 Scaling matrices are the identity (method.md §3). ``z = τ ṗ`` and ``η = τ ω`` (ω in the world frame).
 
 **Temporal scaling** (ref. [22] of the paper): every equation reads ``τ d(·)/dt = F(state)``, so running
@@ -327,7 +328,7 @@ class CartesianDMP:
         filter_cutoff: float | None = DEFAULTS.filter_cutoff,
         ridge: float = DEFAULTS.ridge,
     ) -> CartesianDMP:
-        """Fit a DMP to a recorded pose trajectory (imitation; Ude et al. 2014, Sec. IV).
+        """Fit a DMP to a recorded pose trajectory (imitation, as in Ude et al. 2014).
 
         The samples may be irregular and noisy: they are resampled on a uniform grid at their median
         period (linear interpolation; normalised linear interpolation for quaternions, after making them

@@ -2,7 +2,7 @@
 
 Conventions (used by every module of ``primitives``):
 
-- ``quat_log(q)`` is the quaternion logarithm of Eq. 7 of the paper (Ude et al. 2014, Eq. 18): for
+- ``quat_log(q)`` is the quaternion logarithm of Eq. 7 of the paper (as in Ude et al. 2014): for
   ``q = (cos θ/2, sin θ/2 · u)`` it returns ``θ/2 · u``, *half* the rotation vector. It is computed with
   ``atan2(‖ε‖, η)`` instead of Eq. 7's ``arccos(η)``, which loses half its digits near the identity, and it
   makes **no** hemisphere choice: ``log(−q) ≠ log(q)`` (it has norm ``π − θ/2``). This is what the DMP's

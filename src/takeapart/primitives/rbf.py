@@ -1,7 +1,7 @@
 """Radial basis functions on the DMP phase, and signals encoded with them (Sec. III of the paper).
 
-The kernels are those of the DMP's forcing term (method.md §3, Ude et al. 2014, Eq. 20 and the text
-after it), for ``i = 1 … N``::
+The kernels are those of the DMP's forcing term (method.md §3, as in Ude et al. 2014), for
+``i = 1 … N``::
 
     ψ_i(x) = exp(−h_i (x − c_i)²),   c_i = exp(−α_x (i−1)/(N−1)),   h_i = (c_{i+1} − c_i)^−2,  h_N = h_{N−1}
 
@@ -18,9 +18,10 @@ Outside ``[c_N, c_1]`` the normalised activations are held at their edge values 
 which is the limit the normalised kernels tend to anyway and keeps ``Σ ψ_i`` away from underflow when a
 DMP runs on past its duration and ``x → 0``.
 
-Evaluation at one phase is the inner loop of a 1 kHz controller, so it is engineered: the exponent is a
-precomputed quadratic in ``x``, evaluated with in-place ufuncs on a preallocated buffer, and the weighted
-sum and the normaliser come out of one matrix–vector product with a row of ones appended to the weights.
+Evaluation at one phase is the inner loop of a 1 kHz controller, so it is engineered: the exponents are
+a precomputed quadratic in ``x`` (one small product into a preallocated buffer, one in-place ``exp``), and
+the weighted sum and the normaliser come out of one matrix–vector product with a row of ones appended to
+the weights.
 :class:`PhaseSignalStack` evaluates several signals (force, torque, tangent) with a single product.
 """
 
