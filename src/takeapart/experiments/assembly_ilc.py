@@ -12,8 +12,11 @@ Panda and the point-mass robot of the tests.
 
 from __future__ import annotations
 
+import dataclasses
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -228,3 +231,138 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
         "assembly_force_mean_before_ilc": mean_profile([experiment.before_ilc_wrench]),
         "assembly_force_mean_after_ilc": mean_profile(ok_asm) or mean_profile([experiment.last_cycle_wrench]),
     }
+
+
+# -- perturbations and the simulated robot ----------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Perturbations:
+    """Per-trial random errors (errors of stochastic origin, for the exception strategy; Sec. IV).
+
+    Each is drawn anew for every trial from the experiment's seed; zero disables it. The command line
+    gives them as ``--perturb NAME=VALUE`` with the names of the fields (``friction`` as ``LO:HI``).
+    """
+
+    grasp: float = 0.0
+    """[m] the part sits up to ± this off its nominal grasp, along x and y (uniform)."""
+    casing: float = 0.0
+    """[m] the fixed part sits up to ± this off its pose, along x and y (uniform), on top of ``--offset``."""
+    casing_deg: float = 0.0
+    """[deg] and up to ± this about z."""
+    friction: tuple[float, float] | None = None
+    """Friction coefficient drawn uniformly from this range (None: the scene's)."""
+    sensor: float = 0.0
+    """[N] std of the force sensor noise per axis; the torque noise is this × :data:`TORQUE_LEVER`."""
+
+    def __post_init__(self) -> None:
+        for name in ("grasp", "casing", "casing_deg", "sensor"):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
+                raise ValueError(f"{name} = {getattr(self, name)}: expected a non-negative number")
+        if self.friction is not None:
+            lo, hi = self.friction
+            if not 0 <= lo <= hi <= 2:
+                raise ValueError(f"friction = {lo}:{hi}: expected 0 ≤ LO ≤ HI ≤ 2")
+
+    @property
+    def any(self) -> bool:
+        """Whether anything is perturbed."""
+        return bool(self.grasp or self.casing or self.casing_deg or self.friction or self.sensor)
+
+    def as_dict(self) -> dict[str, object]:
+        """For ``summary.json``."""
+        return {
+            "grasp_m": self.grasp,
+            "casing_m": self.casing,
+            "casing_deg": self.casing_deg,
+            "friction": list(self.friction) if self.friction else None,
+            "sensor_noise_N": self.sensor,
+        }
+
+
+TORQUE_LEVER = 0.02
+"""[m] torque noise per force noise of the wrist sensor (a lever of the order of the sensor's size)."""
+
+
+def parse_perturbations(items: list[str]) -> Perturbations:
+    """``["grasp=0.0005", "friction=0.3:0.9", ...]`` → :class:`Perturbations`; InputError naming the item."""
+    from takeapart.errors import InputError
+
+    names = {f.name for f in dataclasses.fields(Perturbations)}
+    values: dict[str, object] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        if not sep or name not in names:
+            raise InputError(
+                f"--perturb {item!r}: expected NAME=VALUE with NAME one of {', '.join(sorted(names))}"
+            )
+        try:
+            if name == "friction":
+                lo, sep2, hi = text.partition(":")
+                values[name] = (float(lo), float(hi if sep2 else lo))
+            else:
+                values[name] = float(text)
+        except ValueError:
+            raise InputError(f"--perturb {item!r}: {text!r} is not a number") from None
+    try:
+        return Perturbations(**values)  # type: ignore[arg-type]
+    except ValueError as exc:
+        raise InputError(f"--perturb: {exc}") from None
+
+
+def parse_offset(text: str) -> tuple[float, float, float, float]:
+    """``"DX,DY,DZ,RZ_DEG"`` (metres, degrees) → a tuple; InputError on anything else."""
+    from takeapart.errors import InputError
+
+    parts = text.split(",")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        values = ()
+    if len(values) != 4 or not all(math.isfinite(v) for v in values):
+        raise InputError(f"--offset {text!r}: expected four numbers DX,DY,DZ,RZ_DEG (metres, degrees)")
+    return values
+
+
+def sim_factory(
+    scene: str,
+    params: Any,
+    *,
+    offset: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
+    perturbations: Perturbations | None = None,
+    seed: int = 0,
+) -> RobotFactory:
+    """Robots in the MuJoCo scene ``scene`` ("bulb" or "maze"): the deterministic ``offset`` always,
+    and for trials ≥ 0 the random ``perturbations`` drawn from ``(seed, trial)``."""
+    from takeapart.worlds.sim.panda import PandaRobot
+    from takeapart.worlds.sim import build_scene
+
+    perturb = perturbations or Perturbations()
+    base = dataclasses.replace(
+        params, offset=tuple(a + b for a, b in zip(params.offset, offset, strict=True))
+    )
+
+    def make(trial: int) -> Robot:
+        p = base
+        if trial >= 0 and perturb.any:
+            rng = np.random.default_rng([seed, trial])
+            u = rng.uniform(-1.0, 1.0, size=5)
+            dx, dy, dz, drz = p.offset
+            changes: dict[str, Any] = {
+                "offset": (
+                    dx + perturb.casing * u[0],
+                    dy + perturb.casing * u[1],
+                    dz,
+                    drz + perturb.casing_deg * u[2],
+                ),
+                "grasp_offset": (perturb.grasp * u[3], perturb.grasp * u[4], 0.0),
+                "force_noise": perturb.sensor,
+                "torque_noise": perturb.sensor * TORQUE_LEVER,
+                "noise_seed": int(rng.integers(2**31)),
+            }
+            if perturb.friction is not None:
+                changes["friction"] = float(rng.uniform(*perturb.friction))
+            p = dataclasses.replace(p, **changes)
+        return PandaRobot(build_scene(scene, p))
+
+    return make
