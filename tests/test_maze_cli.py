@@ -83,3 +83,15 @@ def test_missing_layout_file_is_one_line_and_exit_2(tmp_path: Path) -> None:
     assert proc.returncode == 2
     expected = f"{tmp_path / 'none.txt'}: no such file; expected a maze layout file or 'paper'"
     assert proc.stderr.strip().splitlines() == [f"takeapart maze: error: {expected}"]
+
+
+@pytest.mark.slow
+def test_full_size_paper_experiment(tmp_path: Path) -> None:
+    proc = takeapart("maze", "--out", tmp_path)  # 100 runs x 30 episodes, as in Fig. 3
+    assert proc.returncode == 0, proc.stderr
+    methods = json.loads((tmp_path / "summary.json").read_text(encoding="utf-8"))["methods"]
+    assert methods["hrl"]["greedy_optimal_fraction"][4] >= 0.95
+    assert (
+        methods["sarsa"]["greedy_optimal_fraction"][4] <= methods["hrl"]["greedy_optimal_fraction"][4] - 0.4
+    )
+    assert methods["hrl"]["states_max"] < methods["sarsa"]["states_max"]
