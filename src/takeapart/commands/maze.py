@@ -20,13 +20,15 @@ def add_parser(subparsers: Any) -> None:
     parser = subparsers.add_parser(
         "maze",
         help="flat SARSA vs hierarchical RL on a grid maze (paper Fig. 3)",
-        description=__doc__.splitlines()[0] if __doc__ else None,
+        description="The paper's Fig. 3: flat SARSA against hierarchical RL on a grid maze. Writes "
+        "summary.json, learning_curves.png and maze.png to --out and prints a table.",
     )
     parser.add_argument(
         "--layout",
         default="paper",
         metavar="PATH|paper",
-        help="maze layout file (method.md §7), or 'paper' for the shipped 6x9 maze (default: paper)",
+        help="layout file, one line per row of '#' wall, '.' corridor, 'E' exit, 'S' start; "
+        "or 'paper' for the shipped 6x9 maze (default: paper)",
     )
     parser.add_argument("--runs", type=int, default=100, help="independent runs per method (default: 100)")
     parser.add_argument("--episodes", type=int, default=30, help="episodes per run (default: 30)")
