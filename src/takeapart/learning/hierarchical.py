@@ -134,6 +134,8 @@ class HierarchicalLearner(Generic[P, D, E]):
             raise InputError("HierarchicalLearner: the Q table does not match the graph's action lists")
         # States with a dropped action, so that choosing elsewhere skips the filtering.
         self._with_dropped = {s.id for s in self.graph.states if any(a.dropped for a in s.actions)}
+        # Rewards on arrival (Algorithm 1, lines 14-20); any other kind of state gives 0.
+        self._rewards = {StateKind.TARGET: config.reward_target, StateKind.PENALTY: config.reward_penalty}
         # The directions last merged into each state (see _merge).
         self._merged: dict[int, tuple[D, ...]] = {}
 
@@ -142,8 +144,9 @@ class HierarchicalLearner(Generic[P, D, E]):
     def run_episode(self) -> EpisodeStats:
         """Run one episode from the start until the target, ``max_actions``, or no action is left."""
         cfg = self.config
-        n_states_before = len(self.graph)
-        s = self._start(self.lower.reset())
+        states, lower, q = self.graph.states, self.lower, self.q  # the loop below is the hot path
+        n_states_before = len(states)
+        s = self._start(lower.reset())
         path = [s]
         actions = moves = failures = 0
         duration = 0.0
@@ -153,17 +156,16 @@ class HierarchicalLearner(Generic[P, D, E]):
         incoming: tuple[E, int] | None = None
         a = self._choose(s)
         while a is not None and actions < cfg.max_actions:
-            state = self.graph.states[s]
+            state = states[s]
             action = state.actions[a]
-            if action.is_back:
+            if action.direction is None:  # "back", the only action of a penalty state
                 if incoming is None:
                     raise TakeapartError(f"state {s}: 'back' chosen but the state was not entered by an edge")
-                tr = self.lower.back(incoming[0])
+                tr = lower.back(incoming[0])
             elif action.edge is None:
-                assert action.direction is not None  # not a back action
-                tr = self.lower.explore(state.place, action.direction)
+                tr = lower.explore(state.place, action.direction)
             else:
-                tr = self.lower.execute(action.edge)
+                tr = lower.execute(action.edge)
             actions += 1
             moves += tr.moves
             duration += tr.duration
@@ -177,28 +179,29 @@ class HierarchicalLearner(Generic[P, D, E]):
                     self._with_dropped.add(s)
                 s_next, r = s, cfg.reward_failure
             else:
-                if action.is_back:
+                if action.direction is None:
                     assert incoming is not None
                     s_next = incoming[1]
                     incoming = None
                 else:
-                    s_next = self._arrive(state.id, a, tr)
+                    dest = action.destination
+                    s_next = dest if dest is not None else self._explored(s, a, tr)
                     edge = action.edge
-                    assert edge is not None  # set by _arrive on first exploration
+                    assert edge is not None  # set when explored
                     incoming = (edge, s)
                 self._merge(s_next, tr.arrival)
                 path.append(s_next)
-                r = self._reward(s_next)
+                r = self._rewards.get(states[s_next].kind, 0.0)
 
-            q_sa = self.q.get(s, a)
-            if self.graph.states[s_next].kind is StateKind.TARGET:
-                self.q.set(s, a, sarsa_update(q_sa, r, 0.0, cfg.alpha, cfg.gamma))
+            q_sa = q.get(s, a)
+            if states[s_next].kind is StateKind.TARGET:
+                q.set(s, a, sarsa_update(q_sa, r, 0.0, cfg.alpha, cfg.gamma))
                 reached = True
                 break
             # Choose a_{k+1} before updating Q(s_k, a_k): SARSA is on-policy (method.md §2).
             a_next = self._choose(s_next)
-            q_next = 0.0 if a_next is None else self.q.get(s_next, a_next)
-            self.q.set(s, a, sarsa_update(q_sa, r, q_next, cfg.alpha, cfg.gamma))
+            q_next = 0.0 if a_next is None else q.get(s_next, a_next)
+            q.set(s, a, sarsa_update(q_sa, r, q_next, cfg.alpha, cfg.gamma))
             s, a = s_next, a_next
 
         return EpisodeStats(
@@ -207,7 +210,7 @@ class HierarchicalLearner(Generic[P, D, E]):
             duration=duration,
             reached_target=reached,
             path=tuple(path),
-            new_states=len(self.graph) - n_states_before,
+            new_states=len(states) - n_states_before,
             failures=failures,
         )
 
@@ -272,11 +275,9 @@ class HierarchicalLearner(Generic[P, D, E]):
         self._merge(0, obs)
         return 0
 
-    def _arrive(self, s: int, a: int, tr: Transition[P, D, E]) -> int:
-        """The state a successful transition ended in; records a newly explored edge (lines 8, 11-13)."""
-        action = self.graph.states[s].actions[a]
-        if action.edge is not None and action.destination is not None:
-            return action.destination
+    def _explored(self, s: int, a: int, tr: Transition[P, D, E]) -> int:
+        """Record a newly explored edge and return the state it ended in, found among the known ones or
+        added with its detected directions (Algorithm 1, lines 8 and 11-13)."""
         if tr.edge is None:
             raise TakeapartError(f"state {s}, action {a}: the lower level reported success without an edge")
         obs = tr.arrival
@@ -284,6 +285,7 @@ class HierarchicalLearner(Generic[P, D, E]):
         if found is None:
             found = self.graph.add_state(obs.kind, obs.place, obs.directions)
             self.q.add_state(len(self.graph.states[found].actions))
+        action = self.graph.states[s].actions[a]
         action.edge = tr.edge
         action.destination = found
         return found
@@ -298,15 +300,6 @@ class HierarchicalLearner(Generic[P, D, E]):
         self._merged[s] = obs.directions
         added = self.graph.merge_directions(s, obs.directions, self.lower.same_direction)
         self.q.grow(s, added)
-
-    def _reward(self, s: int) -> float:
-        """Reward on arriving at ``s`` (Algorithm 1, lines 14-20)."""
-        kind = self.graph.states[s].kind
-        if kind is StateKind.TARGET:
-            return self.config.reward_target
-        if kind is StateKind.PENALTY:
-            return self.config.reward_penalty
-        return 0.0
 
     def _choose(self, s: int) -> int | None:
         """a_k by ε-greedy (Eq. 3) over the state's listed, not dropped actions; None if none is left."""
