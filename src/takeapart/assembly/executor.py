@@ -21,7 +21,7 @@ replays an edge forward (disassembly) without monitoring, to measure the disasse
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -135,12 +135,17 @@ class ExecutionResult:
         return sum(e.kind == kind for e in self.events)
 
 
+Observer = Callable[[float, RobotState], None]
+"""``observer(time, state)``: called after every control period (e.g. to render frames)."""
+
+
 @dataclass
 class _Run:
     """Mutable bookkeeping of one execution."""
 
     robot: Robot
     config: ExecutionConfig
+    observer: Observer | None = None
     time: float = 0.0
     peak_force: float = 0.0
     peak_torque: float = 0.0
@@ -154,6 +159,8 @@ class _Run:
         self.time += self.robot.dt
         self.peak_force = max(self.peak_force, math.sqrt(float(st.force @ st.force)))
         self.peak_torque = max(self.peak_torque, math.sqrt(float(st.torque @ st.torque)))
+        if self.observer is not None:
+            self.observer(self.time, st)
         return st
 
 
@@ -325,8 +332,9 @@ def _execute(
     *,
     reverse: bool,
     corrections: Sequence[EdgeCorrection] | None,
+    observer: Observer | None,
 ) -> ExecutionResult:
-    run = _Run(robot, config)
+    run = _Run(robot, config, observer)
     edges = policy.edges if reverse else tuple(reversed(policy.edges))
     traces = []
     reason = ""
@@ -366,15 +374,23 @@ def assemble(
     policy: AssemblyPolicy,
     config: ExecutionConfig | None = None,
     corrections: Sequence[EdgeCorrection] | None = None,
+    observer: Observer | None = None,
 ) -> ExecutionResult:
     """Run the assembly policy from the disassembled pose (where the part must be) to the assembled one,
     with force monitoring and the exception strategy; ``corrections`` are the ILC's pose offsets per
     edge (indexed by the edge's position on the disassembly path)."""
-    return _execute(robot, policy, config or ExecutionConfig(), reverse=True, corrections=corrections)
+    return _execute(
+        robot, policy, config or ExecutionConfig(), reverse=True, corrections=corrections, observer=observer
+    )
 
 
 def disassemble(
-    robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig | None = None
+    robot: Robot,
+    policy: AssemblyPolicy,
+    config: ExecutionConfig | None = None,
+    observer: Observer | None = None,
 ) -> ExecutionResult:
     """Replay the learned disassembly path forward (no monitoring), measuring its wrench profile."""
-    return _execute(robot, policy, config or ExecutionConfig(), reverse=False, corrections=None)
+    return _execute(
+        robot, policy, config or ExecutionConfig(), reverse=False, corrections=None, observer=observer
+    )
