@@ -107,6 +107,7 @@ def test_missing_file_is_an_input_error(tmp_path: Path) -> None:
 
 def test_crlf_and_trailing_newlines_are_accepted() -> None:
     assert parse_layout(b"#E#\r\n#S#\r\n\r\n").rows == ("#E#", "#S#")
+    assert parse_layout("#E#\n#S#\n".encode("utf-8-sig")).rows == ("#E#", "#S#")
 
 
 def test_two_exits_are_allowed_and_the_nearest_counts() -> None:

@@ -210,10 +210,10 @@ def parse_layout(data: str | bytes, name: str = "<layout>") -> Layout:
     if isinstance(data, bytes):
         nul = data.find(b"\x00")
         try:
-            text = data.decode("utf-8")
+            text = data.decode("utf-8-sig")  # tolerate the byte-order mark some editors write
         except UnicodeDecodeError as exc:
             bad = exc.start if nul < 0 else min(nul, exc.start)
-            prefix = data[:bad].decode("utf-8")  # valid: nothing before ``bad`` failed to decode
+            prefix = data[:bad].decode("utf-8-sig")  # valid: nothing before ``bad`` failed to decode
             line, col = _position(prefix, len(prefix))
             raise fail(
                 line, col, "binary data, not a text file", "a text layout of " + _EXPECTED_CHARS
