@@ -2,8 +2,8 @@
 
 Each subcommand lives in a module of :mod:`takeapart.commands` that defines ``add_parser(subparsers)``
 (registering its flags) and ``run(args) -> int``; this module discovers them, so adding a command never
-edits this file. Errors the project raises on purpose (:class:`TakeapartError`) and bad arguments end
-the command with one line on stderr and exit status 2, never a traceback.
+edits this file. Errors the project raises on purpose (:data:`~takeapart.errors.USER_ERRORS`) and bad
+arguments end the command with one line on stderr and exit status 2, never a traceback.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import sys
 from collections.abc import Sequence
 
 from takeapart import __version__, commands
-from takeapart.errors import TakeapartError
+from takeapart.errors import USER_ERRORS
 
 EXIT_USAGE = 2
 
@@ -48,7 +48,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.run(args))
-    except TakeapartError as exc:
+    except USER_ERRORS as exc:
         sys.stderr.write(f"takeapart {args.command}: error: {exc}\n")
         return EXIT_USAGE
     except KeyboardInterrupt:

@@ -7,6 +7,8 @@ Input errors also derive from :class:`ValueError`, so library users may catch ei
 
 from __future__ import annotations
 
+from takeapart.primitives._errors import PrimitiveInputError
+
 
 class TakeapartError(Exception):
     """Root of every error the project raises on purpose."""
@@ -26,3 +28,18 @@ class ConfigError(InputError):
 
 class SkillFileError(InputError):
     """A skill file is missing, truncated, corrupt, of a newer version or of another task."""
+
+
+USER_ERRORS: tuple[type[Exception], ...] = (TakeapartError, PrimitiveInputError)
+"""What the command line reports as one line and exit status 2. The primitives layer imports nothing of
+the project, so its input error (a ``ValueError`` naming the argument) is not a ``TakeapartError``."""
+
+__all__ = [
+    "USER_ERRORS",
+    "ConfigError",
+    "InputError",
+    "LayoutError",
+    "PrimitiveInputError",
+    "SkillFileError",
+    "TakeapartError",
+]
