@@ -209,7 +209,7 @@ def run_maze_experiment(
                 s["reached"][run, e] = ep.reached_target
                 route = greedy_route_moves(learner.graph, learner.q)
                 s["greedy_exits"][run, e] = route is not None
-                s["greedy_optimal"][run, e] = route == {optimal[run]}
+                s["greedy_optimal"][run, e] = route == {int(optimal[run])}
             s["states"][run] = len(learner.graph)
             if run == 0:
                 examples[method] = learner.graph
