@@ -1,0 +1,252 @@
+"""The learned skill: graph, Q table, greedy path and every edge's primitives, in one versioned file.
+
+A skill is what disassembly learning leaves behind and assembly starts from (architecture.md, "The
+seams"). It is one JSON file, human-inspectable: the task it was learned on (name, scene parameters,
+searched DOFs, explorer and learning settings), the graph of key states with each explored edge's
+DMPs and phase signals, the Q table, the greedy disassembly path, and the assembly's ILC correction
+once learned. Arrays are stored as ``{"__ndarray__": shape, "data": [...]}``; JSON writes every float
+with ``repr``, which Python reads back to the same double, so a save and a load give bit-identical
+arrays. A SHA-256 of the content guards against corruption; files are written atomically.
+
+Refused with :class:`~takeapart.errors.SkillFileError`, naming the file: a missing file, a file that is
+not a skill (another JSON, binary), a truncated or corrupt one (checksum), one written by a newer
+version of the format.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from takeapart import __version__
+from takeapart.control.explorer import Direction, ExplorerConfig, Pose, RecordedEdge
+from takeapart.errors import InputError, SkillFileError
+from takeapart.io import write_text_atomic
+from takeapart.learning.graph import Codec, DisassemblyGraph
+from takeapart.learning.protocol import StateKind
+from takeapart.learning.sarsa import QTable
+from takeapart.primitives import PrimitiveInputError
+
+FORMAT = "takeapart-skill"
+"""The ``format`` field of every skill file."""
+VERSION = 1
+"""The newest format version this code writes and reads."""
+SKILL_FILE = "skill.json"
+"""The skill's file name inside a results folder (``takeapart learn --out DIR``)."""
+
+SkillGraph = DisassemblyGraph[Pose, Direction, RecordedEdge]
+
+
+def _encode_arrays(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        return {"__ndarray__": list(obj.shape), "dtype": str(obj.dtype), "data": obj.ravel().tolist()}
+    if isinstance(obj, Mapping):
+        return {str(k): _encode_arrays(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_encode_arrays(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return obj.item()
+    return obj
+
+
+def _decode_arrays(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        if "__ndarray__" in obj:
+            return np.asarray(obj["data"], dtype=obj.get("dtype", "float64")).reshape(obj["__ndarray__"])
+        return {k: _decode_arrays(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_decode_arrays(v) for v in obj]
+    return obj
+
+
+EDGE_CODEC: Codec[Pose, Direction, RecordedEdge] = Codec(
+    encode_place=lambda p: p.to_list(),
+    decode_place=Pose.from_list,
+    encode_direction=list,
+    decode_direction=lambda d: tuple(float(x) for x in d),
+    encode_edge=lambda e: _encode_arrays(e.to_dict()),
+    decode_edge=lambda d: RecordedEdge.from_dict(_decode_arrays(d)),
+)
+"""Plain data for a graph learned by the compliant explorer."""
+
+
+@dataclass(frozen=True)
+class Skill:
+    """A learned disassembly (and, once assembled, its ILC correction)."""
+
+    task: str
+    """Name of the task it was learned on (bundled name or file stem)."""
+    scene: str
+    """The scene kind: "bulb" or "maze"."""
+    scene_params: dict[str, Any]
+    """The scene's parameters as plain data (the ``[scene]`` table, after validation)."""
+    search: tuple[str, ...]
+    """The searched DOFs."""
+    explorer: ExplorerConfig
+    """The explorer settings the edges were recorded with (their compliance is replayed in assembly)."""
+    graph: SkillGraph = field(repr=False)
+    q: QTable = field(repr=False)
+    greedy_path: tuple[tuple[int, int], ...] | None
+    """``(state, action)`` pairs of the greedy disassembly from the start to the target; None if the
+    greedy policy does not (yet) disassemble."""
+    learning: dict[str, Any] = field(default_factory=dict)
+    """The learning settings and run facts (seed, episodes), for provenance."""
+    ilc: dict[str, Any] | None = None
+    """The assembly's learned ILC correction (:meth:`~takeapart.assembly.ilc.ForceILC.to_dict`)."""
+
+    def greedy_edges(self) -> list[RecordedEdge]:
+        """The edges of the greedy disassembly path, start → target.
+
+        Raises:
+            InputError: the skill never learned to disassemble (no greedy path to the target).
+        """
+        if not self.greedy_path:
+            raise InputError(
+                f"skill of task {self.task!r}: the greedy policy does not reach the target "
+                "(the disassembly was never learned); run more episodes of 'takeapart learn'"
+            )
+        edges = []
+        for s, a in self.greedy_path:
+            edge = self.graph.states[s].actions[a].edge
+            if edge is None:
+                raise InputError(f"skill of task {self.task!r}: state {s} action {a} has no recorded edge")
+            edges.append(edge)
+        return edges
+
+    def with_ilc(self, ilc: dict[str, Any]) -> Skill:
+        """A copy holding the ILC correction ``ilc``."""
+        return dataclasses.replace(self, ilc=ilc)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The file's content (without format header and checksum)."""
+        return {
+            "task": self.task,
+            "scene": self.scene,
+            "scene_params": _encode_arrays(self.scene_params),
+            "search": list(self.search),
+            "explorer": dataclasses.asdict(self.explorer),
+            "learning": _encode_arrays(self.learning),
+            "graph": self.graph.to_dict(EDGE_CODEC),
+            "q": self.q.to_dict(),
+            "greedy_path": None if self.greedy_path is None else [list(p) for p in self.greedy_path],
+            "ilc": None if self.ilc is None else _encode_arrays(self.ilc),
+            "states": {kind.value: sum(s.kind is kind for s in self.graph.states) for kind in StateKind},
+        }
+
+    @classmethod
+    def from_dict(cls, body: Mapping[str, Any]) -> Skill:
+        """Inverse of :meth:`to_dict`; raises :class:`InputError` naming the bad entry."""
+        try:
+            graph: SkillGraph = DisassemblyGraph.from_dict(body["graph"], EDGE_CODEC)
+            q = QTable.from_dict(body["q"])
+            path = body["greedy_path"]
+            greedy = None if path is None else tuple((int(s), int(a)) for s, a in path)
+            explorer = ExplorerConfig(**body["explorer"])
+            skill = cls(
+                task=str(body["task"]),
+                scene=str(body["scene"]),
+                scene_params=_decode_arrays(body["scene_params"]),
+                search=tuple(str(a) for a in body["search"]),
+                explorer=explorer,
+                graph=graph,
+                q=q,
+                greedy_path=greedy,
+                learning=_decode_arrays(body.get("learning", {})),
+                ilc=None if body.get("ilc") is None else _decode_arrays(body["ilc"]),
+            )
+        except KeyError as exc:
+            raise InputError(f"missing entry {exc.args[0]!r}") from None
+        except (TypeError, ValueError, PrimitiveInputError) as exc:
+            raise InputError(str(exc)) from None
+        if len(q) != len(graph):
+            raise InputError("the Q table does not match the graph")
+        if greedy is not None:
+            for s, a in greedy:
+                if not (0 <= s < len(graph) and 0 <= a < len(graph.states[s].actions)):
+                    raise InputError(f"greedy_path: ({s}, {a}) is not an action of the graph")
+        return skill
+
+
+def _checksum(body: Mapping[str, Any]) -> str:
+    canonical = json.dumps(body, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(canonical.encode("utf-8")).hexdigest()
+
+
+def skill_path(path: str | Path) -> Path:
+    """The skill file of ``path``: the file itself, or ``path/skill.json`` for a results folder."""
+    p = Path(path)
+    return p / SKILL_FILE if p.is_dir() else p
+
+
+def save_skill(skill: Skill, path: str | Path) -> Path:
+    """Write ``skill`` to ``path`` (a file, or a folder that gets ``skill.json``), atomically."""
+    body = skill.to_dict()
+    document = {
+        "format": FORMAT,
+        "version": VERSION,
+        "written_by": f"takeapart {__version__}",
+        "sha256": _checksum(body),
+        "skill": body,
+    }
+    text = json.dumps(document, indent=1, sort_keys=True, allow_nan=False) + "\n"
+    return write_text_atomic(skill_path(path), text)
+
+
+def load_skill(path: str | Path) -> Skill:
+    """Read a skill file (or a results folder holding ``skill.json``); refuse anything else clearly."""
+    p = skill_path(path)
+    if not p.is_file():
+        raise SkillFileError(f"{p}: no such skill file (give a skill file or the --out folder of 'learn')")
+    raw = p.read_bytes()
+    try:
+        document = json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError:
+        raise SkillFileError(f"{p}: not a skill file (binary content)") from None
+    except json.JSONDecodeError as exc:
+        raise SkillFileError(f"{p}: not a skill file, or truncated: invalid JSON ({exc})") from None
+    if not isinstance(document, dict) or document.get("format") != FORMAT:
+        raise SkillFileError(f"{p}: not a skill file (no 'format': {FORMAT!r} header)")
+    version = document.get("version")
+    if not isinstance(version, int) or isinstance(version, bool) or version < 1:
+        raise SkillFileError(f"{p}: bad format version {version!r}; expected an integer ≥ 1")
+    if version > VERSION:
+        raise SkillFileError(
+            f"{p}: written by a newer takeapart (skill format version {version}, this one reads up to "
+            f"{VERSION}); upgrade takeapart"
+        )
+    body = document.get("skill")
+    if not isinstance(body, dict):
+        raise SkillFileError(f"{p}: no 'skill' content")
+    if document.get("sha256") != _checksum(body):
+        raise SkillFileError(f"{p}: corrupt: the content does not match its checksum")
+    try:
+        return Skill.from_dict(body)
+    except InputError as exc:
+        raise SkillFileError(f"{p}: {exc}") from None
+
+
+def skill_from_learner(
+    task: Any, learner: Any, *, explorer: ExplorerConfig, extra: Mapping[str, Any] | None = None
+) -> Skill:
+    """The skill a :class:`~takeapart.learning.hierarchical.HierarchicalLearner` over the compliant
+    explorer has learned on ``task`` (a :class:`~takeapart.tasks.Task`)."""
+    path = learner.greedy_path()
+    learning = {**dataclasses.asdict(task.learning), **dataclasses.asdict(task.run), **dict(extra or {})}
+    return Skill(
+        task=task.name,
+        scene=task.task.scene,
+        scene_params=dataclasses.asdict(task.scene),
+        search=tuple(task.task.search),
+        explorer=explorer,
+        graph=learner.graph,
+        q=learner.q,
+        greedy_path=None if path is None else tuple((int(s), int(a)) for s, a in path),
+        learning=learning,
+    )
