@@ -59,7 +59,8 @@ def test_a_20N_push_does_not_pass_a_wall_but_moves_along_a_corridor(maze: PandaR
     start = fmap.start
     open_dirs = layout.open_directions[start]
     closed = [d for d in STEPS if d not in open_dirs]
-    assert closed and open_dirs
+    assert closed
+    assert open_dirs
     clearance = maze.scene.params.clearance
     for d in closed:
         moved = _push(maze, d)

@@ -207,33 +207,72 @@ def limit_torque(
     return out
 
 
-def validate_command(cmd: ImpedanceCommand) -> None:
-    """Raise ValueError naming the field when a command is malformed (shapes, non-finite, K < 0)."""
-    shapes = {
-        "position": (3,),
-        "quaternion": (4,),
-        "stiffness": (6,),
-        "frame_position": (3, 3),
-        "frame_orientation": (3, 3),
-        "wrench": (6,),
-    }
-    for name, shape in shapes.items():
+_SHAPES = {
+    "position": (3,),
+    "quaternion": (4,),
+    "stiffness": (6,),
+    "frame_position": (3, 3),
+    "frame_orientation": (3, 3),
+    "wrench": (6,),
+}
+
+
+def _flatten(cmd: ImpedanceCommand) -> dict[str, list[float]]:
+    """Every array field of a command as a flat list of floats, shapes checked."""
+    flat: dict[str, list[float]] = {}
+    for name, shape in _SHAPES.items():
         value = np.asarray(getattr(cmd, name), dtype=float)
         if value.shape != shape:
             raise ValueError(f"ImpedanceCommand.{name}: expected shape {shape}, got {value.shape}")
-        if not np.all(np.isfinite(value)):
-            raise ValueError(f"ImpedanceCommand.{name}: expected finite numbers, got {value.tolist()}")
-    if np.any(np.asarray(cmd.stiffness) < 0):
-        raise ValueError(f"ImpedanceCommand.stiffness = {list(cmd.stiffness)}: expected ≥ 0")
-    norm = float(np.linalg.norm(cmd.quaternion))
+        flat[name] = value.ravel().tolist()
+    return flat
+
+
+def _check_set_point(flat: dict[str, list[float]]) -> None:
+    for name in ("position", "quaternion", "wrench"):
+        if not math.isfinite(sum(flat[name])):  # NaN and ±inf propagate through a sum
+            raise ValueError(f"ImpedanceCommand.{name}: expected finite numbers, got {flat[name]}")
+    w, x, y, z = flat["quaternion"]
+    norm = math.sqrt(w * w + x * x + y * y + z * z)
     if abs(norm - 1.0) > 1e-3:
         raise ValueError(f"ImpedanceCommand.quaternion: expected a unit quaternion, norm is {norm:.6f}")
+
+
+def _check_gains(flat: dict[str, list[float]], damping_ratio: float) -> None:
+    for name in ("stiffness", "frame_position", "frame_orientation"):
+        if not math.isfinite(sum(flat[name])):
+            raise ValueError(f"ImpedanceCommand.{name}: expected finite numbers, got {flat[name]}")
+    if min(flat["stiffness"]) < 0:
+        raise ValueError(f"ImpedanceCommand.stiffness = {flat['stiffness']}: expected ≥ 0")
     for name in ("frame_position", "frame_orientation"):
-        r = np.asarray(getattr(cmd, name), dtype=float)
-        if not np.allclose(r.T @ r, np.eye(3), atol=1e-6) or np.linalg.det(r) < 0:
-            raise ValueError(f"ImpedanceCommand.{name}: expected a rotation matrix (orthonormal, det +1)")
-    if not cmd.damping_ratio >= 0:
-        raise ValueError(f"ImpedanceCommand.damping_ratio = {cmd.damping_ratio}: expected ≥ 0")
+        a, b, c, d, e, f, g, h, i = flat[name]
+        det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+        gram = max(
+            abs(a * a + d * d + g * g - 1.0),
+            abs(b * b + e * e + h * h - 1.0),
+            abs(c * c + f * f + i * i - 1.0),
+            abs(a * b + d * e + g * h),
+            abs(a * c + d * f + g * i),
+            abs(b * c + e * f + h * i),
+        )
+        if abs(det - 1.0) > 1e-5 or gram > 1e-6:
+            raise ValueError(
+                f"ImpedanceCommand.{name}: expected a rotation matrix (orthonormal, det +1), "
+                f"got {np.reshape(flat[name], (3, 3)).tolist()}"
+            )
+    if not damping_ratio >= 0:
+        raise ValueError(f"ImpedanceCommand.damping_ratio = {damping_ratio}: expected ≥ 0")
+
+
+def validate_command(cmd: ImpedanceCommand) -> None:
+    """Raise ValueError naming the field when a command is malformed.
+
+    Checks shapes, finiteness, K ≥ 0, ζ ≥ 0, a unit quaternion and rotation matrices (orthonormal,
+    det +1), in floats after one ``tolist`` per field: cheap enough for every period of a 1 kHz loop.
+    """
+    flat = _flatten(cmd)
+    _check_set_point(flat)
+    _check_gains(flat, cmd.damping_ratio)
 
 
 Solve6 = Callable[[FloatArray, FloatArray, FloatArray], None]
@@ -276,13 +315,15 @@ class ImpedanceController:
         self._dn = float(self.config.posture_damping)
         self.posture = np.zeros(n_joints)
         self.tau_prev = np.zeros(n_joints)
-        self._k = np.zeros((6, 6))
-        self._d = np.zeros((6, 6))
         self._ff = np.zeros(6)
         self._pd = np.zeros(3)
         self._qd: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
         self._e = np.zeros(12)
         self._kd = np.zeros((6, 12))
+        """[K | −D]: the block-diagonal gains, so that F = [K | −D] [e; ẋ] + f_c is one product."""
+        self._frames = np.zeros((4, 3, 3))
+        self._gains = np.zeros((2, 2, 3))
+        self._gain_key: tuple[list[float], list[float], list[float], float] | None = None
         self._wrench = np.zeros(6)
         self._tmp6 = np.zeros(6)
         self._y6 = np.zeros(6)
@@ -298,23 +339,41 @@ class ImpedanceController:
         return self._wrench
 
     def set_command(self, cmd: ImpedanceCommand) -> None:
-        """Take a new set point; precompute its gain matrices (Eqs. 12–13)."""
-        validate_command(cmd)
-        k = np.asarray(cmd.stiffness, dtype=float)
-        d = damping_from_stiffness(k, cmd.damping_ratio)
-        self._k.fill(0.0)
-        self._d.fill(0.0)
-        self._k[:3, :3] = axis_gain_matrix(cmd.frame_position, k[:3])
-        self._k[3:, 3:] = axis_gain_matrix(cmd.frame_orientation, k[3:])
-        self._d[:3, :3] = axis_gain_matrix(cmd.frame_position, d[:3])
-        self._d[3:, 3:] = axis_gain_matrix(cmd.frame_orientation, d[3:])
-        self._kd[:, :6] = self._k
-        self._kd[:, 6:] = -self._d
+        """Take a new set point (validated); precompute its gain matrices R K Rᵀ, R D Rᵀ (Eqs. 12–13).
+
+        When stiffness, frames and damping ratio equal the previous command's (a set point moving under
+        fixed compliance), the gain matrices are kept: such a command costs a few microseconds.
+        """
+        flat = _flatten(cmd)
+        _check_set_point(flat)
+        key = (flat["stiffness"], flat["frame_position"], flat["frame_orientation"], float(cmd.damping_ratio))
+        if key != self._gain_key:
+            _check_gains(flat, cmd.damping_ratio)
+            self._set_gains(cmd)
+            self._gain_key = key
         self._ff[:] = cmd.wrench
         self._pd[:] = cmd.position
-        qd = np.asarray(cmd.quaternion, dtype=float)
-        qd = qd / np.linalg.norm(qd)
-        self._qd = (float(qd[0]), float(qd[1]), float(qd[2]), float(qd[3]))
+        w, x, y, z = flat["quaternion"]
+        n = math.sqrt(w * w + x * x + y * y + z * z)
+        self._qd = (w / n, x / n, y / n, z / n)
+
+    def _set_gains(self, cmd: ImpedanceCommand) -> None:
+        k = np.asarray(cmd.stiffness, dtype=float)
+        frames = self._frames
+        frames[0] = cmd.frame_position
+        frames[1] = cmd.frame_orientation
+        frames[2:] = frames[:2]
+        gains = self._gains
+        gains[0, :2] = k.reshape(2, 3)
+        np.sqrt(gains[0, :2], out=gains[1, :2])
+        gains[1, :2] *= 2.0 * cmd.damping_ratio
+        # [R_p K_p R_pᵀ, R_o K_o R_oᵀ, R_p D_p R_pᵀ, R_o D_o R_oᵀ] in one batched product
+        blocks = np.matmul(frames * gains.reshape(4, 1, 3), frames.transpose(0, 2, 1))
+        kd = self._kd
+        kd[:3, :3] = blocks[0]
+        kd[3:6, 3:6] = blocks[1]
+        np.negative(blocks[2], out=kd[:3, 6:9])
+        np.negative(blocks[3], out=kd[3:6, 9:12])
 
     def set_posture(self, q_n: npt.ArrayLike) -> None:
         """Set q_n, the null-space posture (Eq. 11)."""

@@ -5,12 +5,17 @@
 - :mod:`.maze_scene`: the physical maze (Fig. 4).
 - :mod:`.render`: offscreen pictures.
 
-Importing this package does not import MuJoCo; the modules do.
+Importing this package does not import MuJoCo; the modules do. It selects headless EGL rendering
+(``MUJOCO_GL=egl``, unless already set) before any of them imports MuJoCo, since MuJoCo reads the variable
+once, on import.
 """
 
 from __future__ import annotations
 
+import os
 from typing import TYPE_CHECKING, Any
+
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 if TYPE_CHECKING:
     from takeapart.worlds.sim.scene import Scene

@@ -1,0 +1,157 @@
+"""The impedance law on the simulated Panda: set-point steps settle, compliance is F/K along the axes of
+R_p, the wrist sensor's wrench matches MuJoCo's contact forces, and a seed fixes the trajectory."""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+from takeapart.control.impedance import quaternion_error
+from takeapart.control.robot import ImpedanceCommand
+from takeapart.worlds.sim.bulb_scene import BulbSceneParams, build_bulb_scene
+from takeapart.worlds.sim.panda import PandaRobot
+from takeapart.worlds.sim.scene import Pose
+
+STIFF = np.array([2000.0, 2000.0, 2000.0, 60.0, 60.0, 60.0])
+
+
+@pytest.fixture(scope="module")
+def scene():  # type: ignore[no-untyped-def]
+    return build_bulb_scene(BulbSceneParams(force_noise=0.2, torque_noise=0.01, noise_seed=3))
+
+
+def _free_pose(scene) -> Pose:  # type: ignore[no-untyped-def]
+    """5 cm above the casing: the bulb is free."""
+    target = scene.key_states["target"]
+    return Pose(target.position + np.array([0.0, 0.0, 0.05]), target.quaternion)
+
+
+def _rot(axis: np.ndarray, angle: float) -> np.ndarray:
+    axis = axis / np.linalg.norm(axis)
+    q = np.zeros(4)
+    mujoco.mju_axisAngle2Quat(q, axis, angle)
+    return q
+
+
+def _mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    out = np.zeros(4)
+    mujoco.mju_mulQuat(out, a, b)
+    return out
+
+
+def test_a_set_point_step_settles_within_1mm_and_half_a_degree(scene) -> None:  # type: ignore[no-untyped-def]
+    robot = PandaRobot(scene)
+    start = robot.reset(_free_pose(scene))
+    assert robot.data.ncon == 0
+    goal_p = start.position + np.array([0.03, -0.02, 0.02])
+    goal_q = _mul(_rot(np.array([1.0, 1.0, 0.0]), math.radians(8.0)), start.quaternion)
+    robot.command(ImpedanceCommand(position=goal_p, quaternion=goal_q, stiffness=STIFF))
+    for _ in range(2500):
+        state = robot.step()
+    assert np.linalg.norm(state.position - goal_p) < 0.001
+    assert np.linalg.norm(quaternion_error(goal_q, state.quaternion)) < math.radians(0.5)
+    assert np.linalg.norm(state.velocity) < 1e-3
+
+
+def _apply_force_at_tcp(robot: PandaRobot, force: np.ndarray) -> None:
+    """xfrc_applied acts at the part's centre of mass: add the moment making it a pure force at the TCP."""
+    m, d = robot.model, robot.data
+    part = m.body("part").id
+    tcp = d.site_xpos[m.site("tcp").id]
+    d.xfrc_applied[part, :3] = force
+    d.xfrc_applied[part, 3:] = np.cross(tcp - d.xipos[part], force)
+
+
+def _displacement_under(robot: PandaRobot, cmd: ImpedanceCommand, force: np.ndarray) -> np.ndarray:
+    robot.reset(_free_pose(robot.scene))
+    start = robot.state()
+    robot.command(
+        ImpedanceCommand(
+            position=start.position,
+            quaternion=start.quaternion,
+            stiffness=cmd.stiffness,
+            frame_position=cmd.frame_position,
+        )
+    )
+    _apply_force_at_tcp(robot, force)
+    for _ in range(3000):
+        state = robot.step()
+    robot.data.xfrc_applied[:] = 0.0
+    return state.position - start.position
+
+
+def test_a_known_force_displaces_by_f_over_k_along_a_compliant_axis(scene) -> None:  # type: ignore[no-untyped-def]
+    robot = PandaRobot(scene)
+    k = np.array([3000.0, 300.0, 3000.0, 60.0, 60.0, 60.0])  # compliant along y only
+    cmd = ImpedanceCommand(position=np.zeros(3), quaternion=np.array([1.0, 0, 0, 0]), stiffness=k)
+    force = np.array([0.0, 6.0, 0.0])
+    moved = _displacement_under(robot, cmd, force)
+    assert moved[1] == pytest.approx(6.0 / 300.0, rel=0.10)
+    assert abs(moved[0]) < 0.1 * moved[1]
+    assert abs(moved[2]) < 0.1 * moved[1]
+
+
+def test_stiff_and_compliant_directions_follow_r_p(scene) -> None:  # type: ignore[no-untyped-def]
+    robot = PandaRobot(scene)
+    a = math.radians(30.0)
+    # R_p: its first column (stiff) points at 30° in the xy plane, the second (compliant) at 120°
+    r_p = np.array([[math.cos(a), -math.sin(a), 0.0], [math.sin(a), math.cos(a), 0.0], [0.0, 0.0, 1.0]])
+    k = np.array([4000.0, 400.0, 4000.0, 60.0, 60.0, 60.0])
+    cmd = ImpedanceCommand(
+        position=np.zeros(3), quaternion=np.array([1.0, 0, 0, 0]), stiffness=k, frame_position=r_p
+    )
+    force = np.array([5.0, 0.0, 0.0])  # along world x: neither axis of R_p
+    moved = _displacement_under(robot, cmd, force)
+    expected = r_p @ np.diag(1.0 / k[:3]) @ r_p.T @ force
+    assert np.linalg.norm(moved - expected) < 0.10 * np.linalg.norm(expected)
+    along_compliant = moved @ r_p[:, 1]
+    along_stiff = moved @ r_p[:, 0]
+    assert along_compliant == pytest.approx(force @ r_p[:, 1] / 400.0, rel=0.10)
+    assert along_stiff == pytest.approx(force @ r_p[:, 0] / 4000.0, rel=0.2)
+
+
+def test_wrist_sensor_wrench_matches_contact_force_in_a_static_press() -> None:
+    robot = PandaRobot(build_bulb_scene(BulbSceneParams(friction=0.4)))
+    start = robot.reset()
+    # press the bulb down and sideways into the casing, with a twist against the start's end wall
+    robot.command(
+        ImpedanceCommand(
+            position=start.position,
+            quaternion=start.quaternion,
+            stiffness=np.array([2000.0, 2000.0, 2000.0, 60.0, 60.0, 5.0]),
+            wrench=np.array([4.0, -3.0, 25.0, 0.0, 0.0, -1.5]),  # the robot pushes up: pins on the ceiling
+        )
+    )
+    for _ in range(1500):
+        state = robot.step()
+    truth = robot.contact_wrench_truth()
+    assert np.linalg.norm(truth[:3]) > 20.0  # a real press
+    assert np.linalg.norm(state.force - truth[:3]) < 0.05 * np.linalg.norm(truth[:3])
+    assert np.linalg.norm(state.torque - truth[3:]) < 0.05 * np.linalg.norm(truth[3:]) + 1e-3
+    assert np.linalg.norm(truth[3:]) > 0.5
+
+
+def test_the_same_seed_gives_the_same_trajectory_step_for_step(scene) -> None:  # type: ignore[no-untyped-def]
+    def run(seed: int) -> np.ndarray:
+        robot = PandaRobot(scene, seed=seed)
+        start = robot.reset()
+        robot.command(
+            ImpedanceCommand(
+                position=start.position + np.array([0.0, 0.0, 0.004]),
+                quaternion=start.quaternion,
+                stiffness=np.array([2000.0, 2000.0, 800.0, 60.0, 60.0, 10.0]),
+                wrench=np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.3]),
+            )
+        )
+        rows = []
+        for _ in range(400):
+            s = robot.step()
+            rows.append(np.concatenate([s.position, s.quaternion, s.force, s.torque, robot.applied_torque]))
+        return np.array(rows)
+
+    a, b, c = run(7), run(7), run(8)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a[:, 7:13], c[:, 7:13])  # the noise is seeded, not fixed

@@ -1,0 +1,47 @@
+"""Offscreen pictures: a frame of each scene is a real image, and ``takeapart render`` writes a PNG."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from takeapart.cli import main
+from takeapart.errors import InputError
+from takeapart.worlds.sim.bulb_scene import build_bulb_scene
+from takeapart.worlds.sim.render import scene_renderer
+
+
+def test_a_frame_is_an_image_of_the_scene() -> None:
+    scene = build_bulb_scene()
+    data = mujoco.MjData(scene.model)
+    data.qpos[:7] = scene.start_qpos
+    mujoco.mj_forward(scene.model, data)
+    try:
+        renderer = scene_renderer(scene, 160, 120)
+    except InputError as exc:  # no EGL on this machine
+        pytest.skip(str(exc))
+    image = renderer.frame(data)
+    renderer.close()
+    assert image.shape == (120, 160, 3)
+    assert image.dtype == np.uint8
+    assert image.std() > 10  # not a blank frame
+
+
+def test_render_command_writes_a_png(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "maze.png"
+    status = main(["render", "maze", "--out", str(out), "--width", "200", "--height", "150"])
+    if status != 0 and "offscreen rendering is unavailable" in capsys.readouterr().err:
+        pytest.skip("no EGL on this machine")
+    assert status == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+def test_render_command_refuses_an_unknown_task_in_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["render", "no-such-task", "--out", "x.png"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert "no-such-task" in err[0]

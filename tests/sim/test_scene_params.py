@@ -1,0 +1,124 @@
+"""Scene parameters: bad [scene] values are refused naming file and key; the casing's free space is the
+slot it is meant to be (checked by placing the bulb at many poses and testing for overlap)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from takeapart.errors import ConfigError
+from takeapart.tasks import load_task
+from takeapart.worlds.sim.bulb_scene import BulbSceneParams, build_bulb_scene
+from takeapart.worlds.sim.maze_scene import MazeSceneParams
+
+
+def _task(tmp_path: Path, scene: str, lines: str) -> Path:
+    path = tmp_path / f"{scene}-bad.toml"
+    path.write_text(f'[task]\nscene = "{scene}"\n\n[scene]\n{lines}\n')
+    return path
+
+
+@pytest.mark.parametrize(
+    ("scene", "line", "key", "what"),
+    [
+        ("bulb", "clearance = -0.001", "clearance", "positive"),
+        ("bulb", "pins = 5", "pins", "do not fit"),
+        ("bulb", "lock_angle_deg = 5.0", "lock_angle_deg", "not be locked"),
+        ("bulb", "lock_angle_deg = 140.0", "lock_angle_deg", "cannot reach"),
+        ("bulb", "dead_end_angle_deg = 3.0", "dead_end_angle_deg", "at least"),
+        ("bulb", "insert_depth = 0.001", "insert_depth", "at least"),
+        ("bulb", "lock_angel_deg = 30.0", "lock_angel_deg", "unknown key"),
+        ("bulb", 'pins = "two"', "pins", "integer"),
+        ("bulb", "offset = [0.0, 0.0, 0.0]", "offset", "expected"),
+        ("maze", "clearance = 0.0", "clearance", "positive"),
+        ("maze", "cell_size = 0.2", "cell_size", "between"),
+        ("maze", 'layout = "missing.txt"', "layout", "no such file"),
+        ("maze", "start_cell = [0, 7]", "start_cell", "corridor cell"),
+        ("maze", "pin_radius = 0.014", "pin_radius", "expected"),
+    ],
+)
+def test_bad_scene_values_are_refused_naming_file_and_key(
+    tmp_path: Path, scene: str, line: str, key: str, what: str
+) -> None:
+    path = _task(tmp_path, scene, line)
+    with pytest.raises(ConfigError) as exc:
+        load_task(path)
+    message = str(exc.value)
+    assert str(path) in message
+    assert "[scene]" in message
+    assert key in message
+    assert what in message
+
+
+def test_bundled_tasks_load_with_their_defaults() -> None:
+    assert load_task("bulb").scene == BulbSceneParams()
+    assert load_task("maze").scene == MazeSceneParams()
+
+
+def test_maze_layout_path_is_relative_to_the_task_file(tmp_path: Path) -> None:
+    (tmp_path / "tiny.txt").write_text("###E#\n#...#\n#####\n")
+    path = _task(tmp_path, "maze", 'layout = "tiny.txt"')
+    task = load_task(path)
+    assert Path(task.scene.layout) == (tmp_path / "tiny.txt").resolve()
+
+
+def _overlap(
+    model: mujoco.MjModel, data: mujoco.MjData, casing: int, pos0, quat0, theta: float, z: float
+) -> float:  # type: ignore[no-untyped-def]
+    """Deepest penetration [m] with the bulb at slot coordinates (θ, z): the casing is moved by the inverse
+    motion about the bulb's axis (a geometry probe, not a dynamic test)."""
+    q = np.array([math.cos(-theta / 2), 0.0, 0.0, math.sin(-theta / 2)])
+    model.body_quat[casing] = np.zeros(4)
+    mujoco.mju_mulQuat(model.body_quat[casing], q, quat0)
+    model.body_pos[casing] = pos0 - np.array([0.0, 0.0, z])
+    mujoco.mj_fwdPosition(model, data)
+    return -min((data.contact[i].dist for i in range(data.ncon)), default=0.0)
+
+
+@pytest.mark.parametrize(
+    "params",
+    [
+        BulbSceneParams(),
+        BulbSceneParams(lock_angle_deg=-40.0, dead_end_angle_deg=0.0, pins=3, clearance=0.0002),
+    ],
+    ids=["default", "ccw-3pins"],
+)
+def test_the_casing_free_space_is_the_slot(params: BulbSceneParams) -> None:
+    scene = build_bulb_scene(params)
+    model = scene.model
+    data = mujoco.MjData(model)
+    data.qpos[:7] = scene.start_qpos
+    casing = model.body("fixed").id
+    pos0, quat0 = model.body_pos[casing].copy(), model.body_quat[casing].copy()
+    slot = scene.free_space
+    lock = math.radians(params.lock_angle_deg)
+    far = math.radians(slot.dead_end[0]) if slot.dead_end else lock
+    lo, hi = min(0.0, far), max(0.0, far)
+    play = math.radians(slot.angular_play_deg)
+    c = params.clearance
+
+    def free(theta: float, z: float) -> bool:
+        return _overlap(model, data, casing, pos0, quat0, theta, z) < 2e-5
+
+    # inside: along the groove, up the exit channel, and out above the casing
+    for theta in np.linspace(lo, hi, 15):
+        assert free(theta, 0.0), f"groove blocked at {math.degrees(theta):.1f}°"
+    for z in np.linspace(0.0, params.insert_depth + 0.01, 12):
+        assert free(lock, z), f"exit channel blocked at z = {z * 1e3:.1f} mm"
+    # the play is the clearance: a bit less is free, a bit more is not
+    assert free(lo - 0.7 * play, 0.0)
+    assert not free(lo - 1.5 * play, 0.0)
+    assert free(hi + 0.7 * play, 0.0)
+    assert not free(hi + 1.5 * play, 0.0)
+    assert free(0.0, 0.7 * c)
+    assert not free(0.0, 1.5 * c + 1e-4)
+    assert not free(0.0, -(1.5 * c + 1e-4))
+    # outside: under the ceiling away from the channel, and well past the groove's ends
+    for theta in np.linspace(lo, hi, 15):
+        if abs(theta - lock) > math.radians(15.0):
+            assert not free(theta, 0.003), f"no ceiling at {math.degrees(theta):.1f}°"
+    model.body_pos[casing], model.body_quat[casing] = pos0, quat0
