@@ -30,3 +30,14 @@ def test_nan_is_refused_before_anything_is_written(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="Out of range float"):
         write_json_atomic(target, {"x": float("nan")})
     assert not target.exists()
+
+
+def test_written_files_get_the_usual_permissions(tmp_path: Path) -> None:
+    import os
+
+    mask = os.umask(0o022)
+    try:
+        target = write_json_atomic(tmp_path / "s.json", {"x": 1})
+    finally:
+        os.umask(mask)
+    assert target.stat().st_mode & 0o777 == 0o644

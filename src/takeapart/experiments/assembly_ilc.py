@@ -334,8 +334,8 @@ def sim_factory(
 ) -> RobotFactory:
     """Robots in the MuJoCo scene ``scene`` ("bulb" or "maze"): the deterministic ``offset`` always,
     and for trials ≥ 0 the random ``perturbations`` drawn from ``(seed, trial)``."""
-    from takeapart.worlds.sim.panda import PandaRobot
     from takeapart.worlds.sim import build_scene
+    from takeapart.worlds.sim.panda import PandaRobot
 
     perturb = perturbations or Perturbations()
     base = dataclasses.replace(
@@ -366,3 +366,121 @@ def sim_factory(
         return PandaRobot(build_scene(scene, p))
 
     return make
+
+
+# -- the whole experiment from a skill file ---------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class AssemblyRun:
+    """What ``takeapart assemble`` produced: the summary and where it was written."""
+
+    summary: dict[str, Any]
+    out: str
+    experiment: AssemblyExperiment = dataclasses.field(repr=False)
+
+    def table(self) -> str:
+        """A short table of the result, for the terminal."""
+        s = self.summary
+        ok = sum(bool(v) for v in s["success"])
+        peaks = [v for v in s["peak_force_N"] if v is not None]
+        rms = s["ilc_rms_force_error_N"]
+        rows = [
+            ("trials assembled", f"{ok} / {s['trials']}"),
+            ("peak contact force", f"{max(peaks):.1f} N (limit {s['force_limit_N']:g} N)" if peaks else "-"),
+            ("slow-downs / back-offs", f"{sum(s['slowdowns'])} / {sum(s['backoffs'])}"),
+            ("ILC RMS force error", " → ".join(f"{v:.2f}" for v in rms) + " N"),
+            ("results", self.out),
+        ]
+        width = max(len(r[0]) for r in rows)
+        return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+def scene_params_of(skill: Any, source: str) -> Any:
+    """The skill's scene parameters as their validated dataclass."""
+    from takeapart.config import dataclass_from_table
+    from takeapart.tasks import SCENES, _import
+
+    cls = _import(SCENES[skill.scene])
+    return dataclass_from_table(cls, skill.scene_params, source=source, section="scene")
+
+
+def run_assembly_from_skill(
+    skill_file: str,
+    *,
+    out: str,
+    trials: int,
+    ilc_cycles: int,
+    offset: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0),
+    perturbations: Perturbations | None = None,
+    seed: int = 0,
+    task: str | None = None,
+    execution: ExecutionConfig | None = None,
+    progress: bool = False,
+) -> AssemblyRun:
+    """Load a skill, run ILC cycles and trials in its MuJoCo scene, write the results into ``out``:
+    ``summary.json``, ``forces.png`` and ``skill.json`` (the skill with its ILC correction)."""
+    from pathlib import Path
+
+    from tqdm import tqdm
+
+    from takeapart.assembly.policy import assembly_policy
+    from takeapart.errors import InputError
+    from takeapart.experiments.assembly_plots import plot_assembly_forces
+    from takeapart.io import write_json_atomic
+    from takeapart.skill import load_skill, save_skill, skill_path
+    from takeapart.tasks import load_task
+
+    source = str(skill_path(skill_file))
+    skill = load_skill(skill_file)
+    if task is not None:
+        wanted = load_task(task)
+        if wanted.name != skill.task or wanted.task.scene != skill.scene:
+            raise InputError(
+                f"{source}: the skill was learned on task {skill.task!r} (scene {skill.scene!r}), "
+                f"not on {wanted.name!r} (scene {wanted.task.scene!r})"
+            )
+    try:
+        policy = assembly_policy(skill.greedy_edges(), skill.explorer)
+    except InputError as exc:
+        raise InputError(f"{source}: {exc}") from None
+    params = scene_params_of(skill, source)
+    perturb = perturbations or Perturbations()
+    ilc = ForceILC.from_dict(skill.ilc) if skill.ilc is not None else None
+    if ilc is not None and len(ilc.edges) != policy.path_length:
+        raise InputError(f"{source}: the stored ILC correction does not match the skill's path")
+    limits = {
+        "force_limit": float(skill.learning.get("force_limit", ExecutionConfig().force_limit)),
+        "torque_limit": float(skill.learning.get("torque_limit", ExecutionConfig().torque_limit)),
+    }
+    exe = execution or ExecutionConfig(**limits)  # type: ignore[arg-type]
+    factory = sim_factory(skill.scene, params, offset=offset, perturbations=perturb, seed=seed)
+    bar = tqdm(total=ilc_cycles + 1 + trials, desc="assemble", unit="run", disable=not progress)
+
+    def tick(label: str) -> None:
+        bar.set_postfix_str(label)
+        bar.update(1)
+
+    try:
+        experiment = run_experiment(
+            policy, factory, trials=trials, ilc_cycles=ilc_cycles, ilc=ilc, execution=exe, progress=tick
+        )
+    finally:
+        bar.close()
+    summary = {
+        "skill": source,
+        "task": skill.task,
+        "scene": skill.scene,
+        "seed": seed,
+        "offset": list(offset),
+        "perturbations": perturb.as_dict(),
+        "force_limit_N": exe.force_limit,
+        "torque_limit_Nm": exe.torque_limit,
+        "path_length": policy.path_length,
+        **summary_of(experiment),
+    }
+    folder = Path(out)
+    write_json_atomic(folder / "summary.json", summary)
+    plot_assembly_forces(summary, folder / "forces.png", title=f"{skill.task}: assembly after ILC")
+    save_skill(skill.with_ilc(experiment.ilc.to_dict()), folder / "skill.json")
+    return AssemblyRun(summary, str(folder), experiment)
