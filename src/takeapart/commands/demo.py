@@ -1,0 +1,49 @@
+"""``takeapart demo``: the main job on built-in defaults: learn the disassembly, assemble, report."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+
+def add_parser(subparsers: Any) -> None:
+    """Register ``demo``."""
+    p = subparsers.add_parser(
+        "demo",
+        help="learn to take the bulb out, then assemble it with ILC; writes report/index.html",
+        description=(
+            "The end-to-end job: disassembly learning on the simulated Panda, assembly by the reversed "
+            "learned disassembly with force monitoring and ILC, rendered frames, and an HTML report."
+        ),
+    )
+    p.add_argument("--task", default="bulb", help="bundled task name or TOML path (default: bulb)")
+    p.add_argument("--out", default="report", help="report folder (default: report)")
+    p.add_argument("--episodes", type=int, default=None, help="learning roll-outs (default: the task's)")
+    p.add_argument("--trials", type=int, default=5, help="assembly trials after ILC (default 5)")
+    p.add_argument("--ilc-cycles", type=int, default=5, help="ILC cycles (default 5)")
+    p.add_argument("--frames", type=int, default=5, help="rendered frames of each motion (default 5)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the run (default 0)")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the demo and print its table."""
+    from takeapart.errors import InputError
+    from takeapart.experiments.demo import run_demo
+
+    for name in ("trials", "ilc_cycles"):
+        if getattr(args, name) < 0:
+            raise InputError(f"--{name.replace('_', '-')}: expected a non-negative integer")
+    if args.frames < 1 or (args.episodes is not None and args.episodes < 1):
+        raise InputError("--frames and --episodes: expected at least 1")
+    result = run_demo(
+        args.task,
+        out=args.out,
+        episodes=args.episodes,
+        trials=args.trials,
+        ilc_cycles=args.ilc_cycles,
+        seed=args.seed,
+        frames=args.frames,
+    )
+    print(result.table())
+    return 0
