@@ -125,9 +125,7 @@ def main() -> None:
     print(
         f"ratio loop/raw {loop_rate / raw_rate:.2f}; real-time factor of the loop {loop_rate * robot.dt:.1f}×"
     )
-    print(
-        f"command(): {same_frame_us:.1f} µs moving the set point, {new_frame_us:.1f} µs with new R_p, R_o"
-    )
+    print(f"command(): {same_frame_us:.1f} µs moving the set point, {new_frame_us:.1f} µs with new R_p, R_o")
     print(json.dumps(figures))
 
 

@@ -319,6 +319,11 @@ class ImpedanceController:
         self._pd = np.zeros(3)
         self._qd: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
         self._e = np.zeros(12)
+        """[e_p, e_ω, ṗ, ω]: errors and twist, so that F = [K | −D] e + f_c is one product."""
+        self._e_p, self._e_v = self._e[0:3], self._e[6:12]
+        self._qq = np.zeros(2 * n_joints)
+        self._posture_gain = np.hstack([-self._kn * np.eye(n_joints), -self._dn * np.eye(n_joints)])
+        self._posture_bias = np.zeros(n_joints)
         self._kd = np.zeros((6, 12))
         """[K | −D]: the block-diagonal gains, so that F = [K | −D] [e; ẋ] + f_c is one product."""
         self._frames = np.zeros((4, 3, 3))
@@ -328,7 +333,6 @@ class ImpedanceController:
         self._tmp6 = np.zeros(6)
         self._y6 = np.zeros(6)
         self._lam_inv = np.zeros((6, 6))
-        self._jt = np.zeros((n_joints, 6))
         self._tau0 = np.zeros(n_joints)
         self._tau = np.zeros(n_joints)
         self._tmpn = np.zeros(n_joints)
@@ -378,6 +382,7 @@ class ImpedanceController:
     def set_posture(self, q_n: npt.ArrayLike) -> None:
         """Set q_n, the null-space posture (Eq. 11)."""
         self.posture[:] = q_n
+        self._posture_bias[:] = self._kn * self.posture
 
     def reset(self, tau: npt.ArrayLike) -> None:
         """Start the rate limiter from the torque ``tau`` (e.g. g(q) at rest)."""
@@ -410,28 +415,28 @@ class ImpedanceController:
             bias: (n,) c(q, q̇) + g(q).
         """
         e = self._e
-        np.subtract(self._pd, position, out=e[:3])
+        np.subtract(self._pd, position, out=self._e_p)
         w, x, y, z = quaternion.tolist()
-        e[3], e[4], e[5] = _quaternion_error(*self._qd, w, x, y, z)
-        e[6:] = twist
+        e[3:6] = _quaternion_error(*self._qd, w, x, y, z)
+        self._e_v[:] = twist
         f = self._wrench
-        tmp6 = self._tmp6
         np.dot(self._kd, e, out=f)
         f += self._ff
+        # τ₀ = K_n (q_n − q) − D_n q̇  =  K_n q_n − [K_n I, D_n I] [q; q̇]
+        qq = self._qq
+        qq[: self.n] = q
+        qq[self.n :] = qd
         tau0 = self._tau0
-        np.subtract(self.posture, q, out=tau0)
-        tau0 *= self._kn
-        tmpn = self._tmpn
-        np.multiply(qd, self._dn, out=tmpn)
-        tau0 -= tmpn
+        np.dot(self._posture_gain, qq, out=tau0)
+        tau0 += self._posture_bias
         # N τ₀ = τ₀ − Jᵀ Λ J M⁻¹ τ₀ folded into the task term: τ = Jᵀ (F − Λ J M⁻¹ τ₀) + τ₀ + c + g
-        jt = self._jt
-        jt[:] = jacobian.T
+        jt = jacobian.T
         np.dot(jminv, jt, out=self._lam_inv)
+        tmp6 = self._tmp6
         self._solve(self._lam_inv, np.dot(jminv, tau0, out=tmp6), self._y6)
-        np.subtract(f, self._y6, out=tmp6)
+        f -= self._y6
         tau = self._tau
-        np.dot(jt, tmp6, out=tau)
+        np.dot(jt, f, out=tau)
         tau += tau0
         tau += bias
         # rate limit, then magnitude limit
