@@ -176,3 +176,39 @@ def test_a_malformed_command_is_refused_naming_the_field(field: str, value: np.n
     with pytest.raises(ValueError, match=field) as exc:
         ctrl.set_command(ImpedanceCommand(**kwargs))  # type: ignore[arg-type]
     assert message in str(exc.value)
+
+
+def test_cached_gain_blocks_follow_every_change_of_frame_stiffness_or_damping() -> None:
+    m, j = _random_arm(5)
+    jminv = jminv_from_mass_matrix(m, j)
+    rng = np.random.default_rng(6)
+    args = (
+        np.array([0.01, -0.02, 0.03]),
+        _quat(np.array([1.0, 2.0, 3.0]), 0.2),
+        rng.normal(size=6),
+        rng.normal(size=7),
+        rng.normal(size=7),
+        j,
+        jminv,
+        np.zeros(7),
+    )
+
+    def rz(a: float) -> np.ndarray:
+        return np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
+
+    base = {"position": np.zeros(3), "quaternion": np.array([1.0, 0, 0, 0]), "stiffness": np.arange(1.0, 7.0)}
+    variants = [
+        {},
+        {"frame_position": rz(0.3)},
+        {"frame_position": rz(0.3), "frame_orientation": rz(-0.5)},
+        {"frame_position": rz(0.3), "frame_orientation": rz(-0.5), "damping_ratio": 0.4},
+        {"frame_position": rz(0.3), "stiffness": np.arange(2.0, 8.0)},
+    ]
+    cached = ImpedanceController(7, 0.001, ControllerConfig(torque_rate_limit=1e9))
+    for change in variants:
+        cmd = ImpedanceCommand(**{**base, **change})  # type: ignore[arg-type]
+        fresh = ImpedanceController(7, 0.001, ControllerConfig(torque_rate_limit=1e9))
+        fresh.set_command(cmd)
+        cached.set_command(cmd)
+        cached.reset(np.zeros(7))
+        np.testing.assert_allclose(cached.torque(*args), fresh.torque(*args), atol=1e-12)

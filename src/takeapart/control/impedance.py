@@ -326,9 +326,9 @@ class ImpedanceController:
         self._posture_bias = np.zeros(n_joints)
         self._kd = np.zeros((6, 12))
         """[K | −D]: the block-diagonal gains, so that F = [K | −D] [e; ẋ] + f_c is one product."""
-        self._frames = np.zeros((4, 3, 3))
-        self._gains = np.zeros((2, 2, 3))
-        self._gain_key: tuple[list[float], list[float], list[float], float] | None = None
+        self._gains = np.zeros((2, 3))
+        self._key_p: tuple[list[float], list[float], float] | None = None
+        self._key_o: tuple[list[float], list[float], float] | None = None
         self._wrench = np.zeros(6)
         self._tmp6 = np.zeros(6)
         self._y6 = np.zeros(6)
@@ -345,39 +345,39 @@ class ImpedanceController:
     def set_command(self, cmd: ImpedanceCommand) -> None:
         """Take a new set point (validated); precompute its gain matrices R K Rᵀ, R D Rᵀ (Eqs. 12–13).
 
-        When stiffness, frames and damping ratio equal the previous command's (a set point moving under
-        fixed compliance), the gain matrices are kept: such a command costs a few microseconds.
+        The translational and rotational blocks are each kept while their stiffness, frame and damping
+        ratio equal the previous command's: moving the set point under fixed compliance costs a few
+        microseconds, turning R_p alone (the follow mode) recomputes only its block.
         """
         flat = _flatten(cmd)
         _check_set_point(flat)
-        key = (flat["stiffness"], flat["frame_position"], flat["frame_orientation"], float(cmd.damping_ratio))
-        if key != self._gain_key:
-            _check_gains(flat, cmd.damping_ratio)
-            self._set_gains(cmd)
-            self._gain_key = key
+        zeta = float(cmd.damping_ratio)
+        stiffness = flat["stiffness"]
+        key_p = (stiffness[:3], flat["frame_position"], zeta)
+        key_o = (stiffness[3:], flat["frame_orientation"], zeta)
+        if key_p != self._key_p or key_o != self._key_o:
+            _check_gains(flat, zeta)
+            if key_p != self._key_p:
+                self._set_block(0, np.asarray(cmd.frame_position, dtype=float), stiffness[:3], zeta)
+                self._key_p = key_p
+            if key_o != self._key_o:
+                self._set_block(3, np.asarray(cmd.frame_orientation, dtype=float), stiffness[3:], zeta)
+                self._key_o = key_o
         self._ff[:] = cmd.wrench
         self._pd[:] = cmd.position
         w, x, y, z = flat["quaternion"]
         n = math.sqrt(w * w + x * x + y * y + z * z)
         self._qd = (w / n, x / n, y / n, z / n)
 
-    def _set_gains(self, cmd: ImpedanceCommand) -> None:
-        k = np.asarray(cmd.stiffness, dtype=float)
-        frames = self._frames
-        frames[0] = cmd.frame_position
-        frames[1] = cmd.frame_orientation
-        frames[2:] = frames[:2]
-        gains = self._gains
-        gains[0, :2] = k.reshape(2, 3)
-        np.sqrt(gains[0, :2], out=gains[1, :2])
-        gains[1, :2] *= 2.0 * cmd.damping_ratio
-        # [R_p K_p R_pᵀ, R_o K_o R_oᵀ, R_p D_p R_pᵀ, R_o D_o R_oᵀ] in one batched product
-        blocks = np.matmul(frames * gains.reshape(4, 1, 3), frames.transpose(0, 2, 1))
-        kd = self._kd
-        kd[:3, :3] = blocks[0]
-        kd[3:6, 3:6] = blocks[1]
-        np.negative(blocks[2], out=kd[:3, 6:9])
-        np.negative(blocks[3], out=kd[3:6, 9:12])
+    def _set_block(self, i: int, frame: FloatArray, k: list[float], zeta: float) -> None:
+        """Write R K Rᵀ and −R D Rᵀ (D = 2ζ√K) into the rows i..i+3 of [K | −D]."""
+        g = self._gains
+        g[0] = k
+        np.sqrt(g[0], out=g[1])
+        g[1] *= -2.0 * zeta
+        blocks = np.matmul(frame * g[:, None, :], frame.T)
+        self._kd[i : i + 3, i : i + 3] = blocks[0]
+        self._kd[i : i + 3, 6 + i : 9 + i] = blocks[1]
 
     def set_posture(self, q_n: npt.ArrayLike) -> None:
         """Set q_n, the null-space posture (Eq. 11)."""
