@@ -559,9 +559,9 @@ class _Plan:
 
     positions: FloatArray
     quaternions: FloatArray
-    frames_p: FloatArray
-    frames_o: FloatArray
-    stiffness: FloatArray
+    frames_p: list[FloatArray]
+    frames_o: list[FloatArray]
+    stiffness: list[FloatArray]
 
 
 class CompliantExplorer:
@@ -832,16 +832,28 @@ class CompliantExplorer:
         self, hold: FloatArray, u: FloatArray, frames: tuple[FloatArray, FloatArray, FloatArray]
     ) -> FloatArray:
         """Hold at ``hold`` (k,) and apply the pulse f₀ u; return the displacement (k,) at its end, after
-        which the part is let spring back."""
+        which the part is let spring back.
+
+        The pulse ends early once the part moved 1.5 δ (a success is certain) or once it has stalled
+        (moved less than δ/20 in the last 20 ms, after the first 50 ms): a blocked probe costs little.
+        """
         cfg = self.config
         dt = self.robot.dt
         r_p, r_o, k = frames
         self._command(hold, r_p, r_o, k, self._wrench(u))
         disp = np.zeros(len(hold))
-        for _ in range(max(1, round(cfg.probe_duration / dt))):
+        lag = max(1, round(0.02 / dt))
+        early = max(lag, round(0.05 / dt))
+        past: list[FloatArray] = []
+        for i in range(max(1, round(cfg.probe_duration / dt))):
             disp = self._scaled(self._step()) - hold
             if float(disp @ disp) > 2.25:
                 break
+            past.append(disp)
+            if i >= early:
+                change = disp - past[i - lag]
+                if float(change @ change) < 0.0025:
+                    break
         self._command(hold, r_p, r_o, k)
         for _ in range(max(1, round(cfg.return_duration / dt))):
             back = self._scaled(self._step()) - hold
@@ -1119,19 +1131,20 @@ class CompliantExplorer:
         t_p = edge.signals["t_p"].signal(np.clip(phase, 0.0, 1.0))
         t_o = edge.signals["t_o"].signal(np.clip(phase, 0.0, 1.0))
         n = len(positions)
-        frames_p = np.empty((n, 3, 3))
-        frames_o = np.empty((n, 3, 3))
-        stiffness = np.empty((n, 6))
+        frames_p: list[FloatArray] = []
+        frames_o: list[FloatArray] = []
+        stiffness: list[FloatArray] = []
         along = (cfg.follow_stiffness, cfg.follow_rot_stiffness)
         across = (cfg.lateral_stiffness, cfg.lateral_rot_stiffness)
-        every = 10
+        every = 10  # frames change slowly; sharing one object lets a robot skip recomputing its gains
         for i in range(0, n, every):
             r_p, roles_p = subspace_frame(t_p[i], self._mask_p)
             r_o, roles_o = subspace_frame(t_o[i], self._mask_o)
             k = self._stiffness(roles_p, roles_o, t_p[i], t_o[i], along, across)
-            frames_p[i : i + every] = r_p
-            frames_o[i : i + every] = r_o
-            stiffness[i : i + every] = k
+            m = min(every, n - i)
+            frames_p += [r_p] * m
+            frames_o += [r_o] * m
+            stiffness += [k] * m
         return _Plan(positions, quaternions, frames_p, frames_o, stiffness)
 
     def _run_plan(

@@ -175,6 +175,10 @@ class PointMassRobot:
         self._rng = np.random.default_rng(seed)
         self._lower, self._upper = geometry.bounds()
         self._cmd = _Command()
+        self._gains_key: tuple[int, int, int, float] | None = None
+        self._gains_refs: tuple[object, ...] = ()
+        r = geometry.radius
+        self._inv_m_eff = 1.0 / np.array([self.params.mass] * 3 + [self.params.inertia / (r * r)])
         self._u = np.zeros(4)
         self._v = np.zeros(4)
         self._time = 0.0
@@ -206,7 +210,17 @@ class PointMassRobot:
         return self._state
 
     def command(self, cmd: ImpedanceCommand) -> None:
-        """Take a new set point (Eqs. 12-13): precompute the frame-rotated stiffness and damping."""
+        """Take a new set point (Eqs. 12-13): precompute the frame-rotated stiffness and damping.
+
+        The rotated gains are recomputed only when the stiffness, frames or damping ratio are other
+        objects than last time (a controller that only moves the set point pays for the set point)."""
+        c = self._cmd
+        c.position = np.array(cmd.position, dtype=np.float64)
+        c.angle = _yaw_of(cmd.quaternion)
+        c.wrench = np.array(cmd.wrench, dtype=np.float64)
+        key = (id(cmd.stiffness), id(cmd.frame_position), id(cmd.frame_orientation), cmd.damping_ratio)
+        if key == self._gains_key:
+            return
         p = self.params
         k = np.asarray(cmd.stiffness, dtype=np.float64)
         if k.shape != (6,) or np.any(k < 0) or not np.all(np.isfinite(k)):
@@ -214,23 +228,21 @@ class PointMassRobot:
         r_p = np.asarray(cmd.frame_position, dtype=np.float64)
         r_o = np.asarray(cmd.frame_orientation, dtype=np.float64)
         zeta = float(cmd.damping_ratio)
-        c = self._cmd
-        c.position = np.asarray(cmd.position, dtype=np.float64).copy()
-        c.angle = _yaw_of(cmd.quaternion)
         c.k_p = (r_p * k[:3]) @ r_p.T
         c.d_p = (r_p * (2.0 * zeta * np.sqrt(p.mass * k[:3]))) @ r_p.T
         # About z: the z-z entry of R_o K_o R_oᵀ (the guide takes the other axes).
         row = r_o[2]
         c.k_z = float(np.dot(row * k[3:], row))
         c.d_z = float(np.dot(row * (2.0 * zeta * np.sqrt(p.inertia * k[3:])), row))
-        c.wrench = np.asarray(cmd.wrench, dtype=np.float64).copy()
+        # Keep the arrays alive so that their ids cannot be reused by new objects.
+        self._gains_key = key
+        self._gains_refs = (cmd.stiffness, cmd.frame_position, cmd.frame_orientation)
 
     def _contact(self) -> FloatArray:
         """The wall's generalised force in u-space (4,): spring-damper along the penetration, friction
         along the wall."""
         u = self._u
-        nearest = np.clip(u, self._lower, self._upper)
-        gap = nearest - u
+        gap = np.minimum(np.maximum(u, self._lower), self._upper) - u
         d2 = np.einsum("ij,ij->i", gap, gap)
         i = int(np.argmin(d2))
         if d2[i] == 0.0:
@@ -238,10 +250,8 @@ class PointMassRobot:
         p = self.params
         depth = math.sqrt(float(d2[i]))
         normal = gap[i] / depth
-        # The effective mass of u: m for the translations, I/r² for the arc coordinate.
-        r = self.geometry.radius
-        m_eff = np.array([p.mass, p.mass, p.mass, p.inertia / (r * r)])
-        m_n = 1.0 / float(np.dot(normal * normal, 1.0 / m_eff))
+        # The effective mass of u along the normal: m for the translations, I/r² for the arc.
+        m_n = 1.0 / float(np.dot(normal * normal, self._inv_m_eff))
         v_n = float(np.dot(self._v, normal))
         f_n = p.wall_stiffness * depth - 2.0 * p.wall_damping_ratio * math.sqrt(p.wall_stiffness * m_n) * v_n
         f_n = max(f_n, 0.0)
@@ -283,7 +293,7 @@ class PointMassRobot:
         theta = self._u[3] / r
         omega = self._v[3] / r
         f_cmd = c.k_p @ (c.position - pos) - c.d_p @ vel + c.wrench[:3]
-        np.clip(f_cmd, -p.max_force, p.max_force, out=f_cmd)
+        f_cmd = np.minimum(np.maximum(f_cmd, -p.max_force), p.max_force)
         # Shortest angular error, as 2 log(q_d ∗ q̄) does.
         err = math.remainder(c.angle - theta, 2.0 * math.pi)
         tau = c.k_z * err - c.d_z * omega + float(c.wrench[5])
@@ -368,7 +378,7 @@ def grid_maze(
     *,
     start_cell: tuple[int, int] | None = None,
     pitch: float = 0.03,
-    corridor: float = 0.014,
+    corridor: float = 0.003,
     clearance: float = 3e-4,
 ) -> ConstraintGeometry:
     """Corridors of a grid layout (method.md §7) in (x, y), with an open half-plane behind the exit.
