@@ -295,8 +295,6 @@ class PandaRobot:
         self._buf_tw, self._buf_w = self._state_buf[7:13], self._state_buf[13:19]
         self._p = np.zeros(3)
         self._wrench = np.zeros(6)
-        self._force_buf = np.zeros(3)
-        self._torque_buf = np.zeros(3)
         self._state: RobotState | None = None
         # Views into MjData, bound once (its arrays never move): no per-step view creation.
         d = self.data
