@@ -59,6 +59,8 @@ class Renderer:
         self._shadows = shadows
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
+        # until look_at is called: the whole model, from the front and above
+        self.look_at(np.array(model.stat.center, dtype=float), 150.0, -25.0, 1.5 * float(model.stat.extent))
 
     def look_at(self, target: NDArray[np.float64], azimuth: float, elevation: float, distance: float) -> None:
         """Point the free camera at ``target`` (world, m) from azimuth/elevation [deg] and distance [m]."""
