@@ -15,16 +15,18 @@ from takeapart.worlds.sim import panda
 FloatArray = NDArray[np.float64]
 
 
-def contact_settings(friction: float, *, part: bool) -> dict[str, Any]:
+def contact_settings(friction: float, *, part: bool, bit: int | None = None) -> dict[str, Any]:
     """Geom attributes for contact: the part's geoms collide with the fixed part's and nothing else.
 
-    The collision bits make exactly the pairs (part, fixed part) candidates: the part has
-    contype = PART_CONTYPE, conaffinity 0; the fixed part contype 0, conaffinity = PART_CONTYPE; the
-    arm has both 0. Solver settings from sim-notes (hold a 0.3 mm fit, margin 0).
+    The collision bits make exactly the pairs (part, fixed part) candidates: a part geom has
+    contype = ``bit``, conaffinity 0; a fixed geom contype 0, conaffinity = ``bit``; the arm has both 0.
+    ``bit`` defaults to PART_CONTYPE; a scene may use other bits to pair only some part geoms with some
+    fixed geoms (fewer narrow-phase tests). Solver settings from sim-notes (hold a 0.3 mm fit, margin 0).
     """
+    b = panda.PART_CONTYPE if bit is None else bit
     return {
-        "contype": panda.PART_CONTYPE if part else 0,
-        "conaffinity": 0 if part else panda.PART_CONTYPE,
+        "contype": b if part else 0,
+        "conaffinity": 0 if part else b,
         "condim": 3,
         "friction": [friction, 0.005, 0.0001],
         "solref": list(panda.CONTACT_SOLREF),

@@ -14,7 +14,8 @@ paper's Fig. 5 with exactly four key states::
 start (locked: pulling straight out or turning the other way is blocked), decision (the junction),
 target (out of the casing) and penalty (the dead end; ``dead_end_angle_deg = 0`` removes it). Ring
 segments tile the tube; where a slot face is, a filler box is turned to the pin's angle so that the face
-is flat and parallel to the pin. Only the bulb and its pins collide with the casing.
+is flat and parallel to the pin. Only the bulb and its pins collide with the casing: the pins with the
+slotted wall, the bulb's body with a thin 12-face bore polygon inside it (separate collision bits).
 
 Coordinates: the object frame is the casing's nominal frame, its axes parallel to the world's, z up the
 bulb axis, origin on the axis at the height of the pins' centre line in the locked state. The assembled
@@ -51,6 +52,13 @@ WRIST_RANGE_DEG = 150.0
 
 MIN_DEAD_END_DEG = 10.0
 """Smallest non-zero dead end [deg], so that the penalty state is apart from the junction."""
+
+BORE_SEGMENTS = 12
+"""Faces of the bore polygon the bulb's body is guided by (sim-notes: 12–24 are enough)."""
+
+BORE_BIT = 2
+"""Collision bit pairing the bulb's body with the bore only (the pins use PART_CONTYPE with the slotted
+wall): the body's bounding box spans the whole casing, and this halves its narrow-phase tests."""
 
 GRASP_DEPTH = 0.030
 """Fingertips to TCP [m] along the bulb axis (the gripper holds the top of the bulb)."""
@@ -252,7 +260,7 @@ def build_bulb_scene(params: BulbSceneParams | None = None) -> Scene:
         size=[p.bulb_radius, 0, 0],
         mass=0.030,
         rgba=[0.95, 0.93, 0.75, 1],
-        **contact,
+        **contact_settings(p.friction, part=True, bit=BORE_BIT),
     )
     for k in range(p.pins):
         a = 2 * math.pi * k / p.pins
@@ -276,6 +284,17 @@ def build_bulb_scene(params: BulbSceneParams | None = None) -> Scene:
     )
     fixed = contact_settings(p.friction, part=False)
     floor_z = -BELOW_PINS - p.bulb_radius - 0.004
+    for i, (pos, quat, half) in enumerate(bore_boxes(p, floor_z)):
+        casing.add_geom(
+            name=f"bore{i}",
+            type=mujoco.mjtGeom.mjGEOM_BOX,
+            pos=pos.tolist(),
+            quat=quat.tolist(),
+            size=half.tolist(),
+            group=3,
+            rgba=[0.30, 0.45, 0.65, 1],
+            **contact_settings(p.friction, part=False, bit=BORE_BIT),
+        )
     for i, (pos, quat, half) in enumerate(casing_boxes(p, floor_z)):
         casing.add_geom(
             name=f"casing{i}",
@@ -361,6 +380,23 @@ def casing_boxes(p: BulbSceneParams, floor_z: float) -> list[tuple[FloatArray, F
         boxes += _ring(geo, psi + a - s, psi + lock - s, groove_hi, z_top)
         boxes += _ring(geo, psi + lock + s, psi + b + s, groove_hi, z_top)
     return boxes
+
+
+def bore_boxes(p: BulbSceneParams, floor_z: float) -> list[tuple[FloatArray, FloatArray, FloatArray]]:
+    """The bore the bulb's body slides in: a thin polygon of BORE_SEGMENTS boxes whose inner faces are
+    tangent to the bore radius, floor to top (the casing frame). Only the bulb meets them (BORE_BIT);
+    the pins meet only the slotted wall of :func:`casing_boxes`."""
+    r_in = p.bulb_radius + p.clearance
+    thick = 0.001
+    h = math.pi / BORE_SEGMENTS
+    half = np.array([thick / 2, (r_in + thick) * math.tan(h), (p.insert_depth - floor_z) / 2])
+    out = []
+    for i in range(BORE_SEGMENTS):
+        mu = 2 * h * i
+        r = r_in + thick / 2
+        pos = np.array([r * math.cos(mu), r * math.sin(mu), (p.insert_depth + floor_z) / 2])
+        out.append((pos, quat_z(mu), half))
+    return out
 
 
 def _ring(

@@ -56,6 +56,7 @@ class Renderer:
             ) from None
         self._option = mujoco.MjvOption()
         self._option.sitegroup[4] = 0
+        self._option.geomgroup[3] = 0  # collision-only geoms (the bulb's bore)
         self._shadows = shadows
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_FREE
