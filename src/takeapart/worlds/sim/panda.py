@@ -286,15 +286,14 @@ class PandaRobot:
         self._jac = np.zeros((6, 7))
         self._jminv = np.zeros((6, 7))
         self._jacp, self._jacr = self._jac[:3], self._jac[3:]
-        self._twist = np.zeros(6)
         self._acc = np.zeros(6)
         self._vel = np.zeros(6)
         self._chol = np.zeros((6, 6))
         self._state_buf = np.zeros(19)
         self._buf_p, self._buf_q = self._state_buf[0:3], self._state_buf[3:7]
         self._buf_tw, self._buf_w = self._state_buf[7:13], self._state_buf[13:19]
-        self._p = np.zeros(3)
-        self._wrench = np.zeros(6)
+        # The controller reads, and the sensor and kinematics write, straight into the state buffer.
+        self._p, self._twist, self._wrench = self._buf_p, self._buf_tw, self._buf_w
         self._state: RobotState | None = None
         # Views into MjData, bound once (its arrays never move): no per-step view creation.
         d = self.data
@@ -377,7 +376,6 @@ class PandaRobot:
         """One control period: impedance law on the current kinematics, then one physics step."""
         m, d = self.model, self.data
         mujoco.mj_solveM(m, d, self._jminv, self._jac)
-        np.subtract(self._v_tcp, self._origin, out=self._p)
         self._v_ctrl[:] = self._controller.torque(
             self._p,
             self._v_quat,
@@ -561,8 +559,6 @@ class PandaRobot:
         self._buf_q[:] = self._v_quat
         if self._buf_q[0] < 0.0:  # report the hemisphere w ≥ 0 (q and −q are the same rotation)
             np.negative(self._buf_q, out=self._buf_q)
-        self._buf_tw[:] = self._twist
-        self._buf_w[:] = self._wrench
         out = buf.copy()
         return RobotState(
             time=self.data.time,
