@@ -51,8 +51,8 @@ class Renderer:
             self._renderer = mujoco.Renderer(model, height=height, width=width)
         except Exception as exc:  # the GL backend's own error types vary
             raise InputError(
-                f"offscreen rendering is unavailable ({exc}); set MUJOCO_GL=egl (or osmesa) "
-                "and check the GPU/EGL driver"
+                f"offscreen rendering is unavailable ({exc}); export MUJOCO_GL=egl (or osmesa): MuJoCo "
+                "reads it once, when first imported, so set it before anything imports mujoco"
             ) from None
         self._option = mujoco.MjvOption()
         self._option.sitegroup[4] = 0
