@@ -7,7 +7,9 @@ a new command every period, as the explorer issues them.
 
     python benchmarks/sim_speed.py [--seconds 5] [--repeats 3]
 
-Prints a table, then as its last line one JSON object with the same figures.
+Times are CPU time of this process (``time.process_time``), best of ``--repeats``: the machine is shared,
+and wall time would also count the other jobs' turns on the cores. Prints a table, then as its last line
+one JSON object with the same figures.
 """
 
 from __future__ import annotations
@@ -23,6 +25,9 @@ import numpy as np
 from takeapart.control.robot import ImpedanceCommand
 from takeapart.worlds.sim.bulb_scene import build_bulb_scene
 from takeapart.worlds.sim.panda import PandaRobot
+
+_clock = time.process_time
+"""CPU time of this process: on a shared machine, wall time also counts the other jobs' turns."""
 
 STIFFNESS = np.array([2000.0, 2000.0, 1000.0, 60.0, 60.0, 20.0])
 
@@ -72,31 +77,31 @@ def main() -> None:
         mujoco.mj_copyData(start_data, m, robot.data)
         torques = np.zeros((n, 7))
         contacts = 0
-        t0 = time.perf_counter()
+        t0 = _clock()
         for i in range(n):
             robot.command(commands[i])
             robot.step()
             torques[i] = robot.data.ctrl
             contacts += robot.data.ncon
-        best_loop = min(best_loop, time.perf_counter() - t0)
+        best_loop = min(best_loop, _clock() - t0)
 
         d = start_data
-        t0 = time.perf_counter()
+        t0 = _clock()
         for i in range(n):
             d.ctrl[:] = torques[i]
             mujoco.mj_step(m, d)
-        best_raw = min(best_raw, time.perf_counter() - t0)
+        best_raw = min(best_raw, _clock() - t0)
 
     # a command with new frames R_p, R_o (recomputes the gain matrices) and one that only moves the set point
     frames = [_frame_command(i) for i in range(2000)]
-    t0 = time.perf_counter()
+    t0 = _clock()
     for cmd in frames:
         robot.command(cmd)
-    new_frame_us = (time.perf_counter() - t0) / len(frames) * 1e6
-    t0 = time.perf_counter()
+    new_frame_us = (_clock() - t0) / len(frames) * 1e6
+    t0 = _clock()
     for cmd in commands[:2000]:
         robot.command(cmd)
-    same_frame_us = (time.perf_counter() - t0) / 2000 * 1e6
+    same_frame_us = (_clock() - t0) / 2000 * 1e6
 
     raw_rate = n / best_raw
     loop_rate = n / best_loop
