@@ -63,6 +63,9 @@ wall): the body's bounding box spans the whole casing, and this halves its narro
 GRASP_DEPTH = 0.030
 """Fingertips to TCP [m] along the bulb axis (the gripper holds the top of the bulb)."""
 
+ABOVE_CASING = 0.020
+"""Length [m] of the bulb's cylinder above the top of the casing in the locked state (held by the gripper)."""
+
 BELOW_PINS = 0.008
 """Length [m] of the bulb's cylinder below the pins' centre line (guided by the bore)."""
 
@@ -251,12 +254,12 @@ def build_bulb_scene(params: BulbSceneParams | None = None) -> Scene:
     part = gripper.add_body(name="part", pos=[0, 0, tcp_depth], quat=quat_from_matrix(flange_rot.T).tolist())
     part.add_site(name="tcp", size=[0.003, 0, 0], rgba=[1, 0, 0, 1], group=4)
     g = np.asarray(p.grasp_offset, dtype=float)
-    contact = contact_settings(p.friction, part=True)
-    top = p.insert_depth + 0.020
+    pin_contact = contact_settings(p.friction, part=True)
+    bulb_top = p.insert_depth + ABOVE_CASING
     part.add_geom(
         name="bulb",
         type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-        fromto=[g[0], g[1], g[2] - BELOW_PINS, g[0], g[1], g[2] + top],
+        fromto=[g[0], g[1], g[2] - BELOW_PINS, g[0], g[1], g[2] + bulb_top],
         size=[p.bulb_radius, 0, 0],
         mass=0.030,
         rgba=[0.95, 0.93, 0.75, 1],
@@ -274,7 +277,7 @@ def build_bulb_scene(params: BulbSceneParams | None = None) -> Scene:
             size=[p.pin_radius, 0, 0],
             mass=0.002,
             rgba=[0.55, 0.35, 0.2, 1],
-            **contact,
+            **pin_contact,
         )
 
     dx, dy, dz, rz = p.offset
@@ -282,7 +285,7 @@ def build_bulb_scene(params: BulbSceneParams | None = None) -> Scene:
     casing = spec.worldbody.add_body(
         name="fixed", pos=casing_pos.tolist(), quat=quat_z(math.radians(rz)).tolist()
     )
-    fixed = contact_settings(p.friction, part=False)
+    wall_contact = contact_settings(p.friction, part=False)
     floor_z = -BELOW_PINS - p.bulb_radius - 0.004
     for i, (pos, quat, half) in enumerate(bore_boxes(p, floor_z)):
         casing.add_geom(
@@ -303,7 +306,7 @@ def build_bulb_scene(params: BulbSceneParams | None = None) -> Scene:
             quat=quat.tolist(),
             size=half.tolist(),
             rgba=[0.30, 0.45, 0.65, 1],
-            **fixed,
+            **wall_contact,
         )
     casing.add_geom(
         name="casing_floor",
