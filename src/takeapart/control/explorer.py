@@ -886,10 +886,12 @@ class CompliantExplorer:
             and math.sqrt(float(st.torque @ st.torque)) < 0.1 * cfg.target_force
         )
         is_target = quiet and len(found) >= cfg.target_fraction * len(probes)
-        dirs = _cluster(found, cfg.cluster_angle_deg, cfg.separation_angle_deg)
         if incoming is not None:
+            # Drop the way back first, probe by probe: a diagonal probe at a junction moves the part
+            # partly back and partly on, and must neither count as a way on nor outvote one.
             cos_back = math.cos(math.radians(cfg.back_angle_deg))
-            dirs = [d for d in dirs if float(d @ -incoming) < cos_back]
+            found = [d for d in found if float(d @ -incoming) / math.sqrt(float(d @ d)) < cos_back]
+        dirs = _cluster(found, cfg.cluster_angle_deg, cfg.separation_angle_deg)
         return tuple(tuple(float(x) for x in d) for d in dirs), is_target, len(found)
 
     def _lateral_basis(self, t: FloatArray) -> list[FloatArray]:
