@@ -11,6 +11,7 @@ from takeapart.control.impedance import (
     ControllerConfig,
     ImpedanceController,
     axis_gain_matrix,
+    axis_inertia,
     damping_from_stiffness,
     impedance_wrench,
     jminv_from_mass_matrix,
@@ -99,10 +100,13 @@ def test_limit_torque_clips_rate_then_magnitude() -> None:
     np.testing.assert_allclose(out, [1.0, 9.5, 87.0, -87.0, -0.2, 12.0, -12.0])
 
 
-def test_the_fused_controller_equals_the_composition_of_the_pure_functions() -> None:
+@pytest.mark.parametrize("scaled", [True, False])
+def test_the_fused_controller_equals_the_composition_of_the_pure_functions(scaled: bool) -> None:
     m, j = _random_arm(3)
     rng = np.random.default_rng(4)
-    cfg = ControllerConfig(posture_stiffness=5.0, posture_damping=1.5, torque_rate_limit=1e9)
+    cfg = ControllerConfig(
+        posture_stiffness=5.0, posture_damping=1.5, torque_rate_limit=1e9, inertia_scaled_damping=scaled
+    )
     ctrl = ImpedanceController(7, 0.001, cfg)
     a = 0.7
     r_p = np.array([[math.cos(a), -math.sin(a), 0], [math.sin(a), math.cos(a), 0], [0, 0, 1]])
@@ -129,7 +133,11 @@ def test_the_fused_controller_equals_the_composition_of_the_pure_functions() -> 
 
     k = np.zeros((6, 6))
     d = np.zeros((6, 6))
-    dv = damping_from_stiffness(cmd.stiffness, cmd.damping_ratio)
+    lam = np.linalg.inv(j @ np.linalg.solve(m, j.T))  # task-space inertia Λ
+    inertia = np.ones(6)
+    if scaled:
+        inertia = np.concatenate([axis_inertia(r_p, lam[:3, :3]), axis_inertia(r_o, lam[3:, 3:])])
+    dv = damping_from_stiffness(cmd.stiffness, cmd.damping_ratio, inertia)
     k[:3, :3], k[3:, 3:] = axis_gain_matrix(r_p, cmd.stiffness[:3]), axis_gain_matrix(r_o, cmd.stiffness[3:])
     d[:3, :3], d[3:, 3:] = axis_gain_matrix(r_p, dv[:3]), axis_gain_matrix(r_o, dv[3:])
     f = impedance_wrench(

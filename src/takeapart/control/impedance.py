@@ -6,8 +6,12 @@ wrench, as the authors' Franka controller does::
     F = [ R_p (K_p R_pᵀ e_p − D_p R_pᵀ ṗ) ;  R_o (K_o R_oᵀ e_ω − D_o R_oᵀ ω) ] + f_c        (Eqs. 12–13)
     τ = Jᵀ F + c(q, q̇) + g(q) + N (K_n (q_n − q) − D_n q̇),   N = I − Jᵀ Λ J M⁻¹          (Eq. 11)
 
-with e_p = p_d − p, e_ω = 2 log(q_d ∗ q̄), D = 2ζ√K per axis and Λ = (J M⁻¹ Jᵀ)⁻¹ (dynamically consistent
-null space). The torque is then limited in rate and magnitude (the Panda's limits).
+with e_p = p_d − p, e_ω = 2 log(q_d ∗ q̄), Λ = (J M⁻¹ Jᵀ)⁻¹ (dynamically consistent null space) and the
+damping D_i = 2ζ√(k_i λ_i) along each frame axis r_i, with λ_i = r_iᵀ Λ r_i the arm's inertia along that
+axis (method.md §4: "2ζ√(Λ K) with the task-space inertia"). The paper's D = 2√K is the same for unit
+inertia; on the Panda the inertia about the tool axis is ~0.1 kg·m² (the wrist's reflected armature),
+where 2√K would be three times critical and turn a 0.3 N·m probe into a 1.4 s crawl. The torque is then
+limited in rate and magnitude (the Panda's limits).
 
 The maths are pure functions on numpy arrays (most accept an ``out`` buffer so that a 1 kHz loop
 allocates nothing); :class:`ImpedanceController` holds the buffers and the precomputed gain matrices of
@@ -48,6 +52,10 @@ class ControllerConfig:
     """τ_max [N·m] per joint; commanded torques are clipped to ±τ_max."""
     torque_rate_limit: float = PANDA_TORQUE_RATE_LIMIT
     """dτ/dt max [N·m/s]; the torque changes by at most this × dt per control period."""
+    inertia_scaled_damping: bool = True
+    """D_i = 2ζ√(k_i λ_i) with the task-space inertia λ_i along each axis (False: the paper's 2ζ√k_i)."""
+    inertia_refresh: float = 0.05
+    """[s] how often the task-space inertia used for the damping is re-read from the posture."""
 
     def __post_init__(self) -> None:
         if not self.posture_stiffness >= 0:
@@ -58,6 +66,8 @@ class ControllerConfig:
             raise ValueError(f"torque_limits = {self.torque_limits}: expected positive numbers")
         if not self.torque_rate_limit > 0:
             raise ValueError(f"torque_rate_limit = {self.torque_rate_limit}: expected > 0")
+        if not self.inertia_refresh > 0:
+            raise ValueError(f"inertia_refresh = {self.inertia_refresh}: expected > 0")
 
 
 def quaternion_error(q_d: npt.ArrayLike, q: npt.ArrayLike) -> FloatArray:
@@ -104,9 +114,22 @@ def axis_gain_matrix(frame: npt.ArrayLike, gains: npt.ArrayLike) -> FloatArray:
     return (r * np.asarray(gains, dtype=float)) @ r.T
 
 
-def damping_from_stiffness(stiffness: npt.ArrayLike, damping_ratio: float = 1.0) -> FloatArray:
-    """D = 2ζ√K per axis (paper Sec. III: D = 2√K for a critically damped system)."""
-    return 2.0 * damping_ratio * np.sqrt(np.asarray(stiffness, dtype=float))
+def damping_from_stiffness(
+    stiffness: npt.ArrayLike, damping_ratio: float = 1.0, inertia: npt.ArrayLike | None = None
+) -> FloatArray:
+    """D = 2ζ√(K λ) per axis: critically damped (ζ = 1) for the inertia λ along each axis (paper Sec.
+    III writes D = 2√K, which is this for unit inertia, the default)."""
+    k = np.asarray(stiffness, dtype=float)
+    lam = np.ones_like(k) if inertia is None else np.asarray(inertia, dtype=float)
+    return 2.0 * damping_ratio * np.sqrt(k * lam)
+
+
+def axis_inertia(frame: npt.ArrayLike, inertia: npt.ArrayLike) -> FloatArray:
+    """λ_i = r_iᵀ Λ r_i: the (3, 3) inertia block ``inertia`` seen along each column r_i of ``frame``."""
+    r = np.asarray(frame, dtype=float)
+    lam = np.einsum("ji,jk,ki->i", r, np.asarray(inertia, dtype=float), r)
+    out: FloatArray = np.maximum(lam, 1e-9)
+    return out
 
 
 def impedance_wrench(
@@ -327,6 +350,11 @@ class ImpedanceController:
         self._kd = np.zeros((6, 12))
         """[K | −D]: the block-diagonal gains, so that F = [K | −D] [e; ẋ] + f_c is one product."""
         self._gains = np.zeros((2, 3))
+        self._lam = np.eye(6)
+        """Λ used for the damping (refreshed every ``inertia_refresh``)."""
+        self._refresh_every = max(1, round(self.config.inertia_refresh / dt))
+        self._since_refresh = self._refresh_every
+        self._blocks: list[tuple[FloatArray, list[float], float] | None] = [None, None]
         self._key_p: tuple[list[float], list[float], float] | None = None
         self._key_o: tuple[list[float], list[float], float] | None = None
         self._wrench = np.zeros(6)
@@ -370,14 +398,27 @@ class ImpedanceController:
         self._qd = (w / n, x / n, y / n, z / n)
 
     def _set_block(self, i: int, frame: FloatArray, k: list[float], zeta: float) -> None:
-        """Write R K Rᵀ and −R D Rᵀ (D = 2ζ√K) into the rows i..i+3 of [K | −D]."""
+        """Write R K Rᵀ and −R D Rᵀ (D_j = 2ζ√(k_j λ_j)) into the rows i..i+3 of [K | −D]."""
+        self._blocks[i // 3] = (frame, k, zeta)
         g = self._gains
         g[0] = k
-        np.sqrt(g[0], out=g[1])
+        if self.config.inertia_scaled_damping:
+            g[1] = g[0] * axis_inertia(frame, self._lam[i : i + 3, i : i + 3])
+            np.sqrt(g[1], out=g[1])
+        else:
+            np.sqrt(g[0], out=g[1])
         g[1] *= -2.0 * zeta
         blocks = np.matmul(frame * g[:, None, :], frame.T)
         self._kd[i : i + 3, i : i + 3] = blocks[0]
         self._kd[i : i + 3, 6 + i : 9 + i] = blocks[1]
+
+    def _refresh_damping(self) -> None:
+        """Re-read Λ = (J M⁻¹ Jᵀ)⁻¹ from the current posture and recompute both damping blocks."""
+        self._since_refresh = 0
+        self._lam[:] = np.linalg.inv(self._lam_inv)
+        for part, block in enumerate(self._blocks):
+            if block is not None:
+                self._set_block(3 * part, *block)
 
     def set_posture(self, q_n: npt.ArrayLike) -> None:
         """Set q_n, the null-space posture (Eq. 11)."""
@@ -385,8 +426,9 @@ class ImpedanceController:
         self._posture_bias[:] = self._kn * self.posture
 
     def reset(self, tau: npt.ArrayLike) -> None:
-        """Start the rate limiter from the torque ``tau`` (e.g. g(q) at rest)."""
+        """Start the rate limiter from the torque ``tau`` (e.g. g(q) at rest); re-read Λ next step."""
         self.tau_prev[:] = tau
+        self._since_refresh = self._refresh_every
 
     def torque(
         self,
@@ -414,6 +456,10 @@ class ImpedanceController:
             jminv: (6, n) J M⁻¹.
             bias: (n,) c(q, q̇) + g(q).
         """
+        np.dot(jminv, jacobian.T, out=self._lam_inv)
+        self._since_refresh += 1
+        if self.config.inertia_scaled_damping and self._since_refresh >= self._refresh_every:
+            self._refresh_damping()
         e = self._e
         np.subtract(self._pd, position, out=self._e_p)
         w, x, y, z = quaternion.tolist()
@@ -431,7 +477,6 @@ class ImpedanceController:
         tau0 += self._posture_bias
         # N τ₀ = τ₀ − Jᵀ Λ J M⁻¹ τ₀ folded into the task term: τ = Jᵀ (F − Λ J M⁻¹ τ₀) + τ₀ + c + g
         jt = jacobian.T
-        np.dot(jminv, jt, out=self._lam_inv)
         tmp6 = self._tmp6
         self._solve(self._lam_inv, np.dot(jminv, tau0, out=tmp6), self._y6)
         f -= self._y6
