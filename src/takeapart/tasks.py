@@ -53,8 +53,10 @@ class TaskSection:
     """The DOFs the explorer searches (the only prior knowledge the robot is given, paper Sec. V)."""
     force_limit: float = 40.0
     """Safety limit of the contact force magnitude [N]: motion stops and the edge fails above it."""
-    torque_limit: float = 3.0
-    """Safety limit of the contact torque magnitude [N·m]."""
+    torque_limit: float = 5.0
+    """Safety limit of the contact torque magnitude [N·m]. A probe that turns the bulb's pins into the
+    end of their slot measures up to ~4 N·m for ~30 ms in the simulated casing (an impact, not a
+    jam); the Panda's wrist joints take 12 N·m."""
 
     def __post_init__(self) -> None:
         if self.scene not in SCENES:
