@@ -114,6 +114,8 @@ class ExplorerConfig:
     """A probe counts only if its displacement lies within this angle of the pulse direction."""
     probe_duration: float = 0.15
     """Longest pulse [s]; a pulse ends early once the part moved 1.5 δ."""
+    probe_min_duration: float = 0.1
+    """Shortest pulse [s] before a stalled pulse may end (long enough for a slow axis to start)."""
     return_duration: float = 0.5
     """Longest wait [s] for the part to spring back after a pulse."""
     cluster_angle_deg: float = 40.0
@@ -122,8 +124,9 @@ class ExplorerConfig:
     """Two admissible directions closer than this are one (the weaker supported is dropped)."""
     back_angle_deg: float = 50.0
     """A direction within this angle of the reversed incoming tangent is the way back (dropped)."""
-    target_fraction: float = 0.85
-    """Target (motion unconstrained): at least this fraction of the probes succeeded ..."""
+    target_fraction: float = 0.75
+    """Target (motion unconstrained): at least this fraction of the probes that do not point back
+    succeeded ..."""
     target_force: float = 1.0
     """... and the contact force at rest is below this [N] (torque below a tenth of it, in N·m)."""
 
@@ -438,34 +441,40 @@ def probe_directions(k: int, count: int, rng: np.random.Generator) -> FloatArray
 
 
 def _cluster(
-    displacements: Sequence[FloatArray], angle_deg: float, separation_deg: float
+    displacements: Sequence[FloatArray],
+    pushes: Sequence[FloatArray],
+    angle_deg: float,
+    separation_deg: float,
 ) -> list[FloatArray]:
-    """Distinct admissible directions from the displacements of the successful probes.
+    """Distinct admissible directions from the successful probes (displacement d and push u each).
 
-    Unit displacements closer than ``angle_deg`` form a group (its mean is a direction); then a group
-    closer than ``separation_deg`` to a better-supported one is dropped: a diagonal probe at a junction
-    moves the part partly along both ways and must not become a way of its own.
+    Unit displacements closer than ``angle_deg`` form a group; a group closer than ``separation_deg``
+    to a better-supported one is dropped (a diagonal probe at a junction moves the part partly along
+    both ways and must not become a way of its own). A group's direction is the displacement of its
+    *straightest* probe (d most parallel to u): the constraint let that push through unbent.
     """
     cos_max = math.cos(math.radians(angle_deg))
-    groups: list[list[FloatArray]] = []
-    for d in displacements:
-        u = d / np.linalg.norm(d)
+    groups: list[list[tuple[FloatArray, float]]] = []
+    for d, u in zip(displacements, pushes, strict=True):
+        unit = d / np.linalg.norm(d)
+        straight = float(unit @ u)
         for g in groups:
-            mean = np.sum(g, axis=0)
-            if float(u @ mean) / float(np.linalg.norm(mean)) >= cos_max:
-                g.append(u)
+            mean = np.sum([m for m, _ in g], axis=0)
+            if float(unit @ mean) / float(np.linalg.norm(mean)) >= cos_max:
+                g.append((unit, straight))
                 break
         else:
-            groups.append([u])
-    # Best supported first; among equals the more coherent (longer mean) first.
-    ranked = sorted(groups, key=lambda g: (len(g), float(np.linalg.norm(np.sum(g, axis=0)))), reverse=True)
+            groups.append([(unit, straight)])
+
+    def support(g: list[tuple[FloatArray, float]]) -> tuple[int, float]:
+        return len(g), max(st for _, st in g)
+
     cos_sep = math.cos(math.radians(separation_deg))
     out: list[FloatArray] = []
-    for g in ranked:
-        m = np.sum(g, axis=0)
-        m = m / np.linalg.norm(m)
-        if all(float(m @ kept) < cos_sep for kept in out):
-            out.append(m)
+    for g in sorted(groups, key=support, reverse=True):
+        best = max(g, key=lambda m: m[1])[0]
+        if all(float(best @ kept) < cos_sep for kept in out):
+            out.append(best)
     return out
 
 
@@ -615,6 +624,9 @@ class CompliantExplorer:
         self._ref_p = np.zeros(3)
         self._ref_q: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
         self._here: Observation[Pose, Direction] | None = None
+        self._opening_at = np.zeros(len(search))
+        stiff = (cfg.follow_stiffness, cfg.follow_rot_stiffness)
+        self._return_frames = self._frames(np.zeros(len(search)), stiff, stiff)
         self._plans: dict[int, tuple[RecordedEdge, _Plan, _Plan]] = {}
         self.peak_force = 0.0
         self.peak_torque = 0.0
@@ -835,26 +847,32 @@ class CompliantExplorer:
         which the part is let spring back.
 
         The pulse ends early once the part moved 1.5 δ (a success is certain) or once it has stalled
-        (moved less than δ/20 in the last 20 ms, after the first 50 ms): a blocked probe costs little.
+        (moved less than δ/20 in the last 50 ms, after ``probe_min_duration``): a blocked probe costs little.
         """
         cfg = self.config
         dt = self.robot.dt
         r_p, r_o, k = frames
         self._command(hold, r_p, r_o, k, self._wrench(u))
         disp = np.zeros(len(hold))
-        lag = max(1, round(0.02 / dt))
-        early = max(lag, round(0.05 / dt))
+        lag = max(1, round(0.05 / dt))
+        early = max(lag, round(cfg.probe_min_duration / dt))
         past: list[FloatArray] = []
-        for i in range(max(1, round(cfg.probe_duration / dt))):
-            disp = self._scaled(self._step()) - hold
-            if float(disp @ disp) > 2.25:
-                break
-            past.append(disp)
-            if i >= early:
-                change = disp - past[i - lag]
-                if float(change @ change) < 0.0025:
+        try:
+            for i in range(max(1, round(cfg.probe_duration / dt))):
+                disp = self._scaled(self._step()) - hold
+                if float(disp @ disp) > 2.25:
                     break
-        self._command(hold, r_p, r_o, k)
+                past.append(disp)
+                if i >= early:
+                    change = disp - past[i - lag]
+                    if float(change @ change) < 0.0025:
+                        break
+        except _Abort:
+            # The pulse hit something hard enough to reach the safety limit: that way is blocked.
+            disp = np.zeros(len(hold))
+        # Back to the hold pose stiffly: with friction a soft spring would leave the part where the
+        # pulse pushed it (e.g. half-way into a side channel, from where it would follow the channel).
+        self._command(hold, *self._return_frames)
         for _ in range(max(1, round(cfg.return_duration / dt))):
             back = self._scaled(self._step()) - hold
             if float(back @ back) < 0.04:
@@ -875,23 +893,34 @@ class CompliantExplorer:
         probes = probe_directions(k, cfg.probe_count, self.rng)
         cos_ok = math.cos(math.radians(cfg.probe_angle_deg))
         found: list[FloatArray] = []
+        pushed: list[FloatArray] = []
+        cos_back = math.cos(math.radians(cfg.back_angle_deg))
+        ahead = 0  # probes that do not point back
+        free_ahead = 0  # ... and that moved the part
         for u in probes:
             d = self._pulse(hold, u, frames)
             n = math.sqrt(float(d @ d))
+            back = incoming is not None and float(u @ -incoming) >= cos_back
+            ahead += not back
             if n > 1.0 and float(d @ u) / n >= cos_ok:
                 found.append(d)
+                pushed.append(u)
+                free_ahead += not back
         st = self._settle(hold, 0.05)
         quiet = (
             math.sqrt(float(st.force @ st.force)) < cfg.target_force
             and math.sqrt(float(st.torque @ st.torque)) < 0.1 * cfg.target_force
         )
-        is_target = quiet and len(found) >= cfg.target_fraction * len(probes)
+        # Unconstrained: free in (nearly) every direction but the way back, which may still be walled
+        # just behind the part (it has only just left the casing or the maze's exit).
+        is_target = quiet and free_ahead >= cfg.target_fraction * max(ahead, 1)
         if incoming is not None:
             # Drop the way back first, probe by probe: a diagonal probe at a junction moves the part
             # partly back and partly on, and must neither count as a way on nor outvote one.
-            cos_back = math.cos(math.radians(cfg.back_angle_deg))
-            found = [d for d in found if float(d @ -incoming) / math.sqrt(float(d @ d)) < cos_back]
-        dirs = _cluster(found, cfg.cluster_angle_deg, cfg.separation_angle_deg)
+            keep = [float(d @ -incoming) / math.sqrt(float(d @ d)) < cos_back for d in found]
+            found = [d for d, k in zip(found, keep, strict=True) if k]
+            pushed = [u for u, k in zip(pushed, keep, strict=True) if k]
+        dirs = _cluster(found, pushed, cfg.cluster_angle_deg, cfg.separation_angle_deg)
         return tuple(tuple(float(x) for x in d) for d in dirs), is_target, len(found)
 
     def _lateral_basis(self, t: FloatArray) -> list[FloatArray]:
@@ -936,7 +965,11 @@ class CompliantExplorer:
                 approach = self._mix(
                     t, cfg.approach_distance / cfg.move_threshold, cfg.approach_deg / cfg.turn_threshold_deg
                 )
-                _, t, sign = self._follow(t, rec, t0, sign, limit=approach)
+                # A stiff move to the test position plus the approach, held until at rest: a slow
+                # axis (the Panda's rotation about the tool) would otherwise coast past the opening.
+                self._move_stiffly(self._opening_at + approach * t, rec, t)
+            else:
+                self._move_stiffly(self._scaled(self.robot.state()), rec, t)
             dirs, is_target, _ = self._probe(t)
             if is_target:
                 return StateKind.TARGET, (), bends
@@ -1033,12 +1066,32 @@ class CompliantExplorer:
                     for sg in signs:
                         d = self._pulse(hold, sg * lateral, test_frames)
                         if float(d @ (sg * lateral)) > 1.0:
+                            self._opening_at = hold
                             return "opening", t, -sign
                 sign = -sign
                 s = self._scaled(self.robot.state())
                 n = 0
                 carrot = 0.0
         raise _Abort(f"no key state within the time budget of {cfg.edge_time_limit:g} s")
+
+    def _move_stiffly(self, target: FloatArray, rec: _Recorder, t: FloatArray) -> None:
+        """Hold ``target`` (scaled, k) with the follow stiffness in every searched DOF until the part
+        rests there (speed below δ/s, or ``settle_time`` × 3); the motion is part of the edge."""
+        cfg = self.config
+        self._command(target, *self._return_frames)
+        dt = self.robot.dt
+        prev = self._scaled(self.robot.state())
+        lag = max(1, round(0.05 / dt))
+        t_p, t_o = self._split(t)
+        for i in range(max(1, round(3.0 * cfg.settle_time / dt))):
+            st = self._step()
+            rec.add(dt, st, t_p, t_o)
+            s = self._scaled(st)
+            if i % lag == lag - 1:
+                moved = s - prev
+                prev = s
+                if float(moved @ moved) < (0.05 / 1.0) ** 2 and i > lag:
+                    break
 
     def _retrace(self, rec: _Recorder) -> None:
         """After a failure, run the recorded path backwards to where the edge started."""

@@ -1,0 +1,126 @@
+"""``takeapart learn TASK``: autonomous disassembly learning (paper Sec. V, Figs. 4 and 5).
+
+Runs ``--runs`` independent learning runs of the task (one process each, ``--jobs`` at a time), then
+writes into ``--out``: ``skill.json`` (the first run's skill, for ``takeapart assemble``),
+``summary.json`` (keys in :func:`takeapart.experiments.disassembly_learning.summary_from_results`),
+``learning.png`` (Fig. 5 bottom) and ``graph.png`` (Fig. 5 top / Fig. 4), and prints a short table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+DEFAULT_OUT = Path("runs") / "learn"
+
+
+def add_parser(subparsers: Any) -> None:
+    parser = subparsers.add_parser(
+        "learn",
+        help="learn to take a task apart (paper Sec. V: maze Fig. 4, bulb Fig. 5)",
+        description="Learn the disassembly of TASK with the compliant explorer under hierarchical RL "
+        "(Algorithm 1). Writes skill.json, summary.json, learning.png and graph.png to --out.",
+    )
+    parser.add_argument("task", metavar="TASK", help="a bundled task (bulb, maze) or a task file (TOML)")
+    parser.add_argument("--episodes", type=int, default=None, help="roll-outs per run (default: the task's)")
+    parser.add_argument("--runs", type=int, default=1, help="independent learning runs (default: 1)")
+    parser.add_argument(
+        "--seed", type=int, default=None, help="seed of everything random (default: the task's)"
+    )
+    parser.add_argument(
+        "--jobs", type=int, default=None, help="parallel processes, one per run (default: the CPU cores)"
+    )
+    parser.add_argument(
+        "--world",
+        choices=("sim", "pointmass"),
+        default="sim",
+        help="sim: the simulated Panda (MuJoCo); pointmass: the scene's fast point-mass analogue "
+        "(default: sim)",
+    )
+    parser.add_argument(
+        "--out", type=Path, default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default: {DEFAULT_OUT})"
+    )
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from takeapart.errors import InputError
+    from takeapart.experiments.disassembly_learning import learn_task, summary_from_results
+    from takeapart.experiments.learning_plots import plot_learning_curve, plot_state_graph
+    from takeapart.io import save_figure_atomic, write_json_atomic
+    from takeapart.skill import save_skill
+    from takeapart.tasks import load_task
+
+    task = load_task(args.task)
+    episodes = task.run.episodes if args.episodes is None else args.episodes
+    seed = task.run.seed if args.seed is None else args.seed
+    jobs = min(args.runs, os.cpu_count() or 1) if args.jobs is None else args.jobs
+    for name, value in (("--episodes", episodes), ("--runs", args.runs), ("--jobs", jobs)):
+        if value < 1:
+            raise InputError(f"{name} {value}: expected at least 1")
+    if seed < 0:
+        raise InputError(f"--seed {seed}: expected a non-negative integer")
+    runs_bar = tqdm(total=args.runs, desc=f"{task.name} runs", unit="run", file=sys.stderr, disable=None)
+    episodes_bar = tqdm(
+        total=args.runs * episodes if jobs == 1 else 0,
+        desc="roll-outs",
+        unit="roll-out",
+        file=sys.stderr,
+        disable=None if jobs == 1 else True,
+    )
+    try:
+        results = learn_task(
+            task,
+            runs=args.runs,
+            episodes=episodes,
+            seed=seed,
+            jobs=jobs,
+            world=args.world,
+            progress=lambda _r: runs_bar.update(1),
+            on_episode=lambda _i, _st: episodes_bar.update(1),
+        )
+    finally:
+        episodes_bar.close()
+        runs_bar.close()
+    out: Path = args.out
+    summary = summary_from_results(results)
+    first = results.runs[0]
+    if first.skill is not None:
+        save_skill(first.skill, out / "skill.json")
+    write_json_atomic(out / "summary.json", summary)
+    save_figure_atomic(plot_learning_curve(results), out / "learning.png", dpi=120)
+    save_figure_atomic(plot_state_graph(results), out / "graph.png", dpi=120)
+    _print_table(summary, out)
+    return 0
+
+
+def _print_table(summary: dict[str, Any], out: Path) -> None:
+    runs = summary["runs"]
+    print(
+        f"{summary['task']} ({summary['world']}): {runs} runs x {summary['episodes']} roll-outs, "
+        f"seed {summary['seed']}"
+    )
+    print(
+        "run  states  kinds                              success  greedy  optimal-after  peak N"
+        "   sim s   wall s"
+    )
+    for i in range(runs):
+        kinds = " ".join(f"{k}={v}" for k, v in summary["state_kinds"][i].items() if v)
+        print(
+            f"{i:>3}  {summary['states'][i]:>6}  {kinds:<33}  {summary['success'][i]!s:<7}  "
+            f"{summary['greedy_path_length'][i]:>6}  {summary['greedy_optimal_after'][i]:>13}  "
+            f"{summary['peak_force_N'][i]:>6.1f}  {summary['sim_time_s'][i]:>6.1f}  "
+            f"{summary['wall_time_s'][i]:>6.1f}"
+        )
+    mean = " ".join(f"{v:.2f}" for v in summary["actions_mean"])
+    print(f"actions per roll-out (mean over runs): {mean}")
+    print(f"disassembled in the last roll-out: {sum(summary['success'])}/{runs}")
+    for i, statement in enumerate(summary["statements"]):
+        if statement:
+            print(f"run {i}: {statement}")
+    print(f"wrote {out / 'summary.json'}, learning.png, graph.png, skill.json")

@@ -1,0 +1,398 @@
+"""Autonomous disassembly learning (paper Sec. V, Figs. 4 and 5): the compliant explorer under Algorithm 1.
+
+One *run* is one robot learning one task from scratch: a :class:`~takeapart.control.explorer.
+CompliantExplorer` on a robot in the task's scene (the simulated Panda, or the point-mass analogue for
+quick checks), driven by the :class:`~takeapart.learning.hierarchical.HierarchicalLearner` for the
+task's number of roll-outs. Runs are independent (their seeds are spawned from the experiment's seed)
+and run in parallel, one process each (joblib). For the maze each run starts in a random corridor cell
+(paper Sec. V: "we kinesthetically guided the robot to the arbitrary place within the corridors").
+
+Per run: high-level actions per roll-out (Fig. 5 bottom), the states found by kind, whether the last
+roll-out disassembled, the greedy path and the first roll-out after which it is a shortest path of the
+discovered graph, the peak contact wrench, simulated and wall time, and the graph's states and edges
+projected into the searched plane for the picture (Fig. 5 top, Fig. 4). The first run's skill is kept.
+Everything returned is data; :mod:`takeapart.experiments.learning_plots` draws it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections import deque
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from takeapart.control.explorer import CompliantExplorer, Pose, RecordedEdge
+from takeapart.control.robot import Robot
+from takeapart.errors import InputError
+from takeapart.learning.graph import DisassemblyGraph
+from takeapart.learning.hierarchical import EpisodeStats, HierarchicalLearner
+from takeapart.learning.protocol import StateKind
+
+__all__ = [
+    "WORLDS",
+    "LearningResults",
+    "RunResult",
+    "build_robot",
+    "greedy_length",
+    "learn_run",
+    "learn_task",
+    "plane_coordinates",
+    "shortest_path_length",
+    "summary_from_results",
+]
+
+WORLDS = ("sim", "pointmass")
+"""Where a run acts: the simulated Panda (MuJoCo), or the point-mass analogue of the scene."""
+
+Graph = DisassemblyGraph[Pose, tuple[float, ...], RecordedEdge]
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What one learning run found and cost."""
+
+    index: int
+    seed: int
+    start: tuple[float, ...]
+    """Where the run started: the maze's start cell (row, col), or () for the bulb."""
+    actions: tuple[int, ...]
+    """High-level actions per roll-out (explore, execute or back), failures included."""
+    reached: tuple[bool, ...]
+    """Per roll-out, whether it reached the target."""
+    state_kinds: dict[str, int]
+    """Number of discovered states per kind."""
+    greedy_path_length: int
+    """Steps of the final greedy path from the start to the target; -1 if it does not get there."""
+    shortest_path_length: int
+    """Steps of a shortest start-to-target path in the discovered graph; -1 if the target is unknown."""
+    greedy_optimal_after: int
+    """The first roll-out (1-based) after which the greedy path is a shortest path, -1 if never."""
+    peak_force: float
+    peak_torque: float
+    sim_time: float
+    wall_time: float
+    statement: str
+    """Why the run did not disassemble (empty when it did)."""
+    states: tuple[tuple[int, str, tuple[float, float]], ...]
+    """``(id, kind, plane coordinates)`` of every state (see :func:`plane_coordinates`)."""
+    edges: tuple[tuple[int, int, NDArray[np.float64]], ...]
+    """``(from, to, (n, 2) polyline in the plane)`` of every explored edge."""
+    skill: Any = field(default=None, repr=False, compare=False)
+    """The learned :class:`~takeapart.skill.Skill` (kept for the first run only)."""
+
+    @property
+    def success(self) -> bool:
+        """Disassembled in the last roll-out."""
+        return bool(self.reached and self.reached[-1])
+
+    @property
+    def n_states(self) -> int:
+        return sum(self.state_kinds.values())
+
+
+@dataclass(frozen=True)
+class LearningResults:
+    """All runs of one task."""
+
+    task: str
+    scene: str
+    """"bulb" or "maze"."""
+    world: str
+    episodes: int
+    seed: int
+    runs: tuple[RunResult, ...]
+    free_space: Any = field(default=None, repr=False, compare=False)
+    """The scene's free-space description of the first run (for the picture)."""
+
+    def actions(self) -> NDArray[np.float64]:
+        """(runs, episodes) high-level actions per roll-out."""
+        return np.array([r.actions for r in self.runs], dtype=np.float64)
+
+
+def plane_coordinates(scene: str, search: Sequence[str], pose: Pose, start: Pose) -> tuple[float, float]:
+    """A pose in the picture's plane: the bulb in (rotation about z [deg], z [mm]) relative to the start
+    (Fig. 5 top: the casing gap unrolled), the maze in (x, y) [mm] of the object frame (Fig. 4)."""
+    if scene == "bulb":
+        qs, q = start.quaternion, pose.quaternion
+        angle = 2.0 * math.atan2(q[3], q[0]) - 2.0 * math.atan2(qs[3], qs[0])
+        angle = math.remainder(angle, 2.0 * math.pi)
+        return math.degrees(angle), 1e3 * (pose.position[2] - start.position[2])
+    return 1e3 * pose.position[0], 1e3 * pose.position[1]
+
+
+def shortest_path_length(graph: Graph) -> int:
+    """Edges on a shortest path from the start (state 0) to a target over the explored edges; -1 if
+    no target is reachable."""
+    if not graph.states:
+        return -1
+    dist = {0: 0}
+    todo = deque([0])
+    while todo:
+        s = todo.popleft()
+        if graph.states[s].kind is StateKind.TARGET:
+            return dist[s]
+        for a in graph.states[s].actions:
+            d = a.destination
+            if d is not None and not a.dropped and d not in dist:
+                dist[d] = dist[s] + 1
+                todo.append(d)
+    return -1
+
+
+def greedy_length(learner: HierarchicalLearner[Any, Any, Any]) -> int:
+    """Steps of the learner's greedy path to the target, -1 when it does not get there."""
+    path = learner.greedy_path()
+    return -1 if path is None else len(path)
+
+
+def build_robot(task: Any, world: str, *, start_cell: tuple[int, int] | None, seed: int) -> tuple[Robot, Any]:
+    """The robot of one run and the free-space description of its scene (for pictures).
+
+    ``sim``: the MuJoCo Panda in the task's scene. ``pointmass``: the scene's analogue for a point mass
+    (:mod:`takeapart.worlds.pointmass`), built from the same scene parameters where they apply.
+    """
+    scene_params = task.scene
+    if task.task.scene == "maze" and start_cell is not None:
+        scene_params = dataclasses.replace(scene_params, start_cell=start_cell)
+    if world == "sim":
+        from takeapart.worlds.sim import build_scene
+        from takeapart.worlds.sim.panda import PandaRobot
+
+        scene = build_scene(task.task.scene, scene_params)
+        return PandaRobot(scene, seed=seed), scene.free_space
+    if world == "pointmass":
+        from takeapart.worlds import pointmass as pm
+
+        if task.task.scene == "bulb":
+            p = scene_params
+            geometry = pm.bulb_slot(
+                lock_angle_deg=p.lock_angle_deg,
+                dead_end_deg=p.dead_end_angle_deg,
+                clearance=p.clearance,
+                exit_height=p.insert_depth,
+            )
+        else:
+            from takeapart.worlds.gridmaze import load_layout
+
+            layout = load_layout(scene_params.layout)
+            geometry = pm.grid_maze(
+                layout.rows, start_cell=start_cell, pitch=scene_params.cell_size, corridor=0.003
+            )
+        params = pm.PointMassParams(friction=min(float(getattr(scene_params, "friction", 0.2)), 0.5))
+        return pm.PointMassRobot(geometry, params, seed=seed), geometry
+    raise InputError(f"world {world!r}: expected one of {', '.join(WORLDS)}")
+
+
+def _start_cells(task: Any) -> list[tuple[int, int]]:
+    from takeapart.worlds.gridmaze import load_layout
+
+    layout = load_layout(task.scene.layout)
+    exits = set(layout.exits)
+    return [c for c in layout.corridor_cells if c not in exits]
+
+
+def _statement(task: Any, learner: HierarchicalLearner[Any, Any, Any], stats: Sequence[EpisodeStats]) -> str:
+    if stats and stats[-1].reached_target:
+        return ""
+    search = " ".join(task.task.search)
+    start = learner.graph.states[0] if learner.graph.states else None
+    if start is not None and not start.actions:
+        return (
+            f"no admissible direction at the start in the searched DOFs ({search}): the part cannot "
+            "move there, so this search cannot take it apart"
+        )
+    if not any(s.kind is StateKind.TARGET for s in learner.graph.states):
+        return (
+            f"the target (free motion in {search}) was not found in {len(stats)} roll-outs: every way "
+            "explored in the searched DOFs ends in a dead end or fails"
+        )
+    last = stats[-1]
+    return f"the last roll-out did not reach the target ({last.actions} actions, {last.failures} failed)"
+
+
+def learn_run(
+    task: Any,
+    *,
+    index: int,
+    episodes: int,
+    seed: int,
+    world: str = "sim",
+    start_cell: tuple[int, int] | None = None,
+    keep_skill: bool = False,
+    on_episode: Callable[[int, EpisodeStats], None] | None = None,
+) -> RunResult:
+    """One learning run of ``task`` (a :class:`~takeapart.tasks.Task`): Algorithm 1 for ``episodes``
+    roll-outs on a fresh robot; the same seed gives the same run."""
+    wall0 = time.perf_counter()
+    robot_seed, explorer_seed, learner_seed = (
+        int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(3)
+    )
+    robot, _ = build_robot(task, world, start_cell=start_cell, seed=robot_seed)
+    explorer = CompliantExplorer(
+        robot,
+        task.task.search,
+        task.explorer,
+        np.random.default_rng(explorer_seed),
+        force_limit=task.task.force_limit,
+        torque_limit=task.task.torque_limit,
+    )
+    learner: HierarchicalLearner[Pose, tuple[float, ...], RecordedEdge] = HierarchicalLearner(
+        explorer, task.learning, np.random.default_rng(learner_seed)
+    )
+    greedy_lengths: list[int] = []
+    shortest: list[int] = []
+
+    def after(i: int, st: EpisodeStats) -> None:
+        greedy_lengths.append(greedy_length(learner))
+        shortest.append(shortest_path_length(learner.graph))
+        if on_episode is not None:
+            on_episode(i, st)
+
+    stats = learner.learn(episodes, callback=after)
+    graph = learner.graph
+    final_short = shortest_path_length(graph)
+    optimal_after = -1
+    for i, (g, short) in enumerate(zip(greedy_lengths, shortest, strict=True)):
+        # Optimal for the graph as finally known: a later discovery of a shortcut counts.
+        if g != -1 and g == final_short and short == final_short:
+            optimal_after = i + 1
+            break
+    kinds = {k.value: sum(s.kind is k for s in graph.states) for k in StateKind}
+    start_pose = graph.states[0].place if graph.states else Pose((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
+    scene = task.task.scene
+    states = tuple(
+        (s.id, s.kind.value, plane_coordinates(scene, task.task.search, s.place, start_pose))
+        for s in graph.states
+    )
+    edges = []
+    for s in graph.states:
+        for a in s.actions:
+            if a.edge is None or a.destination is None:
+                continue
+            roll = a.edge.dmp.rollout(0.02)
+            pts = np.array(
+                [
+                    plane_coordinates(scene, task.task.search, Pose.of(p, q), start_pose)
+                    for p, q in zip(roll.positions, roll.quaternions, strict=True)
+                ]
+            )
+            edges.append((s.id, a.destination, pts))
+    skill = None
+    if keep_skill:
+        from takeapart.skill import skill_from_learner
+
+        extra = {
+            "force_limit": task.task.force_limit,
+            "torque_limit": task.task.torque_limit,
+            "world": world,
+            "run_seed": seed,
+        }
+        skill = skill_from_learner(task, learner, explorer=task.explorer, extra=extra)
+    return RunResult(
+        index=index,
+        seed=seed,
+        start=() if start_cell is None else tuple(float(c) for c in start_cell),
+        actions=tuple(st.actions for st in stats),
+        reached=tuple(st.reached_target for st in stats),
+        state_kinds=kinds,
+        greedy_path_length=greedy_length(learner),
+        shortest_path_length=final_short,
+        greedy_optimal_after=optimal_after,
+        peak_force=explorer.peak_force,
+        peak_torque=explorer.peak_torque,
+        sim_time=explorer.sim_time,
+        wall_time=time.perf_counter() - wall0,
+        statement=_statement(task, learner, stats),
+        states=states,
+        edges=tuple(edges),
+        skill=skill,
+    )
+
+
+def learn_task(
+    task: Any,
+    *,
+    runs: int,
+    episodes: int,
+    seed: int,
+    jobs: int = 1,
+    world: str = "sim",
+    progress: Callable[[RunResult], None] | None = None,
+    on_episode: Callable[[int, EpisodeStats], None] | None = None,
+) -> LearningResults:
+    """``runs`` independent learning runs of ``task``, ``jobs`` processes at a time (joblib).
+
+    ``progress`` is called with each finished run (in order); ``on_episode`` after each roll-out, only
+    when ``jobs == 1`` (the roll-outs of other processes are not seen here).
+    """
+    for name, value, low in (
+        ("runs", runs, 1),
+        ("episodes", episodes, 1),
+        ("jobs", jobs, 1),
+        ("seed", seed, 0),
+    ):
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            raise InputError(f"{name} = {value!r}: expected an integer >= {low}")
+    if world not in WORLDS:
+        raise InputError(f"world {world!r}: expected one of {', '.join(WORLDS)}")
+    seeds = [int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(runs)]
+    starts: list[tuple[int, int] | None] = [None] * runs
+    if task.task.scene == "maze" and getattr(task.scene, "start_cell", None) is None:
+        cells = _start_cells(task)
+        rng = np.random.default_rng(seed)
+        starts = [cells[int(i)] for i in rng.integers(len(cells), size=runs)]
+    calls = [
+        dict(index=i, episodes=episodes, seed=seeds[i], world=world, start_cell=starts[i], keep_skill=i == 0)
+        for i in range(runs)
+    ]
+    results: list[RunResult] = []
+    if jobs == 1:
+        for kw in calls:
+            r = learn_run(task, on_episode=on_episode, **kw)  # type: ignore[arg-type]
+            results.append(r)
+            if progress is not None:
+                progress(r)
+    else:
+        from joblib import Parallel, delayed
+
+        parallel = Parallel(n_jobs=jobs, return_as="generator")
+        for r in parallel(delayed(learn_run)(task, **kw) for kw in calls):
+            results.append(r)
+            if progress is not None:
+                progress(r)
+    _, free_space = build_robot(task, world, start_cell=starts[0], seed=0)
+    return LearningResults(task.name, task.task.scene, world, episodes, seed, tuple(results), free_space)
+
+
+def summary_from_results(results: LearningResults) -> dict[str, Any]:
+    """The ``summary.json`` of ``takeapart learn`` (keys listed in issue 5)."""
+    actions = results.actions()
+    runs = results.runs
+    return {
+        "task": results.task,
+        "world": results.world,
+        "runs": len(runs),
+        "episodes": results.episodes,
+        "seed": results.seed,
+        "actions_mean": [round(float(v), 6) for v in actions.mean(axis=0)],
+        "actions_std": [round(float(v), 6) for v in actions.std(axis=0)],
+        "actions": [list(r.actions) for r in runs],
+        "states": [r.n_states for r in runs],
+        "state_kinds": [r.state_kinds for r in runs],
+        "success": [r.success for r in runs],
+        "greedy_path_length": [r.greedy_path_length for r in runs],
+        "shortest_path_length": [r.shortest_path_length for r in runs],
+        "greedy_optimal_after": [r.greedy_optimal_after for r in runs],
+        "peak_force_N": [round(r.peak_force, 4) for r in runs],
+        "peak_torque_Nm": [round(r.peak_torque, 5) for r in runs],
+        "sim_time_s": [round(r.sim_time, 3) for r in runs],
+        "wall_time_s": [round(r.wall_time, 3) for r in runs],
+        "start": [list(r.start) for r in runs],
+        "statements": [r.statement for r in runs],
+    }

@@ -1,0 +1,132 @@
+"""Figures of disassembly learning: Fig. 5 (bulb) and Fig. 4 (maze) of the paper, from
+:class:`~takeapart.experiments.disassembly_learning.LearningResults`.
+
+Each function returns a ``matplotlib.figure.Figure`` (no pyplot, no GUI backend); the caller saves it
+through :func:`takeapart.io.save_figure_atomic`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from takeapart.experiments.disassembly_learning import LearningResults, RunResult
+from takeapart.experiments.plots import KIND_COLOURS
+
+__all__ = ["plot_learning_curve", "plot_state_graph"]
+
+_EDGE = {"facecolor": "none", "edgecolor": "k"}
+
+
+def plot_learning_curve(results: LearningResults) -> Any:
+    """Fig. 5 bottom: mean ± std (shaded) over runs of the high-level actions per roll-out."""
+    from matplotlib.figure import Figure
+
+    actions = results.actions()
+    episodes = np.arange(1, results.episodes + 1)
+    mean, std = actions.mean(axis=0), actions.std(axis=0)
+    fig = Figure(figsize=(6, 3.6), layout="constrained")
+    ax = fig.subplots()
+    ax.plot(episodes, mean, "o-", color="C0", label="mean over runs")
+    ax.fill_between(
+        episodes, np.maximum(mean - std, 0.0), mean + std, color="C0", alpha=0.25, lw=0, label="± 1 std"
+    )
+    ax.set_xlabel("roll-out")
+    ax.set_ylabel("high-level actions to the target")
+    ax.set_xticks(episodes)
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize="small")
+    ok = sum(r.success for r in results.runs)
+    ax.set_title(
+        f"{results.task} ({results.world}): {len(results.runs)} runs, {ok} disassembled in the last roll-out",
+        fontsize="medium",
+    )
+    return fig
+
+
+def _draw_bulb_slot(ax: Any, slot: Any) -> None:
+    """The casing gap unrolled into (rotation [deg], z [mm]) (Fig. 5 top)."""
+    poly = np.array(slot.outline, dtype=np.float64)
+    ax.fill(poly[:, 0], 1e3 * poly[:, 1], color="#e8e8e8", zorder=0, label="casing gap")
+    ax.plot(np.r_[poly[:, 0], poly[:1, 0]], 1e3 * np.r_[poly[:, 1], poly[:1, 1]], color="0.5", lw=0.8)
+    ax.axhline(1e3 * slot.casing_top, color="0.5", ls=":", lw=0.8)
+
+
+def _draw_maze_map(ax: Any, maze: Any) -> None:
+    """The maze's corridors in (x, y) [mm] of the object frame (Fig. 4)."""
+    from matplotlib.patches import Rectangle
+
+    rows, cols = maze.layout.shape
+    size = 1e3 * maze.cell_size
+    for r in range(rows):
+        for c in range(cols):
+            if not maze.layout.is_open((r, c)):
+                x, y = 1e3 * maze.cell_center((r, c))[:2]
+                ax.add_patch(Rectangle((x - size / 2, y - size / 2), size, size, color="0.35", zorder=0))
+    ax.set_xlim(-0.5 * size, (cols + 0.5) * size)
+    ax.set_ylim(-0.5 * size, (rows + 0.5) * size)
+
+
+def _draw_boxes(ax: Any, geometry: Any, bulb: bool) -> None:
+    """The point-mass free space (finite parts of its boxes) in the picture's plane."""
+    from matplotlib.patches import Rectangle
+
+    lower, upper = geometry.bounds()
+    for lo, hi in zip(lower, upper, strict=True):
+        if bulb:
+            a = np.degrees(np.array([lo[3], hi[3]]) / geometry.radius)
+            z = 1e3 * np.array([lo[2], hi[2]])
+        else:
+            a, z = 1e3 * np.array([lo[0], hi[0]]), 1e3 * np.array([lo[1], hi[1]])
+        a, z = np.clip(a, -1e3, 1e3), np.clip(z, -1e3, 1e3)
+        ax.add_patch(Rectangle((a[0], z[0]), a[1] - a[0], z[1] - z[0], color="#e8e8e8", zorder=0))
+
+
+def plot_state_graph(results: LearningResults, run: int = 0) -> Any:
+    """Fig. 5 top / Fig. 4: the states and edges one run discovered, over the free space projected into
+    the searched plane; states coloured by kind and numbered in discovery order (1 = the start)."""
+    from matplotlib.figure import Figure
+
+    r: RunResult = results.runs[run]
+    bulb = results.scene == "bulb"
+    fig = Figure(figsize=(6.5, 4.8), layout="constrained")
+    ax = fig.subplots()
+    fs = results.free_space
+    if fs is not None:
+        if hasattr(fs, "outline"):
+            _draw_bulb_slot(ax, fs)
+        elif hasattr(fs, "layout"):
+            _draw_maze_map(ax, fs)
+        elif hasattr(fs, "boxes"):
+            _draw_boxes(ax, fs, bulb)
+    for _, _, pts in r.edges:
+        ax.plot(pts[:, 0], pts[:, 1], color="C0", lw=1.2, zorder=2)
+        if len(pts) > 2:
+            mid = len(pts) // 2
+            ax.annotate(
+                "",
+                xy=pts[min(mid + 1, len(pts) - 1)],
+                xytext=pts[mid],
+                arrowprops={"arrowstyle": "->", "color": "C0"},
+                zorder=2,
+            )
+    seen: set[str] = set()
+    for sid, kind, (u, v) in r.states:
+        label = kind if kind not in seen else None
+        seen.add(kind)
+        ax.scatter([u], [v], s=160, color=KIND_COLOURS.get(kind, "w"), edgecolors="k", zorder=3, label=label)
+        ax.annotate(str(sid + 1), (u, v), ha="center", va="center", fontsize=8, zorder=4)
+    if bulb:
+        ax.set_xlabel("rotation about z from the start [deg]")
+        ax.set_ylabel("z from the start [mm]")
+    else:
+        ax.set_xlabel("x [mm]")
+        ax.set_ylabel("y [mm]")
+        ax.set_aspect("equal")
+    ax.legend(fontsize="small", loc="best")
+    ax.set_title(
+        f"{results.task} run {run}: {r.n_states} states, greedy path {r.greedy_path_length} steps",
+        fontsize="medium",
+    )
+    return fig

@@ -1,0 +1,247 @@
+"""The compliant explorer (Sec. III) on the point-mass robot: no MuJoCo, real contact dynamics."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from takeapart.control.explorer import (
+    CompliantExplorer,
+    ExplorerConfig,
+    RecordedEdge,
+    describe_direction,
+    filter_tangent,
+    probe_directions,
+    subspace_frame,
+)
+from takeapart.errors import InputError
+from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
+from takeapart.learning.protocol import StateKind
+from takeapart.worlds.pointmass import PointMassRobot, bulb_slot, grid_maze
+
+MAZE_CONFIG = ExplorerConfig(
+    move_threshold=0.004,
+    probe_stiffness=250.0,
+    test_spacing=0.0015,
+    approach_distance=0.0015,
+    depart_distance=0.008,
+    place_tolerance=0.01,
+    follow_speed=0.03,
+    edge_time_limit=120.0,
+)
+"""Corridors 3 mm wider than the pin: δ must exceed the play across a corridor (method.md §4)."""
+
+
+def _angle(pose) -> float:
+    q = pose.quaternion
+    return math.degrees(2.0 * math.atan2(q[3], q[0]))
+
+
+def _bulb(lock: float = 30.0, seed: int = 0, **geometry) -> CompliantExplorer:
+    robot = PointMassRobot(bulb_slot(lock_angle_deg=lock, **geometry))
+    return CompliantExplorer(robot, ("z", "rz"), ExplorerConfig(), np.random.default_rng(seed))
+
+
+@pytest.fixture(scope="module")
+def bulb_walk():
+    """start → decision → penalty → back → decision → target, recorded once for several tests."""
+    ex = _bulb()
+    start = ex.reset()
+    to_decision = ex.explore(start.place, start.directions[0])
+    decision = to_decision.arrival
+    names = {describe_direction(d, ex.search): d for d in decision.directions}
+    to_penalty = ex.explore(decision.place, names["+rz"])
+    back = ex.back(to_penalty.edge)
+    to_target = ex.explore(decision.place, names["+z"])
+    return ex, start, to_decision, to_penalty, back, to_target
+
+
+def test_bulb_start_has_one_way_on(bulb_walk) -> None:
+    _, start, *_ = bulb_walk
+    assert start.kind is StateKind.START
+    assert len(start.directions) == 1
+    assert start.directions[0][1] > 0.98  # +rz (the search is (z, rz))
+
+
+def test_bulb_decision_at_the_junction(bulb_walk) -> None:
+    _, _, to_decision, *_ = bulb_walk
+    assert to_decision.ok
+    obs = to_decision.arrival
+    assert obs.kind is StateKind.DECISION
+    assert 29.0 < _angle(obs.place) < 32.5  # the channel is 30° ± 1.4°
+    assert sorted(describe_direction(d, ("z", "rz")) for d in obs.directions) == ["+rz", "+z"]
+    assert to_decision.edge is not None
+    assert to_decision.edge.bends == 0
+
+
+def test_bulb_dead_end_is_a_penalty_and_back_returns(bulb_walk) -> None:
+    ex, _, to_decision, to_penalty, back, _ = bulb_walk
+    assert to_penalty.ok
+    assert to_penalty.arrival.kind is StateKind.PENALTY
+    assert to_penalty.arrival.directions == ()
+    assert 48.0 < _angle(to_penalty.arrival.place) < 52.0
+    assert back.ok
+    assert ex.same_place(back.arrival.place, to_decision.arrival.place)
+    assert back.arrival.kind is StateKind.DECISION
+
+
+def test_bulb_target_is_out_of_the_casing(bulb_walk) -> None:
+    ex, *_, to_target = bulb_walk
+    assert to_target.ok
+    assert to_target.arrival.kind is StateKind.TARGET
+    assert to_target.arrival.place.position[2] > 0.013
+    assert ex.peak_force < 40.0
+    assert ex.peak_torque < 3.0
+
+
+def test_edges_carry_primitives_that_reproduce_the_path(bulb_walk) -> None:
+    """Sec. III: the edge is a DMP plus RBFs of t_p, t_o, force, torque on the DMP's phase."""
+    _, _, to_decision, _, _, to_target = bulb_walk
+    for tr in (to_decision, to_target):
+        edge = tr.edge
+        assert set(edge.signals) == {"t_p", "t_o", "force", "torque"}
+        roll = edge.dmp.rollout(0.01)
+        np.testing.assert_allclose(roll.positions[-1], edge.arrival.position, atol=1e-3)
+        assert edge.signals["force"].dim == 3
+    t_o = to_decision.edge.signals["t_o"].signal(0.5)
+    assert t_o[2] > 0.8  # the first edge turns about z
+    t_p = to_target.edge.signals["t_p"].signal(0.5)
+    assert t_p[2] > 0.8  # the last edge lifts along z
+
+
+def test_execute_replays_the_primitive_not_the_search(bulb_walk) -> None:
+    ex, _, to_decision, _, _, to_target = bulb_walk
+    ex.reset()
+    first = ex.execute(to_decision.edge)
+    assert first.ok
+    assert first.edge is to_decision.edge
+    assert ex.same_place(ex._place(), to_decision.edge.arrival)
+    # Replaying is much quicker than exploring (no probes, no test pulses).
+    assert first.duration < 0.6 * to_decision.duration
+    second = ex.execute(to_target.edge)
+    assert second.ok
+    assert second.arrival.kind is StateKind.TARGET
+
+
+def test_learner_over_the_explorer_finds_the_bulb_graph() -> None:
+    """Algorithm 1 on the T-slot: at most the four states of Fig. 5, greedy path start → decision → target."""
+    ex = _bulb(seed=1)
+    learner = HierarchicalLearner(ex, LearningConfig(max_actions=30), np.random.default_rng(1))
+    stats = learner.learn(4)
+    kinds = [s.kind for s in learner.graph.states]
+    assert kinds.count(StateKind.START) == 1
+    assert kinds.count(StateKind.DECISION) == 1
+    assert kinds.count(StateKind.TARGET) == 1
+    assert kinds.count(StateKind.PENALTY) <= 1
+    assert len(learner.greedy_path()) == 2
+    assert all(st.reached_target for st in stats)
+    assert stats[-1].actions == 2
+
+
+def test_mirrored_lock_is_found_turning_the_other_way() -> None:
+    ex = _bulb(lock=-30.0, dead_end_deg=0.0)
+    start = ex.reset()
+    assert start.directions[0][1] < -0.98
+    tr = ex.explore(start.place, start.directions[0])
+    assert tr.arrival.kind is StateKind.DECISION or tr.arrival.kind is StateKind.TARGET
+    assert -32.5 < _angle(tr.arrival.place) < -28.0
+
+
+def test_search_that_cannot_free_the_part_finds_no_way() -> None:
+    robot = PointMassRobot(bulb_slot())
+    ex = CompliantExplorer(robot, ("x", "y"), ExplorerConfig(), np.random.default_rng(0))
+    assert ex.reset().directions == ()
+
+
+def test_time_budget_fails_the_edge_and_returns_to_the_origin() -> None:
+    robot = PointMassRobot(bulb_slot())
+    cfg = ExplorerConfig(edge_time_limit=0.8)
+    ex = CompliantExplorer(robot, ("z", "rz"), cfg, np.random.default_rng(0))
+    start = ex.reset()
+    tr = ex.explore(start.place, start.directions[0])
+    assert not tr.ok
+    assert tr.edge is None
+    assert "time budget" in tr.reason
+    assert tr.arrival.kind is StateKind.START
+    assert ex.same_place(ex._place(), start.place)
+    assert abs(_angle(ex._place())) < 2.0
+
+
+def test_maze_bend_junction_dead_end_and_exit() -> None:
+    """Corridor following through a bend: the bend is not a state (method.md §2)."""
+    layout = ["#E###", "#...#", "##.##"]
+    robot = PointMassRobot(grid_maze(layout, start_cell=(2, 2), corridor=0.003))
+    ex = CompliantExplorer(robot, ("x", "y"), MAZE_CONFIG, np.random.default_rng(0))
+    start = ex.reset()
+    assert [describe_direction(d, ex.search) for d in start.directions] == ["+y"]
+    junction = ex.explore(start.place, start.directions[0])
+    assert junction.arrival.kind is StateKind.DECISION
+    assert sorted(describe_direction(d, ex.search) for d in junction.arrival.directions) == ["+x", "-x"]
+    way = {describe_direction(d, ex.search): d for d in junction.arrival.directions}
+    out = ex.explore(junction.arrival.place, way["-x"])
+    assert out.ok
+    assert out.arrival.kind is StateKind.TARGET
+    assert out.edge.bends == 1  # west, then north out of the exit
+    assert out.arrival.place.position[1] > 0.015
+
+
+def test_explore_checks_its_direction() -> None:
+    ex = _bulb()
+    start = ex.reset()
+    with pytest.raises(InputError, match="unit vector"):
+        ex.explore(start.place, (1.0, 1.0))
+
+
+def test_edge_plain_data_round_trip(bulb_walk) -> None:
+    edge = bulb_walk[2].edge
+    again = RecordedEdge.from_dict(edge.to_dict())
+    np.testing.assert_array_equal(again.dmp.weights, edge.dmp.weights)
+    np.testing.assert_array_equal(again.signals["force"].weights, edge.signals["force"].weights)
+    assert again.arrival == edge.arrival
+    assert again.arrival_kind is edge.arrival_kind
+    with pytest.raises(InputError, match="missing"):
+        RecordedEdge.from_dict({k: v for k, v in edge.to_dict().items() if k != "dmp"})
+
+
+def test_subspace_frame_is_a_rotation_with_roles() -> None:
+    for t, mask in (((0.6, 0.8, 0.0), (True, True, False)), ((0.0, 0.0, -1.0), (False, False, True))):
+        r, roles = subspace_frame(t, mask)
+        np.testing.assert_allclose(r.T @ r, np.eye(3), atol=1e-12)
+        assert np.linalg.det(r) == pytest.approx(1.0)
+        np.testing.assert_allclose(r[:, 0], t)
+        held = r[:, roles == 2]
+        assert np.allclose(held[np.asarray(mask)], 0.0)  # held columns lie outside the searched axes
+    r, roles = subspace_frame((0.0, 0.0, 0.0), (False, False, True))
+    assert list(roles) == [1, 2, 2]
+
+
+def test_filter_turns_towards_the_motion_and_keeps_unit_norm() -> None:
+    """Eq. 5: the projection keeps ‖t‖ = 1; repeated increments along u turn t to u."""
+    t = np.array([1.0, 0.0])
+    for _ in range(200):
+        t = filter_tangent(t, np.array([0.0, 0.05]), 0.6)
+        assert np.linalg.norm(t) == pytest.approx(1.0)
+    assert t[1] > 0.99
+
+
+def test_probe_directions_are_unit_and_spread() -> None:
+    rng = np.random.default_rng(0)
+    d2 = probe_directions(2, 8, rng)
+    np.testing.assert_allclose(np.linalg.norm(d2, axis=1), 1.0)
+    assert np.linalg.norm(d2.sum(axis=0)) < 1e-9
+    d3 = probe_directions(3, 14, rng)
+    np.testing.assert_allclose(np.linalg.norm(d3, axis=1), 1.0)
+    np.testing.assert_array_equal(probe_directions(1, 8, rng), [[1.0], [-1.0]])
+
+
+def test_config_refuses_impossible_values() -> None:
+    with pytest.raises(ValueError, match="probe_force"):
+        ExplorerConfig(probe_force=0.0)
+    with pytest.raises(ValueError, match="target_fraction"):
+        ExplorerConfig(target_fraction=1.5)
+    with pytest.raises(ValueError, match="probe_count"):
+        ExplorerConfig(probe_count=2)
+    assert dataclasses.replace(ExplorerConfig(), keep_samples=True).keep_samples

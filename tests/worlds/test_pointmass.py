@@ -1,0 +1,123 @@
+"""The point-mass robot: impedance law, wall contact as a spring-damper, the two constraint geometries."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from takeapart.control.robot import ImpedanceCommand
+from takeapart.errors import InputError
+from takeapart.worlds.pointmass import (
+    Box,
+    ConstraintGeometry,
+    PointMassParams,
+    PointMassRobot,
+    bulb_slot,
+    grid_maze,
+)
+
+FREE = ConstraintGeometry((Box((-1.0, -1.0, -1.0, -1.0), (1.0, 1.0, 1.0, 1.0)),), (0.0, 0.0, 0.0))
+
+
+def _yaw(q: np.ndarray) -> float:
+    return 2.0 * math.atan2(q[3], q[0])
+
+
+def _hold(
+    robot: PointMassRobot, position, angle: float, k, wrench=(0.0,) * 6, r_p=None, seconds: float = 2.0
+):
+    robot.command(
+        ImpedanceCommand(
+            position=np.asarray(position, dtype=float),
+            quaternion=np.array([math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)]),
+            stiffness=np.asarray(k, dtype=float),
+            frame_position=np.eye(3) if r_p is None else r_p,
+            wrench=np.asarray(wrench, dtype=float),
+        )
+    )
+    st = robot.state()
+    for _ in range(round(seconds / robot.dt)):
+        st = robot.step()
+    return st
+
+
+def test_free_point_settles_at_the_set_point() -> None:
+    robot = PointMassRobot(FREE)
+    st = _hold(robot, (0.01, -0.02, 0.005), 0.3, (1000, 1000, 1000, 10, 10, 10))
+    np.testing.assert_allclose(st.position, (0.01, -0.02, 0.005), atol=1e-6)
+    assert _yaw(st.quaternion) == pytest.approx(0.3, abs=1e-6)
+    np.testing.assert_allclose(st.force, 0.0)
+
+
+def test_constant_force_displaces_by_f_over_k_along_the_frame_axes() -> None:
+    """Eq. 12 as a wrench: in free space a feed-forward force f along a frame axis of stiffness k
+    moves the part by f/k along that axis (and only there)."""
+    robot = PointMassRobot(FREE)
+    c, s = math.cos(0.4), math.sin(0.4)
+    r_p = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    force = 3.0 * r_p[:, 1]  # along the frame's second axis, stiffness 300
+    st = _hold(
+        robot, (0, 0, 0), 0.0, (2000, 300, 2000, 10, 10, 10), wrench=(*force, 0, 0, 0), r_p=r_p, seconds=3.0
+    )
+    np.testing.assert_allclose(st.position, 0.01 * r_p[:, 1], atol=2e-5)
+
+
+def test_wall_stops_the_part_with_a_spring_force() -> None:
+    """Pushing up in the bulb's slot: the part stops at the clearance and the wall pushes back with the
+    force the controller applies (K × remaining error), not a teleport."""
+    robot = PointMassRobot(bulb_slot())
+    st = _hold(robot, (0, 0, 0.01), 0.0, (3000, 3000, 500, 20, 20, 20))
+    assert 3e-4 < st.position[2] < 3e-4 + 2e-4
+    assert st.force[2] == pytest.approx(-500 * (0.01 - st.position[2]), rel=0.02)
+    assert st.force[2] < 0
+
+
+def test_bulb_slot_frees_the_part_only_through_the_channel() -> None:
+    robot = PointMassRobot(bulb_slot(lock_angle_deg=30.0))
+    st = _hold(robot, (0, 0, 0.0), math.radians(30.0), (3000, 3000, 500, 20, 20, 20))
+    assert math.degrees(_yaw(st.quaternion)) == pytest.approx(30.0, abs=0.2)
+    st = _hold(robot, (0, 0, 0.03), math.radians(30.0), (3000, 3000, 500, 20, 20, 20))
+    assert st.position[2] == pytest.approx(0.03, abs=1e-4)
+    robot.reset()
+    # Twisting the wrong way with 0.7 N·m: the play (1.5°) plus the wall's give (k_w r² ≈ 31 N·m/rad).
+    st = _hold(robot, (0, 0, 0.0), math.radians(-20.0), (3000, 3000, 500, 20, 20, 2))
+    assert -4.0 < math.degrees(_yaw(st.quaternion)) < -1.5
+    assert st.torque[2] > 0.5
+
+
+def test_mirrored_slot_and_ground_truth() -> None:
+    geo = bulb_slot(lock_angle_deg=-25.0, dead_end_deg=0.0)
+    kinds = [k for k, _ in geo.key_states]
+    assert kinds == ["start", "decision", "target"]
+    assert geo.contains((0, 0, 0.005, geo.radius * math.radians(-25.0)))
+    assert not geo.contains((0, 0, 0.005, geo.radius * math.radians(25.0)))
+
+
+def test_grid_maze_corridors_and_exit() -> None:
+    geo = grid_maze(["#E#", "#.#", "#.#"], start_cell=(2, 1), pitch=0.03, corridor=0.004)
+    assert geo.start_position == (0.03, -0.06, 0.0)
+    assert geo.contains((0.03, -0.03, 0.0, 0.0))  # corridor between the cells
+    assert not geo.contains((0.0, -0.03, 0.0, 0.0))  # wall
+    assert geo.contains((0.5, 0.2, 0.0, 0.0))  # the open half-plane behind the exit
+    with pytest.raises(InputError, match="exit"):
+        grid_maze(["#.#", "#.#"])
+
+
+def test_bad_parameters_are_refused_by_name() -> None:
+    with pytest.raises(InputError, match="mass"):
+        PointMassParams(mass=0.0)
+    with pytest.raises(InputError, match="stiffness"):
+        PointMassRobot(FREE).command(
+            ImpedanceCommand(position=np.zeros(3), quaternion=np.array([1.0, 0, 0, 0]), stiffness=-np.ones(6))
+        )
+
+
+def test_same_seed_same_trajectory() -> None:
+    params = PointMassParams(force_noise=0.1)
+    a, b = PointMassRobot(bulb_slot(), params, seed=3), PointMassRobot(bulb_slot(), params, seed=3)
+    sa = _hold(a, (0, 0, 0.01), 0.1, (3000, 3000, 500, 20, 20, 2), seconds=0.5)
+    sb = _hold(b, (0, 0, 0.01), 0.1, (3000, 3000, 500, 20, 20, 2), seconds=0.5)
+    np.testing.assert_array_equal(sa.force, sb.force)
+    np.testing.assert_array_equal(sa.position, sb.position)
