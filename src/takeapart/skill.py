@@ -180,9 +180,10 @@ def _checksum(body: Mapping[str, Any]) -> str:
 
 
 def skill_path(path: str | Path) -> Path:
-    """The skill file of ``path``: the file itself, or ``path/skill.json`` for a results folder."""
+    """The skill file of ``path``: ``path/skill.json`` for a results folder (an existing folder, or a
+    name without a suffix), else the file itself."""
     p = Path(path)
-    return p / SKILL_FILE if p.is_dir() else p
+    return p / SKILL_FILE if p.is_dir() or not p.suffix else p
 
 
 def save_skill(skill: Skill, path: str | Path) -> Path:
