@@ -1,0 +1,91 @@
+"""End to end, at a small budget: ``takeapart demo`` learns, assembles and writes its report; the
+``assemble`` command refuses what it cannot use with one line and exit status 2."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ENV = {**os.environ, "MPLBACKEND": "Agg", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+
+
+def takeapart(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "takeapart.cli", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=ENV,
+        timeout=900,
+        check=False,
+    )
+
+
+@pytest.fixture(scope="module")
+def demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("demo") / "report"
+    proc = takeapart(
+        "demo",
+        "--episodes",
+        "2",
+        "--trials",
+        "1",
+        "--ilc-cycles",
+        "1",
+        "--frames",
+        "2",
+        "--out",
+        str(out),
+        cwd=out.parent,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "assemblies" in proc.stdout
+    return out
+
+
+def test_demo_writes_a_report_with_its_figures(demo: Path) -> None:
+    page = (demo / "index.html").read_text()
+    for image in ("learning.png", "assemble/forces.png", "frames/disassembly_0.png", "frames/assembly_1.png"):
+        assert (demo / image).is_file(), image
+        assert f'src="{image}"' in page
+    summary = json.loads((demo / "summary.json").read_text())
+    assert summary["learning"]["reached_target"][-1] is True
+    assert summary["assembly"]["trials"] == 1
+    assert len(summary["assembly"]["ilc_rms_force_error_N"]) == 2
+    skill = json.loads((demo / "assemble" / "skill.json").read_text())
+    assert skill["skill"]["ilc"] is not None  # the correction is stored for the next run
+
+
+def test_assemble_refuses_another_task_and_bad_arguments(demo: Path) -> None:
+    learned = str(demo / "learn")
+    cases = [
+        (["assemble", learned, "--task", "maze"], "learned on task 'bulb'"),
+        (["assemble", learned, "--offset", "1,2"], "--offset '1,2': expected four numbers"),
+        (["assemble", learned, "--perturb", "wind=3"], "--perturb 'wind=3': expected NAME=VALUE"),
+        (["assemble", learned, "--perturb", "friction=0.9:0.3"], "friction"),
+        (["assemble", str(demo / "nothing")], "no such skill file"),
+    ]
+    for args, message in cases:
+        proc = takeapart(*args, cwd=demo)
+        assert proc.returncode == 2, (args, proc.stderr)
+        assert "Traceback" not in proc.stderr
+        assert len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+        assert message in proc.stderr, (message, proc.stderr)
+
+
+def test_assemble_refuses_a_skill_that_never_learned(demo: Path, tmp_path: Path) -> None:
+    from takeapart.skill import load_skill, save_skill
+
+    skill = load_skill(demo / "learn")
+    import dataclasses
+
+    save_skill(dataclasses.replace(skill, greedy_path=None), tmp_path / "never.json")
+    proc = takeapart("assemble", str(tmp_path / "never.json"), "--trials", "1", cwd=tmp_path)
+    assert proc.returncode == 2
+    assert "never learned" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
