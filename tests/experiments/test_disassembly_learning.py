@@ -1,0 +1,86 @@
+"""The learning experiment on the point-mass analogue of the bulb (fast, no MuJoCo)."""
+
+from __future__ import annotations
+
+import pytest
+
+from takeapart.errors import InputError
+from takeapart.experiments.disassembly_learning import learn_task, summary_from_results
+from takeapart.experiments.learning_plots import plot_learning_curve, plot_state_graph
+from takeapart.tasks import task_from_dict
+
+BULB = {"task": {"scene": "bulb", "search": ["z", "rz"]}, "learning": {"max_actions": 30}}
+
+
+@pytest.fixture(scope="module")
+def results():
+    return learn_task(task_from_dict(BULB), runs=2, episodes=3, seed=4, jobs=1, world="pointmass")
+
+
+def test_runs_learn_the_two_step_disassembly(results) -> None:
+    for r in results.runs:
+        assert r.success
+        assert r.statement == ""
+        assert r.greedy_path_length == 2 == r.shortest_path_length
+        assert 1 <= r.greedy_optimal_after <= 3
+        assert r.state_kinds["start"] == 1
+        assert r.state_kinds["decision"] == 1
+        assert r.state_kinds["target"] == 1
+        assert r.state_kinds["penalty"] <= 1
+        assert r.actions[-1] == 2
+        assert 0 < r.peak_force < 40.0
+        assert r.sim_time > 0
+        assert r.wall_time > 0
+    assert results.runs[0].skill is not None
+    assert results.runs[1].skill is None
+
+
+def test_summary_has_the_issue_keys(results) -> None:
+    s = summary_from_results(results)
+    for key in (
+        "task",
+        "runs",
+        "episodes",
+        "seed",
+        "actions_mean",
+        "actions_std",
+        "states",
+        "state_kinds",
+        "success",
+        "greedy_path_length",
+        "greedy_optimal_after",
+        "peak_force_N",
+        "sim_time_s",
+        "wall_time_s",
+    ):
+        assert key in s
+    assert len(s["actions_mean"]) == 3
+    assert len(s["states"]) == 2
+
+
+def test_same_seed_same_result() -> None:
+    task = task_from_dict(BULB)
+    a = learn_task(task, runs=1, episodes=2, seed=11, world="pointmass")
+    b = learn_task(task, runs=1, episodes=2, seed=11, world="pointmass")
+    assert a.runs[0].actions == b.runs[0].actions
+    assert a.runs[0].sim_time == b.runs[0].sim_time
+
+
+def test_a_search_that_cannot_free_the_part_says_so() -> None:
+    task = task_from_dict({**BULB, "task": {"scene": "bulb", "search": ["x", "y"]}})
+    r = learn_task(task, runs=1, episodes=2, seed=0, world="pointmass").runs[0]
+    assert not r.success
+    assert "no admissible direction at the start" in r.statement
+    assert "x y" in r.statement
+
+
+def test_plots_draw(results) -> None:
+    assert plot_learning_curve(results).axes
+    assert plot_state_graph(results).axes
+
+
+def test_bad_arguments() -> None:
+    with pytest.raises(InputError, match="runs"):
+        learn_task(task_from_dict(BULB), runs=0, episodes=1, seed=0, world="pointmass")
+    with pytest.raises(InputError, match="world"):
+        learn_task(task_from_dict(BULB), runs=1, episodes=1, seed=0, world="moon")

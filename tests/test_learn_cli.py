@@ -1,0 +1,80 @@
+"""``takeapart learn``: end to end in a subprocess (small budgets), its files and its errors."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from takeapart.skill import load_skill
+
+
+def _learn(*args: str) -> subprocess.CompletedProcess[str]:
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    return subprocess.run(
+        [sys.executable, "-m", "takeapart.cli", "learn", *args],
+        capture_output=True,
+        text=True,
+        check=False,
+        env=env,
+        timeout=600,
+    )
+
+
+def _check_outputs(out: Path, runs: int, episodes: int) -> dict:
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["runs"] == runs
+    assert summary["episodes"] == episodes
+    assert len(summary["actions_mean"]) == episodes
+    assert len(summary["success"]) == runs
+    for name in ("learning.png", "graph.png", "skill.json"):
+        assert (out / name).stat().st_size > 1000
+    skill = load_skill(out / "skill.json")
+    assert skill.task == "bulb"
+    return summary
+
+
+def test_learn_bulb_on_the_point_mass(tmp_path: Path) -> None:
+    proc = _learn(
+        "bulb",
+        "--world",
+        "pointmass",
+        "--runs",
+        "2",
+        "--episodes",
+        "2",
+        "--jobs",
+        "2",
+        "--out",
+        str(tmp_path),
+    )
+    assert proc.returncode == 0, proc.stderr
+    summary = _check_outputs(tmp_path, 2, 2)
+    assert summary["success"] == [True, True]
+    assert "disassembled in the last roll-out: 2/2" in proc.stdout
+
+
+def test_learn_bulb_on_the_simulated_panda(tmp_path: Path) -> None:
+    """The paper's bulb (Fig. 5) on the MuJoCo Panda, one run of two roll-outs (about 10 s)."""
+    pytest.importorskip("mujoco")
+    proc = _learn("bulb", "--runs", "1", "--episodes", "2", "--seed", "3", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    summary = _check_outputs(tmp_path, 1, 2)
+    assert summary["success"] == [True]
+    assert summary["greedy_path_length"] == [2]
+    assert summary["peak_force_N"][0] < 40.0
+
+
+def test_errors_are_one_line(tmp_path: Path) -> None:
+    proc = _learn("no-such-task", "--out", str(tmp_path))
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert "no-such-task" in proc.stderr
+    proc = _learn("bulb", "--runs", "0", "--world", "pointmass", "--out", str(tmp_path))
+    assert proc.returncode == 2
+    assert "--runs" in proc.stderr
