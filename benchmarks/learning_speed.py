@@ -1,0 +1,59 @@
+"""Speed of disassembly learning: wall time and simulated time of one learning run.
+
+Runs one bulb learning run of 6 roll-outs and one maze run (the bundled tasks, on the simulated Panda
+by default; ``--world pointmass`` for the point-mass analogues) and prints a table; the last line is
+one JSON object with the figures, for machines.
+
+    python benchmarks/learning_speed.py [--world sim|pointmass] [--maze-episodes N] [--seed S]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+from takeapart.experiments.disassembly_learning import learn_task
+from takeapart.tasks import load_task
+
+
+def measure(name: str, episodes: int, world: str, seed: int) -> dict[str, object]:
+    task = load_task(name)
+    t0 = time.perf_counter()
+    result = learn_task(task, runs=1, episodes=episodes, seed=seed, jobs=1, world=world)
+    wall = time.perf_counter() - t0
+    run = result.runs[0]
+    return {
+        "task": name,
+        "world": world,
+        "episodes": episodes,
+        "wall_s": round(wall, 2),
+        "sim_s": round(run.sim_time, 2),
+        "real_time_factor": round(run.sim_time / wall, 2),
+        "states": run.n_states,
+        "success": run.success,
+        "actions": list(run.actions),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--world", choices=("sim", "pointmass"), default="sim")
+    parser.add_argument("--maze-episodes", type=int, default=None, help="default: the maze task's")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    maze_episodes = args.maze_episodes or load_task("maze").run.episodes
+    rows = [measure("bulb", 6, args.world, args.seed), measure("maze", maze_episodes, args.world, args.seed)]
+    print(
+        f"{'task':<6} {'world':<10} {'roll-outs':>9} {'wall s':>8} {'sim s':>8} {'sim/wall':>8} {'states':>6}  success"
+    )
+    for r in rows:
+        print(
+            f"{r['task']:<6} {r['world']:<10} {r['episodes']:>9} {r['wall_s']:>8} {r['sim_s']:>8} "
+            f"{r['real_time_factor']:>8} {r['states']:>6}  {r['success']}"
+        )
+    print(json.dumps({"learning_speed": rows}))
+
+
+if __name__ == "__main__":
+    main()
