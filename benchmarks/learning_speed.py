@@ -44,9 +44,8 @@ def main() -> None:
     args = parser.parse_args()
     maze_episodes = args.maze_episodes or load_task("maze").run.episodes
     rows = [measure("bulb", 6, args.world, args.seed), measure("maze", maze_episodes, args.world, args.seed)]
-    print(
-        f"{'task':<6} {'world':<10} {'roll-outs':>9} {'wall s':>8} {'sim s':>8} {'sim/wall':>8} {'states':>6}  success"
-    )
+    head = f"{'task':<6} {'world':<10} {'roll-outs':>9} {'wall s':>8} {'sim s':>8} {'sim/wall':>8}"
+    print(f"{head} {'states':>6}  success")
     for r in rows:
         print(
             f"{r['task']:<6} {r['world']:<10} {r['episodes']:>9} {r['wall_s']:>8} {r['sim_s']:>8} "
