@@ -120,7 +120,7 @@ class ExplorerConfig:
     """Longest wait [s] for the part to spring back after a pulse."""
     cluster_angle_deg: float = 40.0
     """Successful probes closer than this are one admissible direction."""
-    separation_angle_deg: float = 60.0
+    separation_angle_deg: float = 50.0
     """Two admissible directions closer than this are one (the weaker supported is dropped)."""
     back_angle_deg: float = 50.0
     """A direction within this angle of the reversed incoming tangent is the way back (dropped)."""
