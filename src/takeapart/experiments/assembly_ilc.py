@@ -25,6 +25,7 @@ from takeapart.assembly.executor import ExecutionConfig, ExecutionResult, assemb
 from takeapart.assembly.ilc import ForceILC, ILCConfig, bin_by_progress
 from takeapart.assembly.policy import AssemblyPolicy
 from takeapart.control.robot import Robot
+from takeapart.errors import InputError
 
 FloatArray = NDArray[np.float64]
 
@@ -37,11 +38,14 @@ class TrialResult:
     """One trial: disassembly replay, then assembly."""
 
     disassembly: ExecutionResult
+    """The replay of the learned disassembly; when it failed, the part was placed at the disassembled
+    pose before the assembly."""
     assembly: ExecutionResult | None
-    """None when the disassembly replay itself failed (the assembly was then not attempted)."""
     disassembly_wrench: FloatArray
     """(E·n, 6) binned on the path grid (see :func:`path_profile`)."""
     assembly_wrench: FloatArray | None
+    blocked: str = ""
+    """Why the assembly could not even start (the part could not be placed), or empty."""
 
     @property
     def success(self) -> bool:
@@ -91,6 +95,30 @@ def _rms(error: FloatArray) -> float:
     return float(np.sqrt(np.nanmean(np.sum(error**2, axis=1))))
 
 
+def _take_apart(robot: Robot, policy: AssemblyPolicy, exe: ExecutionConfig) -> tuple[ExecutionResult, str]:
+    """Reset to the assembled state and replay the learned disassembly.
+
+    Where the replay cannot take the part out (a fixed part displaced far beyond the clearance), the
+    part is placed at the disassembled pose instead, as a person would hand it over, so the assembly
+    is still tried and reported. Returns the replay and, if the part could not be placed either, why.
+    """
+    robot.reset()
+    replay = disassemble(robot, policy, exe)
+    if replay.success:
+        return replay, ""
+    place = robot.reset
+    try:
+        from takeapart.worlds.sim.scene import Pose as ScenePose
+
+        pose = ScenePose(np.array(policy.start.position), np.array(policy.start.quaternion))
+        place(pose)  # type: ignore[call-arg]
+    except TypeError:
+        return replay, f"the disassembly replay failed ({replay.reason}); the robot cannot be placed"
+    except InputError as exc:
+        return replay, f"the disassembly replay failed ({replay.reason}) and {exc}"
+    return replay, ""
+
+
 def _learn_cycle(ilc: ForceILC, policy: AssemblyPolicy, measured: FloatArray) -> None:
     n = ilc.config.samples
     for edge in policy.edges:
@@ -134,10 +162,9 @@ def run_experiment(
     profiles: list[FloatArray] = []
     for cycle in range(ilc_cycles + 1):
         robot = factory(-1)
-        robot.reset()
-        replay = disassemble(robot, policy, exe)
-        if not replay.success:
-            raise RuntimeError(f"ILC cycle {cycle}: the disassembly replay failed: {replay.reason}")
+        _, blocked = _take_apart(robot, policy, exe)
+        if blocked:
+            raise InputError(f"ILC cycle {cycle}: cannot start an assembly: {blocked}")
         result = assemble(robot, policy, exe, learner.edges)
         measured = path_profile(result, policy, n)
         error = reference - measured
@@ -152,14 +179,14 @@ def run_experiment(
     results: list[TrialResult] = []
     for trial in range(trials):
         robot = factory(trial)
-        robot.reset()
-        replay = disassemble(robot, policy, exe)
-        dis_profile = path_profile(replay, policy, n)
-        if not replay.success:
-            results.append(TrialResult(replay, None, dis_profile, None))
+        replay, blocked = _take_apart(robot, policy, exe)
+        if blocked:
+            results.append(TrialResult(replay, None, path_profile(replay, policy, n), None, blocked))
         else:
             result = assemble(robot, policy, exe, learner.edges)
-            results.append(TrialResult(replay, result, dis_profile, path_profile(result, policy, n)))
+            results.append(
+                TrialResult(replay, result, path_profile(replay, policy, n), path_profile(result, policy, n))
+            )
         if progress:
             progress(f"trial {trial}: {'assembled' if results[-1].success else 'FAILED'}")
     grid = np.concatenate([e + (np.arange(n) + 0.5) / n for e in range(policy.path_length)])
@@ -195,8 +222,9 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
         "trials": len(trials),
         "success": [t.success for t in trials],
         "success_rate": sum(t.success for t in trials) / len(trials) if trials else 0.0,
+        "disassembly_success": [t.disassembly.success for t in trials],
         "failure_reasons": [
-            "" if t.success else (t.assembly.reason if t.assembly else t.disassembly.reason) for t in trials
+            "" if t.success else (t.assembly.reason if t.assembly else t.blocked) for t in trials
         ],
         "peak_force_N": [round(a.peak_force, 4) if a else None for a in assembled],
         "peak_torque_Nm": [round(a.peak_torque, 5) if a else None for a in assembled],
@@ -286,8 +314,6 @@ TORQUE_LEVER = 0.02
 
 def parse_perturbations(items: list[str]) -> Perturbations:
     """``["grasp=0.0005", "friction=0.3:0.9", ...]`` → :class:`Perturbations`; InputError naming the item."""
-    from takeapart.errors import InputError
-
     names = {f.name for f in dataclasses.fields(Perturbations)}
     values: dict[str, object] = {}
     for item in items:
@@ -312,8 +338,6 @@ def parse_perturbations(items: list[str]) -> Perturbations:
 
 def parse_offset(text: str) -> tuple[float, float, float, float]:
     """``"DX,DY,DZ,RZ_DEG"`` (metres, degrees) → a tuple; InputError on anything else."""
-    from takeapart.errors import InputError
-
     parts = text.split(",")
     try:
         values = tuple(float(p) for p in parts)
@@ -425,7 +449,6 @@ def run_assembly_from_skill(
     from tqdm import tqdm
 
     from takeapart.assembly.policy import assembly_policy
-    from takeapart.errors import InputError
     from takeapart.experiments.assembly_plots import plot_assembly_forces
     from takeapart.io import write_json_atomic
     from takeapart.skill import load_skill, save_skill, skill_path
