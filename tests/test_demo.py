@@ -50,7 +50,8 @@ def demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_demo_writes_a_report_with_its_figures(demo: Path) -> None:
     page = (demo / "index.html").read_text()
-    for image in ("learning.png", "assemble/forces.png", "frames/disassembly_0.png", "frames/assembly_1.png"):
+    images = ("learn/learning.png", "learn/graph.png", "assemble/forces.png", "frames/assembly_1.png")
+    for image in images:
         assert (demo / image).is_file(), image
         assert f'src="{image}"' in page
     summary = json.loads((demo / "summary.json").read_text())

@@ -112,30 +112,6 @@ def render_run(
     return written
 
 
-def learn_once(task: Any, *, episodes: int, seed: int, on_episode: Callable[[int, Any], None] | None) -> Any:
-    """One learning run of ``task`` on the simulated Panda; returns ``(skill, stats, explorer)``."""
-    from takeapart.control.explorer import CompliantExplorer
-    from takeapart.learning.hierarchical import HierarchicalLearner
-    from takeapart.skill import skill_from_learner
-    from takeapart.worlds.sim import build_scene
-    from takeapart.worlds.sim.panda import PandaRobot
-
-    rngs = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2)]
-    robot = PandaRobot(build_scene(task.task.scene, task.scene))
-    explorer = CompliantExplorer(
-        robot,
-        task.task.search,
-        task.explorer,
-        rngs[0],
-        force_limit=task.task.force_limit,
-        torque_limit=task.task.torque_limit,
-    )
-    learner = HierarchicalLearner(explorer, task.learning, rngs[1])
-    stats = learner.learn(episodes, callback=on_episode)
-    extra = {"force_limit": task.task.force_limit, "torque_limit": task.task.torque_limit}
-    return skill_from_learner(task, learner, explorer=task.explorer, extra=extra), stats, explorer
-
-
 def run_demo(
     task_name: str = "bulb",
     *,
@@ -154,42 +130,49 @@ def run_demo(
 
     from takeapart.assembly.ilc import ForceILC
     from takeapart.assembly.policy import assembly_policy
+    from takeapart.errors import InputError
     from takeapart.experiments.assembly_ilc import run_assembly_from_skill, scene_params_of
-    from takeapart.learning.protocol import StateKind
+    from takeapart.experiments.disassembly_learning import learn_task, summary_from_results
+    from takeapart.experiments.learning_plots import plot_learning_curve, plot_state_graph
+    from takeapart.io import save_figure_atomic
     from takeapart.skill import save_skill
     from takeapart.tasks import load_task
-    from takeapart.worlds.sim.render import png_bytes, scene_renderer  # noqa: F401  (fail early on GL)
 
     start = time.perf_counter()
     task = load_task(task_name)
     folder = Path(out)
     n_episodes = episodes if episodes is not None else task.run.episodes
     bar = tqdm(total=n_episodes, desc="learn", unit="roll-out", disable=not progress)
-    actions: list[int] = []
 
     def on_episode(i: int, stats: Any) -> None:
-        actions.append(stats.actions)
         bar.set_postfix_str(f"{stats.actions} actions, {'out' if stats.reached_target else 'not out'}")
         bar.update(1)
 
     try:
-        skill, stats, explorer = learn_once(task, episodes=n_episodes, seed=seed, on_episode=on_episode)
+        results = learn_task(task, runs=1, episodes=n_episodes, seed=seed, on_episode=on_episode)
     finally:
         bar.close()
-    save_skill(skill, folder / "learn")
-    kinds = {k.value: sum(s.kind is k for s in skill.graph.states) for k in StateKind}
+    run = results.runs[0]
+    if run.skill is None or not run.success:
+        raise InputError(f"demo: the disassembly of {task.name!r} was not learned: {run.statement}")
+    skill = run.skill
+    save_skill(skill, folder / "learn" / "skill.json")
+    learning = summary_from_results(results)
+    write_json_atomic(folder / "learn" / "summary.json", learning)
+    save_figure_atomic(plot_learning_curve(results), folder / "learn" / "learning.png", dpi=110)
+    save_figure_atomic(plot_state_graph(results), folder / "learn" / "graph.png", dpi=110)
     learning = {
         "episodes": n_episodes,
-        "actions": actions,
-        "reached_target": [s.reached_target for s in stats],
-        "states": len(skill.graph.states),
-        "state_kinds": kinds,
-        "greedy_path_length": len(skill.greedy_path) if skill.greedy_path else None,
-        "peak_force_N": round(explorer.peak_force, 3),
-        "sim_time_s": round(explorer.sim_time, 3),
+        "actions": list(run.actions),
+        "reached_target": list(run.reached),
+        "states": run.n_states,
+        "state_kinds": run.state_kinds,
+        "greedy_path_length": run.greedy_path_length,
+        "greedy_optimal_after": run.greedy_optimal_after,
+        "peak_force_N": round(run.peak_force, 3),
+        "sim_time_s": round(run.sim_time, 3),
+        "wall_time_s": round(run.wall_time, 3),
     }
-    write_json_atomic(folder / "learn" / "summary.json", learning)
-    _plot_learning(actions, folder / "learning.png", task.name)
     assembly = run_assembly_from_skill(
         str(folder / "learn"),
         out=str(folder / "assemble"),
@@ -220,24 +203,6 @@ def run_demo(
     return DemoResult(folder, summary)
 
 
-def _plot_learning(actions: list[int], path: Path, name: str) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from takeapart.io import save_figure_atomic
-
-    fig, ax = plt.subplots(figsize=(5, 3.2), layout="constrained")
-    ax.plot(np.arange(1, len(actions) + 1), actions, "o-")
-    ax.set_xlabel("roll-out")
-    ax.set_ylabel("high-level actions to the target")
-    ax.set_title(f"{name}: disassembly learning")
-    ax.grid(alpha=0.3)
-    save_figure_atomic(fig, path, dpi=110)
-    plt.close(fig)
-
-
 def _write_index(folder: Path, summary: dict[str, Any]) -> None:
     a = summary["assembly"]
     lrn = summary["learning"]
@@ -256,7 +221,7 @@ def _write_index(folder: Path, summary: dict[str, Any]) -> None:
             ("wall time [s]", f"{summary['wall_time_s']:.0f}"),
         ),
     )
-    learning_images = tuple(p for p in ("learning.png", "graph.png") if (folder / p).is_file())
+    learning_images = tuple(p for p in ("learn/learning.png", "learn/graph.png") if (folder / p).is_file())
     report = Report(
         f"takeapart demo: {summary['task']}",
         "The robot learned to take the part out (disassembly learning over key states found by the "
