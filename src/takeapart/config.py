@@ -37,7 +37,7 @@ def _type_name(tp: Any) -> str:
     origin = typing.get_origin(tp)
     if origin is tuple:
         args = typing.get_args(tp)
-        return f"a list of {_type_name(args[0])[2:]}s" if args else "a list"
+        return f"a list of {_type_name(args[0]).split(' ', 1)[-1]}s" if args else "a list"
     if origin is typing.Literal:
         return "one of " + ", ".join(repr(a) for a in typing.get_args(tp))
     if origin in (typing.Union, types.UnionType):
@@ -76,6 +76,8 @@ def _coerce(value: Any, tp: Any) -> Any:
             raise TypeError
         return tuple(_coerce(v, a) for v, a in zip(value, args, strict=True))
     if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in typing.get_args(tp):
+            return None  # not writable in TOML, but in the JSON of a skill file
         for arg in typing.get_args(tp):
             if arg is type(None):
                 continue

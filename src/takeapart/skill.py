@@ -234,16 +234,23 @@ def load_skill(path: str | Path) -> Skill:
 
 
 def skill_from_learner(
-    task: Any, learner: Any, *, explorer: ExplorerConfig, extra: Mapping[str, Any] | None = None
+    task: Any,
+    learner: Any,
+    *,
+    explorer: ExplorerConfig,
+    extra: Mapping[str, Any] | None = None,
+    scene_params: Any = None,
 ) -> Skill:
     """The skill a :class:`~takeapart.learning.hierarchical.HierarchicalLearner` over the compliant
-    explorer has learned on ``task`` (a :class:`~takeapart.tasks.Task`)."""
+    explorer has learned on ``task`` (a :class:`~takeapart.tasks.Task`); ``scene_params`` are the
+    parameters of the scene the run really used (e.g. with the maze's drawn start cell), by default
+    the task's."""
     path = learner.greedy_path()
     learning = {**dataclasses.asdict(task.learning), **dataclasses.asdict(task.run), **dict(extra or {})}
     return Skill(
         task=task.name,
         scene=task.task.scene,
-        scene_params=dataclasses.asdict(task.scene),
+        scene_params=dataclasses.asdict(task.scene if scene_params is None else scene_params),
         search=tuple(task.task.search),
         explorer=explorer,
         graph=learner.graph,
