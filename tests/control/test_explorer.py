@@ -170,7 +170,7 @@ def test_time_budget_fails_the_edge_and_returns_to_the_origin() -> None:
     assert abs(_angle(ex._place())) < 2.0
 
 
-def test_maze_bend_junction_dead_end_and_exit() -> None:
+def test_maze_bend_junction_and_exit() -> None:
     """Corridor following through a bend: the bend is not a state (method.md §2)."""
     layout = ["#E###", "#...#", "##.##"]
     robot = PointMassRobot(grid_maze(layout, start_cell=(2, 2), corridor=0.003))

@@ -181,8 +181,12 @@ def build_robot(task: Any, world: str, *, start_cell: tuple[int, int] | None, se
             from takeapart.worlds.gridmaze import load_layout
 
             layout = load_layout(scene_params.layout)
+            # The pin's free space in a groove of the sim scene: 2 × clearance across.
             geometry = pm.grid_maze(
-                layout.rows, start_cell=start_cell, pitch=scene_params.cell_size, corridor=0.003
+                layout.rows,
+                start_cell=start_cell,
+                pitch=scene_params.cell_size,
+                corridor=2.0 * scene_params.clearance,
             )
         params = pm.PointMassParams(friction=min(float(getattr(scene_params, "friction", 0.2)), 0.5))
         return pm.PointMassRobot(geometry, params, seed=seed), geometry
@@ -293,7 +297,10 @@ def learn_run(
             "world": world,
             "run_seed": seed,
         }
-        skill = skill_from_learner(task, learner, explorer=task.explorer, extra=extra)
+        params = task.scene
+        if start_cell is not None:
+            params = dataclasses.replace(params, start_cell=tuple(start_cell))
+        skill = skill_from_learner(task, learner, explorer=task.explorer, extra=extra, scene_params=params)
     return RunResult(
         index=index,
         seed=seed,
