@@ -221,3 +221,46 @@ def test_config_defaults_are_the_papers() -> None:
     assert (cfg.alpha, cfg.gamma, cfg.epsilon) == (0.5, 0.9, 0.05)
     assert (cfg.reward_target, cfg.reward_penalty) == (10.0, -10.0)
     assert LearningConfig(**cfg.to_dict()) == cfg
+
+
+def bayonet_world() -> ToyWorld:
+    """The bulb's graph (paper Fig. 5): start → decision; decision → target or → dead end."""
+    return ToyWorld(
+        start="start",
+        links={"start": {"turn": ("junction", 30)}, "junction": {"up": ("out", 12), "on": ("dead", 20)}},
+        kinds={"junction": StateKind.DECISION, "out": StateKind.TARGET, "dead": StateKind.PENALTY},
+    )
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_optimistic_initial_values_discover_the_whole_graph_and_still_converge(seed: int) -> None:
+    # Q₀ above the largest return: every way on is tried once before exploiting, so the dead end is
+    # found in every run, and the greedy path is the 2-step one after at most the second episode.
+    lrn = learner(bayonet_world(), seed, initial_q=11.0)
+    paths = []
+    for _ in range(6):
+        lrn.run_episode()
+        paths.append(named_path(lrn))
+    assert sorted(s.kind.value for s in lrn.graph.states) == ["decision", "penalty", "start", "target"]
+    assert paths[1] == [("start", "turn"), ("junction", "up")]
+    assert all(p == paths[1] for p in paths[1:] if p is not None)
+
+
+def test_zero_initial_values_often_miss_the_dead_end() -> None:
+    # The paper's Q₀ = 0: once the exit has paid, the dead end is tried only through ε.
+    missed = 0
+    for seed in range(40):
+        lrn = learner(bayonet_world(), seed)
+        lrn.learn(6)
+        missed += all(s.kind is not StateKind.PENALTY for s in lrn.graph.states)
+    assert 8 <= missed <= 32  # about half of the runs
+
+
+def test_q_table_keeps_its_initial_value() -> None:
+    table = QTable(11.0)
+    s = table.add_state(2)
+    table.grow(s, 1)
+    assert table.row(s) == [11.0, 11.0, 11.0]
+    back = QTable.from_dict(json.loads(json.dumps(table.to_dict())))
+    assert back.initial == 11.0
+    assert back.row(s) == table.row(s)

@@ -60,12 +60,25 @@ class LearningConfig:
     off here ends with ``reached_target`` False."""
     max_failures: int = 2
     """An action that failed this often is dropped from its state's choices."""
+    initial_q: float = 0.0
+    """Q₀, the value of an action before its first update (the paper: 0). A value above the largest
+    return (``reward_target``) is optimism in the face of uncertainty: the greedy choice then tries
+    every admissible direction of a state once before it exploits, so a short graph is discovered
+    whole (the bulb's dead end) instead of only where ε happens to lead."""
 
     def __post_init__(self) -> None:
         def bad(name: str, expected: str) -> InputError:
             return InputError(f"learning.{name}: {getattr(self, name)!r}, expected {expected}")
 
-        for name in ("alpha", "gamma", "epsilon", "reward_target", "reward_penalty", "reward_failure"):
+        for name in (
+            "alpha",
+            "gamma",
+            "epsilon",
+            "reward_target",
+            "reward_penalty",
+            "reward_failure",
+            "initial_q",
+        ):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
                 raise bad(name, "a finite number")
@@ -127,7 +140,7 @@ class HierarchicalLearner(Generic[P, D, E]):
         self.config = config
         self.rng = rng
         self.graph: DisassemblyGraph[P, D, E] = graph if graph is not None else DisassemblyGraph()
-        self.q: QTable = q if q is not None else QTable()
+        self.q: QTable = q if q is not None else QTable(config.initial_q)
         if len(self.q) != len(self.graph) or any(
             self.q.n_actions(s.id) != len(s.actions) for s in self.graph.states
         ):

@@ -89,25 +89,28 @@ def sarsa_update(q: float, reward: float, q_next: float, alpha: float, gamma: fl
 class QTable:
     """Action values ``Q(s, a)``: one growing row per state, indexed by state id.
 
-    A state's row grows with zeros (Q₀ = 0) when its action list grows. Thin on purpose: the update
-    and selection rules are the free functions of this module. Rows are Python lists of floats, not
-    arrays, because they hold a handful of values that are read and written one at a time.
+    A state's row grows with the initial value Q₀ (0 by default, the paper's) when its action list
+    grows. Thin on purpose: the update and selection rules are the free functions of this module. Rows
+    are Python lists of floats, not arrays, because they hold a handful of values that are read and
+    written one at a time.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, initial: float = 0.0) -> None:
         self._rows: list[list[float]] = []
+        self.initial = float(initial)
+        """Q₀, the value of an action not yet updated."""
 
     def __len__(self) -> int:
         return len(self._rows)
 
     def add_state(self, n_actions: int) -> int:
-        """Append a state with ``n_actions`` zero-valued actions; return its id."""
-        self._rows.append([0.0] * n_actions)
+        """Append a state with ``n_actions`` actions valued Q₀; return its id."""
+        self._rows.append([self.initial] * n_actions)
         return len(self._rows) - 1
 
     def grow(self, state: int, n_new: int) -> None:
-        """Append ``n_new`` zero-valued actions to ``state``."""
-        self._rows[state].extend([0.0] * n_new)
+        """Append ``n_new`` actions valued Q₀ to ``state``."""
+        self._rows[state].extend([self.initial] * n_new)
 
     def values(self, state: int) -> NDArray[np.float64]:
         """The values of every action of ``state``, shape ``(n_actions,)`` (a copy)."""
@@ -130,14 +133,17 @@ class QTable:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data (lists of floats) that :meth:`from_dict` restores exactly."""
-        return {"values": [list(row) for row in self._rows]}
+        return {"values": [list(row) for row in self._rows], "initial": self.initial}
 
     @classmethod
     def from_dict(cls, data: Any) -> QTable:
         """Rebuild a table from :meth:`to_dict` output; raise :class:`InputError` on anything else."""
         if not isinstance(data, dict) or not isinstance(data.get("values"), list):
             raise InputError("Q table: expected a mapping with a list 'values'")
-        table = cls()
+        initial = data.get("initial", 0.0)
+        if isinstance(initial, bool) or not isinstance(initial, int | float) or not math.isfinite(initial):
+            raise InputError("Q table: 'initial' must be a finite number")
+        table = cls(initial)
         for i, row in enumerate(data["values"]):
             if not isinstance(row, list) or not all(
                 isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in row
