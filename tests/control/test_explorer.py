@@ -40,6 +40,13 @@ def _angle(pose) -> float:
     return math.degrees(2.0 * math.atan2(q[3], q[0]))
 
 
+def _dominant(direction, search) -> str:
+    """The searched DOF a direction mostly moves in, with its sign (e.g. "+z")."""
+    i = int(np.argmax(np.abs(direction)))
+    assert abs(direction[i]) > 0.8, direction
+    return f"{'+' if direction[i] > 0 else '-'}{search[i]}"
+
+
 def _bulb(lock: float = 30.0, seed: int = 0, **geometry) -> CompliantExplorer:
     robot = PointMassRobot(bulb_slot(lock_angle_deg=lock, **geometry))
     return CompliantExplorer(robot, ("z", "rz"), ExplorerConfig(), np.random.default_rng(seed))
@@ -52,7 +59,7 @@ def bulb_walk():
     start = ex.reset()
     to_decision = ex.explore(start.place, start.directions[0])
     decision = to_decision.arrival
-    names = {describe_direction(d, ex.search): d for d in decision.directions}
+    names = {_dominant(d, ex.search): d for d in decision.directions}
     to_penalty = ex.explore(decision.place, names["+rz"])
     back = ex.back(to_penalty.edge)
     to_target = ex.explore(decision.place, names["+z"])
@@ -72,7 +79,7 @@ def test_bulb_decision_at_the_junction(bulb_walk) -> None:
     obs = to_decision.arrival
     assert obs.kind is StateKind.DECISION
     assert 29.0 < _angle(obs.place) < 32.5  # the channel is 30° ± 1.4°
-    assert sorted(describe_direction(d, ("z", "rz")) for d in obs.directions) == ["+rz", "+z"]
+    assert sorted(_dominant(d, ("z", "rz")) for d in obs.directions) == ["+rz", "+z"]
     assert to_decision.edge is not None
     assert to_decision.edge.bends == 0
 
@@ -176,11 +183,11 @@ def test_maze_bend_junction_and_exit() -> None:
     robot = PointMassRobot(grid_maze(layout, start_cell=(2, 2), corridor=0.003))
     ex = CompliantExplorer(robot, ("x", "y"), MAZE_CONFIG, np.random.default_rng(0))
     start = ex.reset()
-    assert [describe_direction(d, ex.search) for d in start.directions] == ["+y"]
+    assert [_dominant(d, ex.search) for d in start.directions] == ["+y"]
     junction = ex.explore(start.place, start.directions[0])
     assert junction.arrival.kind is StateKind.DECISION
-    assert sorted(describe_direction(d, ex.search) for d in junction.arrival.directions) == ["+x", "-x"]
-    way = {describe_direction(d, ex.search): d for d in junction.arrival.directions}
+    assert sorted(_dominant(d, ex.search) for d in junction.arrival.directions) == ["+x", "-x"]
+    way = {_dominant(d, ex.search): d for d in junction.arrival.directions}
     out = ex.explore(junction.arrival.place, way["-x"])
     assert out.ok
     assert out.arrival.kind is StateKind.TARGET

@@ -450,8 +450,8 @@ def _cluster(
 
     Unit displacements closer than ``angle_deg`` form a group; a group closer than ``separation_deg``
     to a better-supported one is dropped (a diagonal probe at a junction moves the part partly along
-    both ways and must not become a way of its own). A group's direction is the displacement of its
-    *straightest* probe (d most parallel to u): the constraint let that push through unbent.
+    both ways and must not become a way of its own). A group's direction is its mean; groups are ranked
+    by support, then by their straightest probe (d most parallel to u: the push went through unbent).
     """
     cos_max = math.cos(math.radians(angle_deg))
     groups: list[list[tuple[FloatArray, float]]] = []
@@ -472,9 +472,10 @@ def _cluster(
     cos_sep = math.cos(math.radians(separation_deg))
     out: list[FloatArray] = []
     for g in sorted(groups, key=support, reverse=True):
-        best = max(g, key=lambda m: m[1])[0]
-        if all(float(best @ kept) < cos_sep for kept in out):
-            out.append(best)
+        mean = np.sum([m for m, _ in g], axis=0)
+        mean = mean / np.linalg.norm(mean)
+        if all(float(mean @ kept) < cos_sep for kept in out):
+            out.append(mean)
     return out
 
 

@@ -69,18 +69,25 @@ def _draw_maze_map(ax: Any, maze: Any) -> None:
 
 
 def _draw_boxes(ax: Any, geometry: Any, bulb: bool) -> None:
-    """The point-mass free space (finite parts of its boxes) in the picture's plane."""
+    """The point-mass free space in the picture's plane, cut to the finite part around the constraint."""
     from matplotlib.patches import Rectangle
 
     lower, upper = geometry.bounds()
-    for lo, hi in zip(lower, upper, strict=True):
-        if bulb:
-            a = np.degrees(np.array([lo[3], hi[3]]) / geometry.radius)
-            z = 1e3 * np.array([lo[2], hi[2]])
-        else:
-            a, z = 1e3 * np.array([lo[0], hi[0]]), 1e3 * np.array([lo[1], hi[1]])
-        a, z = np.clip(a, -1e3, 1e3), np.clip(z, -1e3, 1e3)
-        ax.add_patch(Rectangle((a[0], z[0]), a[1] - a[0], z[1] - z[0], color="#e8e8e8", zorder=0))
+    if bulb:
+        cols, scale = (3, 2), (np.degrees(1.0) / geometry.radius, 1e3)
+    else:
+        cols, scale = (0, 1), (1e3, 1e3)
+    lo = np.column_stack([lower[:, c] * f for c, f in zip(cols, scale, strict=True)])
+    hi = np.column_stack([upper[:, c] * f for c, f in zip(cols, scale, strict=True)])
+    finite = np.concatenate([lo, hi])
+    finite = np.where(np.isfinite(finite), finite, np.nan)
+    low, high = np.nanmin(finite, axis=0), np.nanmax(finite, axis=0)
+    margin = 0.2 * (high - low) + 1.0
+    low, high = low - margin, high + margin
+    for a, b in zip(np.clip(lo, low, high), np.clip(hi, low, high), strict=True):
+        ax.add_patch(Rectangle((a[0], a[1]), b[0] - a[0], b[1] - a[1], color="#e8e8e8", zorder=0, lw=0))
+    ax.set_xlim(low[0], high[0])
+    ax.set_ylim(low[1], high[1])
 
 
 def plot_state_graph(results: LearningResults, run: int = 0) -> Any:
