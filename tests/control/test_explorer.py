@@ -252,3 +252,8 @@ def test_config_refuses_impossible_values() -> None:
     with pytest.raises(ValueError, match="probe_count"):
         ExplorerConfig(probe_count=2)
     assert dataclasses.replace(ExplorerConfig(), keep_samples=True).keep_samples
+
+
+def test_directions_have_short_names() -> None:
+    assert describe_direction((0.0, -1.0), ("z", "rz")) == "-rz"
+    assert describe_direction((0.6, 0.8), ("x", "y")) == "(+0.60x, +0.80y)"
