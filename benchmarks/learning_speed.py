@@ -1,10 +1,11 @@
 """Speed of disassembly learning: wall time and simulated time of one learning run.
 
-Runs one bulb learning run of 6 roll-outs and one maze run (the bundled tasks, on the simulated Panda
-by default; ``--world pointmass`` for the point-mass analogues) and prints a table; the last line is
-one JSON object with the figures, for machines.
+Runs one bulb learning run of 6 roll-outs (the bundled task, on the simulated Panda by default) and one
+maze run (on the point-mass analogue by default: the maze is not yet learned on the simulated Panda, see
+README "Learning disassembly") and prints a table; the last line is one JSON object, for machines.
 
-    python benchmarks/learning_speed.py [--world sim|pointmass] [--maze-episodes N] [--seed S]
+    python benchmarks/learning_speed.py [--world sim|pointmass] [--maze-world sim|pointmass]
+                                        [--maze-episodes N] [--seed S]
 """
 
 from __future__ import annotations
@@ -39,11 +40,15 @@ def measure(name: str, episodes: int, world: str, seed: int) -> dict[str, object
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--world", choices=("sim", "pointmass"), default="sim")
+    parser.add_argument("--maze-world", choices=("sim", "pointmass"), default="pointmass")
     parser.add_argument("--maze-episodes", type=int, default=None, help="default: the maze task's")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     maze_episodes = args.maze_episodes or load_task("maze").run.episodes
-    rows = [measure("bulb", 6, args.world, args.seed), measure("maze", maze_episodes, args.world, args.seed)]
+    rows = [
+        measure("bulb", 6, args.world, args.seed),
+        measure("maze", maze_episodes, args.maze_world, args.seed),
+    ]
     head = f"{'task':<6} {'world':<10} {'roll-outs':>9} {'wall s':>8} {'sim s':>8} {'sim/wall':>8}"
     print(f"{head} {'states':>6}  success")
     for r in rows:
