@@ -34,7 +34,7 @@ from takeapart.worlds.sim._build import (
     quat_z,
     rot_z,
 )
-from takeapart.worlds.sim.scene import Pose, Scene
+from takeapart.worlds.sim.scene import Pose, Scene, check_perturbations
 
 FloatArray = NDArray[np.float64]
 
@@ -102,19 +102,7 @@ class MazeSceneParams:
             )
         if not 0 <= self.friction <= 2:
             raise ValueError(f"friction = {self.friction}: expected a coefficient between 0 and 2")
-        if len(self.offset) != 4 or len(self.grasp_offset) != 3:
-            raise ValueError(
-                "offset = (dx, dy, dz, rz_deg) and grasp_offset = (x, y, z): expected 4 and 3 numbers"
-            )
-        if max(abs(v) for v in (*self.offset[:3], *self.grasp_offset)) > 0.01 or abs(self.offset[3]) > 10:
-            raise ValueError(
-                f"offset = {list(self.offset)}, grasp_offset = {list(self.grasp_offset)}: expected "
-                "perturbations within 10 mm and 10°"
-            )
-        if self.force_noise < 0 or self.torque_noise < 0:
-            raise ValueError("force_noise and torque_noise: expected a standard deviation ≥ 0")
-        if self.noise_seed < 0:
-            raise ValueError(f"noise_seed = {self.noise_seed}: expected a non-negative integer")
+        check_perturbations(self)
         try:
             layout = load_layout(self.layout)
         except ValueError as exc:

@@ -78,3 +78,22 @@ class Scene:
     looking at the object origin."""
     names: SceneNames = field(default_factory=SceneNames)
     """Names of the model elements."""
+
+
+def check_perturbations(params: Any) -> None:
+    """Validate the perturbation fields every scene's parameters share (``offset``, ``grasp_offset``,
+    ``force_noise``, ``torque_noise``, ``noise_seed``); raises ``ValueError`` naming the field."""
+    offset, grasp = params.offset, params.grasp_offset
+    if len(offset) != 4 or len(grasp) != 3:
+        raise ValueError(
+            "offset = (dx, dy, dz, rz_deg) and grasp_offset = (x, y, z): expected 4 and 3 numbers"
+        )
+    if max(abs(v) for v in (*offset[:3], *grasp)) > 0.01 or abs(offset[3]) > 10:
+        raise ValueError(
+            f"offset = {list(offset)}, grasp_offset = {list(grasp)}: expected perturbations within 10 mm "
+            "and 10°"
+        )
+    if params.force_noise < 0 or params.torque_noise < 0:
+        raise ValueError("force_noise and torque_noise: expected a standard deviation ≥ 0")
+    if params.noise_seed < 0:
+        raise ValueError(f"noise_seed = {params.noise_seed}: expected a non-negative integer")
