@@ -363,14 +363,11 @@ def bulb_slot(
 
 
 def _read_layout(layout: str | Sequence[str]) -> list[str]:
-    rows = layout.strip().splitlines() if isinstance(layout, str) else list(layout)
-    rows = [row.rstrip("\n") for row in rows]
-    if not rows or any(len(row) != len(rows[0]) for row in rows):
-        raise InputError("grid_maze: the layout needs rows of equal length")
-    bad = {ch for row in rows for ch in row} - set("#.ES")
-    if bad:
-        raise InputError(f"grid_maze: unknown layout characters {sorted(bad)}; expected # . E S")
-    return rows
+    """The rows of a layout given as text or as rows, validated by the grid maze's own parser."""
+    from takeapart.worlds.gridmaze import parse_layout
+
+    text = layout if isinstance(layout, str) else "\n".join(layout)
+    return list(parse_layout(text.strip("\n"), name="grid_maze").rows)
 
 
 def grid_maze(
