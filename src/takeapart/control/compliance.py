@@ -8,15 +8,74 @@ across it inside the searched subspace, held stiffly in the DOFs that are not se
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from typing import Protocol
 
 import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
-from takeapart.control.explorer import AXES, HELD, LATERAL, TANGENT, ExplorerConfig, subspace_frame
-
 FloatArray = NDArray[np.float64]
+
+AXES = ("x", "y", "z", "rx", "ry", "rz")
+"""The six DOFs of the TCP in the object frame, in the order of the generalised coordinates."""
+
+TANGENT, LATERAL, HELD = 0, 1, 2
+"""Roles of the columns of a frame from :func:`subspace_frame`."""
+
+
+class StiffnessSettings(Protocol):
+    """The stiffness values an edge was recorded with (``ExplorerConfig`` has them)."""
+
+    @property
+    def follow_stiffness(self) -> float: ...
+    @property
+    def follow_rot_stiffness(self) -> float: ...
+    @property
+    def lateral_stiffness(self) -> float: ...
+    @property
+    def lateral_rot_stiffness(self) -> float: ...
+    @property
+    def hold_stiffness(self) -> float: ...
+    @property
+    def hold_rot_stiffness(self) -> float: ...
+
+
+def subspace_frame(tangent: npt.ArrayLike, searched: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """A frame R = [t n b] (Eq. 4) adapted to a searched subspace of the three axes.
+
+    Args:
+        tangent: (3,) the (translational or rotational) tangent; inside the searched span, or zero.
+        searched: (3,) bools, which world axes are searched.
+
+    Returns:
+        ``(R, roles)``: R (3, 3) a rotation matrix whose columns are, in order, the tangent (if nonzero),
+        the other searched directions (Gram-Schmidt on the searched axes) and the held directions;
+        ``roles`` (3,) marks each column :data:`TANGENT`, :data:`LATERAL` or :data:`HELD`.
+    """
+    t = np.asarray(tangent, dtype=np.float64)
+    mask = np.asarray(searched, dtype=bool)
+    cols: list[FloatArray] = []
+    roles: list[int] = []
+    norm = math.sqrt(float(t @ t))
+    if norm > 1e-9 and mask.any():
+        cols.append(t / norm)
+        roles.append(TANGENT)
+    for group, role in ((np.flatnonzero(mask), LATERAL), (np.flatnonzero(~mask), HELD)):
+        for axis in group:
+            v = np.zeros(3)
+            v[axis] = 1.0
+            for c in cols:
+                v -= (v @ c) * c
+            n = math.sqrt(float(v @ v))
+            if n > 1e-6 and len(cols) < 3:
+                cols.append(v / n)
+                roles.append(role)
+    r = np.column_stack(cols)
+    if np.linalg.det(r) < 0.0:
+        r[:, 2] = -r[:, 2]
+    return r, np.array(roles, dtype=np.float64)
 
 
 def search_masks(search: Sequence[str]) -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
@@ -47,7 +106,7 @@ def axis_stiffness(
 
 def edge_compliance(
     search: Sequence[str],
-    config: ExplorerConfig,
+    config: StiffnessSettings,
     t_p: npt.ArrayLike,
     t_o: npt.ArrayLike,
     *,
@@ -90,4 +149,14 @@ def edge_compliance(
     return frames_p, frames_o, stiffness
 
 
-__all__ = ["HELD", "axis_stiffness", "edge_compliance", "search_masks"]
+__all__ = [
+    "AXES",
+    "HELD",
+    "LATERAL",
+    "TANGENT",
+    "StiffnessSettings",
+    "axis_stiffness",
+    "edge_compliance",
+    "search_masks",
+    "subspace_frame",
+]

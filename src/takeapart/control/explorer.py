@@ -54,6 +54,7 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
+from takeapart.control.compliance import AXES, axis_stiffness, search_masks, subspace_frame
 from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
 from takeapart.errors import InputError
 from takeapart.learning.protocol import Observation, StateKind, Transition
@@ -76,14 +77,9 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-AXES = ("x", "y", "z", "rx", "ry", "rz")
-"""The six DOFs of the TCP in the object frame, in the order of the generalised coordinates."""
 
 Direction = tuple[float, ...]
 """A unit vector in the scaled searched subspace, one component per searched DOF (in task order)."""
-
-TANGENT, LATERAL, HELD = 0, 1, 2
-"""Roles of the columns of a frame from :func:`subspace_frame`."""
 
 
 @dataclass(frozen=True)
@@ -370,42 +366,6 @@ class RecordedEdge:
 # -- pure functions ----------------------------------------------------------------------------------
 
 
-def subspace_frame(tangent: npt.ArrayLike, searched: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
-    """A frame R = [t n b] (Eq. 4) adapted to a searched subspace of the three axes.
-
-    Args:
-        tangent: (3,) the (translational or rotational) tangent; inside the searched span, or zero.
-        searched: (3,) bools, which world axes are searched.
-
-    Returns:
-        ``(R, roles)``: R (3, 3) a rotation matrix whose columns are, in order, the tangent (if nonzero),
-        the other searched directions (Gram-Schmidt on the searched axes) and the held directions;
-        ``roles`` (3,) marks each column :data:`TANGENT`, :data:`LATERAL` or :data:`HELD`.
-    """
-    t = np.asarray(tangent, dtype=np.float64)
-    mask = np.asarray(searched, dtype=bool)
-    cols: list[FloatArray] = []
-    roles: list[int] = []
-    norm = math.sqrt(float(t @ t))
-    if norm > 1e-9 and mask.any():
-        cols.append(t / norm)
-        roles.append(TANGENT)
-    for group, role in ((np.flatnonzero(mask), LATERAL), (np.flatnonzero(~mask), HELD)):
-        for axis in group:
-            v = np.zeros(3)
-            v[axis] = 1.0
-            for c in cols:
-                v -= (v @ c) * c
-            n = math.sqrt(float(v @ v))
-            if n > 1e-6 and len(cols) < 3:
-                cols.append(v / n)
-                roles.append(role)
-    r = np.column_stack(cols)
-    if np.linalg.det(r) < 0.0:
-        r[:, 2] = -r[:, 2]
-    return r, np.array(roles, dtype=np.float64)
-
-
 def filter_tangent(tangent: FloatArray, increment: FloatArray, gain: float) -> FloatArray:
     """The spatial filter of Eqs. 5 and 8: ``t ← normalize(t + λ (I − t tᵀ) Δs)``.
 
@@ -617,10 +577,7 @@ class CompliantExplorer:
         self._rot = self._axes >= 3
         delta_r = math.radians(cfg.turn_threshold_deg)
         self._scale = np.where(self._rot, delta_r, cfg.move_threshold)
-        self._mask_p = np.zeros(3, dtype=bool)
-        self._mask_o = np.zeros(3, dtype=bool)
-        for a in self._axes:
-            (self._mask_o if a >= 3 else self._mask_p)[a % 3] = True
+        self._mask_p, self._mask_o = search_masks(search)
         self._pulse_magnitude = np.where(self._rot, cfg.probe_torque, cfg.probe_force)
         self._ref_p = np.zeros(3)
         self._ref_q: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
@@ -743,20 +700,11 @@ class CompliantExplorer:
         along: tuple[float, float],
         across: tuple[float, float],
     ) -> FloatArray:
-        """(6,) stiffness per frame column: ``along`` on a tangent that carries at least half of the
-        scaled tangent, ``across`` on the other searched columns, the hold stiffness elsewhere."""
+        """(6,) stiffness per frame column (:func:`~takeapart.control.compliance.axis_stiffness`)."""
         cfg = self.config
         k = np.empty(6)
-        weights = (float(t_p @ t_p), float(t_o @ t_o))
-        holds = (cfg.hold_stiffness, cfg.hold_rot_stiffness)
-        for part, roles in enumerate((roles_p, roles_o)):
-            for i, role in enumerate(roles):
-                if role == TANGENT:
-                    k[3 * part + i] = along[part] if weights[part] >= 0.5 else across[part]
-                elif role == LATERAL:
-                    k[3 * part + i] = across[part]
-                else:
-                    k[3 * part + i] = holds[part]
+        k[:3] = axis_stiffness(roles_p, float(t_p @ t_p), along[0], across[0], cfg.hold_stiffness)
+        k[3:] = axis_stiffness(roles_o, float(t_o @ t_o), along[1], across[1], cfg.hold_rot_stiffness)
         return k
 
     def _frames(
