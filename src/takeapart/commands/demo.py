@@ -22,6 +22,12 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--trials", type=int, default=5, help="assembly trials after ILC (default 5)")
     p.add_argument("--ilc-cycles", type=int, default=5, help="ILC cycles (default 5)")
     p.add_argument("--frames", type=int, default=5, help="rendered frames of each motion (default 5)")
+    p.add_argument(
+        "--offset",
+        default="0.0005,0,0,1",
+        metavar="DX,DY,DZ,RZ_DEG",
+        help="displace the fixed part after learning, unknown to the robot, for ILC (default 0.5 mm, 1°)",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the run (default 0)")
     p.set_defaults(run=run)
 
@@ -29,6 +35,7 @@ def add_parser(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the demo and print its table."""
     from takeapart.errors import InputError
+    from takeapart.experiments.assembly_ilc import parse_offset
     from takeapart.experiments.demo import run_demo
 
     for name in ("trials", "ilc_cycles"):
@@ -44,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
         ilc_cycles=args.ilc_cycles,
         seed=args.seed,
         frames=args.frames,
+        offset=parse_offset(args.offset),
     )
     print(result.table())
     return 0

@@ -12,6 +12,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -121,9 +122,15 @@ def run_demo(
     ilc_cycles: int = 5,
     seed: int = 0,
     frames: int = 5,
+    offset: tuple[float, float, float, float] = (0.0005, 0.0, 0.0, 1.0),
     progress: bool = True,
 ) -> DemoResult:
-    """Learn, assemble, render and report (see the module docstring)."""
+    """Learn, assemble, render and report (see the module docstring).
+
+    After learning, the fixed part is displaced by ``offset`` (dx, dy, dz [m], rz [deg]; the robot is not
+    told): the assembly then meets an error of deterministic origin, which the ILC cycles learn away
+    (Sec. IV). With a zero offset the reversed path fits exactly and ILC has nothing to do.
+    """
     import time
 
     from tqdm import tqdm
@@ -178,13 +185,16 @@ def run_demo(
         out=str(folder / "assemble"),
         trials=trials,
         ilc_cycles=ilc_cycles,
+        offset=offset,
         seed=seed,
         progress=progress,
     )
     policy = assembly_policy(skill.greedy_edges(), skill.explorer)
+    params = scene_params_of(skill, str(folder / "learn"))
+    shifted = tuple(a + b for a, b in zip(params.offset, offset, strict=True))
     shots = render_run(
         skill.scene,
-        scene_params_of(skill, str(folder / "learn")),
+        dataclasses.replace(params, offset=shifted),
         policy,
         ForceILC.from_dict(assembly.experiment.ilc.to_dict()).edges,
         folder,
@@ -193,6 +203,7 @@ def run_demo(
     summary = {
         "task": task.name,
         "seed": seed,
+        "offset": list(offset),
         "learning": learning,
         "assembly": assembly.summary,
         "frames": shots,
@@ -218,6 +229,12 @@ def _write_index(folder: Path, summary: dict[str, Any]) -> None:
             ("slow-downs per trial", " ".join(str(v) for v in a["slowdowns"])),
             ("back-offs per trial", " ".join(str(v) for v in a["backoffs"])),
             ("ILC RMS force error [N]", " → ".join(f"{v:.3f}" for v in a["ilc_rms_force_error_N"])),
+            (
+                "casing offset after learning",
+                "{:.1f} mm, {:.1f} mm, {:.1f} mm, {:.1f}°".format(
+                    *(v * 1e3 for v in summary["offset"][:3]), summary["offset"][3]
+                ),
+            ),
             ("wall time [s]", f"{summary['wall_time_s']:.0f}"),
         ),
     )
