@@ -90,3 +90,17 @@ def test_assemble_refuses_a_skill_that_never_learned(demo: Path, tmp_path: Path)
     assert proc.returncode == 2
     assert "never learned" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_assemble_is_reproducible_from_its_seed(demo: Path, tmp_path: Path) -> None:
+    def summary(seed: int, name: str) -> str:
+        out = tmp_path / name
+        args = ["assemble", str(demo / "learn"), "--trials", "2", "--ilc-cycles", "0", "--seed", str(seed)]
+        args += ["--perturb", "grasp=0.0005", "casing_deg=1", "friction=0.3:0.9", "sensor=0.5"]
+        proc = takeapart(*args, "--out", str(out), cwd=tmp_path)
+        assert proc.returncode == 0, proc.stderr[-2000:]
+        return (out / "summary.json").read_text()
+
+    first = summary(5, "a")
+    assert summary(5, "b") == first
+    assert summary(6, "c") != first
