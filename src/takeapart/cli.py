@@ -30,7 +30,11 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser with every subcommand found in :mod:`takeapart.commands`."""
-    parser = _Parser(prog="takeapart", description=__doc__.splitlines()[0] if __doc__ else None)
+    parser = _Parser(
+        prog="takeapart",
+        description="A robot learns an assembly task by first learning to take it apart "
+        "(Simonič, Žlajpah, Ude, Nemec, Humanoids 2019). Start with 'takeapart demo'.",
+    )
     parser.add_argument("--version", action="version", version=f"takeapart {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     sub.required = True
