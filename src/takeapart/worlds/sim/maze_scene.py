@@ -4,9 +4,10 @@ The layout is a grid maze file of method.md §7 (the same files as the grid maze
 :func:`takeapart.worlds.gridmaze.load_layout`). The corridors are grooves of width
 2 (pin_radius + clearance) along the centre lines of the open cells, so the pin has only ``clearance`` of
 play across a corridor whatever the cell pitch; everything else up to the wall height is solid (boxes,
-merged). A ring of wall one cell thick surrounds the grid except beside the exits, so that an exit opens
-into free space. The pin is a vertical capsule (capsules, not cylinders: sim-notes) whose straight part
-meets the walls, its tip just above the plate; only the pin meets walls and plate.
+merged). A ring of wall one cell thick surrounds the grid; the groove of each exit runs on through it
+(in the exit's way out), so that an exit opens straight into free space. The pin is a vertical capsule
+(capsules, not cylinders: sim-notes) whose straight part meets the walls, its tip just above the plate;
+only the pin meets walls and plate.
 
 Coordinates: the object frame is the plate's nominal frame, axes parallel to the world's; x along the
 columns, y against the rows (row 0, the first line of the file, is the far side, +y), origin at the
@@ -285,16 +286,18 @@ def _wall_boxes(layout: Layout, s: float, width: float) -> list[tuple[float, flo
 
     Each cell of the grid (and of the ring around it) is split 3 × 3 into a centre square of side
     ``width`` (the corridor width) and margins: corners are always solid; the centre is solid in a wall
-    cell; an edge strip is solid unless the cell and its neighbour that way are both open. Beyond the
-    ring, and beside an exit, there is nothing (the exit opens into free space). Runs of solid sub-cells
+    cell; an edge strip is solid unless the cell and its neighbour that way are both open. The ring cell
+    beyond an exit (in its way out) counts as open, so the exit's groove crosses the ring; beyond the
+    ring there is nothing (the exit opens into free space). Runs of solid sub-cells
     are merged per sub-row, then identical runs of consecutive sub-rows are merged into one box.
     """
     rows, cols = layout.shape
-    exits = set(layout.exits)
     margin = (s - width) / 2
-    outside = {(r - dr, c - dc) for r, c in exits for dr, dc in STEPS} - {
-        (r, c) for r in range(rows) for c in range(cols)
-    }
+    # The ring cell just beyond each exit, in the exit's way out (the side of the key state "target"):
+    # the exit's groove runs on through it, so the corridor opens straight into free space. (Opening
+    # the whole ring cell would make a 1 × 1 cell pocket there, walled on three sides, and an exit on a
+    # corner of the grid would open two ways.)
+    outside = {(r + dr, c + dc) for r, c in layout.exits for dr, dc in [_exit_out(layout, (r, c))]}
 
     def is_open(r: int, c: int) -> bool:
         if 0 <= r < rows and 0 <= c < cols:
@@ -308,8 +311,6 @@ def _wall_boxes(layout: Layout, s: float, width: float) -> list[tuple[float, flo
     def solid(r: int, c: int, i: int, j: int) -> bool:
         """Sub-cell (i, j) ∈ {0, 1, 2}² of cell (r, c); i runs down the rows, j along the columns."""
         if free_beyond(r, c):
-            return False
-        if (r, c) in outside:  # the opening in the ring beside an exit: open towards the exit and beyond
             return False
         if i != 1 and j != 1:
             return True
