@@ -251,6 +251,8 @@ def test_config_refuses_impossible_values() -> None:
         ExplorerConfig(target_fraction=1.5)
     with pytest.raises(ValueError, match="probe_count"):
         ExplorerConfig(probe_count=2)
+    with pytest.raises(ValueError, match="target_back_angle_deg"):
+        ExplorerConfig(target_back_angle_deg=180.0)
     assert dataclasses.replace(ExplorerConfig(), keep_samples=True).keep_samples
 
 

@@ -125,6 +125,13 @@ class ExplorerConfig:
     succeeded ..."""
     target_force: float = 1.0
     """... and the contact force at rest is below this [N] (torque below a tenth of it, in N·m)."""
+    target_back_angle_deg: float = 50.0
+    """Probes within this angle of the way back need not be free for the target (the default is that of
+    ``back_angle_deg``). Just out of an opening into free space the wall the part came through is still
+    close behind it, so probes that point back and sideways are blocked by its outer face; with 90 only
+    the probes of the forward half-plane count, and ``target_fraction = 1`` then asks for free motion in
+    every one of them, which a junction's side wall always stops (a wider back cone with a fraction
+    below 1 lets a T junction, free in both arms and along the diagonals between them, pass)."""
 
     # -- stiffness (Eqs. 12-13) -----------------------------------------------------------------------
     hold_stiffness: float = 3000.0
@@ -205,6 +212,7 @@ class ExplorerConfig:
             "cluster_angle_deg",
             "separation_angle_deg",
             "back_angle_deg",
+            "target_back_angle_deg",
             "direction_tolerance_deg",
         ):
             if getattr(self, name) >= 180.0:
@@ -844,12 +852,13 @@ class CompliantExplorer:
         found: list[FloatArray] = []
         pushed: list[FloatArray] = []
         cos_back = math.cos(math.radians(cfg.back_angle_deg))
-        ahead = 0  # probes that do not point back
+        cos_target_back = math.cos(math.radians(cfg.target_back_angle_deg))
+        ahead = 0  # probes that do not point back (within target_back_angle_deg)
         free_ahead = 0  # ... and that moved the part
         for u in probes:
             d = self._pulse(hold, u, frames)
             n = math.sqrt(float(d @ d))
-            back = incoming is not None and float(u @ -incoming) >= cos_back
+            back = incoming is not None and float(u @ -incoming) >= cos_target_back
             ahead += not back
             if n > 1.0 and float(d @ u) / n >= cos_ok:
                 found.append(d)
