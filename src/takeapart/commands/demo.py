@@ -24,9 +24,10 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--frames", type=int, default=5, help="rendered frames of each motion (default 5)")
     p.add_argument(
         "--offset",
-        default="0.0005,0,0,1",
+        default=None,
         metavar="DX,DY,DZ,RZ_DEG",
-        help="displace the fixed part after learning, unknown to the robot, for ILC (default 0.5 mm, 1°)",
+        help="displace the fixed part after learning, unknown to the robot, for ILC "
+        "(default: bulb 0.5 mm and 1°, maze 0.3 mm)",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the run (default 0)")
     p.set_defaults(run=run)
@@ -51,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
         ilc_cycles=args.ilc_cycles,
         seed=args.seed,
         frames=args.frames,
-        offset=parse_offset(args.offset),
+        offset=None if args.offset is None else parse_offset(args.offset),
     )
     print(result.table())
     return 0

@@ -24,6 +24,15 @@ import numpy as np
 from takeapart.experiments.report import Report, Section, Table, write_report
 from takeapart.io import write_bytes_atomic, write_json_atomic
 
+DEMO_OFFSETS: dict[str, tuple[float, float, float, float]] = {
+    "bulb": (0.0005, 0.0, 0.0, 1.0),
+    "maze": (0.0003, 0.0, 0.0, 0.0),
+}
+"""The demo's displacement of the fixed part after learning (dx, dy, dz [m], rz [deg]), within what the
+fit can take: the bulb's casing 0.5 mm and 1° (0.3 mm radial clearance, ±1.4° channel play); the maze
+plate 0.3 mm (0.5 mm groove clearance; a rotation about the plate's corner would move its far walls by
+millimetres)."""
+
 
 @dataclass(frozen=True)
 class DemoResult:
@@ -122,14 +131,15 @@ def run_demo(
     ilc_cycles: int = 5,
     seed: int = 0,
     frames: int = 5,
-    offset: tuple[float, float, float, float] = (0.0005, 0.0, 0.0, 1.0),
+    offset: tuple[float, float, float, float] | None = None,
     progress: bool = True,
 ) -> DemoResult:
     """Learn, assemble, render and report (see the module docstring).
 
     After learning, the fixed part is displaced by ``offset`` (dx, dy, dz [m], rz [deg]; the robot is not
     told): the assembly then meets an error of deterministic origin, which the ILC cycles learn away
-    (Sec. IV). With a zero offset the reversed path fits exactly and ILC has nothing to do.
+    (Sec. IV). With a zero offset the reversed path fits exactly and ILC has nothing to do. The default
+    depends on the scene (:data:`DEMO_OFFSETS`).
     """
     import time
 
@@ -147,6 +157,8 @@ def run_demo(
 
     start = time.perf_counter()
     task = load_task(task_name)
+    if offset is None:
+        offset = DEMO_OFFSETS[task.task.scene]
     folder = Path(out)
     n_episodes = episodes if episodes is not None else task.run.episodes
     bar = tqdm(total=n_episodes, desc="learn", unit="roll-out", disable=not progress)
