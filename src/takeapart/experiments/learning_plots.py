@@ -124,6 +124,13 @@ def plot_state_graph(results: LearningResults, run: int = 0) -> Any:
         seen.add(kind)
         ax.scatter([u], [v], s=160, color=KIND_COLOURS.get(kind, "w"), edgecolors="k", zorder=3, label=label)
         ax.annotate(str(sid + 1), (u, v), ha="center", va="center", fontsize=8, zorder=4)
+    if r.states:  # keep every state in view (the maze's target lies just outside its drawn ring)
+        us = [u for _, _, (u, _v) in r.states]
+        vs = [v for _, _, (_u, v) in r.states]
+        (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+        pad = 0.04 * max(x1 - x0, y1 - y0)
+        ax.set_xlim(min(x0, min(us) - pad), max(x1, max(us) + pad))
+        ax.set_ylim(min(y0, min(vs) - pad), max(y1, max(vs) + pad))
     if bulb:
         ax.set_xlabel("rotation about z from the start [deg]")
         ax.set_ylabel("z from the start [mm]")
