@@ -43,6 +43,11 @@ def _import(spec: str) -> Any:
     return getattr(importlib.import_module(module), name)
 
 
+def scene_params_class(scene: str) -> Any:
+    """The parameter dataclass of the scene ``scene`` (see :data:`SCENES`)."""
+    return _import(SCENES[scene])
+
+
 @dataclass(frozen=True)
 class TaskSection:
     """The ``[task]`` table."""
@@ -143,7 +148,7 @@ def task_from_dict(raw: dict[str, Any], *, source: str | Path = "<task>") -> Tas
     if unknown:
         raise ConfigError(f"{source}: unknown table [{unknown[0]}]; expected: {', '.join(_TABLES)}")
     task = dataclass_from_table(TaskSection, raw.get("task", {}), source=source, section="task")
-    scene_cls = _import(SCENES[task.scene])
+    scene_cls = scene_params_class(task.scene)
     scene = dataclass_from_table(scene_cls, raw.get("scene", {}), source=source, section="scene")
     learning_table = dict(raw.get("learning", {}))
     run_table = {k: learning_table.pop(k) for k in ("episodes", "seed") if k in learning_table}

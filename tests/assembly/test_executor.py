@@ -150,3 +150,17 @@ def test_policy_refuses_a_path_that_is_not_a_disassembly(
     assert first.arrival_kind is not StateKind.TARGET
     with pytest.raises(InputError, match="not the target"):
         assembly_policy([first], config)
+
+
+def test_scalar_ilc_rotation_equals_the_quaternion_helpers() -> None:
+    from takeapart.assembly.executor import _turned
+    from takeapart.primitives.quaternion import quat_exp, quat_mul
+
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        d = rng.normal(size=3) * 0.05
+        assert np.allclose(_turned(q, d), quat_mul(quat_exp(0.5 * d), q), atol=1e-12)
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    assert _turned(q, np.zeros(3)) is q

@@ -32,7 +32,6 @@ from takeapart.assembly.policy import AssemblyEdge, AssemblyPolicy
 from takeapart.control.explorer import Pose
 from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
 from takeapart.primitives.dmp import CartesianDMP, DMPState
-from takeapart.primitives.quaternion import quat_exp, quat_mul
 
 FloatArray = NDArray[np.float64]
 
@@ -181,8 +180,7 @@ def _command(
     if correction is not None:
         dp, dphi = correction.at(s)
         p = p + dp
-        if float(dphi @ dphi) > 0.0:
-            q = quat_mul(quat_exp(0.5 * dphi), q)
+        q = _turned(q, dphi)
     return ImpedanceCommand(
         position=np.array(p),
         quaternion=np.array(q),
@@ -190,6 +188,26 @@ def _command(
         frame_position=edge.frames_p[i],
         frame_orientation=edge.frames_o[i],
         damping_ratio=damping,
+    )
+
+
+def _turned(q: FloatArray, rotvec: FloatArray) -> FloatArray:
+    """exp(½ δφ) ∗ q for a rotation vector δφ (world frame), in scalars: this runs every control
+    period, where the array helpers of ``primitives.quaternion`` cost tens of µs on one quaternion."""
+    vx, vy, vz = rotvec.tolist()
+    angle = math.sqrt(vx * vx + vy * vy + vz * vz)
+    if angle == 0.0:
+        return q
+    k = math.sin(0.5 * angle) / angle
+    aw, ax, ay, az = math.cos(0.5 * angle), k * vx, k * vy, k * vz
+    bw, bx, by, bz = q.tolist()
+    return np.array(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ]
     )
 
 

@@ -423,9 +423,9 @@ class AssemblyRun:
 def scene_params_of(skill: Any, source: str) -> Any:
     """The skill's scene parameters as their validated dataclass."""
     from takeapart.config import dataclass_from_table
-    from takeapart.tasks import SCENES, _import
+    from takeapart.tasks import scene_params_class
 
-    cls = _import(SCENES[skill.scene])
+    cls = scene_params_class(skill.scene)
     return dataclass_from_table(cls, skill.scene_params, source=source, section="scene")
 
 

@@ -145,7 +145,6 @@ def run_demo(
 
     from tqdm import tqdm
 
-    from takeapart.assembly.ilc import ForceILC
     from takeapart.assembly.policy import assembly_policy
     from takeapart.errors import InputError
     from takeapart.experiments.assembly_ilc import run_assembly_from_skill, scene_params_of
@@ -208,7 +207,7 @@ def run_demo(
         skill.scene,
         dataclasses.replace(params, offset=shifted),
         policy,
-        ForceILC.from_dict(assembly.experiment.ilc.to_dict()).edges,
+        assembly.experiment.ilc.edges,
         folder,
         frames=frames,
     )
