@@ -20,7 +20,7 @@ from takeapart.control.explorer import (
 from takeapart.errors import InputError
 from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
 from takeapart.learning.protocol import StateKind
-from takeapart.worlds.pointmass import PointMassRobot, bulb_slot, grid_maze
+from takeapart.worlds.pointmass import Box, PointMassRobot, bulb_slot, grid_maze
 
 MAZE_CONFIG = ExplorerConfig(
     move_threshold=0.004,
@@ -79,7 +79,9 @@ def test_bulb_decision_at_the_junction(bulb_walk) -> None:
     obs = to_decision.arrival
     assert obs.kind is StateKind.DECISION
     assert 29.0 < _angle(obs.place) < 32.5  # the channel is 30° ± 1.4°
-    assert sorted(_dominant(d, ("z", "rz")) for d in obs.directions) == ["+rz", "+z"]
+    # The two ways on, and the way back to the start (an action too, as on the grid).
+    assert sorted(_dominant(d, ("z", "rz")) for d in obs.directions) == ["+rz", "+z", "-rz"]
+    assert _dominant(obs.directions[-1], ("z", "rz")) == "-rz"
     assert to_decision.edge is not None
     assert to_decision.edge.bends == 0
 
@@ -186,13 +188,52 @@ def test_maze_bend_junction_and_exit() -> None:
     assert [_dominant(d, ex.search) for d in start.directions] == ["+y"]
     junction = ex.explore(start.place, start.directions[0])
     assert junction.arrival.kind is StateKind.DECISION
-    assert sorted(_dominant(d, ex.search) for d in junction.arrival.directions) == ["+x", "-x"]
+    assert sorted(_dominant(d, ex.search) for d in junction.arrival.directions) == ["+x", "-x", "-y"]
+    assert _dominant(junction.arrival.directions[-1], ex.search) == "-y"  # the way back
     way = {_dominant(d, ex.search): d for d in junction.arrival.directions}
     out = ex.explore(junction.arrival.place, way["-x"])
     assert out.ok
     assert out.arrival.kind is StateKind.TARGET
     assert out.edge.bends == 1  # west, then north out of the exit
     assert out.arrival.place.position[1] > 0.015
+
+
+def _bend_with_stub(stub: float) -> CompliantExplorer:
+    """West along a corridor to a bend north to the exit, with a blind stub ``stub`` [m] deep going
+    south from the corner (when short, the pocket a pin leaves where it cuts a rounded corner)."""
+    geometry = grid_maze(["#E###", "#...#", "#####"], start_cell=(1, 3), corridor=0.003)
+    x, y, h, c = 0.03, -0.03, 0.0015, 3e-4  # the corner cell (1, 1); the corridor's half width
+    pocket = Box((x - h, y - h - stub, -c, -math.inf), (x + h, y, c, math.inf))
+    geometry = dataclasses.replace(geometry, boxes=(*geometry.boxes, pocket))
+    return CompliantExplorer(PointMassRobot(geometry), ("x", "y"), MAZE_CONFIG, np.random.default_rng(0))
+
+
+@pytest.mark.parametrize("confirm", [True, False], ids=["confirmed", "unconfirmed"])
+def test_a_pocket_at_a_bend_is_no_way_on(confirm: bool) -> None:
+    """The part stops ~1.8 mm into the north arm, so a 0.4 δ stub is a pocket ~1.25 δ deep from there:
+    a probe into it succeeds, following it does not. Unconfirmed, the bend passes for a decision."""
+    ex = _bend_with_stub(0.4 * MAZE_CONFIG.move_threshold)
+    if not confirm:
+        ex._confirm_ways = lambda dirs, t0, came_by: dirs  # type: ignore[method-assign]
+    start = ex.reset()
+    west = next(d for d in start.directions if _dominant(d, ex.search) == "-x")
+    out = ex.explore(start.place, west)
+    assert out.ok
+    if not confirm:
+        assert out.arrival.kind is StateKind.DECISION
+        return
+    assert out.arrival.kind is StateKind.TARGET
+    assert out.edge.bends == 1
+
+
+def test_a_short_dead_end_at_a_bend_is_still_a_way() -> None:
+    """The same corner with a real (if short) dead end: a decision between north and south."""
+    ex = _bend_with_stub(3.0 * MAZE_CONFIG.move_threshold)
+    start = ex.reset()
+    west = next(d for d in start.directions if _dominant(d, ex.search) == "-x")
+    out = ex.explore(start.place, west)
+    assert out.arrival.kind is StateKind.DECISION
+    assert sorted(_dominant(d, ex.search) for d in out.arrival.directions) == ["+x", "+y", "-y"]
 
 
 def test_explore_checks_its_direction() -> None:

@@ -32,8 +32,12 @@ filters 3-D positions; here the filtered vector mixes metres and radians (the bu
   the subspace). A pulse that moves the part by more than δ found an opening: advance a little into
   it, probe, classify.
 - *classification* of a stop or an opening (the way back excluded): none → penalty; one → a bend, not
-  a state: follow on; two or more → decision; free in (nearly) every probed direction without contact →
-  target (Table I).
+  a state: follow on; two or more → decision, each way first followed a little to tell it from a
+  pocket (:meth:`CompliantExplorer._confirm_ways`); free in (nearly) every probed direction without
+  contact → target (Table I).
+- a decision's actions are its ways on *and the way back*, as on the grid (the paper counts admissible
+  directions, the way back among them: one is a penalty): without it a learner that entered a subtree of
+  dead ends could leave it only by the end of the roll-out. A penalty's only action, back, is implicit.
 - every closed edge is fitted with a :class:`~takeapart.primitives.dmp.CartesianDMP` and
   :class:`~takeapart.primitives.rbf.PhaseSignal` s of t_p, t_o, force and torque on its phase (end of
   Sec. III), kept in a :class:`RecordedEdge`. A known edge is replayed from its DMP under impedance
@@ -120,11 +124,25 @@ class ExplorerConfig:
     """Two admissible directions closer than this are one (the weaker supported is dropped)."""
     back_angle_deg: float = 50.0
     """A direction within this angle of the reversed incoming tangent is the way back (dropped)."""
+    retrace_length: float = 3.0
+    """A probe is the way back when it ends on the last this many δ (δ_r) of the path just travelled
+    (within ``retrace_tolerance``), whatever its angle to the arrival's tangent."""
+    retrace_tolerance: float = 0.5
+    """... within this many δ (δ_r) of that path. A way on ends at least δ from where the part stopped
+    (the path's end), so half of that; a pin that cut a corner still ends its probe back in the corner
+    within ~0.45 δ of the path."""
+    confirm_distance: float = 2.0
+    """A way of a would-be decision must let the part follow it this many δ (δ_r), or it is a pocket
+    (the corner a pin cut at a bend, about 1.2 δ deep), not a way on."""
     target_fraction: float = 0.75
     """Target (motion unconstrained): at least this fraction of the probes that do not point back
     succeeded ..."""
     target_force: float = 1.0
     """... and the contact force at rest is below this [N] (torque below a tenth of it, in N·m)."""
+    target_probe_angle_deg: float = 45.0
+    """For the target a probe counts as free only if the part moved within this angle of the push (the
+    default is that of ``probe_angle_deg``). In free space nothing deflects it; at a T junction met from
+    its stem the diagonal probes slide along the arms, ~45° off."""
     target_back_angle_deg: float = 50.0
     """Probes within this angle of the way back need not be free for the target (the default is that of
     ``back_angle_deg``). Just out of an opening into free space the wall the part came through is still
@@ -172,6 +190,11 @@ class ExplorerConfig:
     """After a test found an opening, advance this far [m] (half an opening) before probing."""
     approach_deg: float = 1.4
     """The rotational counterpart of ``approach_distance``."""
+    centre_on_openings: bool = False
+    """Instead of the fixed approach, go on past an opening in half test spacings while it stays open
+    (``approach_distance`` is then half the widest opening: at most twice it), and probe from the
+    middle of that stretch, or where the part stopped against a wall. For openings whose first test
+    lies far from their centre (a maze's rounded corners let a side groove answer millimetres early)."""
     depart_distance: float = 0.015
     """No test within this distance [m] of where a motion (re)started: leave the junction first."""
     depart_deg: float = 3.5
@@ -213,6 +236,7 @@ class ExplorerConfig:
             "separation_angle_deg",
             "back_angle_deg",
             "target_back_angle_deg",
+            "target_probe_angle_deg",
             "direction_tolerance_deg",
         ):
             if getattr(self, name) >= 180.0:
@@ -304,7 +328,7 @@ class RecordedEdge:
     arrival_kind: StateKind
     origin_directions: tuple[Direction, ...]
     arrival_directions: tuple[Direction, ...]
-    """What the lower level reported at the two ends (the arrival's way back excluded)."""
+    """What the lower level reported at the two ends (a decision's way back included)."""
     dmp: CartesianDMP
     reverse_dmp: CartesianDMP
     signals: dict[str, PhaseSignal]
@@ -456,6 +480,17 @@ def describe_direction(direction: npt.ArrayLike, search: Sequence[str]) -> str:
     return "(" + ", ".join(f"{v:+.2f}{a}" for v, a in zip(d.tolist(), search, strict=True)) + ")"
 
 
+def _ends_on(point: FloatArray, path: FloatArray, tolerance: float) -> bool:
+    """Whether ``point`` lies within ``tolerance`` of the polyline ``path`` (rows are its vertices)."""
+    a, b = path[:-1], path[1:]
+    ab = b - a
+    length2 = np.einsum("ij,ij->i", ab, ab)
+    w = np.clip(np.einsum("ij,ij->i", point - a, ab) / np.maximum(length2, 1e-12), 0.0, 1.0)
+    closest = a + w[:, None] * ab
+    gap = closest - point
+    return bool(np.min(np.einsum("ij,ij->i", gap, gap)) <= tolerance * tolerance)
+
+
 def _angle_between(a: Sequence[float], b: Sequence[float]) -> float:
     u, v = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
     c = float(u @ v) / float(np.linalg.norm(u) * np.linalg.norm(v))
@@ -591,6 +626,7 @@ class CompliantExplorer:
         self._ref_q: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
         self._here: Observation[Pose, Direction] | None = None
         self._opening_at = np.zeros(len(search))
+        self._opening_way = np.zeros(len(search))  # the lateral pulse that found the opening
         stiff = (cfg.follow_stiffness, cfg.follow_rot_stiffness)
         self._return_frames = self._frames(np.zeros(len(search)), stiff, stiff)
         self._plans: dict[int, tuple[RecordedEdge, _Plan, _Plan]] = {}
@@ -670,10 +706,14 @@ class CompliantExplorer:
 
     def _generalised(self, st: RobotState) -> FloatArray:
         """(6,) s = (p − p₀, 2 log(q ∗ q̄₀))."""
+        return self._generalised_pq(st.position, st.quaternion)
+
+    def _generalised_pq(self, position: FloatArray, quaternion: FloatArray) -> FloatArray:
+        """:meth:`_generalised` of a position and a quaternion."""
         q0 = self._ref_q
-        rel = _quat_mul(st.quaternion.tolist(), (q0[0], -q0[1], -q0[2], -q0[3]))
+        rel = _quat_mul(quaternion.tolist(), (q0[0], -q0[1], -q0[2], -q0[3]))
         out = np.empty(6)
-        out[:3] = st.position - self._ref_p
+        out[:3] = position - self._ref_p
         out[3:] = _rotvec_from_quat(rel)
         return out
 
@@ -836,12 +876,19 @@ class CompliantExplorer:
                 break
         return disp
 
-    def _probe(self, incoming: FloatArray | None) -> tuple[tuple[Direction, ...], bool, int]:
+    def _probe(
+        self, incoming: FloatArray | None, came_by: FloatArray | None = None
+    ) -> tuple[tuple[Direction, ...], bool, int]:
         """Probe the admissible directions at the current pose (method.md §4, "Probe").
 
         Returns ``(directions, is_target, successes)``: the distinct admissible directions with the way
-        back (the one opposite ``incoming``, the scaled tangent of the arrival) dropped, and whether the
-        motion is unconstrained (Table I, target: "robot stops").
+        back dropped, and whether the motion is unconstrained (Table I, target: "robot stops").
+
+        The way back is a probe opposite ``incoming`` (the scaled tangent of the arrival), or one that
+        ends on ``came_by`` (the scaled path just travelled, newest last). The second catches a part that
+        turned a bend before it stopped: pushed into a corner, the pin slides a few millimetres into the
+        outgoing arm, its tangent then points half along each arm, and the probe back up into the corner
+        is no longer opposite it; yet it retraces the path, so it is no way on.
         """
         cfg = self.config
         hold = self._scaled(self.robot.state())
@@ -849,6 +896,7 @@ class CompliantExplorer:
         k = len(self.search)
         probes = probe_directions(k, cfg.probe_count, self.rng)
         cos_ok = math.cos(math.radians(cfg.probe_angle_deg))
+        cos_free = math.cos(math.radians(cfg.target_probe_angle_deg))
         found: list[FloatArray] = []
         pushed: list[FloatArray] = []
         cos_back = math.cos(math.radians(cfg.back_angle_deg))
@@ -863,7 +911,7 @@ class CompliantExplorer:
             if n > 1.0 and float(d @ u) / n >= cos_ok:
                 found.append(d)
                 pushed.append(u)
-                free_ahead += not back
+                free_ahead += not back and float(d @ u) / n >= cos_free
         st = self._settle(hold, 0.05)
         quiet = (
             math.sqrt(float(st.force @ st.force)) < cfg.target_force
@@ -875,11 +923,43 @@ class CompliantExplorer:
         if incoming is not None:
             # Drop the way back first, probe by probe: a diagonal probe at a junction moves the part
             # partly back and partly on, and must neither count as a way on nor outvote one.
-            keep = [float(d @ -incoming) / math.sqrt(float(d @ d)) < cos_back for d in found]
+            keep = [
+                float(d @ -incoming) / math.sqrt(float(d @ d)) < cos_back
+                and not (came_by is not None and _ends_on(hold + d, came_by, cfg.retrace_tolerance))
+                for d in found
+            ]
             found = [d for d, k in zip(found, keep, strict=True) if k]
             pushed = [u for u, k in zip(pushed, keep, strict=True) if k]
         dirs = _cluster(found, pushed, cfg.cluster_angle_deg, cfg.separation_angle_deg)
         return tuple(tuple(float(x) for x in d) for d in dirs), is_target, len(found)
+
+    def _way_back(self, rec: _Recorder, t: FloatArray) -> Direction:
+        """The way back from where the part stopped: towards where it was ``retrace_length`` ago (the
+        arrival's tangent reversed if it has not moved that far)."""
+        path = self._recent_path(rec)
+        back = -t if path is None else path[0] - path[-1]
+        n = math.sqrt(float(back @ back))
+        back = -t if n < 1e-9 else back / n
+        return tuple(float(x) for x in back)
+
+    def _recent_path(self, rec: _Recorder) -> FloatArray | None:
+        """The last ``retrace_length`` scaled units of the recorded path (k-column rows, oldest first),
+        thinned to about one sample per tenth of a unit; None before the part has moved."""
+        cfg = self.config
+        out: list[FloatArray] = []
+        length = 0.0
+        for position, quaternion in zip(reversed(rec.positions), reversed(rec.quaternions), strict=True):
+            s = self._generalised_pq(position, quaternion)[self._axes] / self._scale
+            if out:
+                step = s - out[-1]
+                dist = math.sqrt(float(step @ step))
+                if dist < 0.1:
+                    continue
+                length += dist
+            out.append(s)
+            if length >= cfg.retrace_length:
+                break
+        return np.array(out[::-1]) if len(out) > 1 else None
 
     def _lateral_basis(self, t: FloatArray) -> list[FloatArray]:
         """Unit vectors of the searched subspace orthogonal to the tangent (n, and b when k ≥ 3)."""
@@ -923,18 +1003,24 @@ class CompliantExplorer:
                 approach = self._mix(
                     t, cfg.approach_distance / cfg.move_threshold, cfg.approach_deg / cfg.turn_threshold_deg
                 )
-                # A stiff move to the test position plus the approach, held until at rest: a slow
-                # axis (the Panda's rotation about the tool) would otherwise coast past the opening.
-                self._move_stiffly(self._opening_at + approach * t, rec, t)
+                if cfg.centre_on_openings:
+                    self._centre_on_opening(t, rec)
+                else:
+                    # A stiff move to the test position plus the approach, held until at rest: a slow
+                    # axis (the Panda's rotation about the tool) would otherwise coast past the opening.
+                    self._move_stiffly(self._opening_at + approach * t, rec, t)
             else:
                 self._move_stiffly(self._scaled(self.robot.state()), rec, t)
-            dirs, is_target, _ = self._probe(t)
+            came_by = self._recent_path(rec)
+            dirs, is_target, _ = self._probe(t, came_by)
             if is_target:
                 return StateKind.TARGET, (), bends
             if not dirs:
                 return StateKind.PENALTY, (), bends
             if len(dirs) >= 2:
-                return StateKind.DECISION, dirs, bends
+                dirs = self._confirm_ways(dirs, t0, came_by)
+            if len(dirs) >= 2:
+                return StateKind.DECISION, (*dirs, self._way_back(rec, t)), bends
             # One way on: a bend (or a false alarm on a straight), not a state (method.md §2).
             new = np.asarray(dirs[0])
             if float(new @ t) < math.cos(math.radians(cfg.cluster_angle_deg)):
@@ -944,6 +1030,76 @@ class CompliantExplorer:
             t = new
             if self.sim_time - t0 > cfg.edge_time_limit:
                 raise _Abort(f"no key state within the time budget of {cfg.edge_time_limit:g} s")
+
+    def _centre_on_opening(self, t: FloatArray, rec: _Recorder) -> None:
+        """Step on stiffly along ``t`` in half test spacings, pulsing into the opening just found, until
+        a pulse fails (then back to the middle of the stretch where it was open) or a wall stops the
+        step (a T met from its stem: the end wall stands on the arms' centre line). The probe then
+        starts from the middle of the opening, however early a rounded corner let the first pulse in."""
+        cfg = self.config
+        step = 0.5 * self._mix(
+            t, cfg.test_spacing / cfg.move_threshold, cfg.test_spacing_deg / cfg.turn_threshold_deg
+        )
+        reach = 2.0 * self._mix(
+            t, cfg.approach_distance / cfg.move_threshold, cfg.approach_deg / cfg.turn_threshold_deg
+        )
+        frames = self._frames(
+            t,
+            (cfg.follow_stiffness, cfg.follow_rot_stiffness),
+            (cfg.probe_stiffness, cfg.probe_rot_stiffness),
+        )
+        # Step along the way the part came (the recent path's chord), not the filtered tangent, which a
+        # rounded corner has already turned towards the opening: a step along that runs into the corner.
+        back = np.asarray(self._way_back(rec, t))
+        u = -back if float(back @ t) < 0 else t
+        first = last = self._opening_at
+        here = self._scaled(self.robot.state())
+        t_p, t_o = self._split(t)
+        dt = self.robot.dt
+        while float((last - first) @ u) < reach:
+            # A fixed time, not "until at rest": a small stiff step starts too slowly for that test.
+            self._command(here + step * u, *self._return_frames)
+            for _ in range(max(1, round(cfg.settle_time / dt))):
+                rec.add(dt, self._step(), t_p, t_o)
+            now = self._scaled(self.robot.state())
+            if float((now - here) @ u) < 0.5 * step:  # against a wall: this is the middle
+                self._move_stiffly(now, rec, t)
+                return
+            here = now
+            d = self._pulse(here, self._opening_way, frames)
+            if float(d @ self._opening_way) <= 1.0:
+                break
+            last = here
+        self._move_stiffly(0.5 * (first + last), rec, t)
+
+    def _confirm_ways(
+        self, dirs: tuple[Direction, ...], t0: float, came_by: FloatArray | None
+    ) -> tuple[Direction, ...]:
+        """The ways of a would-be decision along which the part really goes on: each is followed for
+        ``confirm_distance`` (the walls guiding, as along any edge) and retraced; it is kept unless
+        the part stopped short, or ended on the path it came by.
+
+        A probe tells a way from a pocket only by δ: where a corridor turns, the pin that cut the
+        rounded corner stops a few millimetres into the outgoing arm, and the corner it left behind is
+        a pocket about δ deep, open to a probe but to nothing further (or, sliding along its wall,
+        only to the way back). A probe's direction may be skewed by a rounded corner; following it,
+        the walls put the part into the way all the same. None confirmed (which the probes
+        contradict) keeps them all.
+        """
+        cfg = self.config
+        hold = self._scaled(self.robot.state())
+        tolerance = max(cfg.retrace_tolerance, 0.5 * cfg.confirm_distance)
+        kept = []
+        for d in dirs:
+            scratch = _Recorder()  # the excursion is no part of the edge
+            outcome, _, _ = self._follow(np.asarray(d), scratch, t0, 1.0, limit=cfg.confirm_distance)
+            end = self._scaled(self.robot.state())
+            self._retrace(scratch)
+            self._move_stiffly(hold, scratch, np.asarray(d))
+            back = came_by is not None and _ends_on(end, came_by, tolerance)
+            if outcome == "advanced" and not back:
+                kept.append(d)
+        return tuple(kept) if kept else dirs
 
     def _follow(
         self,
@@ -1025,6 +1181,7 @@ class CompliantExplorer:
                         d = self._pulse(hold, sg * lateral, test_frames)
                         if float(d @ (sg * lateral)) > 1.0:
                             self._opening_at = hold
+                            self._opening_way = sg * lateral
                             return "opening", t, -sign
                 sign = -sign
                 s = self._scaled(self.robot.state())

@@ -39,8 +39,9 @@ class Observation(Generic[P, D]):
     kind: StateKind
     """Classification by the lower level. ``reset()`` reports ``START``."""
     directions: tuple[D, ...]
-    """Admissible directions on from here, the way back excluded where the lower level can tell it
-    (empty for a penalty, whose only action, back, is implicit; empty for the target)."""
+    """Admissible directions from here: the state's actions. Every way, the way back included where
+    there is more than one (without it a learner in a subtree of dead ends could not leave it); empty
+    for a penalty, whose only action, back, is implicit, and for the target."""
 
 
 @dataclass(frozen=True)
