@@ -933,10 +933,9 @@ class CompliantExplorer:
         dirs = _cluster(found, pushed, cfg.cluster_angle_deg, cfg.separation_angle_deg)
         return tuple(tuple(float(x) for x in d) for d in dirs), is_target, len(found)
 
-    def _way_back(self, rec: _Recorder, t: FloatArray) -> Direction:
-        """The way back from where the part stopped: towards where it was ``retrace_length`` ago (the
-        arrival's tangent reversed if it has not moved that far)."""
-        path = self._recent_path(rec)
+    def _way_back(self, path: FloatArray | None, t: FloatArray) -> Direction:
+        """The way back along ``path`` (the recent path, oldest first): towards where the part was
+        ``retrace_length`` ago (the arrival's tangent reversed if there is no path)."""
         back = -t if path is None else path[0] - path[-1]
         n = math.sqrt(float(back @ back))
         back = -t if n < 1e-9 else back / n
@@ -995,6 +994,10 @@ class CompliantExplorer:
         origin = self._scaled(self.robot.state())
         while True:
             outcome, t, sign = self._follow(t, rec, t0, sign)
+            # The path the part came by, before the approach: a test pulse that found an opening may
+            # leave it displaced into the opening (slow to spring back against friction), and the move
+            # back from there is no part of the way it came.
+            came_by = self._recent_path(rec)
             moved = self._scaled(self.robot.state()) - origin
             if outcome == "stop" and bends == 0 and float(moved @ moved) < 1.0:
                 raise _Abort(f"direction {describe_direction(u, self.search)} is blocked")
@@ -1011,7 +1014,6 @@ class CompliantExplorer:
                     self._move_stiffly(self._opening_at + approach * t, rec, t)
             else:
                 self._move_stiffly(self._scaled(self.robot.state()), rec, t)
-            came_by = self._recent_path(rec)
             dirs, is_target, _ = self._probe(t, came_by)
             if is_target:
                 return StateKind.TARGET, (), bends
@@ -1020,7 +1022,7 @@ class CompliantExplorer:
             if len(dirs) >= 2:
                 dirs = self._confirm_ways(dirs, t0, came_by)
             if len(dirs) >= 2:
-                return StateKind.DECISION, (*dirs, self._way_back(rec, t)), bends
+                return StateKind.DECISION, (*dirs, self._way_back(came_by, t)), bends
             # One way on: a bend (or a false alarm on a straight), not a state (method.md §2).
             new = np.asarray(dirs[0])
             if float(new @ t) < math.cos(math.radians(cfg.cluster_angle_deg)):
@@ -1050,7 +1052,7 @@ class CompliantExplorer:
         )
         # Step along the way the part came (the recent path's chord), not the filtered tangent, which a
         # rounded corner has already turned towards the opening: a step along that runs into the corner.
-        back = np.asarray(self._way_back(rec, t))
+        back = np.asarray(self._way_back(self._recent_path(rec), t))
         u = -back if float(back @ t) < 0 else t
         first = last = self._opening_at
         here = self._scaled(self.robot.state())
