@@ -1,0 +1,53 @@
+"""The compliant explorer on the simulated Panda in the paper's maze: the corners that fooled it.
+
+From the top row's cell (0, 5) eastwards the pin passes two bends, (0, 6) and (2, 6), before the junction
+(2, 8), a T met from its stem. At (0, 6) the pin cuts the rounded corner and stops ~3 mm down the outgoing
+arm; the corner behind it answers a probe (a pocket, no way on). At the T the first test pulse answers
+~3 mm before the arms' centre line. These explorer seeds took the bend for a decision before the ways were
+confirmed and the pin centred on openings.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from takeapart.control.explorer import CompliantExplorer
+from takeapart.experiments.disassembly_learning import build_robot
+from takeapart.learning.protocol import StateKind
+from takeapart.tasks import load_task
+
+CELL = 0.030  # the bundled maze's cell size [m]
+ROWS = 6  # the paper layout's rows
+
+
+def _cell(position) -> tuple[float, float]:
+    """(row, col) of an object-frame position (maze_scene: cell (r, c) at ((c + ½) s, (rows − r − ½) s))."""
+    return ROWS - position[1] / CELL - 0.5, position[0] / CELL - 0.5
+
+
+@pytest.mark.parametrize("seed", [5, 6])
+def test_the_top_rows_bends_are_passed_and_the_t_is_a_decision(seed: int) -> None:
+    task = load_task("maze")
+    robot, _ = build_robot(task, "sim", start_cell=(0, 5), seed=seed)
+    ex = CompliantExplorer(
+        robot,
+        task.task.search,
+        task.explorer,
+        np.random.default_rng(seed),
+        force_limit=task.task.force_limit,
+        torque_limit=task.task.torque_limit,
+    )
+    start = ex.reset()
+    east = next(d for d in start.directions if d[0] > 0.9)
+    tr = ex.explore(start.place, east)
+    assert tr.ok, tr.reason
+    assert tr.arrival.kind is StateKind.DECISION
+    row, col = _cell(tr.arrival.place.position)
+    assert abs(row - 2) < 0.1 and abs(col - 8) < 0.1  # the junction, within 3 mm of its centre
+    assert tr.edge is not None and tr.edge.bends == 2  # (0, 6) and (2, 6): not states
+    ways = tr.arrival.directions
+    assert len(ways) == 3
+    assert sorted(int(np.sign(d[1])) for d in ways[:2]) == [-1, 1]  # up to the exit, down
+    assert all(abs(d[1]) > 0.85 for d in ways[:2])
+    assert ways[2][0] < -0.9  # the way back, west
