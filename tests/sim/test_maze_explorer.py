@@ -44,8 +44,10 @@ def test_the_top_rows_bends_are_passed_and_the_t_is_a_decision(seed: int) -> Non
     assert tr.ok, tr.reason
     assert tr.arrival.kind is StateKind.DECISION
     row, col = _cell(tr.arrival.place.position)
-    assert abs(row - 2) < 0.1 and abs(col - 8) < 0.1  # the junction, within 3 mm of its centre
-    assert tr.edge is not None and tr.edge.bends == 2  # (0, 6) and (2, 6): not states
+    assert abs(row - 2) < 0.1  # the junction, within 3 mm of its centre
+    assert abs(col - 8) < 0.1
+    assert tr.edge is not None
+    assert tr.edge.bends == 2  # (0, 6) and (2, 6): not states
     ways = tr.arrival.directions
     assert len(ways) == 3
     assert sorted(int(np.sign(d[1])) for d in ways[:2]) == [-1, 1]  # up to the exit, down
