@@ -12,8 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from takeapart.control.explorer import CompliantExplorer
-from takeapart.experiments.disassembly_learning import build_robot
+from takeapart.experiments.disassembly_learning import build_explorer, build_robot
 from takeapart.learning.protocol import StateKind
 from takeapart.tasks import load_task
 
@@ -30,14 +29,7 @@ def _cell(position) -> tuple[float, float]:
 def test_the_top_rows_bends_are_passed_and_the_t_is_a_decision(seed: int) -> None:
     task = load_task("maze")
     robot, _ = build_robot(task, "sim", start_cell=(0, 5), seed=seed)
-    ex = CompliantExplorer(
-        robot,
-        task.task.search,
-        task.explorer,
-        np.random.default_rng(seed),
-        force_limit=task.task.force_limit,
-        torque_limit=task.task.torque_limit,
-    )
+    ex = build_explorer(task, robot, np.random.default_rng(seed))
     start = ex.reset()
     east = next(d for d in start.directions if d[0] > 0.9)
     tr = ex.explore(start.place, east)

@@ -193,6 +193,18 @@ def build_robot(task: Any, world: str, *, start_cell: tuple[int, int] | None, se
     raise InputError(f"world {world!r}: expected one of {', '.join(WORLDS)}")
 
 
+def build_explorer(task: Any, robot: Robot, rng: np.random.Generator) -> CompliantExplorer:
+    """The compliant explorer of ``task`` (its searched DOFs, ``[explorer]``, safety limits) on ``robot``."""
+    return CompliantExplorer(
+        robot,
+        task.task.search,
+        task.explorer,
+        rng,
+        force_limit=task.task.force_limit,
+        torque_limit=task.task.torque_limit,
+    )
+
+
 def _start_cells(task: Any) -> list[tuple[int, int]]:
     from takeapart.worlds.gridmaze import load_layout
 
@@ -238,14 +250,7 @@ def learn_run(
         int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(3)
     )
     robot, _ = build_robot(task, world, start_cell=start_cell, seed=robot_seed)
-    explorer = CompliantExplorer(
-        robot,
-        task.task.search,
-        task.explorer,
-        np.random.default_rng(explorer_seed),
-        force_limit=task.task.force_limit,
-        torque_limit=task.task.torque_limit,
-    )
+    explorer = build_explorer(task, robot, np.random.default_rng(explorer_seed))
     learner: HierarchicalLearner[Pose, tuple[float, ...], RecordedEdge] = HierarchicalLearner(
         explorer, task.learning, np.random.default_rng(learner_seed)
     )
