@@ -1003,12 +1003,14 @@ class CompliantExplorer:
                 raise _Abort(f"direction {describe_direction(u, self.search)} is blocked")
             if outcome == "opening":
                 # Advance into the opening (half its width), then look around.
-                approach = self._mix(
-                    t, cfg.approach_distance / cfg.move_threshold, cfg.approach_deg / cfg.turn_threshold_deg
-                )
                 if cfg.centre_on_openings:
-                    self._centre_on_opening(t, rec)
+                    self._centre_on_opening(t, rec, came_by)
                 else:
+                    approach = self._mix(
+                        t,
+                        cfg.approach_distance / cfg.move_threshold,
+                        cfg.approach_deg / cfg.turn_threshold_deg,
+                    )
                     # A stiff move to the test position plus the approach, held until at rest: a slow
                     # axis (the Panda's rotation about the tool) would otherwise coast past the opening.
                     self._move_stiffly(self._opening_at + approach * t, rec, t)
@@ -1033,7 +1035,7 @@ class CompliantExplorer:
             if self.sim_time - t0 > cfg.edge_time_limit:
                 raise _Abort(f"no key state within the time budget of {cfg.edge_time_limit:g} s")
 
-    def _centre_on_opening(self, t: FloatArray, rec: _Recorder) -> None:
+    def _centre_on_opening(self, t: FloatArray, rec: _Recorder, came_by: FloatArray | None) -> None:
         """Step on stiffly along ``t`` in half test spacings, pulsing into the opening just found, until
         a pulse fails (then back to the middle of the stretch where it was open) or a wall stops the
         step (a T met from its stem: the end wall stands on the arms' centre line). The probe then
@@ -1052,7 +1054,7 @@ class CompliantExplorer:
         )
         # Step along the way the part came (the recent path's chord), not the filtered tangent, which a
         # rounded corner has already turned towards the opening: a step along that runs into the corner.
-        back = np.asarray(self._way_back(self._recent_path(rec), t))
+        back = np.asarray(self._way_back(came_by, t))
         u = -back if float(back @ t) < 0 else t
         first = last = self._opening_at
         here = self._scaled(self.robot.state())
