@@ -198,6 +198,24 @@ def test_maze_bend_junction_and_exit() -> None:
     assert out.arrival.place.position[1] > 0.015
 
 
+def test_an_opening_of_the_state_just_left_is_no_new_state() -> None:
+    """Leaving a junction, a test pulse 2 mm out still reaches into the junction's other arm. Taken for
+    a decision, that arrival is the junction itself (within the place tolerance): an edge into its own
+    origin, which a learner prefers forever once the other ways turned out worse. The explorer goes on."""
+    cfg = dataclasses.replace(MAZE_CONFIG, depart_distance=0.002)
+    robot = PointMassRobot(grid_maze(["#E###", "#...#", "##.##"], start_cell=(2, 2), corridor=0.003))
+    ex = CompliantExplorer(robot, ("x", "y"), cfg, np.random.default_rng(0))
+    start = ex.reset()
+    junction = ex.explore(start.place, start.directions[0]).arrival
+    assert junction.kind is StateKind.DECISION
+    west = next(d for d in junction.directions if _dominant(d, ex.search) == "-x")
+    out = ex.explore(junction.place, west)
+    assert out.ok, out.reason
+    assert not ex.same_place(out.arrival.place, junction.place)
+    assert out.arrival.kind is StateKind.TARGET
+    assert out.edge.bends == 1
+
+
 def _bend_with_stub(stub: float) -> CompliantExplorer:
     """West along a corridor to a bend north to the exit, with a blind stub ``stub`` [m] deep going
     south from the corner (when short, the pocket a pin leaves where it cuts a rounded corner)."""

@@ -14,15 +14,27 @@ import pytest
 
 from takeapart.experiments.disassembly_learning import build_explorer, build_robot
 from takeapart.learning.protocol import StateKind
-from takeapart.tasks import load_task
+from takeapart.tasks import load_task, task_path
+
+# A perfect maze of 3 × 4 rooms whose exit (1, 8) is east, beside the T (1, 7): its stem comes from the
+# west, its side arm goes south.
+EAST_EXIT = """\
+#########
+#.......E
+#.#####.#
+#.....#.#
+#######.#
+#.......#
+#########
+"""
 
 CELL = 0.030  # the bundled maze's cell size [m]
 ROWS = 6  # the paper layout's rows
 
 
-def _cell(position) -> tuple[float, float]:
+def _cell(position, rows: int = ROWS) -> tuple[float, float]:
     """(row, col) of an object-frame position (maze_scene: cell (r, c) at ((c + ½) s, (rows − r − ½) s))."""
-    return ROWS - position[1] / CELL - 0.5, position[0] / CELL - 0.5
+    return rows - position[1] / CELL - 0.5, position[0] / CELL - 0.5
 
 
 @pytest.mark.parametrize("seed", [5, 6])
@@ -44,4 +56,31 @@ def test_the_top_rows_bends_are_passed_and_the_t_is_a_decision(seed: int) -> Non
     assert len(ways) == 3
     assert sorted(int(np.sign(d[1])) for d in ways[:2]) == [-1, 1]  # up to the exit, down
     assert all(abs(d[1]) > 0.85 for d in ways[:2])
+    assert ways[2][0] < -0.9  # the way back, west
+
+
+@pytest.mark.parametrize("seed", [3, 8])
+def test_a_t_beside_the_exit_is_a_decision_not_the_target(seed: int, tmp_path) -> None:
+    """Passing the side arm's rounded mouth, the compliant follow drifts ~2 mm into it and its tangent
+    turns 30°. Probed from there, every forward direction was free (the exit's groove ahead, the arm
+    beside) and these seeds took the T for the target, until the centring kept to the incoming line."""
+    (tmp_path / "east.txt").write_text(EAST_EXIT)
+    bundled = task_path("maze").read_text()
+    assert 'layout = "paper"' in bundled
+    (tmp_path / "east.toml").write_text(bundled.replace('layout = "paper"', 'layout = "east.txt"'))
+    task = load_task(tmp_path / "east.toml")
+    robot, _ = build_robot(task, "sim", start_cell=(1, 1), seed=seed)
+    ex = build_explorer(task, robot, np.random.default_rng(seed))
+    start = ex.reset()
+    east = next(d for d in start.directions if d[0] > 0.9)
+    tr = ex.explore(start.place, east)
+    assert tr.ok, tr.reason
+    assert tr.arrival.kind is StateKind.DECISION
+    row, col = _cell(tr.arrival.place.position, rows=7)
+    assert abs(row - 1) < 0.1
+    assert abs(col - 7) < 0.1
+    ways = tr.arrival.directions
+    assert len(ways) == 3
+    assert ways[0][1] < -0.9 or ways[1][1] < -0.9  # the side arm, south
+    assert ways[0][0] > 0.9 or ways[1][0] > 0.9  # on east to the exit
     assert ways[2][0] < -0.9  # the way back, west

@@ -131,6 +131,9 @@ class ExplorerConfig:
     """... within this many δ (δ_r) of that path. A way on ends at least δ from where the part stopped
     (the path's end), so half of that; a pin that cut a corner still ends its probe back in the corner
     within ~0.45 δ of the path."""
+    line_length: float = 8.0
+    """With ``centre_on_openings``: the incoming line is fitted to the path from this many δ (δ_r)
+    back to ``retrace_length`` before its end."""
     confirm_distance: float = 2.0
     """A way of a would-be decision must let the part follow it this many δ (δ_r), or it is a pocket
     (the corner a pin cut at a bend, about 1.2 δ deep), not a way on."""
@@ -941,10 +944,12 @@ class CompliantExplorer:
         back = -t if n < 1e-9 else back / n
         return tuple(float(x) for x in back)
 
-    def _recent_path(self, rec: _Recorder) -> FloatArray | None:
-        """The last ``retrace_length`` scaled units of the recorded path (k-column rows, oldest first),
-        thinned to about one sample per tenth of a unit; None before the part has moved."""
+    def _recent_path(self, rec: _Recorder, length: float | None = None) -> FloatArray | None:
+        """The last ``length`` (default ``retrace_length``) scaled units of the recorded path (k-column
+        rows, oldest first), thinned to about one sample per tenth of a unit; None before the part has
+        moved."""
         cfg = self.config
+        length_max = cfg.retrace_length if length is None else length
         out: list[FloatArray] = []
         length = 0.0
         for position, quaternion in zip(reversed(rec.positions), reversed(rec.quaternions), strict=True):
@@ -956,7 +961,7 @@ class CompliantExplorer:
                     continue
                 length += dist
             out.append(s)
-            if length >= cfg.retrace_length:
+            if length >= length_max:
                 break
         return np.array(out[::-1]) if len(out) > 1 else None
 
@@ -992,6 +997,7 @@ class CompliantExplorer:
         t = u.copy()
         sign = 1.0
         origin = self._scaled(self.robot.state())
+        origin_place = self._place()
         while True:
             outcome, t, sign = self._follow(t, rec, t0, sign)
             # The path the part came by, before the approach: a test pulse that found an opening may
@@ -1001,10 +1007,11 @@ class CompliantExplorer:
             moved = self._scaled(self.robot.state()) - origin
             if outcome == "stop" and bends == 0 and float(moved @ moved) < 1.0:
                 raise _Abort(f"direction {describe_direction(u, self.search)} is blocked")
+            incoming = t
             if outcome == "opening":
                 # Advance into the opening (half its width), then look around.
                 if cfg.centre_on_openings:
-                    self._centre_on_opening(t, rec, came_by)
+                    incoming, came_by = self._centre_on_opening(t, rec, came_by)
                 else:
                     approach = self._mix(
                         t,
@@ -1016,13 +1023,22 @@ class CompliantExplorer:
                     self._move_stiffly(self._opening_at + approach * t, rec, t)
             else:
                 self._move_stiffly(self._scaled(self.robot.state()), rec, t)
-            dirs, is_target, _ = self._probe(t, came_by)
+            dirs, is_target, _ = self._probe(incoming, came_by)
+            # Still within the place tolerance of the state the edge left (a test pulse that reached
+            # back into its openings): the learner would take the arrival for that state, an edge
+            # into itself. A way on there is followed further; none is a pocket, no way on.
+            near_origin = self.same_place(self._place(), origin_place)
             if is_target:
                 return StateKind.TARGET, (), bends
             if not dirs:
+                if near_origin:
+                    raise _Abort("the way ends within the place tolerance of where it started")
                 return StateKind.PENALTY, (), bends
             if len(dirs) >= 2:
                 dirs = self._confirm_ways(dirs, t0, came_by)
+            if len(dirs) >= 2 and near_origin:
+                t = np.asarray(max(dirs, key=lambda d: float(np.asarray(d) @ t)))
+                continue
             if len(dirs) >= 2:
                 return StateKind.DECISION, (*dirs, self._way_back(came_by, t)), bends
             # One way on: a bend (or a false alarm on a straight), not a state (method.md §2).
@@ -1035,11 +1051,21 @@ class CompliantExplorer:
             if self.sim_time - t0 > cfg.edge_time_limit:
                 raise _Abort(f"no key state within the time budget of {cfg.edge_time_limit:g} s")
 
-    def _centre_on_opening(self, t: FloatArray, rec: _Recorder, came_by: FloatArray | None) -> None:
-        """Step on stiffly along ``t`` in half test spacings, pulsing into the opening just found, until
-        a pulse fails (then back to the middle of the stretch where it was open) or a wall stops the
-        step (a T met from its stem: the end wall stands on the arms' centre line). The probe then
-        starts from the middle of the opening, however early a rounded corner let the first pulse in."""
+    def _centre_on_opening(
+        self, t: FloatArray, rec: _Recorder, came_by: FloatArray | None
+    ) -> tuple[FloatArray, FloatArray | None]:
+        """Step on stiffly along the incoming line in half test spacings, pulsing into the opening just
+        found, until a pulse fails (then back to the middle of the stretch where it was open) or a wall
+        stops the step (a T met from its stem: the end wall stands on the arms' centre line). The probe
+        then starts from the middle of the opening, however early a rounded corner let the first pulse
+        in. Returns the incoming direction and the path come by (``came_by`` laid onto the incoming
+        line), which the probe and the confirmation take for the way back.
+
+        The steps keep to the line the part came along (:meth:`_incoming_line`), not to where the part
+        is: passing a rounded corner, the compliant follow drifts into the opening and its filtered
+        tangent turns with it, by up to 30°; probed from there, a T beside a maze's exit is free in
+        every forward direction (taken for the target) and a way on is skewed towards a wall; and the
+        side arm itself, which the path has drifted into, would be taken for the way back."""
         cfg = self.config
         step = 0.5 * self._mix(
             t, cfg.test_spacing / cfg.move_threshold, cfg.test_spacing_deg / cfg.turn_threshold_deg
@@ -1052,29 +1078,59 @@ class CompliantExplorer:
             (cfg.follow_stiffness, cfg.follow_rot_stiffness),
             (cfg.probe_stiffness, cfg.probe_rot_stiffness),
         )
-        # Step along the way the part came (the recent path's chord), not the filtered tangent, which a
-        # rounded corner has already turned towards the opening: a step along that runs into the corner.
-        back = np.asarray(self._way_back(came_by, t))
-        u = -back if float(back @ t) < 0 else t
-        first = last = self._opening_at
-        here = self._scaled(self.robot.state())
+        line = self._incoming_line(rec, t)
+        if line is None:  # too short a path to fit: along the chord, from where the part is
+            back = np.asarray(self._way_back(came_by, t))
+            origin, u = self._opening_at, (-back if float(back @ t) < 0 else t)
+        else:
+            origin, u = line
+
+        def on_line(x: FloatArray) -> FloatArray:
+            return origin + float((x - origin) @ u) * u
+
+        if line is not None and came_by is not None:
+            came_by = origin + np.outer((came_by - origin) @ u, u)
+
+        first = last = here = on_line(self._opening_at)
         t_p, t_o = self._split(t)
         dt = self.robot.dt
         while float((last - first) @ u) < reach:
             # A fixed time, not "until at rest": a small stiff step starts too slowly for that test.
-            self._command(here + step * u, *self._return_frames)
+            target = here + step * u
+            self._command(target, *self._return_frames)
             for _ in range(max(1, round(cfg.settle_time / dt))):
                 rec.add(dt, self._step(), t_p, t_o)
             now = self._scaled(self.robot.state())
             if float((now - here) @ u) < 0.5 * step:  # against a wall: this is the middle
-                self._move_stiffly(now, rec, t)
-                return
-            here = now
+                self._move_stiffly(on_line(now), rec, t)
+                return u, came_by
+            here = target
             d = self._pulse(here, self._opening_way, frames)
             if float(d @ self._opening_way) <= 1.0:
                 break
             last = here
         self._move_stiffly(0.5 * (first + last), rec, t)
+        return u, came_by
+
+    def _incoming_line(self, rec: _Recorder, t: FloatArray) -> tuple[FloatArray, FloatArray] | None:
+        """The line the part came along, ``(point, unit direction along t)``: the principal axis of the
+        recorded path from ``line_length`` back to ``retrace_length`` before its end, through the
+        median of the lateral offsets. The last stretch is left out: there the follow drifts into the
+        opening. None when that leaves less than 2 δ (δ_r) of path."""
+        cfg = self.config
+        path = self._recent_path(rec, cfg.line_length)
+        if path is None:
+            return None
+        from_end = np.concatenate(([0.0], np.cumsum(np.linalg.norm(np.diff(path[::-1], axis=0), axis=1))))
+        older = path[::-1][from_end >= cfg.retrace_length][::-1]
+        if len(older) < 2 or float(np.linalg.norm(older[-1] - older[0])) < 2.0:
+            return None
+        centre = older.mean(axis=0)
+        u = np.linalg.svd(older - centre, full_matrices=False)[2][0]
+        if float(u @ t) < 0:
+            u = -u
+        lateral = (older - centre) - np.outer((older - centre) @ u, u)
+        return centre + np.median(lateral, axis=0), u
 
     def _confirm_ways(
         self, dirs: tuple[Direction, ...], t0: float, came_by: FloatArray | None
