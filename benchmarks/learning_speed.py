@@ -1,8 +1,9 @@
 """Speed of disassembly learning: wall time and simulated time of one learning run.
 
-Runs one bulb learning run of 6 roll-outs (the bundled task, on the simulated Panda by default) and one
-maze run (on the point-mass analogue by default: the maze is not yet learned on the simulated Panda, see
-README "Learning disassembly") and prints a table; the last line is one JSON object, for machines.
+Runs one bulb learning run of 6 roll-outs and one maze run of the maze task's roll-outs (the bundled
+tasks, run 0 of seed 0: the same start cell as run 0 of `takeapart learn maze`), both on the simulated
+Panda by default, one after the other in this process, and prints a table; the last line is one JSON
+object, for machines.
 
     python benchmarks/learning_speed.py [--world sim|pointmass] [--maze-world sim|pointmass]
                                         [--maze-episodes N] [--seed S]
@@ -40,7 +41,7 @@ def measure(name: str, episodes: int, world: str, seed: int) -> dict[str, object
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--world", choices=("sim", "pointmass"), default="sim")
-    parser.add_argument("--maze-world", choices=("sim", "pointmass"), default="pointmass")
+    parser.add_argument("--maze-world", choices=("sim", "pointmass"), default="sim")
     parser.add_argument("--maze-episodes", type=int, default=None, help="default: the maze task's")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
