@@ -37,15 +37,20 @@ def _cell(position, rows: int = ROWS) -> tuple[float, float]:
     return rows - position[1] / CELL - 0.5, position[0] / CELL - 0.5
 
 
-@pytest.mark.parametrize("seed", [5, 6])
-def test_the_top_rows_bends_are_passed_and_the_t_is_a_decision(seed: int) -> None:
-    task = load_task("maze")
-    robot, _ = build_robot(task, "sim", start_cell=(0, 5), seed=seed)
+def _east_from(task, start_cell: tuple[int, int], seed: int):
+    """Explore eastwards from ``start_cell`` on the simulated Panda; the transition, which succeeded."""
+    robot, _ = build_robot(task, "sim", start_cell=start_cell, seed=seed)
     ex = build_explorer(task, robot, np.random.default_rng(seed))
     start = ex.reset()
     east = next(d for d in start.directions if d[0] > 0.9)
     tr = ex.explore(start.place, east)
     assert tr.ok, tr.reason
+    return tr
+
+
+@pytest.mark.parametrize("seed", [5, 6])
+def test_the_top_rows_bends_are_passed_and_the_t_is_a_decision(seed: int) -> None:
+    tr = _east_from(load_task("maze"), (0, 5), seed)
     assert tr.arrival.kind is StateKind.DECISION
     row, col = _cell(tr.arrival.place.position)
     assert abs(row - 2) < 0.1  # the junction, within 3 mm of its centre
@@ -68,13 +73,7 @@ def test_a_t_beside_the_exit_is_a_decision_not_the_target(seed: int, tmp_path) -
     bundled = task_path("maze").read_text()
     assert 'layout = "paper"' in bundled
     (tmp_path / "east.toml").write_text(bundled.replace('layout = "paper"', 'layout = "east.txt"'))
-    task = load_task(tmp_path / "east.toml")
-    robot, _ = build_robot(task, "sim", start_cell=(1, 1), seed=seed)
-    ex = build_explorer(task, robot, np.random.default_rng(seed))
-    start = ex.reset()
-    east = next(d for d in start.directions if d[0] > 0.9)
-    tr = ex.explore(start.place, east)
-    assert tr.ok, tr.reason
+    tr = _east_from(load_task(tmp_path / "east.toml"), (1, 1), seed)
     assert tr.arrival.kind is StateKind.DECISION
     row, col = _cell(tr.arrival.place.position, rows=7)
     assert abs(row - 1) < 0.1

@@ -944,12 +944,12 @@ class CompliantExplorer:
         back = -t if n < 1e-9 else back / n
         return tuple(float(x) for x in back)
 
-    def _recent_path(self, rec: _Recorder, length: float | None = None) -> FloatArray | None:
-        """The last ``length`` (default ``retrace_length``) scaled units of the recorded path (k-column
+    def _recent_path(self, rec: _Recorder, span: float | None = None) -> FloatArray | None:
+        """The last ``span`` (default ``retrace_length``) scaled units of the recorded path (k-column
         rows, oldest first), thinned to about one sample per tenth of a unit; None before the part has
         moved."""
         cfg = self.config
-        length_max = cfg.retrace_length if length is None else length
+        span = cfg.retrace_length if span is None else span
         out: list[FloatArray] = []
         length = 0.0
         for position, quaternion in zip(reversed(rec.positions), reversed(rec.quaternions), strict=True):
@@ -961,7 +961,7 @@ class CompliantExplorer:
                     continue
                 length += dist
             out.append(s)
-            if length >= length_max:
+            if length >= span:
                 break
         return np.array(out[::-1]) if len(out) > 1 else None
 
