@@ -84,3 +84,21 @@ def test_bad_arguments() -> None:
         learn_task(task_from_dict(BULB), runs=0, episodes=1, seed=0, world="pointmass")
     with pytest.raises(InputError, match="world"):
         learn_task(task_from_dict(BULB), runs=1, episodes=1, seed=0, world="moon")
+
+
+def test_parallel_runs_report_every_roll_out_and_match_serial_ones(results) -> None:
+    """With jobs > 1 the workers' roll-outs reach ``on_episode`` here (the progress bar), and the runs
+    are those of the serial fixture, seed for seed."""
+    seen = []
+    parallel = learn_task(
+        task_from_dict(BULB),
+        runs=2,
+        episodes=3,
+        seed=4,
+        jobs=2,
+        world="pointmass",
+        on_episode=lambda i, st: seen.append((i, st.actions)),
+    )
+    assert sorted(i for i, _ in seen) == [0, 0, 1, 1, 2, 2]
+    assert sorted(a for _, a in seen) == sorted(a for r in results.runs for a in r.actions)
+    assert [r.actions for r in parallel.runs] == [r.actions for r in results.runs]

@@ -67,11 +67,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--seed {seed}: expected a non-negative integer")
     runs_bar = tqdm(total=args.runs, desc=f"{task.name} runs", unit="run", file=sys.stderr, disable=None)
     episodes_bar = tqdm(
-        total=args.runs * episodes if jobs == 1 else 0,
-        desc="roll-outs",
-        unit="roll-out",
-        file=sys.stderr,
-        disable=None if jobs == 1 else True,
+        total=args.runs * episodes, desc="roll-outs", unit="roll-out", file=sys.stderr, disable=None
     )
     try:
         results = learn_task(

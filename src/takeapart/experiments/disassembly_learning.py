@@ -16,11 +16,12 @@ Everything returned is data; :mod:`takeapart.experiments.learning_plots` draws i
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import time
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -327,6 +328,44 @@ def learn_run(
     )
 
 
+class _QueueReporter:
+    """``on_episode`` for a worker process: puts ``(index, stats)`` on a managed queue (picklable)."""
+
+    def __init__(self, queue: Any) -> None:
+        self.queue = queue
+
+    def __call__(self, index: int, stats: EpisodeStats) -> None:
+        self.queue.put((index, stats))
+
+
+@contextlib.contextmanager
+def _episode_relay(
+    on_episode: Callable[[int, EpisodeStats], None] | None,
+) -> Iterator[_QueueReporter | None]:
+    """A picklable ``on_episode`` for worker processes whose calls reach ``on_episode`` here, from a
+    thread that drains their queue (None when there is nothing to relay to)."""
+    if on_episode is None:
+        yield None
+        return
+    import multiprocessing
+    import threading
+
+    with multiprocessing.Manager() as manager:
+        queue = manager.Queue()
+
+        def drain() -> None:
+            while (item := queue.get()) is not None:
+                on_episode(*item)
+
+        thread = threading.Thread(target=drain, daemon=True)
+        thread.start()
+        try:
+            yield _QueueReporter(queue)
+        finally:
+            queue.put(None)
+            thread.join()
+
+
 def learn_task(
     task: Any,
     *,
@@ -340,8 +379,8 @@ def learn_task(
 ) -> LearningResults:
     """``runs`` independent learning runs of ``task``, ``jobs`` processes at a time (joblib).
 
-    ``progress`` is called with each finished run (in order); ``on_episode`` after each roll-out, only
-    when ``jobs == 1`` (the roll-outs of other processes are not seen here).
+    ``progress`` is called with each finished run (in order); ``on_episode`` after each roll-out of any
+    run (with ``jobs > 1`` from a thread of this process, as the workers report them, in no set order).
     """
     for name, value, low in (
         ("runs", runs, 1),
@@ -373,11 +412,12 @@ def learn_task(
     else:
         from joblib import Parallel, delayed
 
-        parallel = Parallel(n_jobs=jobs, return_as="generator")
-        for r in parallel(delayed(learn_run)(task, **kw) for kw in calls):
-            results.append(r)
-            if progress is not None:
-                progress(r)
+        with _episode_relay(on_episode) as relay:
+            parallel = Parallel(n_jobs=jobs, return_as="generator")
+            for r in parallel(delayed(learn_run)(task, on_episode=relay, **kw) for kw in calls):
+                results.append(r)
+                if progress is not None:
+                    progress(r)
     _, free_space = build_robot(task, world, start_cell=starts[0], seed=0)
     return LearningResults(task.name, task.task.scene, world, episodes, seed, tuple(results), free_space)
 
