@@ -1034,11 +1034,11 @@ class CompliantExplorer:
                 if near_origin:
                     raise _Abort("the way ends within the place tolerance of where it started")
                 return StateKind.PENALTY, (), bends
-            if len(dirs) >= 2:
-                dirs = self._confirm_ways(dirs, t0, came_by)
-            if len(dirs) >= 2 and near_origin:
+            if len(dirs) >= 2 and near_origin:  # go on the way most along the motion (no need to confirm)
                 t = np.asarray(max(dirs, key=lambda d: float(np.asarray(d) @ t)))
                 continue
+            if len(dirs) >= 2:
+                dirs = self._confirm_ways(dirs, t0, came_by)
             if len(dirs) >= 2:
                 return StateKind.DECISION, (*dirs, self._way_back(came_by, t)), bends
             # One way on: a bend (or a false alarm on a straight), not a state (method.md §2).
@@ -1085,11 +1085,11 @@ class CompliantExplorer:
         else:
             origin, u = line
 
-        def on_line(x: FloatArray) -> FloatArray:
-            return origin + float((x - origin) @ u) * u
+        def on_line(x: FloatArray) -> FloatArray:  # a point (k,) or the rows of a path (n, k)
+            return origin + ((x - origin) @ u)[..., None] * u
 
         if line is not None and came_by is not None:
-            came_by = origin + np.outer((came_by - origin) @ u, u)
+            came_by = on_line(came_by)
 
         first = last = here = on_line(self._opening_at)
         t_p, t_o = self._split(t)
@@ -1121,8 +1121,9 @@ class CompliantExplorer:
         path = self._recent_path(rec, cfg.line_length)
         if path is None:
             return None
-        from_end = np.concatenate(([0.0], np.cumsum(np.linalg.norm(np.diff(path[::-1], axis=0), axis=1))))
-        older = path[::-1][from_end >= cfg.retrace_length][::-1]
+        segments = np.linalg.norm(np.diff(path, axis=0), axis=1)
+        from_end = np.append(np.cumsum(segments[::-1])[::-1], 0.0)  # path length to the end, per row
+        older = path[from_end >= cfg.retrace_length]
         if len(older) < 2 or float(np.linalg.norm(older[-1] - older[0])) < 2.0:
             return None
         centre = older.mean(axis=0)
