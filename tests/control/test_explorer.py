@@ -216,6 +216,32 @@ def test_an_opening_of_the_state_just_left_is_no_new_state() -> None:
     assert out.edge.bends == 1
 
 
+def test_a_way_back_through_the_start_ends_there() -> None:
+    """A start in mid-corridor has no constraint to sense, but the explorer knows where it began: the
+    way back from the junction stops at the start (as the grid's corridor follower stops at its start
+    cell), not at the dead end beyond it; leaving the start, an edge runs on past it."""
+    layout = ["#E######", "#......#", "##.#####"]
+    robot = PointMassRobot(grid_maze(layout, start_cell=(1, 4), corridor=0.003))
+    ex = CompliantExplorer(robot, ("x", "y"), MAZE_CONFIG, np.random.default_rng(0))
+    start = ex.reset()
+    way = {_dominant(d, ex.search): d for d in start.directions}
+    assert sorted(way) == ["+x", "-x"]
+    junction = ex.explore(start.place, way["-x"]).arrival
+    assert junction.kind is StateKind.DECISION
+    back = junction.directions[-1]
+    assert _dominant(back, ex.search) == "+x"
+    out = ex.explore(junction.place, back)
+    assert out.ok, out.reason
+    assert out.arrival.kind is StateKind.START
+    assert ex.same_place(out.arrival.place, start.place)
+    assert out.arrival.directions == start.directions
+    assert math.dist(out.arrival.place.position, start.place.position) < 0.002
+    assert out.edge.arrival_kind is StateKind.START
+    dead_end = ex.explore(out.arrival.place, way["+x"])
+    assert dead_end.arrival.kind is StateKind.PENALTY
+    assert dead_end.arrival.place.position[0] > 0.17  # cell (1, 6), x = 0.18 m
+
+
 def _bend_with_stub(stub: float) -> CompliantExplorer:
     """West along a corridor to a bend north to the exit, with a blind stub ``stub`` [m] deep going
     south from the corner (when short, the pocket a pin leaves where it cuts a rounded corner)."""

@@ -628,6 +628,15 @@ class CompliantExplorer:
         self._ref_p = np.zeros(3)
         self._ref_q: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
         self._here: Observation[Pose, Direction] | None = None
+        # The start (set by reset): a following edge that comes back within half the place tolerance
+        # of it, having left it, ends there, as the grid maze's corridor follower stops at its start
+        # cell. A start in mid-corridor has no constraint to sense; the explorer knows where it began.
+        self._start: Observation[Pose, Direction] | None = None
+        self._start_s = np.zeros(len(search))
+        self._place_scale = self._scale / np.where(
+            self._rot, math.radians(cfg.place_tolerance_deg), cfg.place_tolerance
+        )
+        self._left_start = False
         self._opening_at = np.zeros(len(search))
         self._opening_way = np.zeros(len(search))  # the lateral pulse that found the opening
         stiff = (cfg.follow_stiffness, cfg.follow_rot_stiffness)
@@ -649,9 +658,10 @@ class CompliantExplorer:
         q = st.quaternion
         self._ref_q = (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
         self._settle(self._scaled(st), self.config.settle_time)
+        self._start_s = self._scaled(self.robot.state())
         dirs, _, _ = self._probe(None)
         obs: Observation[Pose, Direction] = Observation(self._place(), StateKind.START, dirs)
-        self._here = obs
+        self._here = self._start = obs
         return obs
 
     def explore(self, place: Pose, direction: Direction) -> Transition[Pose, Direction, RecordedEdge]:
@@ -724,6 +734,11 @@ class CompliantExplorer:
         """(k,) the searched coordinates in units of their thresholds."""
         out: FloatArray = self._generalised(st)[self._axes] / self._scale
         return out
+
+    def _start_distance(self, s: FloatArray) -> float:
+        """Squared distance of the scaled coordinates ``s`` from the start, in place tolerances."""
+        e = (s - self._start_s) * self._place_scale
+        return float(e @ e)
 
     def _place(self) -> Pose:
         st = self.robot.state()
@@ -998,8 +1013,13 @@ class CompliantExplorer:
         sign = 1.0
         origin = self._scaled(self.robot.state())
         origin_place = self._place()
+        self._left_start = self._start is None or self._start_distance(origin) > 1.0
         while True:
             outcome, t, sign = self._follow(t, rec, t0, sign)
+            if outcome == "start":
+                assert self._start is not None
+                self._move_stiffly(self._start_s, rec, t)
+                return StateKind.START, self._start.directions, bends
             # The path the part came by, before the approach: a test pulse that found an opening may
             # leave it displaced into the opening (slow to spring back against friction), and the move
             # back from there is no part of the way it came.
@@ -1172,7 +1192,8 @@ class CompliantExplorer:
     ) -> tuple[str, FloatArray, float]:
         """Follow along ``t`` until the motion stops, a test pulse finds an opening, or (when ``limit``
         is given) the part has advanced ``limit`` scaled units. Returns ``(outcome, tangent, sign)``,
-        outcome ``"stop"``, ``"opening"`` or ``"advanced"``; ``sign`` is the next test pulse's sign."""
+        outcome ``"stop"``, ``"opening"`` or ``"advanced"``, or ``"start"`` when (``limit`` not given)
+        the part comes back near the start after leaving it; ``sign`` is the next test pulse's sign."""
         cfg = self.config
         dt = self.robot.dt
         along = (cfg.follow_stiffness, cfg.follow_rot_stiffness)
@@ -1228,6 +1249,12 @@ class CompliantExplorer:
             n += 1
             if limit is not None and float((s - start) @ t) >= limit:
                 return "advanced", t, sign
+            if limit is None and self._start is not None and n % 8 == 0:  # every 8 steps is enough
+                home = self._start_distance(s)
+                if home > 1.0:
+                    self._left_start = True
+                elif self._left_start and home <= 0.25:
+                    return "start", t, sign
             if n >= window:
                 moved = s - history[n % window]
                 if float(moved @ moved) < 0.0625:
