@@ -26,7 +26,8 @@ from typing import Any
 import numpy as np
 
 from takeapart import __version__
-from takeapart.control.explorer import Direction, ExplorerConfig, Pose, RecordedEdge
+from takeapart.control.explorer import Direction, ExplorerConfig, RecordedEdge
+from takeapart.control.robot import Pose
 from takeapart.errors import InputError, SkillFileError
 from takeapart.io import write_text_atomic
 from takeapart.learning.graph import Codec, DisassemblyGraph

@@ -10,10 +10,9 @@ import numpy as np
 import pytest
 
 from takeapart.control.impedance import quaternion_error
-from takeapart.control.robot import ImpedanceCommand
+from takeapart.control.robot import ImpedanceCommand, Pose
 from takeapart.worlds.sim.bulb_scene import BulbSceneParams, build_bulb_scene
 from takeapart.worlds.sim.panda import PandaRobot
-from takeapart.worlds.sim.scene import Pose
 
 STIFF = np.array([2000.0, 2000.0, 2000.0, 60.0, 60.0, 60.0])
 
@@ -26,7 +25,7 @@ def scene():  # type: ignore[no-untyped-def]
 def _free_pose(scene) -> Pose:  # type: ignore[no-untyped-def]
     """5 cm above the casing: the bulb is free."""
     target = scene.key_states["target"]
-    return Pose(target.position + np.array([0.0, 0.0, 0.05]), target.quaternion)
+    return Pose.of(np.add(target.position, (0.0, 0.0, 0.05)), target.quaternion)
 
 
 def _rot(axis: np.ndarray, angle: float) -> np.ndarray:

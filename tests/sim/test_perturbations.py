@@ -6,12 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from takeapart.control.robot import ImpedanceCommand
+from takeapart.control.robot import ImpedanceCommand, Placeable, Pose
 from takeapart.errors import InputError
 from takeapart.worlds.sim.bulb_scene import BulbSceneParams, build_bulb_scene
 from takeapart.worlds.sim.maze_scene import MazeSceneParams, build_maze_scene
 from takeapart.worlds.sim.panda import PandaRobot
-from takeapart.worlds.sim.scene import Pose
 
 
 def test_a_perturbed_bulb_starts_assembled_and_stays_locked() -> None:
@@ -41,6 +40,9 @@ def test_reset_to_a_pose_where_the_part_overlaps_is_refused() -> None:
     robot = PandaRobot(scene)
     wall = scene.free_space.cell_center((3, 0))  # a wall cell next to the start
     with pytest.raises(InputError, match="overlaps"):
-        robot.reset(Pose(wall, scene.start_tcp.quaternion))
+        robot.reset(Pose.of(wall, scene.start_tcp.quaternion))
     free = robot.reset(Pose(scene.key_states["target"].position, scene.start_tcp.quaternion))
     np.testing.assert_allclose(free.position, scene.key_states["target"].position, atol=1e-6)
+    assert isinstance(robot, Placeable)  # what the assembly experiment hands a part over with
+    placed = robot.place(scene.key_states["target"])
+    np.testing.assert_allclose(placed.position, scene.key_states["target"].position, atol=1e-6)

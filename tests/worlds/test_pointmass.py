@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from takeapart.control.robot import ImpedanceCommand
+from takeapart.control.robot import ImpedanceCommand, Placeable, Robot
 from takeapart.errors import InputError
 from takeapart.worlds.pointmass import (
     Box,
@@ -41,6 +41,13 @@ def _hold(
     for _ in range(round(seconds / robot.dt)):
         st = robot.step()
     return st
+
+
+def test_the_point_mass_is_a_robot_that_cannot_be_placed() -> None:
+    """It implements the Robot seam; it has no way to be put at a pose (the assembly experiment then
+    says so instead of trying)."""
+    robot: Robot = PointMassRobot(FREE)
+    assert not isinstance(robot, Placeable)
 
 
 def test_free_point_settles_at_the_set_point() -> None:

@@ -29,8 +29,7 @@ from numpy.typing import NDArray
 
 from takeapart.assembly.ilc import EdgeCorrection
 from takeapart.assembly.policy import AssemblyEdge, AssemblyPolicy
-from takeapart.control.explorer import Pose
-from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
+from takeapart.control.robot import ImpedanceCommand, Pose, Robot, RobotState
 from takeapart.primitives.dmp import CartesianDMP, DMPState
 
 FloatArray = NDArray[np.float64]

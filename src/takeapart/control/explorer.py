@@ -59,7 +59,7 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from takeapart.control.compliance import AXES, axis_stiffness, search_masks, subspace_frame
-from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
+from takeapart.control.robot import ImpedanceCommand, Pose, Robot, RobotState
 from takeapart.errors import InputError
 from takeapart.learning.protocol import Observation, StateKind, Transition
 from takeapart.primitives.dmp import CartesianDMP, reverse_phase
@@ -246,35 +246,6 @@ class ExplorerConfig:
                 raise ValueError(f"{name} = {getattr(self, name)}: expected an angle below 180")
         if self.probe_count < 3:
             raise ValueError(f"probe_count = {self.probe_count}: expected at least 3")
-
-
-@dataclass(frozen=True)
-class Pose:
-    """A TCP pose in the object frame: the place of a key state (Eq. 1, s = (p, q))."""
-
-    position: tuple[float, float, float]
-    """p [m]."""
-    quaternion: tuple[float, float, float, float]
-    """q, unit, wxyz."""
-
-    @classmethod
-    def of(cls, position: npt.ArrayLike, quaternion: npt.ArrayLike) -> Pose:
-        """From arrays."""
-        p = np.asarray(position, dtype=np.float64).tolist()
-        q = np.asarray(quaternion, dtype=np.float64).tolist()
-        return cls((p[0], p[1], p[2]), (q[0], q[1], q[2], q[3]))
-
-    def to_list(self) -> list[float]:
-        """``[x, y, z, qw, qx, qy, qz]`` (plain data)."""
-        return [*self.position, *self.quaternion]
-
-    @classmethod
-    def from_list(cls, values: Sequence[float]) -> Pose:
-        """Inverse of :meth:`to_list`."""
-        v = [float(x) for x in values]
-        if len(v) != 7:
-            raise InputError(f"Pose: expected 7 numbers (x y z qw qx qy qz), got {len(v)}")
-        return cls((v[0], v[1], v[2]), (v[3], v[4], v[5], v[6]))
 
 
 @dataclass(frozen=True)

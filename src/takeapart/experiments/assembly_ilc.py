@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from takeapart.assembly.executor import ExecutionConfig, ExecutionResult, assemble, disassemble
 from takeapart.assembly.ilc import ForceILC, ILCConfig, bin_by_progress
 from takeapart.assembly.policy import AssemblyPolicy
-from takeapart.control.robot import Robot
+from takeapart.control.robot import Placeable, Robot
 from takeapart.errors import InputError
 
 FloatArray = NDArray[np.float64]
@@ -106,14 +106,10 @@ def _take_apart(robot: Robot, policy: AssemblyPolicy, exe: ExecutionConfig) -> t
     replay = disassemble(robot, policy, exe)
     if replay.success:
         return replay, ""
-    place = robot.reset
-    try:
-        from takeapart.worlds.sim.scene import Pose as ScenePose
-
-        pose = ScenePose(np.array(policy.start.position), np.array(policy.start.quaternion))
-        place(pose)  # type: ignore[call-arg]
-    except TypeError:
+    if not isinstance(robot, Placeable):
         return replay, f"the disassembly replay failed ({replay.reason}); the robot cannot be placed"
+    try:
+        robot.place(policy.start)
     except InputError as exc:
         return replay, f"the disassembly replay failed ({replay.reason}) and {exc}"
     return replay, ""

@@ -28,8 +28,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from takeapart.control.explorer import CompliantExplorer, Pose, RecordedEdge
-from takeapart.control.robot import Robot
+from takeapart.control.explorer import CompliantExplorer, RecordedEdge
+from takeapart.control.robot import Pose, Robot
 from takeapart.errors import InputError
 from takeapart.learning.graph import DisassemblyGraph
 from takeapart.learning.hierarchical import EpisodeStats, HierarchicalLearner

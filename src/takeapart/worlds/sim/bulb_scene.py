@@ -31,6 +31,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from takeapart.control.robot import Pose
 from takeapart.worlds.sim import panda
 from takeapart.worlds.sim._build import (
     add_floor_and_light,
@@ -40,7 +41,7 @@ from takeapart.worlds.sim._build import (
     quat_z,
     rot_z,
 )
-from takeapart.worlds.sim.scene import Pose, Scene, check_perturbations
+from takeapart.worlds.sim.scene import Scene, check_perturbations
 
 FloatArray = NDArray[np.float64]
 
@@ -462,4 +463,4 @@ def _tcp_pose(p: BulbSceneParams, origin: FloatArray, theta_deg: float, z: float
     rot_p = rot_z(math.radians(theta_deg))
     g = np.asarray(p.grasp_offset, dtype=float)
     pos = np.array([dx, dy, dz]) + rot_c @ (np.array([0.0, 0.0, z]) - rot_p @ g)
-    return Pose(pos, quat_z(math.radians(rz + theta_deg)))
+    return Pose.of(pos, quat_z(math.radians(rz + theta_deg)))

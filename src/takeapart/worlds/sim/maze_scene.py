@@ -25,6 +25,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from takeapart.control.robot import Pose
 from takeapart.worlds.gridmaze import STEPS, Cell, Layout, load_layout
 from takeapart.worlds.sim import panda
 from takeapart.worlds.sim._build import (
@@ -35,7 +36,7 @@ from takeapart.worlds.sim._build import (
     quat_z,
     rot_z,
 )
-from takeapart.worlds.sim.scene import Pose, Scene, check_perturbations
+from takeapart.worlds.sim.scene import Scene, check_perturbations
 
 FloatArray = NDArray[np.float64]
 
@@ -251,7 +252,7 @@ def build_maze_scene(params: MazeSceneParams | None = None) -> Scene:
     def pose_at(position: FloatArray) -> Pose:
         """TCP pose (object frame) with the pin at ``position`` of the real plate (grasp offset removed)."""
         rot = rot_z(math.radians(rz))
-        return Pose(np.array([dx, dy, dz]) + rot @ (position - g), quat_z(math.radians(rz)))
+        return Pose.of(np.array([dx, dy, dz]) + rot @ (position - g), quat_z(math.radians(rz)))
 
     key = {"start": pose_at(fmap.cell_center(start))}
     for exit_cell in layout.exits:

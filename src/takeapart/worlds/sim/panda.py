@@ -30,9 +30,9 @@ from takeapart.control.impedance import (
     ControllerConfig,
     ImpedanceController,
 )
-from takeapart.control.robot import ImpedanceCommand, RobotState
+from takeapart.control.robot import ImpedanceCommand, Pose, RobotState
 from takeapart.errors import InputError
-from takeapart.worlds.sim.scene import Pose, Scene
+from takeapart.worlds.sim.scene import Scene
 
 FloatArray = NDArray[np.float64]
 
@@ -316,6 +316,10 @@ class PandaRobot:
         """Control period [s] (= the physics step, 1 ms)."""
         return float(self.model.opt.timestep)
 
+    def place(self, tcp_pose: Pose) -> RobotState:
+        """Reset with the TCP at ``tcp_pose`` (:class:`~takeapart.control.robot.Placeable`)."""
+        return self.reset(tcp_pose)
+
     def reset(self, tcp_pose: Pose | None = None) -> RobotState:
         """Put the arm at rest, in the assembled start (default) or with the TCP at ``tcp_pose``.
 
@@ -333,7 +337,7 @@ class PandaRobot:
                 m,
                 self.scene.names.tcp_site,
                 np.asarray(tcp_pose.position, dtype=float) + self._origin,
-                tcp_pose.quaternion,
+                np.asarray(tcp_pose.quaternion, dtype=float),
                 q,
             )
         mujoco.mj_resetData(m, d)
@@ -353,11 +357,9 @@ class PandaRobot:
         self._controller.reset(d.qfrc_bias[:7])
         self._update_kinematics()
         self._compute_wrench()
-        pose = self._pose()
+        position, quaternion = self._pose()
         self.command(
-            ImpedanceCommand(
-                position=pose.position, quaternion=pose.quaternion, stiffness=np.array(DEFAULT_STIFFNESS)
-            )
+            ImpedanceCommand(position=position, quaternion=quaternion, stiffness=np.array(DEFAULT_STIFFNESS))
         )
         self._state = self._make_state()
         return self._state
@@ -549,9 +551,10 @@ class PandaRobot:
         w[4] = r10 * qx + r11 * qy + r12 * qz
         w[5] = r20 * qx + r21 * qy + r22 * qz
 
-    def _pose(self) -> Pose:
+    def _pose(self) -> tuple[FloatArray, FloatArray]:
+        """The TCP's position and quaternion in the object frame, as arrays."""
         d = self.data
-        return Pose(d.site_xpos[self._tcp] - self._origin, d.xquat[self._part].copy())
+        return d.site_xpos[self._tcp] - self._origin, d.xquat[self._part].copy()
 
     def _make_state(self) -> RobotState:
         buf = self._state_buf

@@ -15,17 +15,9 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from takeapart.control.robot import Pose
+
 FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class Pose:
-    """A TCP pose: position [m] and unit quaternion (w, x, y, z)."""
-
-    position: FloatArray
-    """(3,) position."""
-    quaternion: FloatArray
-    """(4,) orientation, wxyz."""
 
 
 @dataclass(frozen=True)
