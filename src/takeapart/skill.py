@@ -27,8 +27,8 @@ import numpy as np
 
 from takeapart import __version__
 from takeapart.control.explorer import Direction, ExplorerConfig, RecordedEdge
-from takeapart.control.robot import Pose
 from takeapart.errors import InputError, SkillFileError
+from takeapart.geometry import Pose
 from takeapart.io import write_text_atomic
 from takeapart.learning.graph import Codec, DisassemblyGraph
 from takeapart.learning.protocol import StateKind

@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from takeapart.control.impedance import quaternion_error
-from takeapart.control.robot import ImpedanceCommand, Pose
+from takeapart.control.robot import ImpedanceCommand
+from takeapart.geometry import Pose
 from takeapart.worlds.sim.bulb_scene import BulbSceneParams, build_bulb_scene
 from takeapart.worlds.sim.panda import PandaRobot
 

@@ -6,8 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from takeapart.control.robot import ImpedanceCommand, Placeable, Pose
+from takeapart.control.robot import ImpedanceCommand, Placeable
 from takeapart.errors import InputError
+from takeapart.geometry import Pose
 from takeapart.worlds.sim.bulb_scene import BulbSceneParams, build_bulb_scene
 from takeapart.worlds.sim.maze_scene import MazeSceneParams, build_maze_scene
 from takeapart.worlds.sim.panda import PandaRobot

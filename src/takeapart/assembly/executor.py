@@ -29,7 +29,8 @@ from numpy.typing import NDArray
 
 from takeapart.assembly.ilc import EdgeCorrection
 from takeapart.assembly.policy import AssemblyEdge, AssemblyPolicy
-from takeapart.control.robot import ImpedanceCommand, Pose, Robot, RobotState
+from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
+from takeapart.geometry import Pose
 from takeapart.primitives.dmp import CartesianDMP, DMPState
 
 FloatArray = NDArray[np.float64]

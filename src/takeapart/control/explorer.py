@@ -59,8 +59,9 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from takeapart.control.compliance import AXES, axis_stiffness, search_masks, subspace_frame
-from takeapart.control.robot import ImpedanceCommand, Pose, Robot, RobotState
+from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
 from takeapart.errors import InputError
+from takeapart.geometry import Pose
 from takeapart.learning.protocol import Observation, StateKind, Transition
 from takeapart.primitives.dmp import CartesianDMP, reverse_phase
 from takeapart.primitives.rbf import PhaseSignal

@@ -11,47 +11,15 @@ the fixed part).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
-import numpy.typing as npt
 from numpy.typing import NDArray
 
-from takeapart.errors import InputError
+from takeapart.geometry import Pose
 
 FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class Pose:
-    """A TCP pose in the object frame (Eq. 1, s = (p, q)): the place of a key state, a scene's start or a
-    pose to reset to. Plain floats, so that it hashes, compares and saves exactly; :meth:`of` takes arrays."""
-
-    position: tuple[float, float, float]
-    """p [m]."""
-    quaternion: tuple[float, float, float, float]
-    """q, unit, wxyz."""
-
-    @classmethod
-    def of(cls, position: npt.ArrayLike, quaternion: npt.ArrayLike) -> Pose:
-        """From arrays."""
-        p = np.asarray(position, dtype=np.float64).tolist()
-        q = np.asarray(quaternion, dtype=np.float64).tolist()
-        return cls((p[0], p[1], p[2]), (q[0], q[1], q[2], q[3]))
-
-    def to_list(self) -> list[float]:
-        """``[x, y, z, qw, qx, qy, qz]`` (plain data)."""
-        return [*self.position, *self.quaternion]
-
-    @classmethod
-    def from_list(cls, values: Sequence[float]) -> Pose:
-        """Inverse of :meth:`to_list`."""
-        v = [float(x) for x in values]
-        if len(v) != 7:
-            raise InputError(f"Pose: expected 7 numbers (x y z qw qx qy qz), got {len(v)}")
-        return cls((v[0], v[1], v[2]), (v[3], v[4], v[5], v[6]))
 
 
 @dataclass(frozen=True)

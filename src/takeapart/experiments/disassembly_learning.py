@@ -29,8 +29,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from takeapart.control.explorer import CompliantExplorer, RecordedEdge
-from takeapart.control.robot import Pose, Robot
+from takeapart.control.robot import Robot
 from takeapart.errors import InputError
+from takeapart.geometry import Pose
 from takeapart.learning.graph import DisassemblyGraph
 from takeapart.learning.hierarchical import EpisodeStats, HierarchicalLearner
 from takeapart.learning.protocol import StateKind

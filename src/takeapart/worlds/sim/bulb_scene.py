@@ -31,7 +31,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from takeapart.control.robot import Pose
+from takeapart.geometry import Pose
 from takeapart.worlds.sim import panda
 from takeapart.worlds.sim._build import (
     add_floor_and_light,

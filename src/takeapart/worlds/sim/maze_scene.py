@@ -25,7 +25,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from takeapart.control.robot import Pose
+from takeapart.geometry import Pose
 from takeapart.worlds.gridmaze import STEPS, Cell, Layout, load_layout
 from takeapart.worlds.sim import panda
 from takeapart.worlds.sim._build import (

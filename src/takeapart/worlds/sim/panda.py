@@ -30,8 +30,9 @@ from takeapart.control.impedance import (
     ControllerConfig,
     ImpedanceController,
 )
-from takeapart.control.robot import ImpedanceCommand, Pose, RobotState
+from takeapart.control.robot import ImpedanceCommand, RobotState
 from takeapart.errors import InputError
+from takeapart.geometry import Pose
 from takeapart.worlds.sim.scene import Scene
 
 FloatArray = NDArray[np.float64]

@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from takeapart.control.robot import Pose
+from takeapart.geometry import Pose
 
 FloatArray = NDArray[np.float64]
 

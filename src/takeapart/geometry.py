@@ -1,0 +1,44 @@
+"""Poses: the one value type for where the part is (Eq. 1, s = (p, q)), shared by the explorer, the
+scenes, the skill file and assembly. Conventions (method.md): SI units, the object frame, unit
+quaternions scalar-first ``(w, x, y, z)``. Quaternion arithmetic lives in
+:mod:`takeapart.primitives.quaternion`."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from takeapart.errors import InputError
+
+
+@dataclass(frozen=True)
+class Pose:
+    """A TCP pose in the object frame (Eq. 1, s = (p, q)): the place of a key state, a scene's start or a
+    pose to reset to. Plain floats, so that it hashes, compares and saves exactly; :meth:`of` takes arrays."""
+
+    position: tuple[float, float, float]
+    """p [m]."""
+    quaternion: tuple[float, float, float, float]
+    """q, unit, wxyz."""
+
+    @classmethod
+    def of(cls, position: npt.ArrayLike, quaternion: npt.ArrayLike) -> Pose:
+        """From arrays."""
+        p = np.asarray(position, dtype=np.float64).tolist()
+        q = np.asarray(quaternion, dtype=np.float64).tolist()
+        return cls((p[0], p[1], p[2]), (q[0], q[1], q[2], q[3]))
+
+    def to_list(self) -> list[float]:
+        """``[x, y, z, qw, qx, qy, qz]`` (plain data)."""
+        return [*self.position, *self.quaternion]
+
+    @classmethod
+    def from_list(cls, values: Sequence[float]) -> Pose:
+        """Inverse of :meth:`to_list`."""
+        v = [float(x) for x in values]
+        if len(v) != 7:
+            raise InputError(f"Pose: expected 7 numbers (x y z qw qx qy qz), got {len(v)}")
+        return cls((v[0], v[1], v[2]), (v[3], v[4], v[5], v[6]))
