@@ -38,6 +38,9 @@ filters 3-D positions; here the filtered vector mixes metres and radians (the bu
 - a decision's actions are its ways on *and the way back*, as on the grid (the paper counts admissible
   directions, the way back among them: one is a penalty): without it a learner that entered a subtree of
   dead ends could leave it only by the end of the roll-out. A penalty's only action, back, is implicit.
+- an edge that comes back within half the place tolerance of the start, having left it, ends at the
+  start (the start's own directions): a start in mid-corridor has no constraint to sense, and the grid's
+  corridor follower stops there too, so both lower levels give the learner the same graph.
 - every closed edge is fitted with a :class:`~takeapart.primitives.dmp.CartesianDMP` and
   :class:`~takeapart.primitives.rbf.PhaseSignal` s of t_p, t_o, force and torque on its phase (end of
   Sec. III), kept in a :class:`RecordedEdge`. A known edge is replayed from its DMP under impedance
