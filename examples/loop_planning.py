@@ -45,7 +45,8 @@ class Planning(HierarchicalLearner[Any, Any, Any]):
 
     def _plan(self) -> None:
         states, q, cfg = self.graph.states, self.q, self.config
-        entered_from = {}  # a penalty's "back" returns to the state it was entered from (a tree edge)
+        # A penalty's "back" returns to the state it was entered from (a tree edge).
+        entered_from: dict[int, tuple[int, Any]] = {}
         for s in states:
             for a in s.actions:
                 if a.destination is not None:

@@ -5,7 +5,9 @@ runs the same learner (`HierarchicalLearner`, the maze task's learning settings:
 actions) over the grid maze's corridor follower, so that the count can be compared with what the
 compliant explorer finds: from the 20 start cells of `takeapart learn maze --runs 20` (seed 0), and from
 uniformly random start cells. Two variants of a decision's way back are measured beside the default:
-offered only after the ways on (a Q0 below theirs) and dropped (method.md section 4).
+offered only after the ways on (a Q0 below theirs) and dropped (method.md section 4); and one of the
+start: edges that run on through it instead of ending there (`stop_at_start=False`; the compliant
+explorer did so before it ended edges at the pose it began at).
 
     python examples/maze_state_counts.py [--runs-per-start 200] [--random-runs 1000]
 
@@ -21,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from takeapart.experiments.maze_learning import greedy_is_optimal
 from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
 from takeapart.learning.protocol import Observation, StateKind, Transition
 from takeapart.worlds.gridmaze import Cell, Corridor, CorridorFollower, Step, paper_layout
@@ -82,8 +85,10 @@ def count_states(variant: str, cells: list[Cell], seed: int) -> dict[str, Any]:
     cfg = LearningConfig(max_actions=CAP)
     counts: collections.Counter[int] = collections.Counter()
     capped = 0
+    first_actions = 0
+    optimal_at_5 = 0
     for k, cell in enumerate(cells):
-        lower: Any = CorridorFollower(layout, cell)
+        lower: Any = CorridorFollower(layout, cell, stop_at_start=variant != "start passed")
         rng = np.random.default_rng([seed, k])
         learner: HierarchicalLearner[Cell, Step, Corridor]
         if variant == "no way back":
@@ -92,7 +97,13 @@ def count_states(variant: str, cells: list[Cell], seed: int) -> dict[str, Any]:
             learner = WayBackLast(lower, cfg, rng)
         else:
             learner = HierarchicalLearner(lower, cfg, rng)
-        capped += sum(not learner.run_episode().reached_target for _ in range(EPISODES))
+        episodes = []
+        for e in range(EPISODES):
+            episodes.append(learner.run_episode())
+            if e == 4:  # "by episode 5" (issue 2)
+                optimal_at_5 += greedy_is_optimal(learner.graph, learner.q, layout.exit_distance[cell])
+        capped += sum(not e.reached_target for e in episodes)
+        first_actions += episodes[0].actions
         counts[len(learner.graph)] += 1
     n = len(cells)
     return {
@@ -101,6 +112,8 @@ def count_states(variant: str, cells: list[Cell], seed: int) -> dict[str, Any]:
         "fraction_4_to_7": round(sum(v for k, v in counts.items() if 4 <= k <= 7) / n, 3),
         "fraction_8_to_9": round(sum(v for k, v in counts.items() if k >= 8) / n, 3),
         "capped_rollouts_per_run": round(capped / n, 3),
+        "first_rollout_actions": round(first_actions / n, 2),
+        "greedy_optimal_at_5": round(optimal_at_5 / n, 3),
     }
 
 
@@ -120,13 +133,15 @@ def main() -> None:
         ("the 20 starts of learn maze", [c for c in learn_starts for _ in range(args.runs_per_start)]),
         ("uniformly random starts", random_starts),
     ):
-        for variant in ("way back (default)", "way back last", "no way back"):
+        for variant in ("way back (default)", "way back last", "no way back", "start passed"):
             rows.append({"starts": starts_name, "variant": variant, **count_states(variant, cells, seed=2)})
-    print(f"{'starts':<28} {'variant':<19} {'runs':>5} {'4-7':>6} {'8-9':>6} {'capped/run':>10}")
+    head = f"{'starts':<28} {'variant':<19} {'runs':>5} {'4-7':>6} {'8-9':>6} {'capped/run':>10}"
+    print(f"{head} {'actions 1':>9} {'optimal 5':>9}")
     for r in rows:
         print(
             f"{r['starts']:<28} {r['variant']:<19} {r['runs']:>5} {r['fraction_4_to_7']:>6} "
-            f"{r['fraction_8_to_9']:>6} {r['capped_rollouts_per_run']:>10}"
+            f"{r['fraction_8_to_9']:>6} {r['capped_rollouts_per_run']:>10} {r['first_rollout_actions']:>9} "
+            f"{r['greedy_optimal_at_5']:>9}"
         )
     print(json.dumps({"maze_state_counts": rows}))
 

@@ -180,6 +180,22 @@ def test_follower_stops_at_a_junction_and_a_dead_end() -> None:
     assert follower.position == (2, 1)
 
 
+def test_a_mid_corridor_start_splits_its_corridor_unless_told_otherwise() -> None:
+    layout = parse_layout("E.....\n######\n")  # the exit at (0, 0), a dead end at (0, 5)
+    stops = CorridorFollower(layout, (0, 3))
+    stops.explore((0, 3), (0, 1))
+    tr = stops.explore((0, 5), (0, -1))
+    assert tr.edge is not None
+    assert tr.edge.end == (0, 3)
+    assert tr.arrival.kind is StateKind.START
+    runs_on = CorridorFollower(layout, (0, 3), stop_at_start=False)
+    runs_on.explore((0, 3), (0, 1))
+    tr = runs_on.explore((0, 5), (0, -1))
+    assert tr.edge is not None
+    assert tr.edge.cells == ((0, 5), (0, 4), (0, 3), (0, 2), (0, 1), (0, 0))
+    assert tr.arrival.kind is StateKind.TARGET
+
+
 def test_lower_levels_refuse_impossible_requests() -> None:
     layout = paper_layout()
     follower = CorridorFollower(layout, (4, 0))

@@ -445,8 +445,14 @@ class _GridLevel:
 class CorridorFollower(_GridLevel):
     """The hierarchical lower level: follow a corridor through bends to the next key cell (method.md §7).
 
-    Key cells are junctions (≥ 3 open neighbours), dead ends (1), exits, and the start cell.
+    Key cells are junctions (≥ 3 open neighbours), dead ends (1), exits, and the start cell; with
+    ``stop_at_start=False`` an edge runs on through the start (only a reset puts the part there), which
+    is what a lower level that cannot tell its start from the corridor around it would do.
     """
+
+    def __init__(self, layout: Layout, start: Cell, *, stop_at_start: bool = True) -> None:
+        self._stops_at_start = stop_at_start
+        super().__init__(layout, start)
 
     def _route(self, cell: Cell, direction: Step) -> Corridor:
         cells = [cell]
@@ -456,7 +462,7 @@ class CorridorFollower(_GridLevel):
             here = (cells[-1][0] + step[0], cells[-1][1] + step[1])
             cells.append(here)
             ways = self.layout.open_directions[here]
-            if here in self._exits or here == self.start or len(ways) != 2:
+            if here in self._exits or (here == self.start and self._stops_at_start) or len(ways) != 2:
                 return Corridor(tuple(cells))
             # A bend or a straight: go on by the way that is not back.
             step = ways[0] if ways[0] != (-step[0], -step[1]) else ways[1]
