@@ -75,7 +75,6 @@ __all__ = [
     "Direction",
     "EdgeSamples",
     "ExplorerConfig",
-    "Pose",
     "RecordedEdge",
     "describe_direction",
     "filter_tangent",
