@@ -474,7 +474,7 @@ def run_assembly_from_skill(
     }
     exe = execution or ExecutionConfig(**limits)  # type: ignore[arg-type]
     factory = sim_factory(skill.scene, params, offset=offset, perturbations=perturb, seed=seed)
-    bar = tqdm(total=ilc_cycles + 1 + trials, desc="assemble", unit="run", disable=not progress)
+    bar = tqdm(total=ilc_cycles + 1 + trials, desc="assemble", unit="run", disable=None if progress else True)
 
     def tick(label: str) -> None:
         bar.set_postfix_str(label)

@@ -160,7 +160,8 @@ def run_demo(
         offset = DEMO_OFFSETS[task.task.scene]
     folder = Path(out)
     n_episodes = episodes if episodes is not None else task.run.episodes
-    bar = tqdm(total=n_episodes, desc="learn", unit="roll-out", disable=not progress)
+    # disable=None: a bar on a terminal only (a log or a pipe gets no carriage-return litter).
+    bar = tqdm(total=n_episodes, desc="learn", unit="roll-out", disable=None if progress else True)
 
     def on_episode(i: int, stats: Any) -> None:
         bar.set_postfix_str(f"{stats.actions} actions, {'out' if stats.reached_target else 'not out'}")
