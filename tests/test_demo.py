@@ -57,6 +57,7 @@ def test_demo_writes_a_report_with_its_figures(demo: Path) -> None:
     summary = json.loads((demo / "summary.json").read_text())
     assert summary["learning"]["reached_target"][-1] is True
     assert summary["assembly"]["trials"] == 1
+    assert summary["assembly"]["disassembly_success"] == [True]  # replayed, not handed over
     assert len(summary["assembly"]["ilc_rms_force_error_N"]) == 2
     skill = json.loads((demo / "assemble" / "skill.json").read_text())
     assert skill["skill"]["ilc"] is not None  # the correction is stored for the next run
@@ -104,3 +105,18 @@ def test_assemble_is_reproducible_from_its_seed(demo: Path, tmp_path: Path) -> N
     first = summary(5, "a")
     assert summary(5, "b") == first
     assert summary(6, "c") != first
+
+
+def test_demo_on_the_physical_maze_learns_and_puts_the_pin_back(tmp_path: Path) -> None:
+    """The other bundled task end to end at a small budget: 4 roll-outs give run 0 its greedy path."""
+    out = tmp_path / "report"
+    args = ("--task", "maze", "--episodes", "4", "--trials", "1", "--ilc-cycles", "1", "--frames", "2")
+    proc = takeapart("demo", *args, "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["task"] == "maze"
+    assert summary["learning"]["reached_target"][-1] is True
+    assert summary["assembly"]["disassembly_success"] == [True]  # replayed, not handed over
+    assert summary["assembly"]["success"] == [True]
+    for image in ("learn/graph.png", "assemble/forces.png", "frames/assembly_1.png"):
+        assert (out / image).is_file(), image

@@ -87,6 +87,40 @@ def test_nominal_assembly_locks_the_part(policy: AssemblyPolicy) -> None:
     assert [t.edge for t in result.traces] == [e.index for e in policy.edges]
 
 
+class _CommandLog:
+    """A robot that records every commanded set point."""
+
+    def __init__(self, robot: PointMassRobot) -> None:
+        self.robot = robot
+        self.positions: list[np.ndarray] = []
+
+    def __getattr__(self, name: str):  # type: ignore[no-untyped-def]
+        return getattr(self.robot, name)
+
+    def command(self, cmd) -> None:  # type: ignore[no-untyped-def]
+        self.positions.append(np.array(cmd.position))
+        self.robot.command(cmd)
+
+
+@pytest.mark.parametrize("direction", ["disassembly", "assembly"])
+def test_the_set_point_holds_once_an_edge_has_ended(policy: AssemblyPolicy, direction: str) -> None:
+    """While the robot settles at the end of an edge the set point stays at the DMP's end: integrated on
+    past x = e^-alpha_x, the forcing term (which decays only as fast as x) carries it beyond the goal."""
+    robot = _CommandLog(PointMassRobot(GEOMETRY, seed=3))
+    robot.reset()
+    replay = disassemble(robot, policy)  # type: ignore[arg-type]
+    assert replay.success
+    last = policy.edges[0].forward  # the disassembly's last edge
+    if direction == "assembly":
+        robot.positions.clear()
+        assert assemble(robot, policy).success  # type: ignore[arg-type]
+        last = policy.edges[-1].reverse  # the assembly's last edge
+    hold = round(ExecutionConfig().settle_time / robot.dt)
+    tail = np.array(robot.positions[-hold:])
+    np.testing.assert_array_equal(tail, np.broadcast_to(tail[0], tail.shape))
+    assert np.linalg.norm(tail[0] - np.asarray(last.goal_position)) < 5e-5
+
+
 def test_impossible_assembly_gives_up_below_the_force_limit(policy: AssemblyPolicy) -> None:
     # The casing turned by 6°: its exit channel (±1.4°) is nowhere near where the skill expects it.
     # The part starts where assembly begins, at the disassembled pose, in free space above it.

@@ -318,11 +318,15 @@ def _run_edge(
                 nu = nu_cap
                 run.events.append(Event("retry", run.time, edge.index, s, f_mag))
             continue
-        own.step(state, dt, nu)
         if s_own >= 1.0:
+            # The motion has ended (x = e^−α_x): hold its end while the robot settles. Integrating on
+            # would let the forcing term, which decays only as fast as x, carry the set point past
+            # the goal (3.4 mm in 0.3 s at the end of a 15 s maze edge).
             settle_left -= dt
             if settle_left <= 0.0:
                 break
+        else:
+            own.step(state, dt, nu)
         if elapsed > budget:
             reason = _give_up(
                 run, edge, i, f"edge {edge.index}: did not finish within {budget:.1f} s", "timeout", s
