@@ -421,6 +421,10 @@ class CartesianDMP:
     ) -> DMPState:
         """Advance ``state`` in place by ``dt`` seconds of wall time and return it.
 
+        The motion ends when the phase reaches ``e^{−α_x}`` (after τ at ν = 1): hold the state from
+        there. Stepped on, the forcing term, which decays only as fast as ``x``, moves the state past the
+        goal for a while (by millimetres on a long fitted edge), before the goal attractor wins.
+
         Args:
             state: from :meth:`start_state`, :meth:`switch_state` or a previous step.
             dt: step length (s), > 0.
