@@ -310,7 +310,8 @@ def _run_edge(
                 nu = 1.0
                 continue
         if backing:
-            other.step(state, dt, 1.0)
+            if s_own < 1.0:  # (the phase of the motion backed along; held at its end, as below)
+                other.step(state, dt, 1.0)
             backoff_left -= dt
             if backoff_left <= 0.0:
                 state = other.switch_state(state, to=own)
