@@ -208,9 +208,11 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
         if not profiles:
             return []
         stack = np.stack(profiles)
-        with np.errstate(invalid="ignore"):
-            mean = np.nanmean(stack, axis=0) if not np.isnan(stack).all() else stack[0]
-        return [[round(float(v), 5) if np.isfinite(v) else 0.0 for v in row] for row in mean]
+        # Samples a trial never reached are NaN; a sample no trial reached is reported as 0.
+        reached = np.isfinite(stack)
+        count = reached.sum(axis=0)
+        mean = np.where(reached, stack, 0.0).sum(axis=0) / np.maximum(count, 1)
+        return [[round(float(v), 5) for v in row] for row in mean]
 
     ok_dis = [t.disassembly_wrench for t in trials if t.disassembly.success]
     ok_asm = [t.assembly_wrench for t in trials if t.assembly_wrench is not None]
