@@ -310,7 +310,7 @@ def _run_edge(
                 nu = 1.0
                 continue
         if backing:
-            if s_own < 1.0:  # (the phase of the motion backed along; held at its end, as below)
+            if s_own < 1.0:  # here s_own is the backed-along motion's progress: held at its end too
                 other.step(state, dt, 1.0)
             backoff_left -= dt
             if backoff_left <= 0.0:
