@@ -58,7 +58,14 @@ def test_demo_writes_a_report_with_its_figures(demo: Path) -> None:
     assert summary["learning"]["reached_target"][-1] is True
     assert summary["assembly"]["trials"] == 1
     assert summary["assembly"]["disassembly_success"] == [True]  # replayed, not handed over
+    assert summary["assembly"]["success"] == [True]
+    assert summary["frames_show"]["assembly"]["success"] is True
+    assert summary["assembly"]["ilc_cycle_success"] == [True, True]
     assert len(summary["assembly"]["ilc_rms_force_error_N"]) == 2
+    # the rendered runs are checked, and the report says what they show
+    assert summary["frames_show"]["disassembly"]["success"] is True
+    assert summary["frames_show"]["assembly"]["success"] is True
+    assert "Assembly (succeeded)" in page
     skill = json.loads((demo / "assemble" / "skill.json").read_text())
     assert skill["skill"]["ilc"] is not None  # the correction is stored for the next run
 
@@ -118,5 +125,6 @@ def test_demo_on_the_physical_maze_learns_and_puts_the_pin_back(tmp_path: Path) 
     assert summary["learning"]["reached_target"][-1] is True
     assert summary["assembly"]["disassembly_success"] == [True]  # replayed, not handed over
     assert summary["assembly"]["success"] == [True]
+    assert summary["frames_show"]["assembly"]["success"] is True
     for image in ("learn/graph.png", "assemble/forces.png", "frames/assembly_1.png"):
         assert (out / image).is_file(), image

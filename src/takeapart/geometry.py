@@ -5,6 +5,7 @@ quaternions scalar-first ``(w, x, y, z)``. Quaternion arithmetic lives in
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -30,6 +31,11 @@ class Pose:
         p = np.asarray(position, dtype=np.float64).tolist()
         q = np.asarray(quaternion, dtype=np.float64).tolist()
         return cls((p[0], p[1], p[2]), (q[0], q[1], q[2], q[3]))
+
+    def distance(self, other: Pose) -> tuple[float, float]:
+        """``(metres, degrees)`` between the two positions and the two orientations (either sign of q)."""
+        dot = abs(sum(x * y for x, y in zip(self.quaternion, other.quaternion, strict=True)))
+        return math.dist(self.position, other.position), math.degrees(2.0 * math.acos(min(1.0, dot)))
 
     def to_list(self) -> list[float]:
         """``[x, y, z, qw, qx, qy, qz]`` (plain data)."""

@@ -13,8 +13,10 @@ from takeapart.assembly.policy import AssemblyPolicy, assembly_policy
 from takeapart.control.explorer import CompliantExplorer, ExplorerConfig, RecordedEdge
 from takeapart.errors import InputError
 from takeapart.experiments.assembly_ilc import run_experiment, summary_of
+from takeapart.geometry import Pose
 from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
 from takeapart.learning.protocol import StateKind
+from takeapart.primitives.rbf import PhaseSignal
 from takeapart.worlds.pointmass import Box, ConstraintGeometry, PointMassParams, PointMassRobot, bulb_slot
 
 GEOMETRY = bulb_slot()
@@ -121,7 +123,7 @@ def test_the_set_point_holds_once_an_edge_has_ended(policy: AssemblyPolicy, dire
     assert np.linalg.norm(tail[0] - np.asarray(last.goal_position)) < 5e-5
 
 
-def test_impossible_assembly_gives_up_below_the_force_limit(policy: AssemblyPolicy) -> None:
+def _blocked_robot(policy: AssemblyPolicy) -> PointMassRobot:
     # The casing turned by 6°: its exit channel (±1.4°) is nowhere near where the skill expects it.
     # The part starts where assembly begins, at the disassembled pose, in free space above it.
     q = policy.start.quaternion
@@ -132,6 +134,51 @@ def test_impossible_assembly_gives_up_below_the_force_limit(policy: AssemblyPoli
     )
     robot = PointMassRobot(blocked, seed=4)
     robot.reset()
+    return robot
+
+
+def test_the_reference_is_the_recorded_wrench_sign_flipped_at_the_same_phase(
+    learned: tuple[list[RecordedEdge], ExplorerConfig],
+) -> None:
+    # The point mass's recorded forces are small; give each edge a large wrench that changes along its
+    # phase (so a sign error or a reversed phase map shows) and check away from s = 0.5.
+    edges, config = learned
+    loud = []
+    for edge in edges:
+        s = np.linspace(0.0, 1.0, 400)
+        x = np.exp(-edge.dmp.alpha_x * s)
+        force = np.stack([10.0 * s, 4.0 - 8.0 * s**2, 20.0 * s * (1.0 - s)], axis=1)
+        torque = np.stack([0.0 * s, 0.3 * s, -0.5 * s], axis=1)
+        signals = dict(edge.signals)
+        signals["force"] = PhaseSignal.fit_on(edge.dmp, x, force)
+        signals["torque"] = PhaseSignal.fit_on(edge.dmp, x, torque)
+        loud.append(dataclasses.replace(edge, signals=signals))
+    policy = assembly_policy(loud, config)
+    for a in policy.edges:
+        for k in (a.samples // 10, a.samples * 3 // 4):
+            s_k = (k + 0.5) / a.samples
+            expected = -np.array([10.0 * s_k, 4.0 - 8.0 * s_k**2, 20.0 * s_k * (1.0 - s_k)])
+            np.testing.assert_allclose(a.reference[k, :3], expected, atol=0.15)
+            np.testing.assert_allclose(a.reference[k, 3:], [0.0, -0.3 * s_k, 0.5 * s_k], atol=0.02)
+
+
+def test_a_path_whose_edges_do_not_meet_is_refused(
+    learned: tuple[list[RecordedEdge], ExplorerConfig],
+) -> None:
+    edges, config = learned
+    assert len(edges) == 2  # start → decision → target
+    moved = dataclasses.replace(
+        edges[1],
+        origin=Pose(
+            (edges[1].origin.position[0] + 0.05, *edges[1].origin.position[1:]), edges[1].origin.quaternion
+        ),
+    )
+    with pytest.raises(InputError, match=r"edge 0 ends 50\.0 mm .* from where edge 1 begins"):
+        assembly_policy([edges[0], moved, *edges[2:]], config)
+
+
+def test_impossible_assembly_gives_up_below_the_force_limit(policy: AssemblyPolicy) -> None:
+    robot = _blocked_robot(policy)
     config = ExecutionConfig(max_retries=2)
     result = assemble(robot, policy, config)
     assert not result.success
@@ -148,6 +195,36 @@ def test_impossible_assembly_gives_up_below_the_force_limit(policy: AssemblyPoli
     # bounded: it gives up within the time budget of the edges plus the back-offs
     budget = sum(config.time_factor * e.reverse.tau + config.settle_time for e in policy.edges)
     assert result.duration <= budget + (config.max_retries + 1) * config.backoff_time
+    # every back-off takes the part away from the jam (forward phase rises: assembly runs it from 1 to
+    # 0) and relieves the force before the retry
+    for backoff, retry in zip(result.events[:-1], result.events[1:], strict=True):
+        if backoff.kind == "backoff":
+            assert retry.kind == "retry"
+            assert retry.progress > backoff.progress + 0.02
+            assert retry.force < 0.5 * backoff.force
+
+
+def test_no_retries_gives_up_at_the_first_back_off(policy: AssemblyPolicy) -> None:
+    result = assemble(_blocked_robot(policy), policy, ExecutionConfig(max_retries=0))
+    assert not result.success
+    assert "gave up after 0 retries" in result.reason
+    assert result.count("backoff") == result.count("retry") == 0
+
+
+def test_every_retry_meets_the_jam_before_it_gives_up(policy: AssemblyPolicy) -> None:
+    # A retry runs slower than the one before (its speed capped), but the cap is caution, not contact:
+    # the last retry must still be judged by the force, not give up on the first newton of deviation.
+    config = ExecutionConfig()
+    result = assemble(_blocked_robot(policy), policy, config)
+    assert not result.success
+    first = next(e for e in result.events if e.kind == "backoff")
+    last = result.events[-1]
+    assert last.kind == "giveup"
+    assert result.count("backoff") == config.max_retries
+    assert abs(last.progress - first.progress) < 0.05, (first, last)
+    assert last.force > 0.5 * first.force, (first, last)
+    # the slow-downs counted are approaches to the jam, at most one per try, none during a back-off
+    assert result.count("slowdown") <= config.max_retries + 1
 
 
 def test_lateral_offset_ilc_reduces_force_error(policy: AssemblyPolicy) -> None:

@@ -93,6 +93,15 @@ def test_bin_by_progress_averages_and_fills_gaps() -> None:
     assert 2.0 < out[5, 0] < 15.0  # interpolated across the empty bins
 
 
+def test_bin_by_progress_leaves_the_unreached_part_of_an_edge_unmeasured() -> None:
+    # An assembly that gave up at s = 0.42 (reverse motion: s falls from 1) measured nothing below it.
+    s = np.linspace(1.0, 0.42, 50)
+    v = np.full((50, 1), 17.0)
+    out = bin_by_progress(s, v, 10)
+    assert np.isnan(out[:4]).all()
+    assert np.isfinite(out[4:]).all()
+
+
 def test_round_trip_and_interpolation() -> None:
     ilc = ForceILC.zeros(2, ILCConfig(samples=50))
     rng = np.random.default_rng(0)

@@ -49,9 +49,10 @@ class ExecutionConfig:
     nu_time_constant: float = 0.03
     """[s] low-pass of ν (a step in force does not jerk the DMP)."""
     slowdown_nu: float = 0.8
-    """ν below this counts as a slow-down (one event each time it is crossed downwards)."""
+    """The law's ν below this counts as a slow-down (one event each time it is crossed downwards; the
+    cap a retry puts on the speed is not a slow-down)."""
     backoff_nu: float = 0.25
-    """Back off when slowed below this and the deviation still rises ..."""
+    """Back off when the law has slowed below this and the deviation still rises ..."""
     rise_window: float = 0.1
     """... over this window [s]."""
     backoff_time: float = 0.5
@@ -59,7 +60,7 @@ class ExecutionConfig:
     retry_slowdown: float = 0.6
     """Each retry runs at most at this factor of the previous retry's speed."""
     max_retries: int = 3
-    """Back-offs allowed per edge; one more gives up."""
+    """Back-offs allowed per edge; one more gives up (0: give up at the first)."""
     force_limit: float = 40.0
     """[N] safety limit: an immediate back-off (and, after the retries, the give-up)."""
     torque_limit: float = 3.0
@@ -77,7 +78,10 @@ class ExecutionConfig:
 
     def __post_init__(self) -> None:
         for name, value in self.__dict__.items():
-            if not math.isfinite(value) or value <= 0:
+            if name == "max_retries":
+                if value < 0:
+                    raise ValueError(f"max_retries = {value}: expected 0 or more")
+            elif not math.isfinite(value) or value <= 0:
                 raise ValueError(f"{name} = {value}: expected a positive number")
         if self.slowdown_nu > 1.0 or self.backoff_nu >= self.slowdown_nu:
             raise ValueError("expected 0 < backoff_nu < slowdown_nu ≤ 1")
@@ -245,7 +249,8 @@ def _run_edge(
         state.position[:] = run.command_p
         q = run.command_q if float(run.command_q @ state.quaternion) >= 0 else -run.command_q
         state.quaternion[:] = q
-    nu = 1.0
+    law = 1.0  # the slow-down law's ν, low-pass filtered: how far the wrench deviates
+    nu = 1.0  # the DMP's temporal scaling: the law, capped by the retries' caution
     nu_cap = 1.0
     blend = min(1.0, dt / cfg.nu_time_constant)
     window = max(1, round(cfg.rise_window / dt))
@@ -275,21 +280,30 @@ def _run_edge(
         if not backing:
             progress.append(s)
             wrench.append(np.concatenate([st.force, st.torque]))
+        over = f_mag > cfg.force_limit or m_mag > cfg.torque_limit
+        if not monitor and over:
+            # A replay is not force-monitored, but the safety limits hold on every motion.
+            reason = _give_up(
+                run, edge, i, f"edge {edge.index}: stopped at the safety limit ({f_mag:.1f} N)", "giveup", s
+            )
+            break
         if monitor:
             e_f = st.force - ref[i, :3]
             e_m = st.torque - ref[i, 3:]
             dev = max(math.sqrt(float(e_f @ e_f)) - cfg.force_tolerance, 0.0) + tol_ratio * max(
                 math.sqrt(float(e_m @ e_m)) - cfg.torque_tolerance, 0.0
             )
-            nu += blend * (min(1.0 / (1.0 + cfg.slowdown_gain * dev), nu_cap) - nu)
+            law += blend * (1.0 / (1.0 + cfg.slowdown_gain * dev) - law)
+            nu = min(law, nu_cap)
             rising = dev > history[k % window] + 1e-9
             history[k % window] = dev
             k += 1
-            if nu < cfg.slowdown_nu and not slowed:
+            # Slow-downs and back-offs are judged on the law, not on the capped ν: a retry's cap is
+            # caution, not a sign of contact (below backoff_nu it would make any deviation a back-off).
+            if law < cfg.slowdown_nu and not slowed and not backing:
                 run.events.append(Event("slowdown", run.time, edge.index, s, f_mag))
-            slowed = nu < cfg.slowdown_nu
-            over = f_mag > cfg.force_limit or m_mag > cfg.torque_limit
-            if not backing and (over or (nu < cfg.backoff_nu and rising and dev > 0.0)):
+            slowed = law < cfg.slowdown_nu
+            if not backing and (over or (law < cfg.backoff_nu and rising and dev > 0.0)):
                 retries += 1
                 if retries > cfg.max_retries:
                     why = "safety limit" if over else "the force kept rising"
@@ -307,7 +321,6 @@ def _run_edge(
                 state = own.switch_state(state, to=other)
                 backoff_left = cfg.backoff_time
                 budget += cfg.backoff_time
-                nu = 1.0
                 continue
         if backing:
             if s_own < 1.0:  # here s_own is the backed-along motion's progress: held at its end too
@@ -316,7 +329,7 @@ def _run_edge(
             if backoff_left <= 0.0:
                 state = other.switch_state(state, to=own)
                 nu_cap *= cfg.retry_slowdown
-                nu = nu_cap
+                nu = min(law, nu_cap)
                 run.events.append(Event("retry", run.time, edge.index, s, f_mag))
             continue
         if s_own >= 1.0:

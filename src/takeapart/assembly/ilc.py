@@ -73,7 +73,8 @@ def progress_grid(samples: int) -> FloatArray:
 
 
 def bin_by_progress(progress: npt.ArrayLike, values: npt.ArrayLike, samples: int) -> FloatArray:
-    """Average samples over equal bins of phase progress; bins no sample fell in are interpolated.
+    """Average samples over equal bins of phase progress; empty bins between reached ones are
+    interpolated, bins beyond the reached range (an edge abandoned part-way) are NaN: never measured.
 
     Args:
         progress: (T,) phase progress of each sample, in [0, 1] (clipped).
@@ -98,8 +99,14 @@ def bin_by_progress(progress: npt.ArrayLike, values: npt.ArrayLike, samples: int
     out[filled] /= counts[filled, None]
     if not filled.all():
         grid = progress_grid(samples)
+        reached = np.flatnonzero(filled)
+        gap = ~filled
+        gap[: reached[0]] = False
+        gap[reached[-1] + 1 :] = False
         for j in range(v.shape[1]):
-            out[~filled, j] = np.interp(grid[~filled], grid[filled], out[filled, j])
+            out[gap, j] = np.interp(grid[gap], grid[filled], out[filled, j])
+        out[: reached[0]] = np.nan
+        out[reached[-1] + 1 :] = np.nan
     return out
 
 

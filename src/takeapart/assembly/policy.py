@@ -19,6 +19,7 @@ the same grid the ILC learns on, so the 1 kHz loop only looks values up.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -134,6 +135,14 @@ def assembly_policy(
         )
     if path[0].origin_kind is not StateKind.START:
         raise InputError("assembly policy: the disassembly path does not begin at the start state")
+    for i, (a, b) in enumerate(itertools.pairwise(path)):
+        dp, angle = a.arrival.distance(b.origin)
+        if dp > config.place_tolerance or angle > config.place_tolerance_deg:
+            raise InputError(
+                f"assembly policy: edge {i} ends {dp * 1e3:.1f} mm and {angle:.1f}° from where edge "
+                f"{i + 1} begins (place tolerance {config.place_tolerance * 1e3:.1f} mm, "
+                f"{config.place_tolerance_deg:g}°): the edges do not form one path"
+            )
     progress = progress_grid(samples)
     edges = []
     for i, edge in enumerate(path):

@@ -678,12 +678,8 @@ class CompliantExplorer:
 
     def same_place(self, a: Pose, b: Pose) -> bool:
         """Whether two poses are one key state (method.md §2: within the place tolerances)."""
-        cfg = self.config
-        dp = math.dist(a.position, b.position)
-        qa, qb = a.quaternion, b.quaternion
-        dot = abs(sum(x * y for x, y in zip(qa, qb, strict=True)))
-        angle = math.degrees(2.0 * math.acos(min(1.0, dot)))
-        return dp <= cfg.place_tolerance and angle <= cfg.place_tolerance_deg
+        dp, angle = a.distance(b)
+        return dp <= self.config.place_tolerance and angle <= self.config.place_tolerance_deg
 
     def same_direction(self, a: Direction, b: Direction) -> bool:
         """Whether two directions found at one state are the same action."""

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from takeapart.assembly.executor import ExecutionConfig, ExecutionResult, assemble, disassemble
+from takeapart.assembly.executor import ExecutionConfig, ExecutionResult, Observer, assemble, disassemble
 from takeapart.assembly.ilc import ForceILC, ILCConfig, bin_by_progress
 from takeapart.assembly.policy import AssemblyPolicy
 from takeapart.control.robot import Placeable, Robot
@@ -58,8 +58,11 @@ class AssemblyExperiment:
     """All the figures of the assembly experiment."""
 
     ilc_rms_force_error: tuple[float, ...]
-    """RMS force error [N] against the reference on the path grid, per ILC cycle (0 = before ILC)."""
+    """RMS force error [N] against the reference on the path grid, per ILC cycle (0 = before ILC), over
+    the samples the cycle reached (see ``ilc_coverage``)."""
     ilc_rms_torque_error: tuple[float, ...]
+    ilc_coverage: tuple[float, ...]
+    """Fraction of the path grid each ILC cycle reached (1 unless it gave up part-way)."""
     cycle_results: tuple[ExecutionResult, ...]
     before_ilc_wrench: FloatArray
     """(E·n, 6) assembly wrench of cycle 0."""
@@ -95,7 +98,9 @@ def _rms(error: FloatArray) -> float:
     return float(np.sqrt(np.nanmean(np.sum(error**2, axis=1))))
 
 
-def _take_apart(robot: Robot, policy: AssemblyPolicy, exe: ExecutionConfig) -> tuple[ExecutionResult, str]:
+def take_apart(
+    robot: Robot, policy: AssemblyPolicy, exe: ExecutionConfig, observer: Observer | None = None
+) -> tuple[ExecutionResult, str]:
     """Reset to the assembled state and replay the learned disassembly.
 
     Where the replay cannot take the part out (a fixed part displaced far beyond the clearance), the
@@ -103,7 +108,7 @@ def _take_apart(robot: Robot, policy: AssemblyPolicy, exe: ExecutionConfig) -> t
     is still tried and reported. Returns the replay and, if the part could not be placed either, why.
     """
     robot.reset()
-    replay = disassemble(robot, policy, exe)
+    replay = disassemble(robot, policy, exe, observer)
     if replay.success:
         return replay, ""
     if not isinstance(robot, Placeable):
@@ -154,11 +159,12 @@ def run_experiment(
     reference = reference_profile(policy)
     rms_f: list[float] = []
     rms_m: list[float] = []
+    coverage: list[float] = []
     cycles: list[ExecutionResult] = []
     profiles: list[FloatArray] = []
     for cycle in range(ilc_cycles + 1):
         robot = factory(-1)
-        _, blocked = _take_apart(robot, policy, exe)
+        _, blocked = take_apart(robot, policy, exe)
         if blocked:
             raise InputError(f"ILC cycle {cycle}: cannot start an assembly: {blocked}")
         result = assemble(robot, policy, exe, learner.edges)
@@ -166,6 +172,7 @@ def run_experiment(
         error = reference - measured
         rms_f.append(_rms(error[:, :3]))
         rms_m.append(_rms(error[:, 3:]))
+        coverage.append(float(np.isfinite(measured[:, 0]).mean()))
         cycles.append(result)
         profiles.append(measured)
         if cycle < ilc_cycles:
@@ -175,7 +182,7 @@ def run_experiment(
     results: list[TrialResult] = []
     for trial in range(trials):
         robot = factory(trial)
-        replay, blocked = _take_apart(robot, policy, exe)
+        replay, blocked = take_apart(robot, policy, exe)
         if blocked:
             results.append(TrialResult(replay, None, path_profile(replay, policy, n), None, blocked))
         else:
@@ -189,6 +196,7 @@ def run_experiment(
     return AssemblyExperiment(
         tuple(rms_f),
         tuple(rms_m),
+        tuple(coverage),
         tuple(cycles),
         profiles[0],
         profiles[-1],
@@ -215,7 +223,7 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
         return [[round(float(v), 5) for v in row] for row in mean]
 
     ok_dis = [t.disassembly_wrench for t in trials if t.disassembly.success]
-    ok_asm = [t.assembly_wrench for t in trials if t.assembly_wrench is not None]
+    ok_asm = [t.assembly_wrench for t in trials if t.success and t.assembly_wrench is not None]
     return {
         "trials": len(trials),
         "success": [t.success for t in trials],
@@ -250,6 +258,7 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
         "ilc_rms_force_error_N": [round(v, 5) for v in experiment.ilc_rms_force_error],
         "ilc_rms_torque_error_Nm": [round(v, 6) for v in experiment.ilc_rms_torque_error],
         "ilc_cycle_success": [c.success for c in experiment.cycle_results],
+        "ilc_cycle_coverage": [round(v, 4) for v in experiment.ilc_coverage],
         "path_progress": [round(float(v), 5) for v in experiment.path_progress],
         "wrench_columns": ["fx", "fy", "fz", "mx", "my", "mz"],
         "reference_wrench": mean_profile([experiment.reference]),
@@ -400,6 +409,8 @@ class AssemblyRun:
     summary: dict[str, Any]
     out: str
     experiment: AssemblyExperiment = dataclasses.field(repr=False)
+    execution: ExecutionConfig = dataclasses.field(default_factory=ExecutionConfig)
+    """The monitoring and safety settings the trials ran with (the skill's limits)."""
 
     def table(self) -> str:
         """A short table of the result, for the terminal."""
@@ -504,4 +515,4 @@ def run_assembly_from_skill(
     write_json_atomic(folder / "summary.json", summary)
     plot_assembly_forces(summary, folder / "forces.png", title=f"{skill.task}: assembly after ILC")
     save_skill(skill.with_ilc(experiment.ilc.to_dict()), folder / "skill.json")
-    return AssemblyRun(summary, str(folder), experiment)
+    return AssemblyRun(summary, str(folder), experiment, exe)

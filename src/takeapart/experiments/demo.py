@@ -44,15 +44,13 @@ class DemoResult:
     def table(self) -> str:
         """A short table for the terminal."""
         s = self.summary
+        peaks = [v for v in s["assembly"]["peak_force_N"] if v is not None]
         rows = [
             ("task", s["task"]),
             ("states found", ", ".join(f"{k} {v}" for k, v in s["learning"]["state_kinds"].items() if v)),
             ("greedy disassembly", f"{s['learning']['greedy_path_length']} steps"),
             ("assemblies", f"{sum(s['assembly']['success'])} / {s['assembly']['trials']}"),
-            (
-                "peak force (assembly)",
-                f"{max(v for v in s['assembly']['peak_force_N'] if v is not None):.1f} N",
-            ),
+            ("peak force (assembly)", f"{max(peaks):.1f} N" if peaks else "-"),
             ("ILC RMS force error", " → ".join(f"{v:.2f}" for v in s["assembly"]["ilc_rms_force_error_N"])),
             ("wall time", f"{s['wall_time_s']:.0f} s"),
             ("report", str(self.out / "index.html")),
@@ -87,29 +85,43 @@ def render_run(
     corrections: Any,
     folder: Path,
     *,
+    execution: Any = None,
     frames: int = 5,
     every: float = 0.25,
-) -> dict[str, list[str]]:
+) -> tuple[dict[str, list[str]], dict[str, dict[str, Any]]]:
     """Render one disassembly replay and one assembly of ``policy`` into ``folder``: ``frames`` evenly
-    spaced pictures of each (from snapshots every ``every`` seconds of robot time)."""
-    from takeapart.assembly.executor import assemble, disassemble
+    spaced pictures of each (from snapshots every ``every`` seconds of robot time), run as the reported
+    trials are (``execution``: their monitoring and safety settings; a failed replay hands the part over
+    at the disassembled pose).
+
+    Returns the pictures written and, per motion, ``{"success": bool, "reason": str}``: what they show.
+    """
+    from takeapart.assembly.executor import ExecutionConfig, assemble
+    from takeapart.experiments.assembly_ilc import take_apart
     from takeapart.worlds.sim import build_scene
     from takeapart.worlds.sim.panda import PandaRobot
     from takeapart.worlds.sim.render import png_bytes, scene_renderer
 
+    exe = execution if execution is not None else ExecutionConfig()
     scene = build_scene(scene_name, params)
     robot = PandaRobot(scene)
     renderer = scene_renderer(scene, 480, 360)
     written: dict[str, list[str]] = {}
+    outcome: dict[str, dict[str, Any]] = {}
     try:
-        robot.reset()
         for name in ("disassembly", "assembly"):
             snap = _Snapshots(lambda: renderer.frame(robot.data), every)
             observe = snap.observe
             if name == "disassembly":
-                disassemble(robot, policy, observer=observe)
+                result, blocked = take_apart(robot, policy, exe, observer=observe)
+                reason = result.reason + (f"; {blocked}" if blocked else "")
+                outcome[name] = {"success": result.success, "reason": reason}
+                if blocked:
+                    snap.finish()
+                    break
             else:
-                assemble(robot, policy, corrections=corrections, observer=observe)
+                result = assemble(robot, policy, exe, corrections, observer=observe)
+                outcome[name] = {"success": result.success, "reason": result.reason}
             shots = snap.finish()
             pick = np.unique(np.linspace(0, len(shots) - 1, frames).round().astype(int))
             written[name] = []
@@ -119,7 +131,7 @@ def render_run(
                 written[name].append(rel)
     finally:
         renderer.close()
-    return written
+    return written, outcome
 
 
 def run_demo(
@@ -204,12 +216,13 @@ def run_demo(
     policy = assembly_policy(skill.greedy_edges(), skill.explorer)
     params = scene_params_of(skill, str(folder / "learn"))
     shifted = tuple(a + b for a, b in zip(params.offset, offset, strict=True))
-    shots = render_run(
+    shots, shown = render_run(
         skill.scene,
         dataclasses.replace(params, offset=shifted),
         policy,
         assembly.experiment.ilc.edges,
         folder,
+        execution=assembly.execution,
         frames=frames,
     )
     summary = {
@@ -219,11 +232,21 @@ def run_demo(
         "learning": learning,
         "assembly": assembly.summary,
         "frames": shots,
+        "frames_show": shown,
         "wall_time_s": round(time.perf_counter() - start, 2),
     }
     write_json_atomic(folder / "summary.json", summary)
     _write_index(folder, summary)
     return DemoResult(folder, summary)
+
+
+def _rendered_title(title: str, shown: dict[str, Any] | None) -> str:
+    """A frames section's title with what the rendered run did."""
+    if shown is None:
+        return f"{title} (not run: the part could not be taken out)"
+    if shown["success"]:
+        return f"{title} (succeeded)"
+    return f"{title} (FAILED: {shown['reason']})"
 
 
 def _write_index(folder: Path, summary: dict[str, Any]) -> None:
@@ -260,8 +283,16 @@ def _write_index(folder: Path, summary: dict[str, Any]) -> None:
             Section("Results", tables=(results,)),
             Section("Disassembly learning", images=learning_images, image_width=520),
             Section("Assembly forces (Fig. 6) and ILC", images=("assemble/forces.png",), image_width=900),
-            Section("Disassembly replay", images=tuple(summary["frames"]["disassembly"]), image_width=300),
-            Section("Assembly", images=tuple(summary["frames"]["assembly"]), image_width=300),
+            Section(
+                _rendered_title("Disassembly replay", summary["frames_show"].get("disassembly")),
+                images=tuple(summary["frames"].get("disassembly", ())),
+                image_width=300,
+            ),
+            Section(
+                _rendered_title("Assembly", summary["frames_show"].get("assembly")),
+                images=tuple(summary["frames"].get("assembly", ())),
+                image_width=300,
+            ),
         ),
     )
     write_report(folder, report)
