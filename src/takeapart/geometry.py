@@ -47,4 +47,6 @@ class Pose:
         v = [float(x) for x in values]
         if len(v) != 7:
             raise InputError(f"Pose: expected 7 numbers (x y z qw qx qy qz), got {len(v)}")
+        if not all(math.isfinite(x) for x in v) or abs(math.hypot(*v[3:]) - 1.0) > 1e-6:
+            raise InputError(f"Pose {v}: expected finite numbers and a unit quaternion (qw qx qy qz)")
         return cls((v[0], v[1], v[2]), (v[3], v[4], v[5], v[6]))

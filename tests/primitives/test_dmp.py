@@ -300,16 +300,30 @@ def test_fit_refuses_more_kernels_than_samples(trajectory: tuple) -> None:
         CartesianDMP.fit(t[:40], p[:40], q[:40], n_kernels=50)
 
 
-def test_rotation_beyond_180_degrees() -> None:
-    """The goal term has no hemisphere flip, so an edge may turn by more than 180° (here 270°)."""
+def _turn(degrees: float, seed: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """A 2 s minimum-jerk turn by ``degrees`` about a tilted axis, with 0.1° orientation noise."""
     t = np.linspace(0.0, 2.0, 2001)
     s = t / 2.0
     s = 10 * s**3 - 15 * s**4 + 6 * s**5
-    q = quat_exp(0.5 * math.radians(270.0) * s[:, None] * np.array([0.0, 0.0, 1.0]))
-    p = np.zeros((len(t), 3))
+    axis = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
+    q = quat_exp(0.5 * math.radians(degrees) * s[:, None] * axis)
+    noise = quat_exp(0.5 * math.radians(0.1) * np.random.default_rng(seed).normal(size=(len(t), 3)))
+    return t, np.zeros((len(t), 3)), quat_mul(noise, q)
+
+
+@pytest.mark.parametrize("degrees", [90.0, 170.0])
+def test_a_long_turn_about_a_tilted_axis_is_reproduced(degrees: float) -> None:
+    t, p, q = _turn(degrees, seed=3)
     roll = CartesianDMP.fit(t, p, q).rollout(1e-3)
     _, rot_rms = rms_errors(roll.positions, roll.quaternions, p, q)
-    assert rot_rms < 0.5
+    assert rot_rms < 0.2
+
+
+def test_a_turn_of_more_than_180_degrees_to_the_goal_is_refused() -> None:
+    # Past 180° to go the goal term repels across the axis: a 0.1° disturbance grows to degrees.
+    t, p, q = _turn(270.0, seed=3)
+    with pytest.raises(PrimitiveInputError, match="270° from its goal orientation"):
+        CartesianDMP.fit(t, p, q)
 
 
 def test_no_worse_than_movement_primitives(trajectory: tuple) -> None:
@@ -372,3 +386,25 @@ def test_rollout_matches_an_independent_integration_of_the_equations(dmp: Cartes
     assert np.max(np.linalg.norm(roll.positions[idx] - sol.y[:3].T, axis=1)) < 0.05e-3
     assert math.degrees(np.max(np.linalg.norm(rotation_error(roll.quaternions[idx], q_ref), axis=1))) < 0.05
     np.testing.assert_allclose(roll.phase[idx], sol.y[13], rtol=1e-8)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"dt": math.inf},
+        {"nu": math.nan},
+        {"nu": math.inf},
+        {"actual_position": [math.nan, 0.0, 0.0]},
+        {"actual_position": [0.02, 0.0, 0.0], "alpha_px": -1e4},
+    ],
+)
+def test_step_refuses_what_would_corrupt_the_state(trajectory: tuple, kwargs: dict) -> None:
+    t, p, q = trajectory
+    dmp = CartesianDMP.fit(t, p, q)
+    state = dmp.start_state()
+    before = (state.x, state.time, state.position.copy())
+    args = {"dt": 1e-3, "nu": 1.0, **kwargs}
+    with pytest.raises(PrimitiveInputError):
+        dmp.step(state, args.pop("dt"), args.pop("nu"), **args)
+    assert (state.x, state.time) == before[:2]
+    np.testing.assert_array_equal(state.position, before[2])

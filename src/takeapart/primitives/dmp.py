@@ -349,7 +349,8 @@ class CartesianDMP:
 
         Raises:
             PrimitiveInputError: mismatched lengths, fewer samples than kernels, times not strictly
-                increasing, NaN, non-unit quaternions; the message names the argument.
+                increasing, NaN, non-unit quaternions, a motion more than 180° from its goal
+                orientation; the message names the argument.
         """
         t, p, q = _checked_recording(times, positions, quaternions)
         tau = float(t[-1] - t[0])
@@ -368,6 +369,11 @@ class CartesianDMP:
         ax = _positive(alpha_x, "alpha_x")
 
         grid, p_u, q_u = _resample_uniform(t, p, q)
+        if len(grid) < n:
+            raise PrimitiveInputError(
+                f"times: resampled at their median period, {len(t)} samples give {len(grid)}, fewer than "
+                f"the {n} kernels (samples bunched in time)"
+            )
         dt = float(grid[1] - grid[0])
         # never cut below the kernels' own rate N/τ: what the DMP could represent is not noise
         if filter_cutoff is not None:
@@ -379,6 +385,15 @@ class CartesianDMP:
 
         g_p, g_q = p_u[-1], q_u[-1]
         goal_err_q = 2.0 * quat_log(quat_mul(g_q, quat_conj(q_u)))
+        to_go = float(np.max(np.linalg.norm(goal_err_q, axis=1)))
+        if to_go > math.pi:
+            # Across the rotation axis the goal term's gain is (θ/2)·cot(θ/2): it repels once more than
+            # 180° remain to the goal, and a disturbance grows (5.7× over a 200° turn, 670× over 270°).
+            raise PrimitiveInputError(
+                f"quaternions: the motion is {math.degrees(to_go):.0f}° from its goal orientation; the "
+                "orientation DMP (Ude et al. 2014) is stable only within 180° of its goal: split the "
+                "recording into parts that each turn by less"
+            )
         f_p = tau**2 * ddp - az * (bz * (g_p - p_u) - tau * dp)
         f_q = tau**2 * domega - az * (bz * goal_err_q - tau * omega)
 
@@ -437,11 +452,11 @@ class CartesianDMP:
             alpha_px, alpha_pq: phase-stopping gains (m⁻², rad⁻²); see :class:`DMPDefaults`.
 
         Raises:
-            PrimitiveInputError: ``dt ≤ 0`` or ``nu < 0`` or NaN.
+            PrimitiveInputError: ``dt ≤ 0`` or ``nu < 0``, either infinite or NaN; a NaN measurement or
+                a negative phase-stopping gain (the step would leave [0, ν dt]).
         """
-        if not (dt > 0.0 and nu >= 0.0):
-            raise PrimitiveInputError(f"dt, nu: expected dt > 0 and nu ≥ 0, got dt={dt!r}, nu={nu!r}")
-        state.time += dt
+        if not (0.0 < dt < math.inf and 0.0 <= nu < math.inf):
+            raise PrimitiveInputError(f"dt, nu: expected finite dt > 0 and nu ≥ 0, got dt={dt!r}, nu={nu!r}")
         h = nu * dt
         buf = state._buf
         px, py, pz, qw, qx, qy, qz, zx, zy, zz, ex, ey, ez = buf.tolist()
@@ -457,6 +472,12 @@ class CartesianDMP:
             rz = -aw * qz - ax_ * qy + ay_ * qx + az_ * qw
             angle = 2.0 * math.atan2(math.sqrt(rx * rx + ry * ry + rz * rz), abs(rw))
             h /= 1.0 + alpha_pq * angle * angle
+        if not 0.0 <= h <= nu * dt:
+            raise PrimitiveInputError(
+                "actual_position, actual_quaternion, alpha_px, alpha_pq: expected finite measurements "
+                f"and gains ≥ 0 (the phase-stopped step is {h!r}, not within [0, ν dt])"
+            )
+        state.time += dt
         if h == 0.0:
             return state
         x = state.x

@@ -6,8 +6,10 @@ Conventions (used by every module of ``primitives``):
   ``q = (cos θ/2, sin θ/2 · u)`` it returns ``θ/2 · u``, *half* the rotation vector. It is computed with
   ``atan2(‖ε‖, η)`` instead of Eq. 7's ``arccos(η)``, which loses half its digits near the identity, and it
   makes **no** hemisphere choice: ``log(−q) ≠ log(q)`` (it has norm ``π − θ/2``). This is what the DMP's
-  goal term needs, since a DMP integrates its own sign-continuous quaternion and an edge may turn by
-  more than 180°. (Eq. 7 writes the zero case as ``η = 0``; it is ``ε = 0`` that has no axis.)
+  goal term needs: a DMP integrates its own sign-continuous quaternion, and a flip would send it the
+  long way round. (The goal term is stable only within 180° of the goal, so
+  :meth:`~takeapart.primitives.dmp.CartesianDMP.fit` refuses longer turns.) (Eq. 7 writes the zero
+  case as ``η = 0``; it is ``ε = 0`` that has no axis.)
 - ``quat_exp(v)`` is its inverse: ``(cos ‖v‖, sin ‖v‖ · v/‖v‖)``.
 - ``rotation_error(q_d, q) = 2 log(q_d ∗ q̄)`` (the ``e_ω`` of method.md §4, Eq. 13) is a rotation
   vector in the world frame, *with* the hemisphere flip: ``q_d`` and ``−q_d`` give the same error and its
