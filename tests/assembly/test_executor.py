@@ -204,6 +204,24 @@ def test_impossible_assembly_gives_up_below_the_force_limit(policy: AssemblyPoli
             assert retry.force < 0.5 * backoff.force
 
 
+def test_a_back_off_that_reaches_the_disassembly_end_holds_there(policy: AssemblyPolicy) -> None:
+    """A back-off long enough to run the forward DMP to its end holds the set point there (the same
+    drift past x = e^-alpha_x as at the end of an edge)."""
+    edge = policy.edges[0]  # the first edge assembly runs: the jam is on it
+    config = ExecutionConfig(max_retries=1, backoff_time=edge.forward.tau + 0.5)
+    robot = _CommandLog(_blocked_robot(policy))
+    result = assemble(robot, policy, config)  # type: ignore[arg-type]
+    backoff = next(e for e in result.events if e.kind == "backoff")
+    retry = next(e for e in result.events if e.kind == "retry")
+    assert retry.progress == pytest.approx(1.0)  # backed all the way out
+    # the last 0.4 s of the back-off: the set point held at the forward DMP's end
+    end = round((retry.time - 0.002) / robot.dt)
+    held = np.array(robot.positions[end - round(0.4 / robot.dt) : end])
+    np.testing.assert_array_equal(held, np.broadcast_to(held[0], held.shape))
+    assert np.linalg.norm(held[0] - np.asarray(edge.forward.goal_position)) < 1e-4
+    assert backoff.time < retry.time
+
+
 def test_no_retries_gives_up_at_the_first_back_off(policy: AssemblyPolicy) -> None:
     result = assemble(_blocked_robot(policy), policy, ExecutionConfig(max_retries=0))
     assert not result.success
