@@ -243,6 +243,10 @@ def test_every_retry_meets_the_jam_before_it_gives_up(policy: AssemblyPolicy) ->
     assert last.force > 0.5 * first.force, (first, last)
     # the slow-downs counted are approaches to the jam, at most one per try, none during a back-off
     assert result.count("slowdown") <= config.max_retries + 1
+    # the trace keeps one pass over each phase (a retry's, not the aborted try's): phase only falls
+    for trace in result.traces:
+        d = np.diff(trace.progress)
+        assert np.all(d <= 1e-12), (trace.edge, d.max(), np.argmax(d), len(d))
 
 
 def test_lateral_offset_ilc_reduces_force_error(policy: AssemblyPolicy) -> None:

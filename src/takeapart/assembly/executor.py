@@ -111,7 +111,8 @@ class EdgeTrace:
 
     edge: int
     progress: FloatArray
-    """(T,) forward phase progress of every sample on the edge's own motion (back-offs excluded)."""
+    """(T,) forward phase progress of every sample on the edge's own motion: back-offs excluded, and of
+    a try that backed off, only the part the retry did not pass over again."""
     wrench: FloatArray
     """(T, 6) contact force and torque on the part."""
 
@@ -327,7 +328,15 @@ def _run_edge(
                 other.step(state, dt, 1.0)
             backoff_left -= dt
             if backoff_left <= 0.0:
+                # The retry passes again over what the aborted try measured beyond here: keep only the
+                # pass that goes on (the ILC learns from it, not from the jam it backed away from).
                 state = other.switch_state(state, to=own)
+                s_own = _progress(state.x, alpha_x)
+                s = (1.0 - s_own) if reverse else s_own
+                ahead = -1.0 if reverse else 1.0
+                while progress and (progress[-1] - s) * ahead > 0.0:
+                    progress.pop()
+                    wrench.pop()
                 nu_cap *= cfg.retry_slowdown
                 nu = min(law, nu_cap)
                 run.events.append(Event("retry", run.time, edge.index, s, f_mag))
