@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from takeapart.assembly.executor import ExecutionConfig, assemble, disassemble
+from takeapart.assembly.ilc import EdgeCorrection
 from takeapart.assembly.policy import AssemblyPolicy, assembly_policy
 from takeapart.control.explorer import CompliantExplorer, ExplorerConfig, RecordedEdge
 from takeapart.errors import InputError
@@ -220,6 +221,28 @@ def test_a_back_off_that_reaches_the_disassembly_end_holds_there(policy: Assembl
     np.testing.assert_array_equal(held, np.broadcast_to(held[0], held.shape))
     assert np.linalg.norm(held[0] - np.asarray(edge.forward.goal_position)) < 1e-4
     assert backoff.time < retry.time
+
+
+def test_the_ilc_offset_fades_across_a_key_state_without_a_step(policy: AssemblyPolicy) -> None:
+    """Each edge's correction is learned on its own: where one edge hands over to the next (and at the
+    start, from no offset) the set point must not jump by their difference."""
+    n = policy.edges[0].samples
+    lateral = np.array([0.00015, 0.0, 0.0])  # within the clearance: the assembly still goes in
+    corrections = [
+        EdgeCorrection(np.tile(-lateral, (n, 1)), np.zeros((n, 3))),  # the edge out of the start
+        EdgeCorrection(np.tile(lateral, (n, 1)), np.zeros((n, 3))),  # the edge into the target
+    ]
+
+    def largest_step(corrections: list[EdgeCorrection] | None) -> float:
+        robot = _CommandLog(PointMassRobot(GEOMETRY, seed=3))
+        robot.reset()
+        assert disassemble(robot, policy).success  # type: ignore[arg-type]
+        robot.positions.clear()
+        assert assemble(robot, policy, corrections=corrections).success  # type: ignore[arg-type]
+        return float(np.linalg.norm(np.diff(np.array(robot.positions), axis=0), axis=1).max())
+
+    # without the fade the set point would step by 0.15 mm at the start and 0.3 mm at the key state
+    assert largest_step(corrections) < largest_step(None) + 0.01e-3
 
 
 def test_no_retries_gives_up_at_the_first_back_off(policy: AssemblyPolicy) -> None:

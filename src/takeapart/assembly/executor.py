@@ -75,6 +75,10 @@ class ExecutionConfig:
     """... and this close in orientation."""
     damping_ratio: float = 1.0
     """ζ of the impedance law."""
+    correction_blend_time: float = 0.2
+    """[s] at the start of an edge, the ILC offset still applied at the key state (the previous edge's
+    last one, or none) fades into the new edge's own over this time: each edge's correction is learned
+    and filtered on its own, and a step of millimetres in the set point would hit the part."""
 
     def __post_init__(self) -> None:
         for name, value in self.__dict__.items():
@@ -156,6 +160,9 @@ class _Run:
     events: list[Event] = field(default_factory=list)
     command_p: FloatArray | None = None
     command_q: FloatArray | None = None
+    offset_p: FloatArray = field(default_factory=lambda: np.zeros(3))
+    """The ILC position offset applied last (carried into the next edge, see ``correction_blend_time``)."""
+    offset_phi: FloatArray = field(default_factory=lambda: np.zeros(3))
 
     def step(self, cmd: ImpedanceCommand) -> RobotState:
         self.robot.command(cmd)
@@ -176,16 +183,14 @@ def _command(
     edge: AssemblyEdge,
     i: int,
     state: DMPState,
-    correction: EdgeCorrection | None,
-    s: float,
+    offset: tuple[FloatArray, FloatArray] | None,
     damping: float,
 ) -> ImpedanceCommand:
     p = state.position
     q = state.quaternion
-    if correction is not None:
-        dp, dphi = correction.at(s)
-        p = p + dp
-        q = _turned(q, dphi)
+    if offset is not None:
+        p = p + offset[0]
+        q = _turned(q, offset[1])
     return ImpedanceCommand(
         position=np.array(p),
         quaternion=np.array(q),
@@ -251,6 +256,11 @@ def _run_edge(
         q = run.command_q if float(run.command_q @ state.quaternion) >= 0 else -run.command_q
         state.quaternion[:] = q
     law = 1.0  # the slow-down law's ν, low-pass filtered: how far the wrench deviates
+    zero = np.zeros(3)
+    start = correction.at(1.0 if reverse else 0.0) if correction is not None else (zero, zero)
+    carry_p, carry_phi = run.offset_p - start[0], run.offset_phi - start[1]
+    carrying = bool(carry_p.any() or carry_phi.any())
+    offset: tuple[FloatArray, FloatArray] | None = None
     nu = 1.0  # the DMP's temporal scaling: the law, capped by the retries' caution
     nu_cap = 1.0
     blend = min(1.0, dt / cfg.nu_time_constant)
@@ -274,7 +284,16 @@ def _run_edge(
         s_own = _progress(x, alpha_x)
         s = (1.0 - s_own) if (reverse != backing) else s_own
         i = min(int(s * n), n - 1)
-        st = run.step(_command(edge, i, state, correction, s, cfg.damping_ratio))
+        if correction is not None or carrying:
+            dp, dphi = correction.at(s) if correction is not None else (zero, zero)
+            if carrying:
+                w = 1.0 - elapsed / cfg.correction_blend_time
+                if w > 0.0:
+                    dp, dphi = dp + w * carry_p, dphi + w * carry_phi
+                else:
+                    carrying = False
+            offset = (dp, dphi) if correction is not None or carrying else None
+        st = run.step(_command(edge, i, state, offset, cfg.damping_ratio))
         elapsed += dt
         f_mag = math.sqrt(float(st.force @ st.force))
         m_mag = math.sqrt(float(st.torque @ st.torque))
@@ -357,6 +376,7 @@ def _run_edge(
             break
     run.command_p = state.position.copy()
     run.command_q = state.quaternion.copy()
+    run.offset_p, run.offset_phi = offset if offset is not None else (zero, zero)
     trace = EdgeTrace(
         edge.index,
         np.asarray(progress, dtype=np.float64),
