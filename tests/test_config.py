@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from takeapart.config import dataclass_from_table
+from takeapart.config import dataclass_from_mapping, dataclass_from_table
 from takeapart.errors import ConfigError
 
 
@@ -54,6 +54,7 @@ def test_unknown_key_names_file_table_and_choices() -> None:
         ({"flag": 1}, r"flag = 1: expected true or false"),
         ({"axes": "x"}, r"axes = 'x': expected a list of strings"),
         ({"offset": [1.0]}, r"offset = \[1.0\]"),
+        ({"offset": [1.0, 2.0, 3.0]}, r"offset = \[1.0, 2.0, 3.0\]: expected a list of 2 numbers"),
     ],
 )
 def test_wrong_types_are_refused(table: dict[str, object], pattern: str) -> None:
@@ -74,3 +75,46 @@ def test_relative_paths_resolve_against_the_task_file() -> None:
 def test_table_must_be_a_table() -> None:
     with pytest.raises(ConfigError, match="must be a table"):
         dataclass_from_table(_Example, [1, 2], source="f.toml", section="scene")  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("table", "pattern"),
+    [
+        ({"gain": float("inf")}, r"gain = inf: expected a finite number"),
+        ({"gain": float("-inf")}, r"gain = -inf: expected a finite number"),
+        ({"gain": float("nan")}, r"gain = nan: expected a finite number"),
+        ({"maybe": float("nan")}, r"maybe = nan: expected a finite number"),
+        ({"gain": 10**400}, r"gain = 1000.*: expected a finite number"),
+        ({"offset": [float("nan"), 0.0]}, r"offset = \[nan, 0.0\]: expected finite numbers"),
+    ],
+)
+def test_non_finite_numbers_are_refused_by_name(table: dict[str, object], pattern: str) -> None:
+    with pytest.raises(ConfigError, match=r"t\.toml: \[scene\] " + pattern):
+        _load(table)
+
+
+def test_fixed_length_lists_say_how_many() -> None:
+    @dataclass(frozen=True)
+    class Cell:
+        cell: tuple[int, int] | None = None
+        offset: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+
+    with pytest.raises(ConfigError, match=r"cell = \[1\]: expected a list of 2 integers"):
+        dataclass_from_table(Cell, {"cell": [1]}, source="f.toml", section="scene")
+    with pytest.raises(ConfigError, match=r"offset = \[0.001, 0, 0\]: expected a list of 4 numbers"):
+        dataclass_from_table(Cell, {"offset": [0.001, 0, 0]}, source="f.toml", section="scene")
+
+
+def test_plain_data_gets_the_same_checks_under_its_own_name() -> None:
+    where = "entry 'explorer':"
+    assert dataclass_from_mapping(_Example, {"gain": 2}, where=where).gain == 2.0
+    with pytest.raises(ConfigError, match=r"^entry 'explorer': must be a mapping, got int$"):
+        dataclass_from_mapping(_Example, 5, where=where)  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match=r"^entry 'explorer': unknown key 'foo'; expected one of: axes"):
+        dataclass_from_mapping(_Example, {"foo": 1}, where=where)
+    with pytest.raises(ConfigError, match=r"^entry 'explorer': gain = 'abc': expected a number$"):
+        dataclass_from_mapping(_Example, {"gain": "abc"}, where=where)
+    with pytest.raises(ConfigError, match=r"^entry 'explorer': gain = -1.0: expected a positive number$"):
+        dataclass_from_mapping(_Example, {"gain": -1}, where=where)
+    # relative paths are left alone: there is no task file to resolve them against
+    assert dataclass_from_mapping(_Example, {"layout": "mazes/a.txt"}, where=where).layout == "mazes/a.txt"

@@ -3,8 +3,9 @@
 A section of a task file (``[scene]``, ``[learning]``, ``[explorer]`` ...) is turned into its dataclass by
 :func:`dataclass_from_table`, which refuses unknown keys and values of the wrong type with a
 :class:`~takeapart.errors.ConfigError` that names the file, the table and the key, and lists what was
-expected. Range checks live with the dataclass (its ``__post_init__`` raises ``ValueError`` naming the
-field); their message is prefixed with the file and table here.
+expected. A float field refuses NaN and the infinities (TOML writes them ``nan`` and ``inf``), so no
+range check has to remember them. Range checks live with the dataclass (its ``__post_init__`` raises
+``ValueError`` naming the field); their message is prefixed with the file and table here.
 
 A field whose metadata holds ``relative_path=True`` is a file name that, when it is written as a path
 (it contains a ``/`` or a suffix), is resolved relative to the task file's folder; a bare name (such as
@@ -14,6 +15,7 @@ A field whose metadata holds ``relative_path=True`` is a file name that, when it
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
 from collections.abc import Mapping
@@ -23,6 +25,10 @@ from typing import Any, TypeVar
 from takeapart.errors import ConfigError
 
 T = TypeVar("T")
+
+
+class _NotFinite(Exception):
+    """A float field was given NaN or an infinity (not a TypeError: a union must not try its next arm)."""
 
 
 def _type_name(tp: Any) -> str:
@@ -37,7 +43,14 @@ def _type_name(tp: Any) -> str:
     origin = typing.get_origin(tp)
     if origin is tuple:
         args = typing.get_args(tp)
-        return f"a list of {_type_name(args[0]).split(' ', 1)[-1]}s" if args else "a list"
+        if not args:
+            return "a list"
+        items = f"{_type_name(args[0]).split(' ', 1)[-1]}s"
+        if len(args) == 2 and args[1] is Ellipsis:
+            return f"a list of {items}"
+        if all(a == args[0] for a in args):
+            return f"a list of {len(args)} {items}"
+        return f"a list of {len(args)} values: " + ", ".join(_type_name(a) for a in args)
     if origin is typing.Literal:
         return "one of " + ", ".join(repr(a) for a in typing.get_args(tp))
     if origin in (typing.Union, types.UnionType):
@@ -52,7 +65,13 @@ def _coerce(value: Any, tp: Any) -> Any:
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise TypeError
-        return float(value)
+        try:
+            number = float(value)
+        except OverflowError:  # an integer beyond the floats (JSON has no bound)
+            raise _NotFinite from None
+        if not math.isfinite(number):
+            raise _NotFinite
+        return number
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise TypeError
@@ -98,27 +117,39 @@ def dataclass_from_table(cls: type[T], table: Mapping[str, Any], *, source: str 
         source: the file the table came from, for messages and relative paths.
         section: the table's name, for messages (``"scene"``, ``"explorer"``, ...).
     """
+    return _build(cls, table, where=f"{source}: [{section}]", kind="a table", folder=Path(source).parent)
+
+
+def dataclass_from_mapping(cls: type[T], mapping: Mapping[str, Any], *, where: str) -> T:
+    """Build the frozen dataclass ``cls`` from plain data (an entry of a JSON file), validating keys,
+    types and ranges as :func:`dataclass_from_table` does; every message begins with ``where`` (such as
+    ``"entry 'explorer':"``; the caller adds the file). Relative paths are kept as they are."""
+    return _build(cls, mapping, where=where, kind="a mapping", folder=None)
+
+
+def _build(cls: type[T], table: Mapping[str, Any], *, where: str, kind: str, folder: Path | None) -> T:
     if not isinstance(table, Mapping):
-        raise ConfigError(f"{source}: [{section}] must be a table, got {type(table).__name__}")
+        raise ConfigError(f"{where} must be {kind}, got {type(table).__name__}")
     hints = typing.get_type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}  # type: ignore[arg-type]
-    unknown = sorted(set(table) - set(fields))
+    unknown = sorted(str(k) for k in set(table) - set(fields))
     if unknown:
-        raise ConfigError(
-            f"{source}: [{section}] unknown key {unknown[0]!r}; expected one of: {', '.join(sorted(fields))}"
-        )
+        raise ConfigError(f"{where} unknown key {unknown[0]!r}; expected one of: {', '.join(sorted(fields))}")
     kwargs: dict[str, Any] = {}
     for key, value in table.items():
         tp = hints[key]
         try:
             value = _coerce(value, tp)
         except TypeError:
-            raise ConfigError(f"{source}: [{section}] {key} = {value!r}: expected {_type_name(tp)}") from None
+            raise ConfigError(f"{where} {key} = {value!r}: expected {_type_name(tp)}") from None
+        except _NotFinite:
+            finite = "finite numbers" if isinstance(value, list | tuple) else "a finite number"
+            raise ConfigError(f"{where} {key} = {value!r}: expected {finite}") from None
         is_path = isinstance(value, str) and ("/" in value or Path(value).suffix)
-        if fields[key].metadata.get("relative_path") and is_path:
-            value = str((Path(source).parent / value).resolve())
+        if folder is not None and fields[key].metadata.get("relative_path") and is_path:
+            value = str((folder / value).resolve())
         kwargs[key] = value
     try:
         return cls(**kwargs)
     except (ValueError, TypeError) as exc:
-        raise ConfigError(f"{source}: [{section}] {exc}") from None
+        raise ConfigError(f"{where} {exc}") from None

@@ -14,8 +14,11 @@ argument is a path. Every error names the file, the table and the key (:class:`C
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
+import math
 import tomllib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -44,7 +47,10 @@ def _import(spec: str) -> Any:
 
 
 def scene_params_class(scene: str) -> Any:
-    """The parameter dataclass of the scene ``scene`` (see :data:`SCENES`)."""
+    """The parameter dataclass of the scene ``scene`` (see :data:`SCENES`); raises :class:`ConfigError`
+    for an unknown scene."""
+    if not isinstance(scene, str) or scene not in SCENES:
+        raise ConfigError(f"scene = {scene!r}: expected one of {', '.join(SCENES)}")
     return _import(SCENES[scene])
 
 
@@ -73,8 +79,10 @@ class TaskSection:
                 raise ValueError(f"search: {axis!r} is not a DOF; expected among " + " ".join(SEARCH_AXES))
         if len(set(self.search)) != len(self.search):
             raise ValueError(f"search = {list(self.search)}: a DOF is named twice")
-        if self.force_limit <= 0 or self.torque_limit <= 0:
-            raise ValueError("force_limit and torque_limit must be positive")
+        for name, unit in (("force_limit", "N"), ("torque_limit", "N·m")):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value}: expected a finite positive number [{unit}]")
 
 
 @dataclass(frozen=True)
@@ -129,6 +137,8 @@ def task_path(name_or_path: str | Path) -> Path:
 def load_task(name_or_path: str | Path) -> Task:
     """Read and validate a task file (bundled name or path); raises :class:`ConfigError`."""
     path = task_path(name_or_path)
+    if path.is_dir():
+        raise ConfigError(f"{path}: is a folder; expected a TOML task file (or a bundled task name)")
     if not path.is_file():
         raise ConfigError(
             f"{path}: no such task file (bundled tasks: {', '.join(bundled_tasks())}, or give a path)"
@@ -150,8 +160,18 @@ def task_from_dict(raw: dict[str, Any], *, source: str | Path = "<task>") -> Tas
     task = dataclass_from_table(TaskSection, raw.get("task", {}), source=source, section="task")
     scene_cls = scene_params_class(task.scene)
     scene = dataclass_from_table(scene_cls, raw.get("scene", {}), source=source, section="scene")
-    learning_table = dict(raw.get("learning", {}))
-    run_table = {k: learning_table.pop(k) for k in ("episodes", "seed") if k in learning_table}
+    learning_raw = raw.get("learning", {})
+    if not isinstance(learning_raw, Mapping):
+        raise ConfigError(f"{source}: [learning] must be a table, got {type(learning_raw).__name__}")
+    run_keys = {f.name for f in dataclasses.fields(RunSettings)}
+    known = run_keys | {f.name for f in dataclasses.fields(LearningConfig)}
+    unknown = sorted(set(learning_raw) - known)
+    if unknown:
+        raise ConfigError(
+            f"{source}: [learning] unknown key {unknown[0]!r}; expected one of: {', '.join(sorted(known))}"
+        )
+    learning_table = dict(learning_raw)
+    run_table = {k: learning_table.pop(k) for k in sorted(run_keys) if k in learning_table}
     run = dataclass_from_table(RunSettings, run_table, source=source, section="learning")
     learning = dataclass_from_table(LearningConfig, learning_table, source=source, section="learning")
     explorer = dataclass_from_table(

@@ -4,6 +4,7 @@ slot it is meant to be (checked by placing the bulb at many poses and testing fo
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import mujoco
@@ -122,3 +123,48 @@ def test_the_casing_free_space_is_the_slot(params: BulbSceneParams) -> None:
         if abs(theta - lock) > math.radians(15.0):
             assert not free(theta, 0.003), f"no ceiling at {math.degrees(theta):.1f}°"
     model.body_pos[casing], model.body_quat[casing] = pos0, quat0
+
+
+@pytest.mark.parametrize(
+    ("cls", "kwargs", "message"),
+    [
+        (BulbSceneParams, {"lock_angle_deg": math.nan}, "lock_angle_deg = nan: expected a finite number"),
+        (BulbSceneParams, {"dead_end_angle_deg": math.nan}, "dead_end_angle_deg = nan: expected a finite"),
+        (BulbSceneParams, {"bulb_radius": math.inf}, "bulb_radius = inf: expected a finite positive number"),
+        (
+            BulbSceneParams,
+            {"insert_depth": math.inf},
+            "insert_depth = inf: expected a finite positive number",
+        ),
+        (
+            BulbSceneParams,
+            {"force_noise": math.nan},
+            "force_noise = nan: expected a finite standard deviation",
+        ),
+        (
+            BulbSceneParams,
+            {"torque_noise": math.inf},
+            "torque_noise = inf: expected a finite standard deviation",
+        ),
+        (
+            BulbSceneParams,
+            {"grasp_offset": (0.0, math.nan, 0.0)},
+            "grasp_offset = [0.0, nan, 0.0]: expected finite",
+        ),
+        (
+            MazeSceneParams,
+            {"offset": (math.nan, 0.0, 0.0, 0.0)},
+            "offset = [nan, 0.0, 0.0, 0.0]: expected finite",
+        ),
+        (
+            MazeSceneParams,
+            {"force_noise": math.inf},
+            "force_noise = inf: expected a finite standard deviation",
+        ),
+    ],
+)
+def test_non_finite_values_are_refused_by_the_scene_dataclasses(cls, kwargs, message: str) -> None:  # type: ignore[no-untyped-def]
+    """The dataclasses check for themselves (a library user, or ``dataclasses.replace`` with a drawn
+    perturbation, does not pass through the task file's checks)."""
+    with pytest.raises(ValueError, match=re.escape(message)):
+        cls(**kwargs)

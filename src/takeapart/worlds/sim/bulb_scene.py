@@ -107,6 +107,9 @@ class BulbSceneParams:
 
     def __post_init__(self) -> None:
         _positive(self, "insert_depth", "bulb_radius", "pin_radius", "wall_thickness")
+        for name in ("lock_angle_deg", "dead_end_angle_deg", "clearance", "friction"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"{name} = {getattr(self, name)}: expected a finite number")
         if not self.clearance > 0:
             raise ValueError(f"clearance = {self.clearance}: expected a positive gap in metres (e.g. 0.0003)")
         if self.clearance > self.pin_radius:
@@ -161,8 +164,8 @@ class BulbSceneParams:
 def _positive(obj: object, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
-        if not value > 0:
-            raise ValueError(f"{name} = {value}: expected a positive number")
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"{name} = {value}: expected a finite positive number")
 
 
 @dataclass(frozen=True)

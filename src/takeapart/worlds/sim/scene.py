@@ -8,6 +8,7 @@ robot is not told about): the object frame stays nominal.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -80,12 +81,17 @@ def check_perturbations(params: Any) -> None:
         raise ValueError(
             "offset = (dx, dy, dz, rz_deg) and grasp_offset = (x, y, z): expected 4 and 3 numbers"
         )
+    for name, values in (("offset", offset), ("grasp_offset", grasp)):
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"{name} = {list(values)}: expected finite numbers")
     if max(abs(v) for v in (*offset[:3], *grasp)) > 0.01 or abs(offset[3]) > 10:
         raise ValueError(
             f"offset = {list(offset)}, grasp_offset = {list(grasp)}: expected perturbations within 10 mm "
             "and 10°"
         )
-    if params.force_noise < 0 or params.torque_noise < 0:
-        raise ValueError("force_noise and torque_noise: expected a standard deviation ≥ 0")
+    for name in ("force_noise", "torque_noise"):
+        value = getattr(params, name)
+        if not (math.isfinite(value) and value >= 0):
+            raise ValueError(f"{name} = {value}: expected a finite standard deviation ≥ 0")
     if params.noise_seed < 0:
         raise ValueError(f"noise_seed = {params.noise_seed}: expected a non-negative integer")
