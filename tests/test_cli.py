@@ -97,3 +97,115 @@ def test_a_folder_given_as_the_task_says_so(tmp_path: Path, capsys: pytest.Captu
         capsys, "learn", str(tmp_path), "--world", "pointmass", "--out", str(tmp_path / "o")
     )
     assert f"{tmp_path}: is a folder; expected a TOML task file" in line
+
+
+@pytest.mark.parametrize(
+    ("command", "out", "expected"),
+    [
+        ("learn", "file", "exists and is not a folder"),
+        ("learn", "summary-dir", "summary.json is a folder"),
+        ("learn", "/proc/takeapart-out", "cannot create files in /proc"),
+        ("demo", "file", "exists and is not a folder"),
+        ("demo", "learn-file", "learn-file/learn exists and is not a folder"),
+        ("demo", "skill-dir", "skill-dir/learn/skill.json is a folder"),
+        ("demo", "/proc/takeapart-out", "cannot create files in /proc"),
+    ],
+)
+def test_an_unwritable_out_is_refused_before_any_work(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], command: str, out: str, expected: str
+) -> None:
+    if out == "file":
+        (tmp_path / "file").write_text("keep")
+    elif out == "summary-dir":
+        (tmp_path / out / "summary.json").mkdir(parents=True)
+    elif out == "learn-file":
+        (tmp_path / out).mkdir()
+        (tmp_path / out / "learn").write_text("keep")
+    elif out == "skill-dir":
+        (tmp_path / out / "learn" / "skill.json").mkdir(parents=True)
+    target = out if out.startswith("/") else str(tmp_path / out)
+    if target.startswith("/proc") and not Path("/proc/self").is_dir():
+        pytest.skip("needs the Linux /proc file system")
+    args = ["bulb", "--world", "pointmass"] if command == "learn" else ["--task", "bulb"]
+    line = _one_line_error(capsys, command, *args, "--out", target)
+    assert f"--out {target}: " in line
+    assert expected in line
+    if out == "file":
+        assert (tmp_path / "file").read_text() == "keep"
+
+
+@pytest.mark.parametrize(
+    ("argv", "expected"),
+    [
+        (["learn", "bulb", "--runs", "1000000000"], "--runs 1000000000: expected at most 10000"),
+        (["learn", "bulb", "--runs", "2", "--jobs", "100000"], "--jobs 100000: expected at most 256"),
+        (["demo", "--trials", "-1"], "--trials -1: expected a non-negative integer"),
+        (["demo", "--ilc-cycles", "-2"], "--ilc-cycles -2: expected a non-negative integer"),
+        (["demo", "--frames", "0"], "--frames 0: expected at least 1"),
+        (["demo", "--episodes", "0"], "--episodes 0: expected at least 1"),
+        (["demo", "--seed", "-1"], "--seed -1: expected a non-negative integer"),
+        (["demo", "--offset", "1,0,0,0"], "--offset '1,0,0,0': expected DX, DY, DZ within ±0.01 m"),
+        (["demo", "--offset", "0,0,0,11"], "RZ_DEG within ±10°"),
+        (
+            ["render", "bulb", "--width", "20000", "--height", "20000"],
+            "--width 20000: expected between 16 and 4096",
+        ),
+        (["render", "bulb", "--height", "8"], "--height 8: expected between 16 and 4096"),
+    ],
+)
+def test_bad_options_name_the_option_and_its_value(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], expected: str
+) -> None:
+    out = tmp_path / ("x.png" if argv[0] == "render" else "out")
+    line = _one_line_error(capsys, *argv, "--out", str(out))
+    assert expected in line
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("out", ["folder", "/proc/x.png"])
+def test_render_refuses_an_out_it_cannot_write(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], out: str
+) -> None:
+    if out.startswith("/proc") and not Path("/proc/self").is_dir():
+        pytest.skip("needs the Linux /proc file system")
+    target = str(tmp_path) if out == "folder" else out
+    line = _one_line_error(capsys, "render", "bulb", "--out", target)
+    assert f"--out {target}: " in line
+    assert ("it is a folder" if out == "folder" else "cannot create files in /proc") in line
+
+
+def test_a_file_system_error_at_writing_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """An output that goes bad after the up-front check (a full disk, a folder made meanwhile)."""
+    from takeapart.commands import render
+    from takeapart.io import write_text_atomic
+
+    (tmp_path / "x.png").mkdir()
+
+    def run(args: object) -> int:
+        write_text_atomic(tmp_path / "x.png", "late")
+        return 0
+
+    monkeypatch.setattr(render, "run", run)
+    line = _one_line_error(capsys, "render", "bulb", "--out", "unused.png")
+    assert line.startswith(f"takeapart render: error: could not write {tmp_path / 'x.png'}: ")
+
+
+def test_other_os_errors_and_memory_errors_are_one_line(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from takeapart.commands import render
+
+    def denied(args: object) -> int:
+        raise PermissionError(13, "Permission denied", "/some/file")
+
+    monkeypatch.setattr(render, "run", denied)
+    line = _one_line_error(capsys, "render", "bulb", "--out", "x.png")
+    assert line == "takeapart render: error: /some/file: Permission denied"
+
+    def huge(args: object) -> int:
+        raise MemoryError
+
+    monkeypatch.setattr(render, "run", huge)
+    assert "out of memory" in _one_line_error(capsys, "render", "bulb", "--out", "x.png")

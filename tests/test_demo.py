@@ -128,3 +128,28 @@ def test_demo_on_the_physical_maze_learns_and_puts_the_pin_back(tmp_path: Path) 
     assert summary["frames_show"]["assembly"]["success"] is True
     for image in ("learn/graph.png", "assemble/forces.png", "frames/assembly_1.png"):
         assert (out / image).is_file(), image
+
+
+def test_demo_refuses_a_run_whose_greedy_policy_does_not_reach_the_target(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The last roll-out got out, but the greedy policy does not (as ``demo --episodes 1`` can end):
+    the demo says so before it writes anything, instead of blaming the skill file it would write."""
+    from types import SimpleNamespace
+
+    from takeapart.errors import InputError
+    from takeapart.experiments import demo as demo_module
+    from takeapart.experiments import disassembly_learning
+
+    run = SimpleNamespace(
+        skill=SimpleNamespace(greedy_path=None), success=True, greedy_path_length=-1, statement=""
+    )
+    monkeypatch.setattr(disassembly_learning, "learn_task", lambda *a, **k: SimpleNamespace(runs=[run]))
+    out = tmp_path / "report"
+    with pytest.raises(InputError) as exc:
+        demo_module.run_demo("bulb", out=out, episodes=1, progress=False)
+    assert str(exc.value) == (
+        "demo: the disassembly of 'bulb' was not learned in 1 roll-out (the last one reached the target, "
+        "but the greedy policy does not reach it); use more --episodes"
+    )
+    assert not out.exists()

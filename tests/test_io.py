@@ -7,7 +7,15 @@ from typing import IO
 
 import pytest
 
-from takeapart.io import write_atomic, write_json_atomic
+from takeapart.errors import InputError
+from takeapart.io import (
+    WriteError,
+    check_writable_dir,
+    check_writable_file,
+    write_atomic,
+    write_json_atomic,
+    write_text_atomic,
+)
 
 
 def test_failed_write_keeps_the_old_file(tmp_path: Path) -> None:
@@ -41,3 +49,55 @@ def test_written_files_get_the_usual_permissions(tmp_path: Path) -> None:
     finally:
         os.umask(mask)
     assert target.stat().st_mode & 0o777 == 0o644
+
+
+def test_an_unwritable_destination_is_a_write_error_naming_it(tmp_path: Path) -> None:
+    (tmp_path / "summary.json").mkdir()
+    with pytest.raises(WriteError, match=r"could not write .*summary\.json: ") as exc:
+        write_json_atomic(tmp_path / "summary.json", {"a": 1})
+    assert exc.value.filename == str(tmp_path / "summary.json")
+    assert isinstance(exc.value, OSError)
+    (tmp_path / "file").write_text("keep")
+    with pytest.raises(WriteError, match=r"could not write .*file/x\.json"):
+        write_text_atomic(tmp_path / "file" / "x.json", "{}")
+    assert (tmp_path / "file").read_text() == "keep"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "summary.json"]  # no temporary file left
+
+
+@pytest.mark.parametrize(
+    ("make", "out", "message"),
+    [
+        ("file", "out", "out exists and is not a folder"),
+        ("file", "out/sub", "out is not a folder"),
+        ("summary-dir", "out", "out/summary.json is a folder"),
+    ],
+)
+def test_an_unwritable_output_folder_is_refused_naming_the_option(
+    tmp_path: Path, make: str, out: str, message: str
+) -> None:
+    if make == "file":
+        (tmp_path / "out").write_text("keep")
+    else:
+        (tmp_path / "out" / "summary.json").mkdir(parents=True)
+    with pytest.raises(InputError, match=r"^--out .*out.*: .*" + message.replace(".", r"\.")):
+        check_writable_dir(tmp_path / out, files=("summary.json",))
+
+
+def test_the_output_folder_check_creates_nothing(tmp_path: Path) -> None:
+    assert check_writable_dir(tmp_path / "a" / "b") == tmp_path / "a" / "b"
+    assert check_writable_dir(tmp_path, option="--report") == tmp_path
+    assert check_writable_file(tmp_path / "new" / "x.png") == tmp_path / "new" / "x.png"
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs the Linux /proc file system")
+def test_a_read_only_place_is_refused() -> None:
+    with pytest.raises(InputError, match=r"^--out /proc/takeapart-test: cannot create files in /proc"):
+        check_writable_dir("/proc/takeapart-test")
+    with pytest.raises(InputError, match=r"^--out /proc/x\.png: cannot create files in /proc"):
+        check_writable_file("/proc/x.png")
+
+
+def test_an_output_file_that_is_a_folder_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match=r"^--out .*: it is a folder; expected a file"):
+        check_writable_file(tmp_path)

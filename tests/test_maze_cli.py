@@ -61,8 +61,10 @@ def test_maze_command_with_a_layout_file_and_its_start(tmp_path: Path) -> None:
         (b"#E#\n#\x00#\n", (), ":2:2: binary data"),
         (b"#E#\n#.#\n", ("--start", "S"), ":1:1: no start 'S'"),
         (b"#E#\n#.#\n", ("--runs", "0"), "runs: 0, expected an integer >= 1"),
+        (b"#E#\n#.#\n", ("--runs", "1000000000"), "--runs 1000000000: expected at most 10000"),
+        (b"#E#\n#.#\n", ("--episodes", "100000000000"), "--episodes 100000000000: expected at most 10000"),
     ],
-    ids=["ragged", "binary", "no-S", "runs"],
+    ids=["ragged", "binary", "no-S", "runs", "huge-runs", "huge-episodes"],
 )
 def test_bad_input_is_one_line_and_exit_2(
     tmp_path: Path, content: bytes, args: tuple[str, ...], expected: str
@@ -83,6 +85,39 @@ def test_missing_layout_file_is_one_line_and_exit_2(tmp_path: Path) -> None:
     assert proc.returncode == 2
     expected = f"{tmp_path / 'none.txt'}: no such file; expected a maze layout file or 'paper'"
     assert proc.stderr.strip().splitlines() == [f"takeapart maze: error: {expected}"]
+
+
+@pytest.mark.parametrize("out", ["file", "summary-dir", "/proc/takeapart-maze"])
+def test_an_unwritable_out_is_refused_before_the_runs(tmp_path: Path, out: str) -> None:
+    if out == "file":
+        target = tmp_path / "file"
+        target.write_text("keep")
+        expected = "exists and is not a folder"
+    elif out == "summary-dir":
+        target = tmp_path / "out"
+        (target / "summary.json").mkdir(parents=True)
+        expected = f"{target / 'summary.json'} is a folder"
+    else:
+        if not Path("/proc/self").is_dir():
+            pytest.skip("needs the Linux /proc file system")
+        target = Path(out)
+        expected = "cannot create files in /proc"
+    proc = takeapart("maze", "--runs", "2", "--episodes", "2", "--out", target)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert lines[0].startswith(f"takeapart maze: error: --out {target}: ")
+    assert expected in lines[0]
+    if out == "file":
+        assert target.read_text() == "keep"
+
+
+def test_a_single_episode_draws_without_warnings(tmp_path: Path) -> None:
+    proc = takeapart("maze", "--runs", "2", "--episodes", "1", "--out", tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""
+    assert (tmp_path / "learning_curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.mark.slow

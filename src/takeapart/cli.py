@@ -2,8 +2,9 @@
 
 Each subcommand lives in a module of :mod:`takeapart.commands` that defines ``add_parser(subparsers)``
 (registering its flags) and ``run(args) -> int``; this module discovers them, so adding a command never
-edits this file. Errors the project raises on purpose (:data:`~takeapart.errors.USER_ERRORS`) and bad
-arguments end the command with one line on stderr and exit status 2, never a traceback.
+edits this file. Errors the project raises on purpose (:data:`~takeapart.errors.USER_ERRORS`), bad
+arguments, files that cannot be read or written (``OSError``) and requests too large for the memory end
+the command with one line on stderr and exit status 2, never a traceback.
 """
 
 from __future__ import annotations
@@ -55,9 +56,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     except USER_ERRORS as exc:
         sys.stderr.write(f"takeapart {args.command}: error: {exc}\n")
         return EXIT_USAGE
+    except OSError as exc:  # a file or folder the command cannot use (io.WriteError names the destination)
+        sys.stderr.write(f"takeapart {args.command}: error: {_os_error(exc)}\n")
+        return EXIT_USAGE
+    except MemoryError:
+        sys.stderr.write(
+            f"takeapart {args.command}: error: out of memory; expected smaller --runs, --episodes or sizes\n"
+        )
+        return EXIT_USAGE
     except KeyboardInterrupt:
         sys.stderr.write(f"takeapart {args.command}: interrupted\n")
         return 130
+
+
+def _os_error(exc: OSError) -> str:
+    """One line for an ``OSError``: the file and the reason, without the errno."""
+    from takeapart.io import WriteError
+
+    if isinstance(exc, WriteError):
+        return str(exc)
+    reason = exc.strerror or str(exc)
+    where = " -> ".join(str(f) for f in (exc.filename, exc.filename2) if f is not None)
+    return f"{where}: {reason}" if where else reason
 
 
 if __name__ == "__main__":  # pragma: no cover

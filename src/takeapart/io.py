@@ -2,7 +2,11 @@
 
 Every file the project writes (skills, summaries, figures, reports) goes through these helpers: the
 content is written to a temporary file in the same folder, flushed to disk, then renamed over the
-destination (``os.replace`` is atomic on POSIX and Windows).
+destination (``os.replace`` is atomic on POSIX and Windows). A destination that cannot be written
+raises :class:`WriteError` (an ``OSError`` naming the destination, not the temporary file).
+
+A command checks its output folder with :func:`check_writable_dir` (or its output file with
+:func:`check_writable_file`) before it computes anything, so that a bad ``--out`` fails at once.
 """
 
 from __future__ import annotations
@@ -14,6 +18,15 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import IO, Any
 
+from takeapart.errors import InputError
+
+
+class WriteError(OSError):
+    """A file could not be written: ``filename`` is the destination, ``strerror`` the reason."""
+
+    def __str__(self) -> str:
+        return f"could not write {self.filename}: {self.strerror}"
+
 
 def _umask() -> int:
     mask = os.umask(0)
@@ -24,8 +37,13 @@ def _umask() -> int:
 def write_atomic(path: str | os.PathLike[str], writer: Callable[[IO[bytes]], None]) -> Path:
     """Call ``writer`` on a temporary binary file beside ``path``, then rename it to ``path``."""
     dest = Path(path)
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
+    try:
+        if dest.is_dir():
+            raise IsADirectoryError(21, "it is a folder; expected a file", str(dest))
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".tmp", dir=dest.parent)
+    except OSError as exc:
+        raise WriteError(exc.errno, exc.strerror or str(exc), str(dest)) from exc
     try:
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual permissions
         with os.fdopen(fd, "wb") as fh:
@@ -33,8 +51,10 @@ def write_atomic(path: str | os.PathLike[str], writer: Callable[[IO[bytes]], Non
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, dest)
-    except BaseException:
+    except BaseException as exc:
         Path(tmp).unlink(missing_ok=True)
+        if isinstance(exc, OSError) and not isinstance(exc, WriteError):
+            raise WriteError(exc.errno, exc.strerror or str(exc), str(dest)) from exc
         raise
     return dest
 
@@ -62,3 +82,57 @@ def save_figure_atomic(fig: Any, path: str | os.PathLike[str], **savefig_kwargs:
     """Save a matplotlib figure to ``path`` atomically (format from the suffix)."""
     fmt = Path(path).suffix.lstrip(".") or "png"
     return write_atomic(path, lambda fh: fig.savefig(fh, format=fmt, **savefig_kwargs))
+
+
+def _unwritable(folder: Path) -> str | None:
+    """Why no file can be written in ``folder`` (made first if need be), or None if one can."""
+    if folder.exists() and not folder.is_dir():
+        return f"{folder} exists and is not a folder"
+    probe = folder
+    while not probe.exists() and probe != probe.parent:
+        probe = probe.parent
+    if not probe.is_dir():
+        return f"{probe} is not a folder"
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=".takeapart-write-test.", dir=probe)
+    except OSError as exc:
+        return f"cannot create files in {probe} ({exc.strerror or exc})"
+    os.close(fd)
+    os.unlink(tmp)
+    return None
+
+
+def check_writable_dir(
+    path: str | os.PathLike[str],
+    *,
+    option: str = "--out",
+    files: tuple[str, ...] = (),
+    folders: tuple[str, ...] = (),
+) -> Path:
+    """Refuse, with an :class:`InputError` naming ``option`` and ``path``, an output folder that cannot
+    be written: an existing file, a folder below a file, a folder (or the nearest existing ancestor of a
+    folder still to be made) where no file can be created, or one where a name of ``files`` (what the
+    command will write, relative to ``path``) is a folder or one of ``folders`` (the subfolders it will
+    write into) is not. Creates nothing: a temporary file tests the writability and is removed at once.
+    """
+    folder = Path(path)
+    problem = _unwritable(folder)
+    if problem is None:
+        problem = next(
+            (f"{folder / n} exists and is not a folder" for n in folders if (folder / n).is_file()), None
+        )
+    if problem is None:
+        problem = next((f"{folder / n} is a folder" for n in files if (folder / n).is_dir()), None)
+    if problem is not None:
+        raise InputError(f"{option} {folder}: {problem}; expected a folder the results can be written to")
+    return folder
+
+
+def check_writable_file(path: str | os.PathLike[str], *, option: str = "--out") -> Path:
+    """Refuse, with an :class:`InputError` naming ``option`` and ``path``, an output file that cannot be
+    written: an existing folder, or a file in a folder where none can be created. Creates nothing."""
+    dest = Path(path)
+    problem = "it is a folder" if dest.is_dir() else _unwritable(dest.parent)
+    if problem is not None:
+        raise InputError(f"{option} {dest}: {problem}; expected a file that can be written")
+    return dest

@@ -50,10 +50,16 @@ def run(args: argparse.Namespace) -> int:
         run_assembly_from_skill,
     )
 
-    if args.trials < 0 or args.ilc_cycles < 0:
-        raise InputError("--trials and --ilc-cycles: expected non-negative integers")
+    for option, value in (
+        ("--trials", args.trials),
+        ("--ilc-cycles", args.ilc_cycles),
+        ("--seed", args.seed),
+    ):
+        if value < 0:
+            raise InputError(f"{option} {value}: expected a non-negative integer")
     offset = parse_offset(args.offset)
     perturbations = parse_perturbations(args.perturb)
+    _check_displacement(args, offset, perturbations)
     result = run_assembly_from_skill(
         args.skill,
         out=args.out,
@@ -67,3 +73,18 @@ def run(args: argparse.Namespace) -> int:
     )
     print(result.table())
     return 0
+
+
+def _check_displacement(args: argparse.Namespace, offset: tuple[float, ...], perturbations: Any) -> None:
+    """Refuse an --offset and a random casing displacement that together leave what the scenes take."""
+    from takeapart.errors import InputError
+
+    most_m = max(abs(v) for v in offset[:2]) + perturbations.casing
+    most_deg = abs(offset[3]) + perturbations.casing_deg
+    if most_m > perturbations.MAX_M or most_deg > perturbations.MAX_DEG:
+        raise InputError(
+            f"--offset {args.offset!r} with --perturb casing={perturbations.casing:g} "
+            f"casing_deg={perturbations.casing_deg:g}: the casing would be up to {most_m * 1e3:g} mm and "
+            f"{most_deg:g}° off; expected within {perturbations.MAX_M * 1e3:g} mm and "
+            f"{perturbations.MAX_DEG:g}° together"
+        )

@@ -5,6 +5,13 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+SUBFOLDERS: dict[str, tuple[str, ...]] = {
+    "learn": ("skill.json", "summary.json", "learning.png", "graph.png"),
+    "assemble": ("skill.json", "summary.json", "forces.png"),
+    "frames": (),
+}
+"""The folders the demo writes into its --out, and their files."""
+
 
 def add_parser(subparsers: Any) -> None:
     """Register ``demo``."""
@@ -38,12 +45,25 @@ def run(args: argparse.Namespace) -> int:
     from takeapart.errors import InputError
     from takeapart.experiments.assembly_ilc import parse_offset
     from takeapart.experiments.demo import run_demo
+    from takeapart.io import check_writable_dir
 
-    for name in ("trials", "ilc_cycles"):
-        if getattr(args, name) < 0:
-            raise InputError(f"--{name.replace('_', '-')}: expected a non-negative integer")
-    if args.frames < 1 or (args.episodes is not None and args.episodes < 1):
-        raise InputError("--frames and --episodes: expected at least 1")
+    for option, value in (
+        ("--trials", args.trials),
+        ("--ilc-cycles", args.ilc_cycles),
+        ("--seed", args.seed),
+    ):
+        if value < 0:
+            raise InputError(f"{option} {value}: expected a non-negative integer")
+    for option, value in (("--frames", args.frames), ("--episodes", args.episodes)):
+        if value is not None and value < 1:
+            raise InputError(f"{option} {value}: expected at least 1")
+    offset = None if args.offset is None else parse_offset(args.offset)
+    files = (
+        "summary.json",
+        "index.html",
+        *(f"{sub}/{f}" for sub, names in SUBFOLDERS.items() for f in names),
+    )
+    check_writable_dir(args.out, files=files, folders=tuple(SUBFOLDERS))
     result = run_demo(
         args.task,
         out=args.out,
@@ -52,7 +72,7 @@ def run(args: argparse.Namespace) -> int:
         ilc_cycles=args.ilc_cycles,
         seed=args.seed,
         frames=args.frames,
-        offset=None if args.offset is None else parse_offset(args.offset),
+        offset=offset,
     )
     print(result.table())
     return 0

@@ -15,6 +15,11 @@ from pathlib import Path
 from typing import Any
 
 DEFAULT_OUT = Path("runs") / "learn"
+MAX_RUNS = 10_000
+"""Most --runs (each spawns its seed and, with --jobs, a process): more is a typo, not an experiment."""
+MAX_JOBS = 256
+"""Most --jobs (parallel processes)."""
+OUT_FILES = ("skill.json", "summary.json", "learning.png", "graph.png")
 
 
 def add_parser(subparsers: Any) -> None:
@@ -52,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     from takeapart.errors import InputError
     from takeapart.experiments.disassembly_learning import learn_task, summary_from_results
     from takeapart.experiments.learning_plots import plot_learning_curve, plot_state_graph
-    from takeapart.io import save_figure_atomic, write_json_atomic
+    from takeapart.io import check_writable_dir, save_figure_atomic, write_json_atomic
     from takeapart.skill import save_skill
     from takeapart.tasks import load_task
 
@@ -63,8 +68,12 @@ def run(args: argparse.Namespace) -> int:
     for name, value in (("--episodes", episodes), ("--runs", args.runs), ("--jobs", jobs)):
         if value < 1:
             raise InputError(f"{name} {value}: expected at least 1")
+    for name, value, most in (("--runs", args.runs, MAX_RUNS), ("--jobs", jobs, MAX_JOBS)):
+        if value > most:
+            raise InputError(f"{name} {value}: expected at most {most}")
     if seed < 0:
         raise InputError(f"--seed {seed}: expected a non-negative integer")
+    check_writable_dir(args.out, files=OUT_FILES)
     runs_bar = tqdm(total=args.runs, desc=f"{task.name} runs", unit="run", file=sys.stderr, disable=None)
     episodes_bar = tqdm(
         total=args.runs * episodes, desc="roll-outs", unit="roll-out", file=sys.stderr, disable=None

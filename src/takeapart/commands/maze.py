@@ -14,6 +14,11 @@ from typing import Any
 
 DEFAULT_OUT = Path("runs") / "maze"
 _REPORTED_EPISODES = (1, 2, 5, 10)
+MAX_RUNS = 10_000
+"""Most --runs: the results keep every episode of every run (more is a typo, not an experiment)."""
+MAX_EPISODES = 10_000
+"""Most --episodes per run."""
+OUT_FILES = ("summary.json", "learning_curves.png", "maze.png")
 
 
 def add_parser(subparsers: Any) -> None:
@@ -48,19 +53,24 @@ def add_parser(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    from takeapart.errors import InputError
     from takeapart.experiments.maze_learning import (
         check_experiment_arguments,
         run_maze_experiment,
         summary_from_result,
     )
     from takeapart.experiments.plots import plot_maze_learning_curves, plot_maze_states
-    from takeapart.io import save_figure_atomic, write_json_atomic
+    from takeapart.io import check_writable_dir, save_figure_atomic, write_json_atomic
     from takeapart.worlds.gridmaze import load_layout
 
     layout = load_layout(args.layout)
     check_experiment_arguments(
         layout, runs=args.runs, episodes=args.episodes, seed=args.seed, start=args.start
     )
+    for name, value, most in (("--runs", args.runs, MAX_RUNS), ("--episodes", args.episodes, MAX_EPISODES)):
+        if value > most:
+            raise InputError(f"{name} {value}: expected at most {most}")
+    check_writable_dir(args.out, files=OUT_FILES)
     # disable=None: a bar on a terminal only, so that a log or a pipe gets no carriage-return litter.
     with tqdm(
         total=args.runs, desc="maze runs", unit="run", file=sys.stderr, leave=False, disable=None

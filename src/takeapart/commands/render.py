@@ -22,8 +22,14 @@ def add_parser(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Render and write the picture; prints its path."""
-    from takeapart.worlds.sim.render import render_task
+    from takeapart.errors import InputError
+    from takeapart.io import check_writable_file
+    from takeapart.worlds.sim.render import MAX_SIZE, MIN_SIZE, render_task
 
+    for option, value in (("--width", args.width), ("--height", args.height)):
+        if not MIN_SIZE <= value <= MAX_SIZE:
+            raise InputError(f"{option} {value}: expected between {MIN_SIZE} and {MAX_SIZE} pixels")
+    check_writable_file(args.out)
     path = render_task(args.task, args.out, width=args.width, height=args.height)
     print(path)
     return 0

@@ -16,7 +16,7 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -290,10 +290,27 @@ class Perturbations:
     sensor: float = 0.0
     """[N] std of the force sensor noise per axis; the torque noise is this × :data:`TORQUE_LEVER`."""
 
+    MAX_M: ClassVar[float] = 0.01
+    """[m] the largest displacement of a part the scenes take (their ``check_perturbations``)."""
+    MAX_DEG: ClassVar[float] = 10.0
+    """[deg] the largest rotation of the fixed part the scenes take."""
+
     def __post_init__(self) -> None:
+        limits = {
+            "grasp": (self.MAX_M, " m"),
+            "casing": (self.MAX_M, " m"),
+            "casing_deg": (self.MAX_DEG, "°"),
+        }
         for name in ("grasp", "casing", "casing_deg", "sensor"):
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
-                raise ValueError(f"{name} = {getattr(self, name)}: expected a non-negative number")
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} = {value}: expected a non-negative number")
+            if name in limits and value > limits[name][0]:
+                limit, unit = limits[name]
+                raise ValueError(
+                    f"{name} = {value:g}: expected at most {limit:g}{unit} (the scenes take displacements "
+                    f"within {self.MAX_M * 1e3:g} mm and {self.MAX_DEG:g}°)"
+                )
         if self.friction is not None:
             lo, hi = self.friction
             if not 0 <= lo <= hi <= 2:
@@ -337,6 +354,10 @@ def parse_perturbations(items: list[str]) -> Perturbations:
                 values[name] = float(text)
         except ValueError:
             raise InputError(f"--perturb {item!r}: {text!r} is not a number") from None
+        try:
+            Perturbations(**{name: values[name]})  # type: ignore[arg-type]
+        except ValueError as exc:
+            raise InputError(f"--perturb {item!r}: {exc}") from None
     try:
         return Perturbations(**values)  # type: ignore[arg-type]
     except ValueError as exc:
@@ -352,6 +373,11 @@ def parse_offset(text: str) -> tuple[float, float, float, float]:
         values = ()
     if len(values) != 4 or not all(math.isfinite(v) for v in values):
         raise InputError(f"--offset {text!r}: expected four numbers DX,DY,DZ,RZ_DEG (metres, degrees)")
+    if max(abs(v) for v in values[:3]) > Perturbations.MAX_M or abs(values[3]) > Perturbations.MAX_DEG:
+        raise InputError(
+            f"--offset {text!r}: expected DX, DY, DZ within ±{Perturbations.MAX_M:g} m "
+            f"({Perturbations.MAX_M * 1e3:g} mm) and RZ_DEG within ±{Perturbations.MAX_DEG:g}°"
+        )
     return values
 
 
@@ -459,11 +485,17 @@ def run_assembly_from_skill(
 
     from takeapart.assembly.policy import assembly_policy
     from takeapart.experiments.assembly_plots import plot_assembly_forces
-    from takeapart.io import write_json_atomic
+    from takeapart.io import check_writable_dir, write_json_atomic
     from takeapart.skill import load_skill, save_skill, skill_path
     from takeapart.tasks import load_task
 
     source = str(skill_path(skill_file))
+    if Path(out).resolve() == Path(source).resolve().parent:
+        raise InputError(
+            f"--out {out}: is the folder of the skill {source}, whose summary.json and skill.json the "
+            f"results would overwrite; give another folder (e.g. {Path(out) / 'assemble'})"
+        )
+    check_writable_dir(out, files=("summary.json", "forces.png", "skill.json"))
     skill = load_skill(skill_file)
     if task is not None:
         wanted = load_task(task)

@@ -43,15 +43,23 @@ def plot_maze_learning_curves(result: MazeResult) -> Any:
         runs = result.methods[method]
         mean = runs.actions.mean(axis=0)
         std = runs.actions.std(axis=0)
-        ax.plot(episodes, mean, color="C0", label="actions per episode (mean)")
+        marker = "o" if result.episodes == 1 else None  # a single episode is a point, not a line
+        ax.plot(episodes, mean, color="C0", marker=marker, label="actions per episode (mean)")
         ax.fill_between(episodes, np.maximum(mean - std, 0), mean + std, color="C0", alpha=0.25, lw=0)
         ax.set_title(_TITLES[method])
         ax.set_xlabel("episode")
         ax.set_ylabel("high-level actions to reach the exit")
-        ax.set_xlim(1, result.episodes)
+        ax.set_xlim(*((1, result.episodes) if result.episodes > 1 else (0.5, 1.5)))  # no empty range
         ax.set_ylim(bottom=0)
         frac = ax.twinx()
-        frac.plot(episodes, runs.greedy_optimal.mean(axis=0), color="C3", ls="--", label="greedy optimal")
+        frac.plot(
+            episodes,
+            runs.greedy_optimal.mean(axis=0),
+            color="C3",
+            ls="--",
+            marker=marker,
+            label="greedy optimal",
+        )
         frac.set_ylim(0, 1.05)
         frac.set_ylabel("fraction of runs with a shortest greedy path", color="C3")
         lines = ax.get_lines() + frac.get_lines()

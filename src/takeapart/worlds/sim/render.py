@@ -20,6 +20,11 @@ from takeapart.errors import InputError
 from takeapart.io import write_bytes_atomic
 from takeapart.worlds.sim.scene import Scene
 
+MIN_SIZE = 16
+"""Smallest image width and height [px]."""
+MAX_SIZE = 4096
+"""Largest image width and height [px]: larger offscreen buffers fail in common GL drivers."""
+
 
 class Renderer:
     """An offscreen renderer of one model with a fixed free camera.
@@ -40,8 +45,11 @@ class Renderer:
         shadows: bool = False,
         multisample: bool = False,
     ) -> None:
-        if width < 16 or height < 16:
-            raise InputError(f"Renderer: width × height = {width} × {height}; expected at least 16 × 16")
+        if not (MIN_SIZE <= width <= MAX_SIZE and MIN_SIZE <= height <= MAX_SIZE):
+            raise InputError(
+                f"Renderer: width × height = {width} × {height}; expected between {MIN_SIZE} × {MIN_SIZE} "
+                f"and {MAX_SIZE} × {MAX_SIZE}"
+            )
         model.vis.global_.offwidth = max(model.vis.global_.offwidth, width)
         model.vis.global_.offheight = max(model.vis.global_.offheight, height)
         if not multisample:

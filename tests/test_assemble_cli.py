@@ -1,0 +1,110 @@
+"""``takeapart assemble`` refuses what it cannot use before it simulates anything: one line on stderr,
+exit status 2, naming the option and the value (no MuJoCo run in these)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from takeapart.cli import main
+from takeapart.control.explorer import CompliantExplorer, ExplorerConfig
+from takeapart.learning.hierarchical import HierarchicalLearner
+from takeapart.skill import save_skill, skill_from_learner
+from takeapart.tasks import load_task
+from takeapart.worlds.pointmass import PointMassRobot, bulb_slot
+
+
+@pytest.fixture(scope="module")
+def learned(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A results folder of 'learn': a skill learned on the bulb's point-mass analogue, and a summary."""
+    task = load_task("bulb")
+    explorer = CompliantExplorer(
+        PointMassRobot(bulb_slot()), task.task.search, ExplorerConfig(), np.random.default_rng(0)
+    )
+    learner = HierarchicalLearner(explorer, task.learning, np.random.default_rng(1))
+    learner.learn(3)
+    extra = {"force_limit": task.task.force_limit, "torque_limit": task.task.torque_limit}
+    skill = skill_from_learner(task, learner, explorer=ExplorerConfig(), extra=extra)
+    assert skill.greedy_path
+    folder = tmp_path_factory.mktemp("learn")
+    save_skill(skill, folder / "skill.json")
+    (folder / "summary.json").write_text('{"learned": true}\n')
+    return folder
+
+
+def _one_line_error(capsys: pytest.CaptureFixture[str], *argv: str | Path) -> str:
+    status = main([str(a) for a in argv])
+    err = capsys.readouterr().err
+    assert status == 2, err
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    return lines[0]
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--offset", "1,0,0,0"], "--offset '1,0,0,0': expected DX, DY, DZ within ±0.01 m (10 mm)"),
+        (["--offset", "0,0,0,-12"], "--offset '0,0,0,-12': expected DX, DY, DZ within ±0.01 m"),
+        (["--perturb", "grasp=1"], "--perturb 'grasp=1': grasp = 1: expected at most 0.01 m"),
+        (["--perturb", "casing=1"], "--perturb 'casing=1': casing = 1: expected at most 0.01 m"),
+        (["--perturb", "casing_deg=11"], "--perturb 'casing_deg=11': casing_deg = 11: expected at most 10°"),
+        (["--perturb", "sensor=nan"], "--perturb 'sensor=nan': sensor = nan: expected a non-negative number"),
+        (["--perturb", "grasp=-0.001"], "--perturb 'grasp=-0.001': grasp = -0.001: expected a non-negative"),
+        (
+            ["--offset", "0.008,0,0,0", "--perturb", "casing=0.005"],
+            "--offset '0.008,0,0,0' with --perturb casing=0.005 casing_deg=0: the casing would be up to "
+            "13 mm",
+        ),
+        (["--seed", "-1"], "--seed -1: expected a non-negative integer"),
+        (["--trials", "-1"], "--trials -1: expected a non-negative integer"),
+        (["--ilc-cycles", "-3"], "--ilc-cycles -3: expected a non-negative integer"),
+    ],
+)
+def test_bad_options_name_the_option_and_value(
+    learned: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], message: str
+) -> None:
+    out = tmp_path / "out"
+    line = _one_line_error(capsys, "assemble", learned, *args, "--out", out)
+    assert line.startswith("takeapart assemble: error: --"), line
+    assert message in line
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("out", ["learned", "learned/", "learned/skill.json/.."])
+def test_the_skills_own_folder_is_refused_as_out(
+    learned: Path, capsys: pytest.CaptureFixture[str], out: str
+) -> None:
+    before = {p.name: p.read_bytes() for p in learned.iterdir()}
+    target = str(learned) + out.removeprefix("learned")
+    for skill in (learned, learned / "skill.json"):
+        line = _one_line_error(capsys, "assemble", skill, "--trials", "0", "--out", target)
+        assert f"--out {target}: is the folder of the skill {learned / 'skill.json'}" in line
+        assert "give another folder" in line
+    assert {p.name: p.read_bytes() for p in learned.iterdir()} == before
+
+
+@pytest.mark.parametrize("out", ["file", "summary-dir", "skill-dir", "/proc/takeapart-assemble"])
+def test_an_unwritable_out_is_refused_before_the_trials(
+    learned: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], out: str
+) -> None:
+    if out == "file":
+        target = tmp_path / "file"
+        target.write_text("keep")
+        expected = "exists and is not a folder"
+    elif out.endswith("-dir"):
+        target = tmp_path / "out"
+        name = "summary.json" if out == "summary-dir" else "skill.json"
+        (target / name).mkdir(parents=True)
+        expected = f"{target / name} is a folder"
+    else:
+        if not Path("/proc/self").is_dir():
+            pytest.skip("needs the Linux /proc file system")
+        target = Path(out)
+        expected = "cannot create files in /proc"
+    line = _one_line_error(capsys, "assemble", learned, "--out", target)
+    assert line.startswith(f"takeapart assemble: error: --out {target}: ")
+    assert expected in line
