@@ -1,8 +1,9 @@
 """``takeapart assemble`` refuses what it cannot use before it simulates anything: one line on stderr,
-exit status 2, naming the option and the value (no MuJoCo run in these)."""
+exit status 2, naming the option or the skill file's entry and the value (no MuJoCo run in these)."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +12,7 @@ import pytest
 from takeapart.cli import main
 from takeapart.control.explorer import CompliantExplorer, ExplorerConfig
 from takeapart.learning.hierarchical import HierarchicalLearner
-from takeapart.skill import save_skill, skill_from_learner
+from takeapart.skill import _checksum, save_skill, skill_from_learner
 from takeapart.tasks import load_task
 from takeapart.worlds.pointmass import PointMassRobot, bulb_slot
 
@@ -108,3 +109,33 @@ def test_an_unwritable_out_is_refused_before_the_trials(
     line = _one_line_error(capsys, "assemble", learned, "--out", target)
     assert line.startswith(f"takeapart assemble: error: --out {target}: ")
     assert expected in line
+
+
+@pytest.mark.parametrize(
+    ("entry", "value", "message"),
+    [
+        ("scene", "car", "entry 'scene' = 'car': expected one of bulb, maze"),
+        ("ilc", 5, "entry 'ilc': expected a mapping"),
+        ("ilc", {"foo": 1}, "entry 'ilc': unknown key 'foo'"),
+        ("learning", 5, "entry 'learning': expected a mapping, got int"),
+        (
+            "learning",
+            {"force_limit": "abc"},
+            "entry 'learning': force_limit = 'abc': expected a finite positive",
+        ),
+        ("learning", {"force_limit": -5}, "entry 'learning': force_limit = -5: expected a finite positive"),
+        ("search", ["q"], "entry 'search': 'q' is not a DOF"),
+        ("explorer", {"nope": 1}, "entry 'explorer': unknown key 'nope'"),
+    ],
+)
+def test_a_skill_with_bad_contents_is_refused_naming_file_and_entry(
+    learned: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], entry: str, value: object, message: str
+) -> None:
+    document = json.loads((learned / "skill.json").read_text())
+    document["skill"][entry] = value
+    document["sha256"] = _checksum(document["skill"])  # a valid checksum over the bad content
+    path = tmp_path / "edited.json"
+    path.write_text(json.dumps(document))
+    line = _one_line_error(capsys, "assemble", path, "--out", tmp_path / "out")
+    assert line.startswith(f"takeapart assemble: error: {path}: ")
+    assert message in line

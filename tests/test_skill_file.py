@@ -93,3 +93,90 @@ def test_a_skill_that_never_learned_is_refused(skill: Skill) -> None:
     never = dataclasses.replace(skill, greedy_path=None)
     with pytest.raises(InputError, match="never learned"):
         never.greedy_edges()
+
+
+def _edited(skill: Skill, folder: Path, name: str, entry: str, value: object) -> Path:
+    """The skill saved to ``folder/name`` with ``entry`` set to ``value`` and a checksum that matches,
+    as a careless hand edit (or another program) would leave it."""
+    from takeapart.skill import _checksum
+
+    document = json.loads(save_skill(skill, folder / name).read_text())
+    document["skill"][entry] = value
+    document["sha256"] = _checksum(document["skill"])
+    path = folder / name
+    path.write_text(json.dumps(document))
+    return path
+
+
+BAD_CONTENTS = [
+    ("scene", "car", "entry 'scene' = 'car': expected one of bulb, maze"),
+    ("scene", 5, "entry 'scene' = 5: expected one of bulb, maze"),
+    ("task", 5, "entry 'task' = 5: expected the name of a task"),
+    ("search", ["q"], "entry 'search': 'q' is not a DOF; expected among x y z rx ry rz"),
+    ("search", 5, "entry 'search' = 5: expected a non-empty list"),
+    ("search", ["z", "z"], "entry 'search' = ['z', 'z']: a DOF is named twice"),
+    ("scene_params", 5, "entry 'scene_params': expected a mapping, got int"),
+    (
+        "scene_params",
+        {"offset": {"__ndarray__": [2], "data": [1]}},
+        "entry 'scene_params': a malformed array",
+    ),
+    ("explorer", {"foo": 1}, "entry 'explorer': unknown key 'foo'; expected one of:"),
+    ("explorer", {"probe_force": "abc"}, "entry 'explorer': probe_force = 'abc': expected a number"),
+    ("explorer", 5, "entry 'explorer': must be a mapping, got int"),
+    ("learning", 5, "entry 'learning': expected a mapping, got int"),
+    ("learning", {"force_limit": "abc"}, "entry 'learning': force_limit = 'abc': expected a finite positive"),
+    ("learning", {"force_limit": -5}, "entry 'learning': force_limit = -5: expected a finite positive"),
+    ("learning", {"torque_limit": True}, "entry 'learning': torque_limit = True: expected a finite positive"),
+    ("ilc", 5, "entry 'ilc': expected a mapping of config, cycles, position, rotation; got int"),
+    (
+        "ilc",
+        {"foo": 1},
+        "entry 'ilc': unknown key 'foo'; expected the keys config, cycles, position, rotation",
+    ),
+    ("greedy_path", 5, "entry 'greedy_path': expected null or a list of [state, action] pairs"),
+    ("greedy_path", [[0, "a"]], "entry 'greedy_path': expected null or a list of [state, action] pairs"),
+    ("q", 5, "Q table: expected a mapping"),
+    ("graph", 5, "graph: expected a mapping"),
+]
+
+
+@pytest.mark.parametrize(
+    ("entry", "value", "message"), BAD_CONTENTS, ids=[f"{e}={v!r}" for e, v, _ in BAD_CONTENTS]
+)
+def test_bad_contents_are_refused_naming_file_and_entry(
+    skill: Skill, tmp_path: Path, entry: str, value: object, message: str
+) -> None:
+    path = _edited(skill, tmp_path, "edited.json", entry, value)
+    with pytest.raises(SkillFileError) as exc:
+        load_skill(path)
+    assert str(exc.value).startswith(f"{path}: ")
+    assert message in str(exc.value)
+
+
+def test_a_bad_ilc_correction_is_refused_at_load(skill: Skill, tmp_path: Path) -> None:
+    from takeapart.assembly.ilc import ForceILC
+
+    good = ForceILC.zeros(2).to_dict()
+    cases = [
+        ({**good, "cycles": -1}, "entry 'ilc': cycles = -1: expected a non-negative integer"),
+        ({**good, "config": {**good["config"], "gain": 5.0}}, "entry 'ilc': config: gain = 5.0"),
+        ({**good, "config": {"gian": 0.5}}, "entry 'ilc': config: unknown key 'gian'"),
+        ({**good, "position": [[1, 2]]}, "entry 'ilc': position: shape [1, 2], expected [edges, 200, 3]"),
+    ]
+    for data, message in cases:
+        from takeapart.skill import _encode_arrays
+
+        path = _edited(skill, tmp_path, "ilc.json", "ilc", _encode_arrays(data))
+        with pytest.raises(SkillFileError, match="^" + str(path)) as exc:
+            load_skill(path)
+        assert message in str(exc.value)
+
+
+def test_a_skill_file_without_a_suffix_is_a_file_not_a_folder(skill: Skill, tmp_path: Path) -> None:
+    from takeapart.skill import skill_path
+
+    save_skill(skill, tmp_path / "a.json").rename(tmp_path / "myskill")
+    assert skill_path(tmp_path / "myskill") == tmp_path / "myskill"
+    assert load_skill(tmp_path / "myskill").to_dict() == skill.to_dict()
+    assert skill_path(tmp_path / "results") == tmp_path / "results" / "skill.json"  # a folder to be

@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -26,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from takeapart import __version__
+from takeapart.config import dataclass_from_mapping
 from takeapart.control.explorer import Direction, ExplorerConfig, RecordedEdge
 from takeapart.errors import InputError, SkillFileError
 from takeapart.geometry import Pose
@@ -34,6 +36,7 @@ from takeapart.learning.graph import Codec, DisassemblyGraph
 from takeapart.learning.protocol import StateKind
 from takeapart.learning.sarsa import QTable
 from takeapart.primitives import PrimitiveInputError
+from takeapart.tasks import SCENES, SEARCH_AXES
 
 FORMAT = "takeapart-skill"
 """The ``format`` field of every skill file."""
@@ -143,36 +146,125 @@ class Skill:
 
     @classmethod
     def from_dict(cls, body: Mapping[str, Any]) -> Skill:
-        """Inverse of :meth:`to_dict`; raises :class:`InputError` naming the bad entry."""
+        """Inverse of :meth:`to_dict`; raises :class:`InputError` naming the bad entry (``entry 'scene':
+        ...``; :func:`load_skill` adds the file)."""
+        if not isinstance(body, Mapping):
+            raise InputError(f"expected a mapping of entries, got {type(body).__name__}")
+        task = _entry(body, "task")
+        if not isinstance(task, str) or not task:
+            raise InputError(f"entry 'task' = {task!r}: expected the name of a task")
+        scene = _entry(body, "scene")
+        if not isinstance(scene, str) or scene not in SCENES:
+            raise InputError(f"entry 'scene' = {scene!r}: expected one of {', '.join(SCENES)}")
+        scene_params = _decoded(_entry(body, "scene_params"), "scene_params")
+        if not isinstance(scene_params, Mapping):
+            raise InputError(f"entry 'scene_params': expected a mapping, got {type(scene_params).__name__}")
+        search = _search(_entry(body, "search"))
+        explorer = dataclass_from_mapping(ExplorerConfig, _entry(body, "explorer"), where="entry 'explorer':")
+        learning = _learning(_decoded(body.get("learning", {}), "learning"))
+        ilc = _ilc(body.get("ilc"))
         try:
-            graph: SkillGraph = DisassemblyGraph.from_dict(body["graph"], EDGE_CODEC)
-            q = QTable.from_dict(body["q"])
-            path = body["greedy_path"]
-            greedy = None if path is None else tuple((int(s), int(a)) for s, a in path)
-            explorer = ExplorerConfig(**body["explorer"])
-            skill = cls(
-                task=str(body["task"]),
-                scene=str(body["scene"]),
-                scene_params=_decode_arrays(body["scene_params"]),
-                search=tuple(str(a) for a in body["search"]),
-                explorer=explorer,
-                graph=graph,
-                q=q,
-                greedy_path=greedy,
-                learning=_decode_arrays(body.get("learning", {})),
-                ilc=None if body.get("ilc") is None else _decode_arrays(body["ilc"]),
-            )
+            graph: SkillGraph = DisassemblyGraph.from_dict(_entry(body, "graph"), EDGE_CODEC)
+        except InputError:
+            raise
         except KeyError as exc:
-            raise InputError(f"missing entry {exc.args[0]!r}") from None
-        except (TypeError, ValueError, PrimitiveInputError) as exc:
-            raise InputError(str(exc)) from None
+            raise InputError(f"entry 'graph': missing key {exc.args[0]!r} in an edge") from None
+        except (TypeError, ValueError, AttributeError, PrimitiveInputError) as exc:
+            raise InputError(f"entry 'graph': {exc}") from None
+        q = QTable.from_dict(_entry(body, "q"))
+        greedy = _greedy_path(_entry(body, "greedy_path"))
         if len(q) != len(graph):
             raise InputError("the Q table does not match the graph")
         if greedy is not None:
             for s, a in greedy:
                 if not (0 <= s < len(graph) and 0 <= a < len(graph.states[s].actions)):
                     raise InputError(f"greedy_path: ({s}, {a}) is not an action of the graph")
-        return skill
+        return cls(
+            task=task,
+            scene=scene,
+            scene_params=dict(scene_params),
+            search=search,
+            explorer=explorer,
+            graph=graph,
+            q=q,
+            greedy_path=greedy,
+            learning=learning,
+            ilc=ilc,
+        )
+
+
+def _decoded(value: Any, name: str) -> Any:
+    """``_decode_arrays(value)``, an :class:`InputError` naming the entry on a malformed array."""
+    try:
+        return _decode_arrays(value)
+    except (TypeError, ValueError, KeyError) as exc:
+        raise InputError(f"entry {name!r}: a malformed array ({exc})") from None
+
+
+def _entry(body: Mapping[str, Any], name: str) -> Any:
+    try:
+        return body[name]
+    except KeyError:
+        raise InputError(f"missing entry {name!r}") from None
+
+
+def _search(value: Any) -> tuple[str, ...]:
+    axes = " ".join(SEARCH_AXES)
+    if not isinstance(value, list) or not value:
+        raise InputError(f"entry 'search' = {value!r}: expected a non-empty list among {axes}")
+    for axis in value:
+        if axis not in SEARCH_AXES:
+            raise InputError(f"entry 'search': {axis!r} is not a DOF; expected among {axes}")
+    if len(set(value)) != len(value):
+        raise InputError(f"entry 'search' = {value!r}: a DOF is named twice")
+    return tuple(value)
+
+
+LIMITS = ("force_limit", "torque_limit")
+"""The safety limits kept in a skill's ``learning`` entry (the task's, replayed in assembly)."""
+
+
+def _learning(value: Any) -> dict[str, Any]:
+    if not isinstance(value, Mapping):
+        raise InputError(f"entry 'learning': expected a mapping, got {type(value).__name__}")
+    for name in LIMITS:
+        if name not in value:
+            continue
+        limit = value[name]
+        ok = isinstance(limit, int | float) and not isinstance(limit, bool)
+        if not (ok and math.isfinite(limit) and limit > 0):
+            raise InputError(f"entry 'learning': {name} = {limit!r}: expected a finite positive number")
+    return dict(value)
+
+
+def _ilc(value: Any) -> dict[str, Any] | None:
+    if value is None:
+        return None
+    from takeapart.assembly.ilc import ForceILC
+
+    data = _decoded(value, "ilc")
+    try:
+        ForceILC.from_dict(data)
+    except InputError as exc:
+        raise InputError(f"entry 'ilc': {exc}") from None
+    return data
+
+
+def _greedy_path(value: Any) -> tuple[tuple[int, int], ...] | None:
+    if value is None:
+        return None
+
+    def index(v: Any) -> bool:
+        return isinstance(v, int) and not isinstance(v, bool) and v >= 0
+
+    if not isinstance(value, list) or not all(
+        isinstance(p, list) and len(p) == 2 and index(p[0]) and index(p[1]) for p in value
+    ):
+        raise InputError(
+            "entry 'greedy_path': expected null or a list of [state, action] pairs of integers; "
+            f"got {value!r}"
+        )
+    return tuple((int(s), int(a)) for s, a in value)
 
 
 def _checksum(body: Mapping[str, Any]) -> str:
@@ -181,9 +273,11 @@ def _checksum(body: Mapping[str, Any]) -> str:
 
 
 def skill_path(path: str | Path) -> Path:
-    """The skill file of ``path``: ``path/skill.json`` for a results folder (an existing folder, or a
-    name without a suffix), else the file itself."""
+    """The skill file of ``path``: the file itself when it is one (whatever its name), ``path/skill.json``
+    for a results folder (an existing folder, or a name without a suffix), else ``path``."""
     p = Path(path)
+    if p.is_file():
+        return p
     return p / SKILL_FILE if p.is_dir() or not p.suffix else p
 
 

@@ -127,3 +127,30 @@ def test_round_trip_and_interpolation() -> None:
 def test_config_refuses_impossible_values(kwargs: dict[str, float]) -> None:
     with pytest.raises(ValueError, match=next(iter(kwargs))):
         ILCConfig(**kwargs)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda d: 5, "expected a mapping of config, cycles, position, rotation; got int"),
+        (lambda d: {**d, "foo": 1}, "unknown key 'foo'"),
+        (lambda d: {k: v for k, v in d.items() if k != "cycles"}, "missing key 'cycles'"),
+        (lambda d: {**d, "cycles": True}, "cycles = True: expected a non-negative integer"),
+        (lambda d: {**d, "config": 5}, "config: must be a mapping, got int"),
+        (lambda d: {**d, "config": {"gain": float("nan")}}, "config: gain = nan: expected a finite number"),
+        (lambda d: {**d, "position": "abc"}, "position: expected an (edges, samples, 3) array of numbers"),
+        (
+            lambda d: {**d, "rotation": np.zeros((2, 7, 3))},
+            "rotation: shape [2, 7, 3], expected [edges, 50, 3]",
+        ),
+        (lambda d: {**d, "rotation": np.zeros((1, 50, 3))}, "position [2, 50, 3] and rotation [1, 50, 3]"),
+        (lambda d: {**d, "position": np.full((2, 50, 3), np.inf)}, "position: expected finite numbers"),
+    ],
+)
+def test_from_dict_refuses_bad_data_naming_the_key(change, message: str) -> None:  # type: ignore[no-untyped-def]
+    from takeapart.errors import InputError
+
+    good = ForceILC.zeros(2, ILCConfig(samples=50)).to_dict()
+    with pytest.raises(InputError) as exc:
+        ForceILC.from_dict(change(good))
+    assert message in str(exc.value)

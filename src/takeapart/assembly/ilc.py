@@ -253,9 +253,37 @@ class ForceILC:
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ForceILC:
-        """Inverse of :meth:`to_dict`."""
-        cfg = ILCConfig(**data["config"])
-        pos = np.asarray(data["position"], dtype=float)
-        rot = np.asarray(data["rotation"], dtype=float)
+        """Inverse of :meth:`to_dict`; raises :class:`~takeapart.errors.InputError` naming the bad key."""
+        from takeapart.config import dataclass_from_mapping
+        from takeapart.errors import InputError
+
+        keys = ("config", "cycles", "position", "rotation")
+        if not isinstance(data, dict):
+            raise InputError(f"expected a mapping of {', '.join(keys)}; got {type(data).__name__}")
+        unknown = sorted(str(k) for k in data if k not in keys)
+        missing = [k for k in keys if k not in data]
+        if unknown or missing:
+            what = f"unknown key {unknown[0]!r}" if unknown else f"missing key {missing[0]!r}"
+            raise InputError(f"{what}; expected the keys {', '.join(keys)}")
+        cfg = dataclass_from_mapping(ILCConfig, data["config"], where="config:")
+        cycles = data["cycles"]
+        if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 0:
+            raise InputError(f"cycles = {cycles!r}: expected a non-negative integer")
+        arrays = []
+        for name in ("position", "rotation"):
+            try:
+                a = np.asarray(data[name], dtype=float)
+            except (TypeError, ValueError):
+                raise InputError(f"{name}: expected an (edges, samples, 3) array of numbers") from None
+            if a.ndim != 3 or a.shape[2] != 3 or (a.shape[0] and a.shape[1] != cfg.samples):
+                raise InputError(
+                    f"{name}: shape {list(a.shape)}, expected [edges, {cfg.samples}, 3] (config.samples)"
+                )
+            if not np.isfinite(a).all():
+                raise InputError(f"{name}: expected finite numbers")
+            arrays.append(a)
+        pos, rot = arrays
+        if pos.shape != rot.shape:
+            raise InputError(f"position {list(pos.shape)} and rotation {list(rot.shape)}: expected one shape")
         edges = [EdgeCorrection(pos[i].copy(), rot[i].copy()) for i in range(pos.shape[0])]
-        return cls(cfg, edges, int(data["cycles"]))
+        return cls(cfg, edges, cycles)
