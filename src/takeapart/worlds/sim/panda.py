@@ -14,6 +14,23 @@ the current state. The wrench in a state is one period old, as on a real arm.
 
 Collisions: only the part meets the fixed part (contype/conaffinity); the arm's own geoms collide with
 nothing (self-collision is off; the scenes keep the arm clear of the fixed part).
+
+Where the simulation is kinder than a real Panda (say so when quoting its figures):
+
+- the wrist wrench is compensated with MuJoCo's exact body acceleration of the step
+  (``mj_objectAcceleration``) and the true mass and inertia of gripper and part, grasp offset included; a
+  real wrist has encoder-derived, delayed accelerations and identified load parameters. With the scenes'
+  default ``force_noise = 0`` it is a perfect sensor (scenes can add noise; ``takeapart assemble
+  --perturb sensor=...`` does);
+- c(q, q̇) + g(q), J and M come from the model itself, exactly;
+- joints keep the Menagerie's armature 0.1 kg·m² and damping 1 N·m·s/rad (servo tuning, not identified:
+  the armature is ~95 % of the inertia about the tool axis); no joint friction, velocity limits or
+  command latency; torques at their limits are clipped silently, where a real arm would stop with a
+  reflex;
+- contact is soft (solref 0.015 s): it holds the clearance once settled (≤ 15 µm at 400 N), but an
+  impact sinks in for a moment, ~0.1 mm at a 10 N pull into the bulb's groove and ~0.3 mm at a 20 N push
+  of the maze pin into a wall at 60 mm/s, and the force peaks are that much smoother than a rigid
+  contact's.
 """
 
 from __future__ import annotations
