@@ -49,34 +49,48 @@ def test_the_same_holds_on_generated_perfect_mazes(rows: int, cols: int, side: s
     assert optimal["sarsa"] <= optimal["hrl"] - 0.4
 
 
-LOOPY = [(4, 4, 1, "east", 6), (4, 5, 2, "south", 7), (3, 6, 2, "north", 9), (4, 4, 3, "west", 10)]
-LOOPY_IDS = [f"{r}x{c}-{n}loops-{s}" for r, c, n, s, _ in LOOPY]
+# Mazes with loops: each shape's first eight generated mazes (maze seeds 0-7, none picked by outcome).
+LOOPY = [(4, 4, 1, "east"), (4, 5, 2, "south"), (3, 6, 2, "north"), (4, 4, 3, "west")]
+LOOPY_IDS = [f"{r}x{c}-{n}loops-{s}" for r, c, n, s in LOOPY]
+MAZE_SEEDS = range(8)
 
 
-@pytest.mark.parametrize(("rows", "cols", "loops", "side", "seed"), LOOPY, ids=LOOPY_IDS)
-def test_with_loops_hrl_gets_out_and_beats_flat_sarsa(
-    rows: int, cols: int, loops: int, side: str, seed: int
+def loop_mazes(rows: int, cols: int, loops: int, side: str) -> list[tuple[int, Layout]]:
+    """(maze seed, layout) of each maze of the shape."""
+    return [
+        (seed, generate_maze(rows, cols, np.random.default_rng(seed), loops=loops, exit_side=side))
+        for seed in MAZE_SEEDS
+    ]
+
+
+@pytest.mark.parametrize(("rows", "cols", "loops", "side"), LOOPY, ids=LOOPY_IDS)
+def test_with_loops_hrl_mostly_gets_out_and_beats_flat_sarsa(
+    rows: int, cols: int, loops: int, side: str
 ) -> None:
-    layout = generate_maze(rows, cols, np.random.default_rng(seed), loops=loops, exit_side=side)
-    optimal, exits = fractions_at_episode_5(layout, runs=60)
-    assert exits["hrl"] >= 0.95
-    assert exits["sarsa"] <= exits["hrl"] - 0.4
-    assert optimal["sarsa"] <= optimal["hrl"] - 0.2
+    # What holds with loops (measured over these 32 mazes: HRL gets out in 0.72-1.00 of the runs, flat
+    # SARSA in 0.05-0.45; the greedy route is a shortest one in 0.35-0.95 against 0.05-0.45).
+    for seed, layout in loop_mazes(rows, cols, loops, side):
+        optimal, exits = fractions_at_episode_5(layout, runs=60)
+        assert exits["hrl"] >= 0.7, (seed, exits)
+        assert exits["sarsa"] <= exits["hrl"] - 0.4, (seed, exits)
+        assert optimal["sarsa"] < optimal["hrl"], (seed, optimal)
 
 
 @pytest.mark.xfail(
     strict=True,
-    reason="known limitation: with loops, SARSA with Q0 = 0 keeps the first route it found to the exit "
-    "(the unexplored alternatives stay at 0, below any positive value), so the greedy route is often "
-    "not the shortest by episode 5 (README, 'Grid maze')",
+    raises=AssertionError,
+    reason="known limitation (issue 2, open): with loops, SARSA with Q0 = 0 keeps the first route it found "
+    "to the exit (the unexplored alternatives stay at 0, below any positive value) and Eq. 2 carries values "
+    "back one decision per visit, so the greedy route is often not the shortest by episode 5 (README, "
+    "'Grid maze')",
 )
-@pytest.mark.parametrize(("rows", "cols", "loops", "side", "seed"), LOOPY[1:], ids=LOOPY_IDS[1:])
+@pytest.mark.parametrize(("rows", "cols", "loops", "side"), LOOPY, ids=LOOPY_IDS)
 def test_with_loops_hrl_finds_the_shortest_route_by_episode_5(
-    rows: int, cols: int, loops: int, side: str, seed: int
+    rows: int, cols: int, loops: int, side: str
 ) -> None:
-    layout = generate_maze(rows, cols, np.random.default_rng(seed), loops=loops, exit_side=side)
-    optimal, _ = fractions_at_episode_5(layout, runs=60)
-    assert optimal["hrl"] >= 0.95
+    for seed, layout in loop_mazes(rows, cols, loops, side):
+        optimal, _ = fractions_at_episode_5(layout, runs=60)
+        assert optimal["hrl"] >= 0.95, (seed, optimal)
 
 
 def test_same_seed_same_summary_different_seed_different() -> None:
