@@ -41,16 +41,14 @@ def test_scripted_waypoints_take_the_bulb_out_and_put_it_back(
     p, robot = bulb
     robot.reset()
     lock = p.lock_angle_deg
-    lift = p.insert_depth + 0.015  # pins clear the top and the bulb's cylinder leaves the bore
+    # above the target key state: the pins clear the top and the whole capsule has left the bore
+    lift = robot.scene.key_states["target"].position[2] + 0.002
 
     turned = move(robot, (0.0, 0.0), (0.0, lock), hold=2.0)  # soft rz lags (sim-notes)
     assert yaw_deg(turned.final.quaternion) == pytest.approx(lock, abs=1.0)
     out = move(robot, (0.0, lock), (lift, lock), ramp=1.5)
     assert out.final.position[2] == pytest.approx(lift, abs=0.001)  # it came out: nothing holds it back
     assert out.peak_force < 10.0  # free motion along the channel, not a forced one
-    scene = robot.scene
-    target = scene.key_states["target"].position
-    assert out.final.position[2] > target[2] - 1e-3
 
     back = move(robot, (lift, lock), (0.0, lock), ramp=1.5)
     assert back.final.position[2] == pytest.approx(0.0, abs=0.0005)

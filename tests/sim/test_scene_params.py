@@ -32,6 +32,7 @@ def _task(tmp_path: Path, scene: str, lines: str) -> Path:
         ("bulb", "lock_angle_deg = 140.0", "lock_angle_deg", "cannot reach"),
         ("bulb", "dead_end_angle_deg = 3.0", "dead_end_angle_deg", "at least"),
         ("bulb", "insert_depth = 0.001", "insert_depth", "at least"),
+        ("bulb", "insert_depth = 0.05", "insert_depth", "fingertips"),
         ("bulb", "lock_angel_deg = 30.0", "lock_angel_deg", "unknown key"),
         ("bulb", 'pins = "two"', "pins", "integer"),
         ("bulb", "offset = [0.0, 0.0, 0.0]", "offset", "expected"),

@@ -64,6 +64,9 @@ wall): the body's bounding box spans the whole casing, and this halves its narro
 GRASP_DEPTH = 0.030
 """Fingertips to TCP [m] along the bulb axis (the gripper holds the top of the bulb)."""
 
+FINGER_CLEARANCE = 0.005
+"""Least gap [m] between the fingertips and the top of the casing in the locked state."""
+
 ABOVE_CASING = 0.020
 """Length [m] of the bulb's cylinder above the top of the casing in the locked state (held by the gripper)."""
 
@@ -131,6 +134,13 @@ class BulbSceneParams:
                 f"insert_depth = {self.insert_depth}: expected at least "
                 f"{2 * (self.pin_radius + self.clearance):.4f} m "
                 "(the exit channel must be longer than the groove is high)"
+            )
+        if self.insert_depth > GRASP_DEPTH - FINGER_CLEARANCE:
+            raise ValueError(
+                f"insert_depth = {self.insert_depth}: expected at most "
+                f"{GRASP_DEPTH - FINGER_CLEARANCE:.3f} m "
+                f"(the gripper's fingertips are {GRASP_DEPTH * 1e3:.0f} mm above the pins and would reach "
+                "into the casing)"
             )
         if self.dead_end_angle_deg < 0 or 0 < self.dead_end_angle_deg < MIN_DEAD_END_DEG:
             raise ValueError(
@@ -327,7 +337,8 @@ def build_bulb_scene(params: BulbSceneParams | None = None) -> Scene:
     key = {
         "start": _tcp_pose(p, origin, 0.0, 0.0),
         "decision": _tcp_pose(p, origin, p.lock_angle_deg, 0.0),
-        "target": _tcp_pose(p, origin, p.lock_angle_deg, p.insert_depth + BELOW_PINS + 0.005),
+        # out of the bore: the capsule's lower cap (bulb_radius below its cylinder) 5 mm above the casing
+        "target": _tcp_pose(p, origin, p.lock_angle_deg, p.insert_depth + BELOW_PINS + p.bulb_radius + 0.005),
     }
     if p.dead_end_angle_deg > 0:
         key["penalty"] = _tcp_pose(p, origin, p.lock_angle_deg + sign * p.dead_end_angle_deg, 0.0)
