@@ -150,6 +150,36 @@ def test_the_fused_controller_equals_the_composition_of_the_pure_functions(scale
     np.testing.assert_allclose(tau, expected, atol=1e-9)
 
 
+def test_the_reported_wrench_is_the_task_wrench_without_the_null_space_term() -> None:
+    """``wrench`` is F of Eqs. 12–13 (K e − D ẋ + f_c), not F − Λ J M⁻¹ τ₀, whatever the posture pull."""
+    m, j = _random_arm(3)
+    rng = np.random.default_rng(7)
+    ctrl = ImpedanceController(
+        7, 0.001, ControllerConfig(torque_rate_limit=1e9, inertia_scaled_damping=False)
+    )
+    cmd = ImpedanceCommand(
+        position=np.array([0.1, 0.0, 0.0]),
+        quaternion=np.array([1.0, 0, 0, 0]),
+        stiffness=np.full(6, 100.0),
+        wrench=np.array([0.5, 0, 0, 0, 0.1, 0]),
+    )
+    ctrl.set_command(cmd)
+    ctrl.set_posture(rng.normal(size=7))  # a posture far from q: a large τ₀
+    ctrl.reset(np.zeros(7))
+    q = rng.normal(size=7)
+    ctrl.torque(
+        np.zeros(3),
+        np.array([1.0, 0, 0, 0]),
+        np.zeros(6),
+        q,
+        np.zeros(7),
+        j,
+        jminv_from_mass_matrix(m, j),
+        np.zeros(7),
+    )
+    np.testing.assert_allclose(ctrl.wrench, [10.5, 0, 0, 0, 0.1, 0], atol=1e-12)
+
+
 def test_the_rate_limit_spreads_a_torque_step_over_periods() -> None:
     ctrl = ImpedanceController(7, 0.001)
     ctrl.set_command(

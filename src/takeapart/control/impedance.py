@@ -360,6 +360,8 @@ class ImpedanceController:
         self._wrench = np.zeros(6)
         self._tmp6 = np.zeros(6)
         self._y6 = np.zeros(6)
+        self._f_task = np.zeros(6)
+        """F − Λ J M⁻¹ τ₀: the task term the joint torque is built from (``_wrench`` stays F)."""
         self._lam_inv = np.zeros((6, 6))
         self._tau0 = np.zeros(n_joints)
         self._tau = np.zeros(n_joints)
@@ -479,9 +481,9 @@ class ImpedanceController:
         jt = jacobian.T
         tmp6 = self._tmp6
         self._solve(self._lam_inv, np.dot(jminv, tau0, out=tmp6), self._y6)
-        f -= self._y6
+        np.subtract(f, self._y6, out=self._f_task)  # not in place: ``wrench`` reports F itself
         tau = self._tau
-        np.dot(jt, f, out=tau)
+        np.dot(jt, self._f_task, out=tau)
         tau += tau0
         tau += bias
         # rate limit, then magnitude limit
