@@ -395,9 +395,23 @@ def sim_factory(
     from takeapart.worlds.sim.panda import PandaRobot
 
     perturb = perturbations or Perturbations()
-    base = dataclasses.replace(
-        params, offset=tuple(a + b for a, b in zip(params.offset, offset, strict=True))
+    total = tuple(a + b for a, b in zip(params.offset, offset, strict=True))
+    # The most a trial can draw, checked now rather than when that trial's scene is built.
+    reach = (
+        abs(total[0]) + perturb.casing,
+        abs(total[1]) + perturb.casing,
+        total[2],
+        abs(total[3]) + perturb.casing_deg,
     )
+    try:
+        base = dataclasses.replace(params, offset=total)
+        dataclasses.replace(base, offset=reach, grasp_offset=(perturb.grasp, perturb.grasp, 0.0))
+    except ValueError as exc:
+        raise InputError(
+            f"the scene's offset {list(params.offset)} plus the offset {list(offset)} and the random casing "
+            f"displacement (±{perturb.casing:g} m, ±{perturb.casing_deg:g}°) leave what the scene takes: "
+            f"{exc}"
+        ) from None
 
     def make(trial: int) -> Robot:
         p = base
