@@ -282,6 +282,17 @@ def test_lateral_offset_ilc_reduces_force_error(policy: AssemblyPolicy) -> None:
     summary = summary_of(experiment)
     assert summary["success"] == [True, True]
     assert len(summary["ilc_rms_force_error_N"]) == 4  # type: ignore[arg-type]
+    assert summary["ilc_prior_cycles"] == 0
+    assert summary["ilc_cycle_coverage"] == [1.0, 1.0, 1.0, 1.0]
+    # continuing from the learned correction: cycle 0 is no longer "before ILC", and the summary says so
+    again = run_experiment(
+        policy,
+        lambda trial: PointMassRobot(world, seed=20 + trial),
+        trials=0,
+        ilc_cycles=0,
+        ilc=experiment.ilc,
+    )
+    assert summary_of(again)["ilc_prior_cycles"] == 3
     assert len(summary["disassembly_force_mean"]) == policy.path_length * 200  # type: ignore[arg-type]
 
 

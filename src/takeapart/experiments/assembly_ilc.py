@@ -63,6 +63,9 @@ class AssemblyExperiment:
     ilc_rms_torque_error: tuple[float, ...]
     ilc_coverage: tuple[float, ...]
     """Fraction of the path grid each ILC cycle reached (1 unless it gave up part-way)."""
+    ilc_prior_cycles: int
+    """Cycles the correction had learned before (a skill's stored ILC): cycle 0 is "before ILC" only
+    when this is 0."""
     cycle_results: tuple[ExecutionResult, ...]
     before_ilc_wrench: FloatArray
     """(E·n, 6) assembly wrench of cycle 0."""
@@ -154,6 +157,7 @@ def run_experiment(
     if any(e.samples != cfg.samples for e in policy.edges):
         raise ValueError(f"policy grids have {policy.edges[0].samples} samples, the ILC {cfg.samples}")
     learner = ilc if ilc is not None else ForceILC.zeros(policy.path_length, cfg)
+    prior_cycles = learner.cycles
     exe = execution or ExecutionConfig()
     n = cfg.samples
     reference = reference_profile(policy)
@@ -197,6 +201,7 @@ def run_experiment(
         tuple(rms_f),
         tuple(rms_m),
         tuple(coverage),
+        prior_cycles,
         tuple(cycles),
         profiles[0],
         profiles[-1],
@@ -259,6 +264,7 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
         "ilc_rms_torque_error_Nm": [round(v, 6) for v in experiment.ilc_rms_torque_error],
         "ilc_cycle_success": [c.success for c in experiment.cycle_results],
         "ilc_cycle_coverage": [round(v, 4) for v in experiment.ilc_coverage],
+        "ilc_prior_cycles": experiment.ilc_prior_cycles,
         "path_progress": [round(float(v), 5) for v in experiment.path_progress],
         "wrench_columns": ["fx", "fy", "fz", "mx", "my", "mz"],
         "reference_wrench": mean_profile([experiment.reference]),
