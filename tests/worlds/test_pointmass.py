@@ -121,6 +121,34 @@ def test_bad_parameters_are_refused_by_name() -> None:
         )
 
 
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("position", np.array([0.0, np.nan, 0.0]), "finite"),
+        ("wrench", np.array([0.0, 0, np.inf, 0, 0, 0]), "finite"),
+        ("quaternion", np.array([1.0, 0, 0, 0.5]), "unit quaternion"),
+        ("frame_position", np.diag([1.0, 2.0, 1.0]), "rotation matrix"),
+        ("frame_orientation", np.diag([1.0, 1.0, -1.0]), "rotation matrix"),
+        ("stiffness", np.ones(5), "shape"),
+    ],
+)
+def test_a_malformed_command_is_refused_as_the_panda_refuses_it(
+    field: str, value: np.ndarray, message: str
+) -> None:
+    """The same validation as the simulated Panda's controller (NaN set points, non-unit quaternions and
+    non-orthonormal frames were taken as they came); the previous command stays in force."""
+    robot = PointMassRobot(FREE)
+    good = {"position": np.zeros(3), "quaternion": np.array([1.0, 0, 0, 0]), "stiffness": np.full(6, 100.0)}
+    _hold(robot, (0.01, 0.0, 0.0), 0.0, good["stiffness"], seconds=0.01)
+    with pytest.raises(InputError, match=field) as exc:
+        robot.command(ImpedanceCommand(**{**good, field: value}))  # type: ignore[arg-type]
+    assert message in str(exc.value)
+    st = robot.state()
+    for _ in range(2000):
+        st = robot.step()
+    np.testing.assert_allclose(st.position, (0.01, 0.0, 0.0), atol=1e-6)
+
+
 def test_same_seed_same_trajectory() -> None:
     params = PointMassParams(force_noise=0.1)
     a, b = PointMassRobot(bulb_slot(), params, seed=3), PointMassRobot(bulb_slot(), params, seed=3)

@@ -240,10 +240,17 @@ _SHAPES = {
 }
 
 
-def _flatten(cmd: ImpedanceCommand) -> dict[str, list[float]]:
-    """Every array field of a command as a flat list of floats, shapes checked."""
+_SET_POINT = ("position", "quaternion", "wrench")
+_GAINS = ("stiffness", "frame_position", "frame_orientation")
+
+
+def _flatten(
+    cmd: ImpedanceCommand, names: tuple[str, ...] = (*_SET_POINT, *_GAINS)
+) -> dict[str, list[float]]:
+    """The array fields ``names`` of a command as flat lists of floats, shapes checked."""
     flat: dict[str, list[float]] = {}
-    for name, shape in _SHAPES.items():
+    for name in names:
+        shape = _SHAPES[name]
         value = np.asarray(getattr(cmd, name), dtype=float)
         if value.shape != shape:
             raise ValueError(f"ImpedanceCommand.{name}: expected shape {shape}, got {value.shape}")
@@ -293,9 +300,20 @@ def validate_command(cmd: ImpedanceCommand) -> None:
     Checks shapes, finiteness, K ≥ 0, ζ ≥ 0, a unit quaternion and rotation matrices (orthonormal,
     det +1), in floats after one ``tolist`` per field: cheap enough for every period of a 1 kHz loop.
     """
-    flat = _flatten(cmd)
-    _check_set_point(flat)
-    _check_gains(flat, cmd.damping_ratio)
+    validate_set_point(cmd)
+    validate_gains(cmd)
+
+
+def validate_set_point(cmd: ImpedanceCommand) -> None:
+    """The set-point half of :func:`validate_command`: position, quaternion and wrench (shapes, finite
+    numbers, a unit quaternion). For a robot that checks the gains only when they change."""
+    _check_set_point(_flatten(cmd, _SET_POINT))
+
+
+def validate_gains(cmd: ImpedanceCommand) -> None:
+    """The gain half of :func:`validate_command`: stiffness, frames and damping ratio (shapes, finite
+    numbers, K ≥ 0, rotation matrices, ζ ≥ 0)."""
+    _check_gains(_flatten(cmd, _GAINS), cmd.damping_ratio)
 
 
 Solve6 = Callable[[FloatArray, FloatArray, FloatArray], None]

@@ -29,6 +29,7 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
+from takeapart.control.impedance import validate_gains, validate_set_point
 from takeapart.control.robot import ImpedanceCommand, RobotState
 from takeapart.errors import InputError
 
@@ -213,18 +214,26 @@ class PointMassRobot:
         """Take a new set point (Eqs. 12-13): precompute the frame-rotated stiffness and damping.
 
         The rotated gains are recomputed only when the stiffness, frames or damping ratio are other
-        objects than last time (a controller that only moves the set point pays for the set point)."""
+        objects than last time (a controller that only moves the set point pays for the set point).
+
+        Validated as the simulated Panda validates (:mod:`takeapart.control.impedance`): the set point
+        every time, the gains when they change; :class:`~takeapart.errors.InputError` (a ValueError)
+        names the field. A refused command leaves the previous one in force."""
+        key = (id(cmd.stiffness), id(cmd.frame_position), id(cmd.frame_orientation), cmd.damping_ratio)
+        try:
+            validate_set_point(cmd)
+            if key != self._gains_key:
+                validate_gains(cmd)
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
         c = self._cmd
         c.position = np.array(cmd.position, dtype=np.float64)
         c.angle = _yaw_of(cmd.quaternion)
         c.wrench = np.array(cmd.wrench, dtype=np.float64)
-        key = (id(cmd.stiffness), id(cmd.frame_position), id(cmd.frame_orientation), cmd.damping_ratio)
         if key == self._gains_key:
             return
         p = self.params
         k = np.asarray(cmd.stiffness, dtype=np.float64)
-        if k.shape != (6,) or np.any(k < 0) or not np.all(np.isfinite(k)):
-            raise InputError(f"ImpedanceCommand.stiffness: expected 6 finite values >= 0, got {k}")
         r_p = np.asarray(cmd.frame_position, dtype=np.float64)
         r_o = np.asarray(cmd.frame_orientation, dtype=np.float64)
         zeta = float(cmd.damping_ratio)
