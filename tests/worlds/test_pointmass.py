@@ -81,6 +81,51 @@ def test_wall_stops_the_part_with_a_spring_force() -> None:
     assert st.force[2] < 0
 
 
+def _press_and_push(normal: float, tangential: float, seconds: float = 3.0) -> tuple[np.ndarray, np.ndarray]:
+    """Press the part onto the wall y = 0 with ``normal`` [N] and push it along x with ``tangential``
+    (no stiffness along x); the x velocities and contact forces y of the last half second."""
+    wall = ConstraintGeometry(
+        (Box((-math.inf,) * 4, (math.inf, 0.0, math.inf, math.inf)),), (0.0, -0.001, 0.0)
+    )
+    robot = PointMassRobot(wall, PointMassParams(friction=0.2))
+    robot.command(
+        ImpedanceCommand(
+            position=np.array([0.0, -0.001, 0.0]),
+            quaternion=np.array([1.0, 0, 0, 0]),
+            stiffness=np.array([0.0, 2000, 2000, 20, 20, 20]),
+            wrench=np.array([tangential, normal + 2000 * 0.001, 0, 0, 0, 0]),
+        )
+    )
+    vx, fy = [], []
+    for _ in range(round(seconds / robot.dt)):
+        st = robot.step()
+        vx.append(st.velocity[0])
+        fy.append(st.force[1])
+    n = round(0.5 / robot.dt)
+    return np.array(vx[-n:]), np.array(fy[-n:])
+
+
+def test_friction_neither_chatters_nor_creeps_faster_when_pressed_harder() -> None:
+    """Below μ f_n the part creeps at v_s f_t / (μ f_n) (the regularised Coulomb law), never reversing
+    its velocity (the explicit law flipped it every step above ~20 N and crept the faster the harder
+    the part was pressed); above μ f_n it slides against μ f_n."""
+    creep = []
+    for normal in (5.0, 10.0, 20.0, 40.0, 80.0):
+        vx, fy = _press_and_push(normal, 0.5)
+        assert fy.mean() == pytest.approx(-normal, rel=0.05)
+        assert np.all(vx >= 0.0), f"the velocity reverses at {normal} N"
+        expected = 1e-3 * 0.5 / (0.2 * -fy.mean())
+        assert vx.mean() == pytest.approx(expected, rel=0.05)
+        assert vx.std() < 0.01 * expected
+        creep.append(vx.mean())
+    assert creep == sorted(creep, reverse=True)
+    # Pushed along the wall harder than μ f_n, the part slides with (f_t − μ f_n) / m.
+    vx, fy = _press_and_push(20.0, 6.0, seconds=0.5)
+    accel = np.diff(vx) / 1e-3
+    mu_fn = 0.2 * -fy.mean()
+    assert accel.mean() == pytest.approx((6.0 - mu_fn) / 2.0, rel=0.02)
+
+
 def test_bulb_slot_frees_the_part_only_through_the_channel() -> None:
     robot = PointMassRobot(bulb_slot(lock_angle_deg=30.0))
     st = _hold(robot, (0, 0, 0.0), math.radians(30.0), (3000, 3000, 500, 20, 20, 20))

@@ -247,9 +247,19 @@ class PointMassRobot:
         self._gains_key = key
         self._gains_refs = (cmd.stiffness, cmd.frame_position, cmd.frame_orientation)
 
-    def _contact(self) -> FloatArray:
+    def _contact(self, applied: FloatArray) -> FloatArray:
         """The wall's generalised force in u-space (4,): spring-damper along the penetration, friction
-        along the wall."""
+        along the wall.
+
+        ``applied`` (4,) is the rest of the generalised force of this step (the command). Friction is
+        the regularised Coulomb law ``μ f_n min(s / v_s, 1)`` of the sliding speed s, taken implicitly:
+        at the tangential velocity the step ends with (backward Euler), which opposes the velocity the
+        step would end with without friction and never exceeds what stops it. The explicit law on the
+        current velocity over-corrected once μ f_n dt / (m v_s) > 2 (above ~20 N of normal force with
+        the defaults), flipping the velocity's sign every step and creeping the faster the harder the
+        part was pressed. The steady creep is the same, v_s f_t / (μ f_n) under a tangential push
+        f_t < μ f_n, and sliding (s > v_s) meets μ f_n as before.
+        """
         u = self._u
         gap = np.minimum(np.maximum(u, self._lower), self._upper) - u
         d2 = np.einsum("ij,ij->i", gap, gap)
@@ -259,18 +269,25 @@ class PointMassRobot:
         p = self.params
         depth = math.sqrt(float(d2[i]))
         normal = gap[i] / depth
+        inv_m = self._inv_m_eff
         # The effective mass of u along the normal: m for the translations, I/r² for the arc.
-        m_n = 1.0 / float(np.dot(normal * normal, self._inv_m_eff))
+        m_n = 1.0 / float(np.dot(normal * normal, inv_m))
         v_n = float(np.dot(self._v, normal))
         f_n = p.wall_stiffness * depth - 2.0 * p.wall_damping_ratio * math.sqrt(p.wall_stiffness * m_n) * v_n
         f_n = max(f_n, 0.0)
         force = f_n * normal
-        if p.friction > 0.0:
-            v_t = self._v - v_n * normal
+        if p.friction > 0.0 and f_n > 0.0:
+            v_pred = self._v + p.dt * inv_m * (applied + force)
+            v_t = v_pred - float(np.dot(v_pred, normal)) * normal
             speed = float(np.linalg.norm(v_t))
             if speed > 0.0:
-                scale = min(speed / p.stiction_speed, 1.0)
-                force -= p.friction * f_n * scale * v_t / speed
+                e = v_t / speed
+                m_t = 1.0 / float(np.dot(e * e, inv_m))  # effective mass along the sliding direction
+                coulomb = p.friction * f_n
+                viscous = coulomb / p.stiction_speed  # the slope of the law below v_s
+                # s_end = speed − dt f / m_t with f = min(viscous s_end, coulomb), solved for f:
+                f = min(coulomb, viscous * speed / (1.0 + viscous * p.dt / m_t))
+                force -= f * e
         return force
 
     def _measure(self, contact: FloatArray) -> RobotState:
@@ -307,7 +324,10 @@ class PointMassRobot:
         err = math.remainder(c.angle - theta, 2.0 * math.pi)
         tau = c.k_z * err - c.d_z * omega + float(c.wrench[5])
         tau = min(max(tau, -p.max_torque), p.max_torque)
-        contact = self._contact()
+        applied = np.empty(4)
+        applied[:3] = f_cmd
+        applied[3] = tau / r  # the torque as a force on the arc coordinate (lever r)
+        contact = self._contact(applied)
         acc = np.empty(4)
         acc[:3] = (f_cmd + contact[:3]) / p.mass
         # Arc coordinate: r θ̈ = r (τ + r F_arc) / I.
