@@ -176,44 +176,116 @@ class DisassemblyGraph(Generic[P, D, E]):
 
     @classmethod
     def from_dict(cls, data: Any, codec: Codec[P, D, E] | None = None) -> DisassemblyGraph[P, D, E]:
-        """Rebuild a graph from :meth:`to_dict` output; raise :class:`InputError` naming the bad entry."""
+        """Rebuild a graph from :meth:`to_dict` output; raise :class:`InputError` naming the bad entry
+        (``graph: states[i].actions[j].key``) and what was expected there.
+
+        Besides the types (a JSON ``"false"`` is not a boolean, ``true`` is not a state id) it checks
+        what the learner relies on: state 0 is the start, a target has no actions, a penalty has exactly
+        the one "back" action and only a penalty has one, and an action is explored (has an edge) if and
+        only if it knows its destination. Errors of the codec's decoders are reported at their entry.
+        """
         c: Codec[P, D, E] = codec if codec is not None else Codec()
         if not isinstance(data, dict) or not isinstance(data.get("states"), list):
             raise InputError("graph: expected a mapping with a list 'states'")
+        _check_keys(data, _GRAPH_KEYS, "graph")
         graph: DisassemblyGraph[P, D, E] = cls()
         n = len(data["states"])
         for i, s in enumerate(data["states"]):
             where = f"graph: states[{i}]"
-            if not isinstance(s, dict) or s.get("id") != i:
-                raise InputError(f"{where}: expected a mapping with 'id' = {i} (ids are discovery order)")
-            try:
-                kind = StateKind(str(s.get("kind")))
-            except ValueError:
-                kinds = ", ".join(k.value for k in StateKind)
-                raise InputError(f"{where}.kind: {s.get('kind')!r}, expected one of {kinds}") from None
+            if not isinstance(s, dict):
+                raise InputError(f"{where}: {type(s).__name__}, expected a mapping")
+            _check_keys(s, _STATE_KEYS, where)
+            if not _is_count(s.get("id")) or s["id"] != i:
+                raise InputError(f"{where}.id: {s.get('id')!r}, expected {i} (ids are discovery order)")
+            kind_value = s.get("kind")
+            if not isinstance(kind_value, str) or kind_value not in _KINDS:
+                raise InputError(f"{where}.kind: {kind_value!r}, expected one of {', '.join(_KINDS)}")
+            kind = StateKind(kind_value)
+            if i == 0 and kind is not StateKind.START:
+                raise InputError(f"{where}.kind: {kind_value!r}, expected 'start' (state 0 is the start)")
+            if "place" not in s:
+                raise InputError(f"{where}: no 'place', expected the state's place")
+            place = _decode(c.decode_place, s["place"], f"{where}.place")
             if not isinstance(s.get("actions"), list):
-                raise InputError(f"{where}.actions: expected a list")
+                raise InputError(f"{where}.actions: {s.get('actions')!r}, expected a list")
+            n_actions = len(s["actions"])
+            if kind is StateKind.TARGET and n_actions != 0:
+                raise InputError(
+                    f"{where}.actions: {n_actions} actions, expected none (a target is terminal)"
+                )
+            if kind is StateKind.PENALTY and n_actions != 1:
+                raise InputError(
+                    f"{where}.actions: {n_actions} actions, expected exactly one, the back action "
+                    "(direction null) of a penalty state"
+                )
             actions: list[Action[D, E]] = []
             for j, a in enumerate(s["actions"]):
-                aw = f"{where}.actions[{j}]"
-                if not isinstance(a, dict):
-                    raise InputError(f"{aw}: expected a mapping")
-                dest = a.get("destination")
-                if dest is not None and (not isinstance(dest, int) or not 0 <= dest < n):
-                    raise InputError(f"{aw}.destination: {dest!r}, expected a state id in [0, {n})")
-                failures = a.get("failures", 0)
-                if not isinstance(failures, int) or failures < 0:
-                    raise InputError(f"{aw}.failures: {failures!r}, expected a count >= 0")
-                actions.append(
-                    Action(
-                        direction=None if a.get("direction") is None else c.decode_direction(a["direction"]),
-                        edge=None if a.get("edge") is None else c.decode_edge(a["edge"]),
-                        destination=dest,
-                        failures=failures,
-                        dropped=bool(a.get("dropped", False)),
-                    )
-                )
-            graph.states.append(
-                KeyState(id=i, kind=kind, place=c.decode_place(s.get("place")), actions=actions)
-            )
+                actions.append(_action_from_dict(a, f"{where}.actions[{j}]", kind, n, c))
+            graph.states.append(KeyState(id=i, kind=kind, place=place, actions=actions))
         return graph
+
+
+_GRAPH_KEYS = ("states",)
+_STATE_KEYS = ("id", "kind", "place", "actions")
+_ACTION_KEYS = ("direction", "edge", "destination", "failures", "dropped")
+_KINDS = tuple(k.value for k in StateKind)
+
+
+def _is_count(value: Any) -> bool:
+    """Whether ``value`` is an integer >= 0, and not a boolean (which Python counts as an int)."""
+    return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+
+def _check_keys(mapping: dict[str, Any], known: tuple[str, ...], where: str) -> None:
+    for key in mapping:
+        if key not in known:
+            raise InputError(f"{where}: unknown key {key!r}, expected among {', '.join(known)}")
+
+
+def _decode(decoder: Callable[[Any], Any], value: Any, where: str) -> Any:
+    """``decoder(value)``, with any error of the decoder reported as an :class:`InputError` at ``where``."""
+    try:
+        return decoder(value)
+    except KeyError as exc:
+        raise InputError(f"{where}: missing key {exc.args[0]!r}") from None
+    except (TypeError, ValueError, AttributeError, IndexError) as exc:  # InputError is a ValueError
+        raise InputError(f"{where}: {exc}") from None
+
+
+def _action_from_dict(a: Any, where: str, kind: StateKind, n_states: int, c: Codec[P, D, E]) -> Action[D, E]:
+    """One action of :meth:`DisassemblyGraph.from_dict`, checked (``where`` names it): each value's
+    type first, then how the values fit together and with the state's kind."""
+    if not isinstance(a, dict):
+        raise InputError(f"{where}: {type(a).__name__}, expected a mapping")
+    _check_keys(a, _ACTION_KEYS, where)
+    raw_direction, raw_edge, dest = a.get("direction"), a.get("edge"), a.get("destination")
+    if dest is not None and (not _is_count(dest) or dest >= n_states):
+        raise InputError(f"{where}.destination: {dest!r}, expected a state id in [0, {n_states})")
+    failures = a.get("failures", 0)
+    if not _is_count(failures):
+        raise InputError(f"{where}.failures: {failures!r}, expected a count >= 0")
+    dropped = a.get("dropped", False)
+    if not isinstance(dropped, bool):
+        raise InputError(f"{where}.dropped: {dropped!r}, expected true or false")
+    if kind is StateKind.PENALTY:
+        for key, value in (("direction", raw_direction), ("edge", raw_edge), ("destination", dest)):
+            if value is not None:
+                raise InputError(
+                    f"{where}.{key}: {value!r}, expected null (a penalty state's only action is back, "
+                    "which reverses the edge it was entered by)"
+                )
+    elif raw_direction is None:
+        raise InputError(
+            f"{where}.direction: null (a back action), expected a direction: only a penalty state has "
+            f"the back action, this is a {kind.value} state"
+        )
+    if (raw_edge is None) != (dest is None):
+        present, missing = ("edge", "destination") if dest is None else ("destination", "edge")
+        raise InputError(
+            f"{where}: {present} without {missing}, expected both (an explored action) or neither"
+        )
+    direction = (
+        None if raw_direction is None else _decode(c.decode_direction, raw_direction, f"{where}.direction")
+    )
+    edge = None if raw_edge is None else _decode(c.decode_edge, raw_edge, f"{where}.edge")
+    return Action(direction=direction, edge=edge, destination=dest, failures=failures, dropped=dropped)
