@@ -12,7 +12,7 @@ from toyworld import ToyEdge, ToyWorld, fork_world
 
 from takeapart.errors import InputError
 from takeapart.learning.graph import Codec, DisassemblyGraph
-from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
+from takeapart.learning.hierarchical import EpisodeStats, HierarchicalLearner, LearningConfig
 from takeapart.learning.protocol import StateKind
 from takeapart.learning.sarsa import QTable
 
@@ -46,7 +46,12 @@ def test_converges_to_the_known_optimal_policy(seed: int) -> None:
 
 def test_values_reach_the_fixed_point_without_exploration() -> None:
     # With ε = 0 the greedy policy is deterministic once learned, so Eq. 2 converges to
-    # Q(B, up) = 10 and Q(A, right) = γ · 10, and the dead end to −10 + γ Q(P, back) = −10 + γ² · 10.
+    # Q(B, up) = 10 and Q(A, right) = γ · 10. The dead end is another matter: this seed enters it once,
+    # through the first episode's tie at A (both values 0), when Q(P, back) is still 0, so
+    # Q(A, left) = 0 + α (−10 + γ · 0 − 0) = −5 and Q(P, back) = α γ Q(A, right) = 0 (A's right not yet
+    # valued either). At ε = 0 a negative action is never chosen again, so both stay there: the dead end
+    # does not reach its fixed point −10 + γ Q(P, back) = −10 + γ³ · 10 = −2.71 without exploration
+    # (see test_dead_end_reaches_its_fixed_point_when_entered_every_episode).
     lrn = learner(fork_world(), 3, epsilon=0.0)
     lrn.learn(200)
     ids = {s.place: s.id for s in lrn.graph.states}
@@ -54,8 +59,103 @@ def test_values_reach_the_fixed_point_without_exploration() -> None:
     q = lrn.q
     assert q.get(ids["B"], dirs["B"].index("up")) == pytest.approx(10.0)
     assert q.get(ids["A"], dirs["A"].index("right")) == pytest.approx(9.0)
-    if "P" in ids:
-        assert q.get(ids["A"], dirs["A"].index("left")) < 0
+    assert "P" in ids  # this seed's first tie at A goes left (a fixed seed: deterministic)
+    assert q.get(ids["A"], dirs["A"].index("left")) == -5.0
+    assert q.get(ids["P"], 0) == 0.0
+
+
+class DeadEndFirst(HierarchicalLearner[str, str, ToyEdge]):
+    """A learner whose first decision of every episode is forced to A's "left" (the dead end); every
+    other decision is the learner's own."""
+
+    def run_episode(self) -> EpisodeStats:
+        self._forced = False
+        return super().run_episode()
+
+    def _choose(self, s: int) -> int | None:
+        if not self._forced:
+            self._forced = True
+            return [a.direction for a in self.graph.states[s].actions].index("left")
+        return super()._choose(s)
+
+
+def test_dead_end_reaches_its_fixed_point_when_entered_every_episode() -> None:
+    # A → P → back to A, then the greedy way A → B → T, every episode: Eq. 2 converges to
+    # Q(P, back) = γ Q(A, right) = γ² · 10 and Q(A, left) = −10 + γ Q(P, back) = −10 + γ³ · 10 = −2.71.
+    lrn = DeadEndFirst(fork_world(), LearningConfig(epsilon=0.0), np.random.default_rng(3))
+    lrn.learn(200)
+    ids = {s.place: s.id for s in lrn.graph.states}
+    dirs = {s.place: [a.direction for a in s.actions] for s in lrn.graph.states}
+    q = lrn.q
+    assert q.get(ids["B"], dirs["B"].index("up")) == pytest.approx(10.0)
+    assert q.get(ids["A"], dirs["A"].index("right")) == pytest.approx(9.0)
+    assert q.get(ids["P"], 0) == pytest.approx(8.1)
+    assert q.get(ids["A"], dirs["A"].index("left")) == pytest.approx(-10.0 + 0.9**3 * 10.0)
+    assert q.get(ids["A"], dirs["A"].index("left")) == pytest.approx(-2.71)
+
+
+def hand_set(
+    world: ToyWorld, states: list[tuple[StateKind, str, list[str], list[float]]]
+) -> tuple[DisassemblyGraph[str, str, ToyEdge], QTable]:
+    """A graph of the given (kind, place, directions, values) states, none explored, and its Q table."""
+    graph: DisassemblyGraph[str, str, ToyEdge] = DisassemblyGraph()
+    q = QTable()
+    for kind, place, directions, values in states:
+        s = graph.add_state(kind, place, directions)
+        q.add_state(len(values))
+        for a, v in enumerate(values):
+            q.set(s, a, v)
+    return graph, q
+
+
+def test_next_action_is_chosen_before_the_update_of_the_last() -> None:
+    # Algorithm 1, line 21: choose a_{k+1}, then update Q(s_k, a_k). A's x always fails (the part
+    # stays at A), ε = 0, Q(A, ·) = [1, 0.5]. Step 1: x fails; a_1 is chosen from the values before
+    # the update, so x again (1 > 0.5), and Q(A, x) = 1 + α (−10 + γ · 1 − 1) = −4.05. Step 2: x fails;
+    # now y is best: Q(A, x) = −4.05 + α (−10 + γ · 0.5 + 4.05) = −6.8. Step 3: y reaches T:
+    # Q(A, y) = 0.5 + α (10 − 0.5) = 5.25. Updating before choosing would try x once only.
+    world = ToyWorld(
+        start="A",
+        links={"A": {"x": ("T", 1), "y": ("T", 1)}},
+        kinds={"A": StateKind.START, "T": StateKind.TARGET},
+        failing={("A", "x")},
+    )
+    graph, q = hand_set(world, [(StateKind.START, "A", ["x", "y"], [1.0, 0.5])])
+    lrn = HierarchicalLearner(
+        world, LearningConfig(epsilon=0.0, max_failures=5), np.random.default_rng(0), graph=graph, q=q
+    )
+    stats = lrn.run_episode()
+    assert world.log == [("explore", "A", "x"), ("explore", "A", "x"), ("explore", "A", "y")]
+    assert lrn.q.row(0) == pytest.approx([-6.8, 5.25], abs=1e-12)
+    assert (stats.actions, stats.failures, stats.reached_target) == (3, 2, True)
+
+
+class ZeroDraws:
+    """A stand-in for the learner's random generator whose every draw is 0: with any ε > 0 every
+    choice of Eq. 3 explores, and the uniform pick is the first listed action."""
+
+    def random(self) -> float:
+        return 0.0
+
+
+def test_update_bootstraps_from_the_action_taken_next_not_from_the_best() -> None:
+    # SARSA, not Q-learning: Q(A, go) is updated with γ Q(B, a_1) for the a_1 actually chosen, here an
+    # exploratory one (B's first action, "bad", valued 2, not "good", valued 8), and a_1 is then taken.
+    world = ToyWorld(
+        start="A",
+        links={"A": {"go": ("B", 1)}, "B": {"bad": ("T", 1), "good": ("T", 1)}},
+        kinds={"A": StateKind.START, "B": StateKind.DECISION, "T": StateKind.TARGET},
+    )
+    graph, q = hand_set(
+        world, [(StateKind.START, "A", ["go"], [0.0]), (StateKind.DECISION, "B", ["bad", "good"], [2.0, 8.0])]
+    )
+    go = graph.states[0].actions[0]
+    go.edge, go.destination = ToyEdge("A", "go", "B", 1), 1
+    lrn = HierarchicalLearner(world, LearningConfig(epsilon=0.5), ZeroDraws(), graph=graph, q=q)  # type: ignore[arg-type]
+    lrn.run_episode()
+    assert world.log == [("execute", "A", "go"), ("explore", "B", "bad")]
+    assert lrn.q.get(0, 0) == pytest.approx(0.5 * 0.9 * 2.0)  # not 0.5 · 0.9 · max(2, 8) = 3.6
+    assert lrn.q.row(1) == pytest.approx([2.0 + 0.5 * (10.0 - 2.0), 8.0])
 
 
 def test_terminal_update_is_alpha_times_reward_error() -> None:
