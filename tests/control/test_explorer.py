@@ -298,6 +298,64 @@ def test_edge_plain_data_round_trip(bulb_walk) -> None:
         RecordedEdge.from_dict({k: v for k, v in edge.to_dict().items() if k != "dmp"})
 
 
+@pytest.mark.parametrize(
+    ("key", "value", "expected"),
+    [
+        ("search", "abc", "list of distinct DOFs"),
+        ("search", 3, "list of distinct DOFs"),
+        ("search", ["z", "z"], "distinct DOFs"),
+        ("search", ["z", "w"], "among x y z rx ry rz"),
+        ("direction", [1.0, 0.0, 0.0], "unit vector of 2"),
+        ("direction", 1.0, "unit vector of 2"),
+        ("direction", [0.5, 0.5], "unit vector"),
+        ("origin", 7, "7 finite numbers"),
+        ("arrival", [0.0] * 7, "unit quaternion"),
+        ("origin_kind", "bend", "one of start, decision"),
+        ("origin_directions", 5, "list of unit vectors"),
+        ("arrival_directions", [[1.0, 0.0], ["a", 0.0]], "'arrival_directions'[1]"),
+        ("dmp", 2, "'dmp'"),
+        ("reverse_dmp", {"kind": "CartesianDMP"}, "'reverse_dmp'"),
+        ("signals", {"t_p": None}, "t_p, t_o, force, torque"),
+        ("duration", float("nan"), "finite positive number"),
+        ("duration", "1.0", "finite positive number"),
+        ("bends", -1, "integer ≥ 0"),
+        ("bends", True, "integer ≥ 0"),
+        ("peak_force", [1.0], "finite number ≥ 0"),
+        ("samples", 3, "mapping of arrays"),
+        ("colour", "red", "unknown entry 'colour'"),
+    ],
+)
+def test_a_bad_edge_entry_is_refused_naming_it(bulb_walk, key: str, value, expected: str) -> None:
+    """A skill file's edge with a bad entry: an InputError naming the entry and what was expected (not
+    "'int' object is not iterable", and a search of "abc" is no search of a, b, c)."""
+    data = {**bulb_walk[2].edge.to_dict(), key: value}
+    with pytest.raises(InputError) as exc:
+        RecordedEdge.from_dict(data)
+    message = str(exc.value)
+    assert key in message
+    assert expected in message
+    assert "expected" in message
+
+
+def test_an_edge_with_bad_samples_is_refused_naming_the_array(bulb_walk) -> None:
+    edge = bulb_walk[2].edge
+    times = np.linspace(0.0, 1.0, 5)
+    samples = {
+        "times": times,
+        "positions": np.zeros((5, 3)),
+        "quaternions": np.tile([1.0, 0, 0, 0], (5, 1)),
+        "tangents_p": np.zeros((5, 3)),
+        "tangents_o": np.zeros((5, 3)),
+        "forces": np.zeros((5, 3)),
+        "torques": np.zeros((4, 3)),
+    }
+    with pytest.raises(InputError, match=r"'samples'\['torques'\].*\(T, 3\) with T = 5"):
+        RecordedEdge.from_dict({**edge.to_dict(), "samples": samples})
+    again = RecordedEdge.from_dict({**edge.to_dict(), "samples": {**samples, "torques": np.zeros((5, 3))}})
+    assert again.samples is not None
+    np.testing.assert_array_equal(again.samples.times, times)
+
+
 def test_subspace_frame_is_a_rotation_with_roles() -> None:
     for t, mask in (((0.6, 0.8, 0.0), (True, True, False)), ((0.0, 0.0, -1.0), (False, False, True))):
         r, roles = subspace_frame(t, mask)
