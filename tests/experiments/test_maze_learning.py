@@ -190,3 +190,16 @@ def test_greedy_route_check_follows_ties_and_rejects_detours() -> None:
     q.set(1, 1, 11.0)
     graph.states[1].actions[1].edge, graph.states[1].actions[1].destination = Corridor(((1, 5), (5, 5))), 0
     assert greedy_route_moves(graph, q) is None  # the greedy route loops back to the start
+
+
+def test_greedy_route_check_skips_dropped_actions_as_the_greedy_policy_does() -> None:
+    graph, q = hand_built(4, 6)
+    east = graph.states[0].actions[1]
+    q.set(0, 1, 9.5)  # the long way east is best...
+    assert greedy_route_moves(graph, q) == {7}
+    east.failures, east.dropped = 2, True  # ...but dropped: the policy goes west
+    assert greedy_route_moves(graph, q) == {5}
+    q.set(0, 1, 9.0)  # nor is a tie with a dropped action a tie
+    assert greedy_route_moves(graph, q) == {5}
+    graph.states[0].actions[0].dropped = True  # nothing left to choose at the start
+    assert greedy_route_moves(graph, q) is None

@@ -255,6 +255,30 @@ def test_greedy_path_is_undetermined_through_ties_and_unexplored_actions() -> No
     assert lrn.greedy_path() is None
 
 
+def test_greedy_path_skips_dropped_actions_as_the_greedy_policy_does() -> None:
+    # A's y has the best value but is dropped; the ε = 0 policy takes x, and so must greedy_path.
+    world = ToyWorld(
+        start="A",
+        links={"A": {"x": ("T", 1), "y": ("T", 1)}},
+        kinds={"A": StateKind.START, "T": StateKind.TARGET},
+    )
+    graph, q = hand_set(
+        world, [(StateKind.START, "A", ["x", "y"], [1.0, 5.0]), (StateKind.TARGET, "T", [], [])]
+    )
+    x, y = graph.states[0].actions
+    x.edge, x.destination = ToyEdge("A", "x", "T", 1), 1
+    y.failures, y.dropped = 2, True
+    lrn = HierarchicalLearner(world, LearningConfig(epsilon=0.0), np.random.default_rng(0), graph=graph, q=q)
+    assert lrn.greedy_path() == [(0, 0)]
+    q.set(0, 1, 1.0)  # a tie with a dropped action is no tie for the policy
+    assert lrn.greedy_path() == [(0, 0)]
+    stats = lrn.run_episode()
+    assert world.log == [("execute", "A", "x")]
+    assert list(stats.path) == [0, 1]
+    x.dropped = True  # nothing left to choose
+    assert lrn.greedy_path() is None
+
+
 def test_resumed_learner_continues_exactly() -> None:
     world = fork_world()
     lrn = learner(world, 5)

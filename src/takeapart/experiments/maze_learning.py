@@ -103,9 +103,10 @@ def greedy_route_moves(graph: MazeGraph, q: QTable) -> frozenset[int] | None:
     """The cell moves of the greedy policy's (ε = 0 in Eq. 3) route from the start to an exit, over
     every way it may break its ties; None if some way does not get out.
 
-    Every branch through a tie of best values is followed (exact ties of positive values do occur,
-    between equally short routes); each must use explored actions only, pass no penalty state and visit
-    no state twice. A single number in the set means the greedy route's length is determined.
+    The best values are those of the actions not dropped, as for the learner's own ε = 0 choice. Every
+    branch through a tie of best values is followed (exact ties of positive values do occur, between
+    equally short routes); each must use explored actions only, pass no penalty state and visit no
+    state twice. A single number in the set means the greedy route's length is determined.
     """
     lengths: set[int] = set()
 
@@ -114,15 +115,16 @@ def greedy_route_moves(graph: MazeGraph, q: QTable) -> frozenset[int] | None:
         if state.kind is StateKind.TARGET:
             lengths.add(moves)
             return True
-        row = q.row(s)
+        actions = state.actions
+        row = [(i, v) for i, v in enumerate(q.row(s)) if not actions[i].dropped]
         if s in seen or state.kind is StateKind.PENALTY or not row:
             return False
-        best = max(row)
-        for i, value in enumerate(row):
+        best = max(v for _, v in row)
+        for i, value in row:
             if value != best:
                 continue
-            action = state.actions[i]
-            if action.dropped or action.destination is None or action.edge is None:
+            action = actions[i]
+            if action.destination is None or action.edge is None:
                 return False
             if not branch(action.destination, moves + action.edge.moves, seen | {s}):
                 return False

@@ -247,10 +247,12 @@ class HierarchicalLearner(Generic[P, D, E]):
         """The greedy policy (ε = 0) read off Q from the start: ``[(state_id, action_index), ...]`` up
         to the target, the last action being the one that arrives there.
 
-        None when the greedy path is undetermined or does not reach the target: through a tie of the
-        best values (the policy would toss a coin), an unexplored or dropped best action (its end is
-        unknown), a penalty state (the greedy path leads into a dead end), or a state visited twice
-        (the greedy path loops). An empty graph has no path either.
+        The best action is taken among the actions not dropped, as the ε = 0 policy of
+        :meth:`run_episode` takes it. None when the greedy path is undetermined or does not reach the
+        target: through a tie of the best values (the policy would toss a coin), an unexplored best
+        action (its end is unknown), a state whose actions are all dropped, a penalty state (the
+        greedy path leads into a dead end), or a state visited twice (the greedy path loops). An
+        empty graph has no path either.
         """
         if not self.graph.states:
             return None
@@ -259,14 +261,17 @@ class HierarchicalLearner(Generic[P, D, E]):
         s = 0
         while self.graph.states[s].kind is not StateKind.TARGET:
             state = self.graph.states[s]
-            if s in seen or state.kind is StateKind.PENALTY or not state.actions:
+            available = state.available()
+            if s in seen or state.kind is StateKind.PENALTY or not available:
                 return None
             seen.add(s)
-            a = strict_argmax(self.q.values(s))
-            if a is None:
+            row = self.q.row(s)
+            best = strict_argmax([row[i] for i in available])
+            if best is None:
                 return None
+            a = available[best]
             action = state.actions[a]
-            if action.dropped or action.destination is None:
+            if action.destination is None:
                 return None
             steps.append((s, a))
             s = action.destination
