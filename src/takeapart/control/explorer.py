@@ -112,7 +112,8 @@ class ExplorerConfig:
     turn_threshold_deg: float = 3.0
     """δ_r [deg]: the rotational counterpart of δ."""
     probe_count: int = 8
-    """M: directions probed at a state in a search of two or more DOFs (a 1-DOF search probes ±)."""
+    """M: directions probed at a state in a search of two or more DOFs (a 1-DOF search probes ±; one
+    of k ≥ 4 DOFs at least 2k: ± each axis of a random frame, :func:`probe_directions`)."""
     probe_angle_deg: float = 45.0
     """A probe counts only if its displacement lies within this angle of the pulse direction."""
     probe_duration: float = 0.15
@@ -535,23 +536,40 @@ def filter_tangent(tangent: FloatArray, increment: FloatArray, gain: float) -> F
 def probe_directions(k: int, count: int, rng: np.random.Generator) -> FloatArray:
     """Unit vectors to probe in a k-dimensional subspace (method.md §4: random offset, uniform spacing).
 
-    k = 1: ±1. k = 2: ``count`` angles 2πi/count + a random offset. k ≥ 3: ``count`` points of a
-    Fibonacci sphere (its first three dimensions) turned by a random rotation.
+    k = 1: ±1. k = 2: ``count`` angles 2πi/count + a random offset. k = 3: ``count`` points of a
+    Fibonacci sphere turned by a random rotation. k ≥ 4: ± the axes of a random rotation (a
+    cross-polytope: the 2k best-spread directions, spanning the space), then, while fewer than
+    ``count``, the direction farthest from every probe so far among a seeded set of candidates and its
+    opposite; so ``max(count, 2k)`` probes.
     """
     if k == 1:
         return np.array([[1.0], [-1.0]])
     if k == 2:
         a = rng.uniform(0.0, 2.0 * math.pi) + 2.0 * math.pi * np.arange(count) / count
         return np.column_stack([np.cos(a), np.sin(a)])
-    i = np.arange(count) + 0.5
-    z = 1.0 - 2.0 * i / count
-    phi = math.pi * (1.0 + math.sqrt(5.0)) * i
-    pts = np.zeros((count, k))
-    rad = np.sqrt(1.0 - z * z)
-    pts[:, 0], pts[:, 1], pts[:, 2] = rad * np.cos(phi), rad * np.sin(phi), z
+    if k == 3:
+        i = np.arange(count) + 0.5
+        z = 1.0 - 2.0 * i / count
+        phi = math.pi * (1.0 + math.sqrt(5.0)) * i
+        rad = np.sqrt(1.0 - z * z)
+        pts = np.column_stack([rad * np.cos(phi), rad * np.sin(phi), z])
+        q, _ = np.linalg.qr(rng.normal(size=(k, k)))
+        out: FloatArray = pts @ q.T
+        return out
     q, _ = np.linalg.qr(rng.normal(size=(k, k)))
-    out: FloatArray = pts @ q.T
-    return out
+    probes = np.vstack([q.T, -q.T])
+    if count > 2 * k:
+        candidates = rng.normal(size=(256 * k, k))
+        candidates /= np.linalg.norm(candidates, axis=1, keepdims=True)
+        nearest = np.max(candidates @ probes.T, axis=1)  # cosine to the nearest probe
+        extra: list[FloatArray] = []
+        while len(extra) < count - 2 * k:  # in opposite pairs, as the axes are
+            best = candidates[int(np.argmin(nearest))]
+            for u in (best, -best)[: count - 2 * k - len(extra)]:
+                extra.append(u)
+                nearest = np.maximum(nearest, candidates @ u)
+        probes = np.vstack([probes, extra])
+    return probes
 
 
 def _cluster(
