@@ -13,7 +13,7 @@ from toyworld import ToyEdge, ToyWorld, fork_world
 from takeapart.errors import InputError
 from takeapart.learning.graph import Codec, DisassemblyGraph
 from takeapart.learning.hierarchical import EpisodeStats, HierarchicalLearner, LearningConfig
-from takeapart.learning.protocol import StateKind
+from takeapart.learning.protocol import Observation, StateKind, Transition
 from takeapart.learning.sarsa import QTable
 
 
@@ -227,6 +227,69 @@ def test_later_arrival_grows_the_action_list() -> None:
     assert sorted(str(a.direction) for a in b.actions) == ["back", "down", "up"]
     assert len(lrn.q.values(b.id)) == 3
     assert named_path(lrn) == [("A", "right"), ("B", "up")]
+
+
+def test_a_known_edge_that_arrives_elsewhere_fails_and_ends_the_episode() -> None:
+    # Once A → right → B is known, its replay slips into C: a failure of A's right (cost and strike),
+    # nothing of C merged into B (whose list would gain C's "on"), and the episode ends at once, since
+    # the part is not where the graph says (the next action would start from the wrong place).
+    world = fork_world()
+    lrn = learner(world, 3, epsilon=0.0)
+    lrn.learn(5)
+    assert named_path(lrn) == [("A", "right"), ("B", "up")]
+    graph_before, q_before = lrn.graph.to_dict(), lrn.q.to_dict()
+    world.slips[("execute", "A", "right")] = "C"
+    world.log.clear()
+    stats = lrn.run_episode()
+    assert world.log == [("execute", "A", "right")]
+    assert (stats.actions, stats.failures, stats.reached_target, stats.path) == (1, 1, False, (0,))
+    right = [a.direction for a in lrn.graph.states[0].actions].index("right")
+    expected = copy.deepcopy(graph_before)
+    expected["states"][0]["actions"][right]["failures"] = 1
+    assert lrn.graph.to_dict() == expected  # no state, action or edge changed but the strike
+    q_right = q_before["values"][0][right]  # a failure's update, bootstrapped from A's next choice
+    assert lrn.q.get(0, right) == pytest.approx(q_right + 0.5 * (-10.0 + 0.9 * q_right - q_right))
+    del world.slips[("execute", "A", "right")]
+    assert lrn.run_episode().reached_target  # reset() puts the part back; learning goes on
+
+
+def test_a_back_that_arrives_elsewhere_fails_and_ends_the_episode() -> None:
+    world = fork_world()
+    lrn = DeadEndFirst(world, LearningConfig(epsilon=0.0), np.random.default_rng(3))
+    lrn.learn(3)
+    world.slips[("back", "P", "left")] = "B"  # back from the dead end slips to B instead of A
+    n_actions = [len(s.actions) for s in lrn.graph.states]
+    world.log.clear()
+    stats = lrn.run_episode()
+    assert world.log == [("execute", "A", "left"), ("back", "P", "left")]
+    assert (stats.failures, stats.reached_target) == (1, False)
+    p = next(s for s in lrn.graph.states if s.place == "P")
+    assert stats.path == (0, p.id)
+    assert p.actions[0].failures == 1
+    assert [len(s.actions) for s in lrn.graph.states] == n_actions  # B's ways not merged into A
+
+
+class PrimedArrivals(ToyWorld):
+    """A toy world whose replays report their end with a prime ("B'"), which its same_place takes for
+    the same state: a lower level that matches places within a tolerance."""
+
+    def execute(self, edge: ToyEdge) -> Transition[str, str, ToyEdge]:
+        tr = super().execute(edge)
+        obs = tr.arrival
+        return dataclasses.replace(tr, arrival=Observation(obs.place + "'", obs.kind, obs.directions))
+
+    def same_place(self, a: str, b: str) -> bool:
+        return a.rstrip("'") == b.rstrip("'")
+
+
+def test_arrivals_are_matched_by_the_lower_levels_own_same_place() -> None:
+    world = fork_world()
+    primed = PrimedArrivals(world.start, world.links, world.kinds)
+    lrn = learner(primed, 3)
+    history = lrn.learn(60)
+    assert any(kind == "execute" for kind, _, _ in primed.log)
+    assert sum(h.failures for h in history) == 0
+    assert all(h.reached_target for h in history)
 
 
 def test_max_actions_ends_an_episode_without_a_target() -> None:

@@ -21,6 +21,8 @@ class ToyWorld:
 
     ``failing`` holds ``(place, direction)`` pairs whose motion always fails; ``late`` holds directions
     that a place reports only from its second observation on (a probe that missed a way the first time).
+    ``slips`` maps a log entry ``(call, place, direction)`` of ``execute`` or ``back`` to the place the
+    motion ends at instead (a lower level that reports success elsewhere than at the edge's end).
     Every call is logged so that tests can check what the learner asked for.
     """
 
@@ -29,6 +31,7 @@ class ToyWorld:
     kinds: dict[str, StateKind]
     failing: set[tuple[str, str]] = field(default_factory=set)
     late: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    slips: dict[tuple[str, str, str], str] = field(default_factory=dict)
     position: str = ""
     log: list[tuple[str, str, str]] = field(default_factory=list)
     reported: dict[str, set[str]] = field(default_factory=dict)
@@ -60,13 +63,15 @@ class ToyWorld:
 
     def execute(self, edge: ToyEdge) -> Transition[str, str, ToyEdge]:
         assert edge.origin == self.position
-        self.log.append(("execute", edge.origin, edge.direction))
-        return self._go(edge, edge.end)
+        entry = ("execute", edge.origin, edge.direction)
+        self.log.append(entry)
+        return self._go(edge, self.slips.get(entry, edge.end))
 
     def back(self, edge: ToyEdge) -> Transition[str, str, ToyEdge]:
         assert edge.end == self.position
-        self.log.append(("back", edge.end, edge.direction))
-        return self._go(edge, edge.origin)
+        entry = ("back", edge.end, edge.direction)
+        self.log.append(entry)
+        return self._go(edge, self.slips.get(entry, edge.origin))
 
     def same_place(self, a: str, b: str) -> bool:
         return a == b

@@ -16,6 +16,12 @@ One episode (Algorithm 1, lines 2-21, with method.md §2):
 
 A failed motion (the lower level's ``ok`` False) leaves the part where it was, costs ``reward_failure``
 and counts against the action; an action that failed ``max_failures`` times is dropped.
+
+A known edge (or "back") must arrive at the state it is known to lead to, as the lower level's own
+``same_place`` judges. If it reports success elsewhere (a slip into another corridor, a drifted pose),
+the step counts as a failure of the action (the same cost and strike), nothing of the arrival is merged
+into the graph, and the episode ends there: the part is not where the graph says, and only ``reset()``
+brings it back to a known state.
 """
 
 from __future__ import annotations
@@ -109,7 +115,8 @@ class EpisodeStats:
     duration: float
     """Time taken, the sum of the transitions' ``duration`` (0 on a grid)."""
     reached_target: bool
-    """False when the episode was cut off by ``max_actions`` or got stuck (every action dropped)."""
+    """False when the episode was cut off by ``max_actions``, got stuck (every action dropped), or
+    ended because a known edge arrived elsewhere than at its known end."""
     path: tuple[int, ...]
     """Ids of the states passed, from the start; a failed motion adds nothing."""
     new_states: int
@@ -183,8 +190,20 @@ class HierarchicalLearner(Generic[P, D, E]):
             moves += tr.moves
             duration += tr.duration
 
-            if not tr.ok:
-                # The lower level has put the part back at s: the same state, a cost, and a strike.
+            # A known edge, or back, must arrive where it is known to lead (the lower level judges).
+            lost = False
+            if tr.ok:
+                if action.direction is None:
+                    assert incoming is not None  # checked before the motion
+                    expected: int | None = incoming[1]
+                else:
+                    expected = action.destination  # None for a new edge: its end is found or added below
+                if expected is not None:
+                    known, arrived = states[expected].place, tr.arrival.place
+                    lost = arrived is not known and not lower.same_place(known, arrived)
+            if not tr.ok or lost:
+                # The lower level has put the part back at s (or, lost, has not arrived where it should:
+                # the episode ends below): the same state, a cost, and a strike.
                 failures += 1
                 action.failures += 1
                 if action.failures >= cfg.max_failures:
@@ -215,6 +234,8 @@ class HierarchicalLearner(Generic[P, D, E]):
             a_next = self._choose(s_next)
             q_next = 0.0 if a_next is None else q.get(s_next, a_next)
             q.set(s, a, sarsa_update(q_sa, r, q_next, cfg.alpha, cfg.gamma))
+            if lost:
+                break
             s, a = s_next, a_next
 
         return EpisodeStats(
