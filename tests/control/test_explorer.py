@@ -12,6 +12,7 @@ from takeapart.control.explorer import (
     CompliantExplorer,
     ExplorerConfig,
     RecordedEdge,
+    SafetyLimitError,
     describe_direction,
     filter_tangent,
     probe_directions,
@@ -177,6 +178,31 @@ def test_time_budget_fails_the_edge_and_returns_to_the_origin() -> None:
     assert tr.arrival.kind is StateKind.START
     assert ex.same_place(ex._place(), start.place)
     assert abs(_angle(ex._place())) < 2.0
+
+
+def test_a_probe_that_reaches_the_safety_limit_finds_that_way_blocked() -> None:
+    """With a 0.35 N·m limit the probes against the slot's walls (0.3 N·m pulses, ~0.7 N·m on impact)
+    reach it, pushing or springing back: each is a blocked direction, at the start and at the junction
+    alike; neither the reset nor the edge fails (the private abort escaped both)."""
+    robot = PointMassRobot(bulb_slot())
+    ex = CompliantExplorer(robot, ("z", "rz"), ExplorerConfig(), np.random.default_rng(0), torque_limit=0.35)
+    start = ex.reset()
+    assert ex.peak_torque > 0.35  # the limit was reached
+    assert [_dominant(d, ex.search) for d in start.directions] == ["+rz"]
+    ex.peak_torque = 0.0
+    tr = ex.explore(start.place, start.directions[0])
+    assert ex.peak_torque > 0.35  # reached again, by the probes at the junction
+    assert tr.ok, tr.reason
+    assert tr.arrival.kind is StateKind.DECISION
+    assert sorted(_dominant(d, ex.search) for d in tr.arrival.directions) == ["+rz", "+z", "-rz"]
+
+
+def test_a_start_beyond_the_safety_limit_fails_the_reset_clearly() -> None:
+    """Held at a start 1 mm inside a wall (~50 N of contact): no edge to fail, so reset says so."""
+    geometry = dataclasses.replace(bulb_slot(), start_position=(0.0, 0.0, -1.3e-3))
+    ex = CompliantExplorer(PointMassRobot(geometry), ("z", "rz"), ExplorerConfig(), np.random.default_rng(0))
+    with pytest.raises(SafetyLimitError, match=r"reset: .*at the start.*safety limit 40 N"):
+        ex.reset()
 
 
 def test_maze_bend_junction_and_exit() -> None:

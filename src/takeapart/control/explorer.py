@@ -54,6 +54,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field, fields
 from typing import Any
 
@@ -63,7 +64,7 @@ from numpy.typing import NDArray
 
 from takeapart.control.compliance import AXES, axis_stiffness, search_masks, subspace_frame
 from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
-from takeapart.errors import InputError
+from takeapart.errors import InputError, TakeapartError
 from takeapart.geometry import Pose
 from takeapart.learning.protocol import Observation, StateKind, Transition
 from takeapart.primitives.dmp import CartesianDMP, reverse_phase
@@ -76,6 +77,7 @@ __all__ = [
     "EdgeSamples",
     "ExplorerConfig",
     "RecordedEdge",
+    "SafetyLimitError",
     "describe_direction",
     "filter_tangent",
     "probe_directions",
@@ -673,6 +675,11 @@ class _Abort(Exception):
     """An explored or executed edge must stop (limit, budget, blocked); the message says why."""
 
 
+class SafetyLimitError(TakeapartError):
+    """The contact wrench exceeded the safety limits where no edge can fail: holding the part at the
+    start in :meth:`CompliantExplorer.reset` (the message gives the wrench and the limits)."""
+
+
 @dataclass
 class _Recorder:
     """Samples of the motion being explored (only while following)."""
@@ -784,17 +791,25 @@ class CompliantExplorer:
         self.sim_time = 0.0
         self._steps = 0
         self._check_limits = True
+        self._over_limit = False  # set by every step whose wrench exceeds a limit (checked or not)
 
     # -- LowerLevel --------------------------------------------------------------------------------------
 
     def reset(self) -> Observation[Pose, Direction]:
         """Bring the part to the start and probe there (Table I: start state, "searching for admissible
-        directions"); the start's directions include every way (there is no way back)."""
+        directions"); the start's directions include every way (there is no way back).
+
+        A probe that reaches the safety limits finds its direction blocked (as everywhere); the contact
+        wrench exceeding them while the part is merely held at the start raises
+        :class:`SafetyLimitError` (no edge to fail: the limits are too low for the start)."""
         st = self.robot.reset()
         self._ref_p = np.array(st.position, dtype=np.float64)
         q = st.quaternion
         self._ref_q = (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
-        self._settle(self._scaled(st), self.config.settle_time)
+        try:
+            self._settle(self._scaled(st), self.config.settle_time)
+        except _Abort as exc:
+            raise SafetyLimitError(f"reset: holding the part at the start, the {exc}") from None
         self._start_s = self._scaled(self.robot.state())
         dirs, _, _ = self._probe(None)
         obs: Observation[Pose, Direction] = Observation(self._place(), StateKind.START, dirs)
@@ -956,12 +971,25 @@ class CompliantExplorer:
         m = math.sqrt(float(st.torque @ st.torque))
         self.peak_force = max(self.peak_force, f)
         self.peak_torque = max(self.peak_torque, m)
-        if self._check_limits and (f > self.force_limit or m > self.torque_limit):
-            raise _Abort(
-                f"contact wrench {f:.1f} N / {m:.2f} N·m exceeded the safety limit "
-                f"{self.force_limit:g} N / {self.torque_limit:g} N·m"
-            )
+        if f > self.force_limit or m > self.torque_limit:
+            self._over_limit = True
+            if self._check_limits:
+                raise _Abort(
+                    f"contact wrench {f:.1f} N / {m:.2f} N·m exceeded the safety limit "
+                    f"{self.force_limit:g} N / {self.torque_limit:g} N·m"
+                )
         return st
+
+    @contextmanager
+    def _limits_off(self) -> Iterator[None]:
+        """Step without enforcing the safety limits (peaks and ``_over_limit`` are still kept): for
+        motions back to where the part just rested (a probe's spring-back, a retrace)."""
+        saved = self._check_limits
+        self._check_limits = False
+        try:
+            yield
+        finally:
+            self._check_limits = saved
 
     def _wrench(self, u: FloatArray, magnitude: float = 1.0) -> FloatArray:
         """(6,) the pulse f₀ u (forces on searched translations, torques on searched rotations)."""
@@ -996,6 +1024,10 @@ class CompliantExplorer:
 
         The pulse ends early once the part moved 1.5 δ (a success is certain) or once it has stalled
         (moved less than δ/20 in the last 50 ms, after ``probe_min_duration``): a blocked probe costs little.
+
+        A probe whose contact wrench reaches the safety limits, pushing or springing back, found that
+        way blocked (zero displacement); the spring-back itself always completes (limits not enforced:
+        it returns to where the part rested).
         """
         cfg = self.config
         dt = self.robot.dt
@@ -1005,6 +1037,7 @@ class CompliantExplorer:
         lag = max(1, round(0.05 / dt))
         early = max(lag, round(cfg.probe_min_duration / dt))
         past: list[FloatArray] = []
+        self._over_limit = False
         try:
             for i in range(max(1, round(cfg.probe_duration / dt))):
                 disp = self._scaled(self._step()) - hold
@@ -1016,15 +1049,17 @@ class CompliantExplorer:
                     if float(change @ change) < 0.0025:
                         break
         except _Abort:
-            # The pulse hit something hard enough to reach the safety limit: that way is blocked.
-            disp = np.zeros(len(hold))
+            pass  # the pulse hit something hard enough to reach the safety limit (below)
         # Back to the hold pose stiffly: with friction a soft spring would leave the part where the
         # pulse pushed it (e.g. half-way into a side channel, from where it would follow the channel).
         self._command(hold, *self._return_frames)
-        for _ in range(max(1, round(cfg.return_duration / dt))):
-            back = self._scaled(self._step()) - hold
-            if float(back @ back) < 0.04:
-                break
+        with self._limits_off():
+            for _ in range(max(1, round(cfg.return_duration / dt))):
+                back = self._scaled(self._step()) - hold
+                if float(back @ back) < 0.04:
+                    break
+        if self._over_limit:  # reached the safety limit: that way is blocked
+            disp = np.zeros(len(hold))
         return disp
 
     def _probe(
@@ -1063,9 +1098,12 @@ class CompliantExplorer:
                 found.append(d)
                 pushed.append(u)
                 free_ahead += not back and float(d @ u) / n >= cos_free
-        st = self._settle(hold, 0.05)
+        self._over_limit = False
+        with self._limits_off():  # holding where the part rested (just after a probe's impact)
+            st = self._settle(hold, 0.05)
         quiet = (
-            math.sqrt(float(st.force @ st.force)) < cfg.target_force
+            not self._over_limit
+            and math.sqrt(float(st.force @ st.force)) < cfg.target_force
             and math.sqrt(float(st.torque @ st.torque)) < 0.1 * cfg.target_force
         )
         # Unconstrained: free in (nearly) every direction but the way back, which may still be walled
@@ -1432,8 +1470,7 @@ class CompliantExplorer:
     def _retrace(self, rec: _Recorder) -> None:
         """After a failure, run the recorded path backwards to where the edge started."""
         cfg = self.config
-        self._check_limits = False
-        try:
+        with self._limits_off():
             r_p, r_o, k = self._frames(
                 np.zeros(len(self.search)),
                 (cfg.follow_stiffness, cfg.follow_rot_stiffness),
@@ -1444,8 +1481,6 @@ class CompliantExplorer:
                 self._step()
             for _ in range(max(1, round(cfg.settle_time / self.robot.dt))):
                 self._step()
-        finally:
-            self._check_limits = True
 
     # -- primitives ------------------------------------------------------------------------------------
 
