@@ -35,6 +35,7 @@ def test_maze_command_writes_summary_and_pictures(tmp_path: Path) -> None:
         assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "hrl" in proc.stdout
     assert "sarsa" in proc.stdout
+    assert "cut: episodes stopped at max_actions = 10000" in proc.stdout
 
     again = takeapart("maze", "--runs", "4", "--episodes", "5", "--seed", "2", "--out", tmp_path / "again")
     assert again.returncode == 0, again.stderr
@@ -130,3 +131,25 @@ def test_full_size_paper_experiment(tmp_path: Path) -> None:
         methods["sarsa"]["greedy_optimal_fraction"][4] <= methods["hrl"]["greedy_optimal_fraction"][4] - 0.4
     )
     assert methods["hrl"]["states_max"] < methods["sarsa"]["states_max"]
+
+
+def test_the_table_counts_the_episodes_cut_at_max_actions() -> None:
+    from takeapart.commands.maze import format_table
+    from takeapart.experiments.maze_learning import run_maze_experiment, summary_from_result
+    from takeapart.learning.hierarchical import LearningConfig
+    from takeapart.worlds.gridmaze import paper_layout
+
+    config = LearningConfig(max_actions=15)
+    summary = summary_from_result(
+        run_maze_experiment(paper_layout(), runs=4, episodes=3, seed=0, config=config)
+    )
+    table = format_table(summary)
+    assert "cut: episodes stopped at max_actions = 15 before the exit (of 12 per method)" in table
+    rows = {line.split()[0]: line for line in table.splitlines() if line.split()[0] in ("sarsa", "hrl")}
+    for method, row in rows.items():
+        m = summary["methods"][method]
+        n = m["capped_episodes"]
+        assert f"  {n} ({n / 12:.1%})  " in row, row
+        note = f"{method}: the {n} cut episodes ({m['capped_runs']} of 4 runs) hold"
+        assert (note in table) == (n > 0)
+    assert summary["methods"]["sarsa"]["capped_episodes"] > 0

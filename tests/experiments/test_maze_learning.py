@@ -9,13 +9,16 @@ import pytest
 
 from takeapart.errors import InputError, LayoutError
 from takeapart.experiments.maze_learning import (
+    METHODS,
     MazeGraph,
     greedy_is_optimal,
     greedy_route_moves,
     run_maze_experiment,
     summary_from_result,
 )
+from takeapart.experiments.plots import plot_maze_learning_curves
 from takeapart.learning.graph import DisassemblyGraph
+from takeapart.learning.hierarchical import LearningConfig
 from takeapart.learning.protocol import StateKind
 from takeapart.learning.sarsa import QTable
 from takeapart.worlds.gridmaze import Corridor, Layout, generate_maze, paper_layout, parse_layout
@@ -203,3 +206,29 @@ def test_greedy_route_check_skips_dropped_actions_as_the_greedy_policy_does() ->
     assert greedy_route_moves(graph, q) == {5}
     graph.states[0].actions[0].dropped = True  # nothing left to choose at the start
     assert greedy_route_moves(graph, q) is None
+
+
+def test_episodes_cut_at_max_actions_are_counted_and_shown() -> None:
+    # max_actions = 15 cuts most flat episodes (and few or no hierarchical ones): each is counted, in
+    # the summary and in the learning curves' panel title.
+    result = run_maze_experiment(
+        paper_layout(), runs=4, episodes=3, seed=0, config=LearningConfig(max_actions=15)
+    )
+    summary = json.loads(json.dumps(summary_from_result(result)))
+    for method in METHODS:
+        runs, v = result.methods[method], summary["methods"][method]
+        cut = ~runs.reached & (runs.actions == 15)
+        assert np.array_equal(runs.capped, cut), method
+        assert v["capped_episodes"] == int(cut.sum())
+        assert v["capped_runs"] == int(cut.any(axis=1).sum())
+        assert v["capped_actions_fraction"] == pytest.approx(runs.actions[cut].sum() / runs.actions.sum())
+    n = summary["methods"]["sarsa"]["capped_episodes"]
+    assert n > 0
+    titles = [ax.get_title() for ax in plot_maze_learning_curves(result).axes if ax.get_title()]
+    share = summary["methods"]["sarsa"]["capped_actions_fraction"]
+    assert f"\n{n} of 12 episodes cut at 15 actions, with {share:.0%} of all actions" in titles[0]
+
+    result = run_maze_experiment(paper_layout(), runs=2, episodes=2, seed=0)
+    assert all(v["capped_episodes"] == 0 for v in summary_from_result(result)["methods"].values())
+    titles = [ax.get_title() for ax in plot_maze_learning_curves(result).axes if ax.get_title()]
+    assert not any("cut" in title for title in titles)

@@ -94,23 +94,38 @@ def run(args: argparse.Namespace) -> int:
 
 
 def format_table(summary: dict[str, Any]) -> str:
-    """A few numbers of ``summary.json`` as a plain-text table."""
+    """A few numbers of ``summary.json`` as a plain-text table, with the episodes cut off at
+    ``max_actions`` counted per method (they weigh in the means with ``max_actions`` actions each)."""
     episodes = [e for e in _REPORTED_EPISODES if e <= summary["episodes"]]
     if summary["episodes"] not in episodes:
         episodes.append(summary["episodes"])
-    head = f"{'method':<7} {'states':>13}  " + "  ".join(f"{'ep ' + str(e):>15}" for e in episodes)
+    max_actions = summary["learning"]["max_actions"]
+    total = summary["runs"] * summary["episodes"]
+    head = f"{'method':<7} {'states':>13}  {'cut':>13}  " + "  ".join(
+        f"{'ep ' + str(e):>15}" for e in episodes
+    )
     lines = [
         f"{summary['layout']}: {summary['runs']} runs x {summary['episodes']} episodes, "
         f"seed {summary['seed']}, start {summary['start']}; "
         f"shortest path {summary['optimal_moves_mean']:.1f} moves on average",
         "each episode column: mean high-level actions / mean cell moves / fraction greedy-optimal",
+        f"cut: episodes stopped at max_actions = {max_actions} before the exit (of {total} per method); "
+        f"each counts {max_actions} actions in the means",
         head,
     ]
+    notes = []
     for method, m in summary["methods"].items():
         states = f"{m['states_mean']:.1f} [{m['states_min']}-{m['states_max']}]"
+        capped = m["capped_episodes"]
+        cut = f"{capped} ({capped / total:.1%})"
         cells = "  ".join(
             f"{m['actions_mean'][i]:>5.0f}/{m['moves_mean'][i]:>5.0f}/{m['greedy_optimal_fraction'][i]:.2f}"
             for i in (e - 1 for e in episodes)
         )
-        lines.append(f"{method:<7} {states:>13}  {cells}")
-    return "\n".join(lines)
+        lines.append(f"{method:<7} {states:>13}  {cut:>13}  {cells}")
+        if capped:
+            notes.append(
+                f"{method}: the {capped} cut episodes ({m['capped_runs']} of {summary['runs']} runs) hold "
+                f"{m['capped_actions_fraction']:.0%} of its actions"
+            )
+    return "\n".join(lines + notes)

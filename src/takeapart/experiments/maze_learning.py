@@ -60,6 +60,10 @@ class MethodRuns:
     """After each episode, whether the greedy policy gets out at all, by any route."""
     reached: NDArray[np.bool_]
     """Whether the episode reached the exit (False only if cut off by ``max_actions``)."""
+    capped: NDArray[np.bool_]
+    """Whether the episode was cut off at ``max_actions`` without reaching the exit. Such an episode
+    counts in ``actions`` (and the means) with ``max_actions`` actions, not the unknown number it
+    would have taken: when flat SARSA loops, a few of them hold most of its actions."""
     states: NDArray[np.int64]
     """States known at the end of each run, shape ``(runs,)``."""
 
@@ -73,10 +77,18 @@ class MethodRuns:
             "greedy_optimal_fraction": self.greedy_optimal.mean(axis=0).tolist(),
             "greedy_exit_fraction": self.greedy_exits.mean(axis=0).tolist(),
             "reached_fraction": self.reached.mean(axis=0).tolist(),
+            "capped_episodes": int(self.capped.sum()),
+            "capped_runs": int(self.capped.any(axis=1).sum()),
+            "capped_actions_fraction": self.capped_actions_fraction(),
             "states_mean": float(self.states.mean()),
             "states_min": int(self.states.min()),
             "states_max": int(self.states.max()),
         }
+
+    def capped_actions_fraction(self) -> float:
+        """The share of all actions taken in episodes cut off at ``max_actions``."""
+        total = int(self.actions.sum())
+        return float(self.actions[self.capped].sum() / total) if total else 0.0
 
 
 @dataclass(frozen=True)
@@ -184,6 +196,7 @@ def run_maze_experiment(
             "greedy_optimal": np.zeros(shape, dtype=bool),
             "greedy_exits": np.zeros(shape, dtype=bool),
             "reached": np.zeros(shape, dtype=bool),
+            "capped": np.zeros(shape, dtype=bool),
             "states": np.zeros(runs, dtype=np.int64),
         }
         for m in METHODS
@@ -209,6 +222,7 @@ def run_maze_experiment(
                 s["actions"][run, e] = ep.actions
                 s["moves"][run, e] = ep.moves
                 s["reached"][run, e] = ep.reached_target
+                s["capped"][run, e] = not ep.reached_target and ep.actions >= cfg.max_actions
                 route = greedy_route_moves(learner.graph, learner.q)
                 s["greedy_exits"][run, e] = route is not None
                 s["greedy_optimal"][run, e] = route == {int(optimal[run])}
@@ -234,6 +248,7 @@ def run_maze_experiment(
                 greedy_optimal=stats[m]["greedy_optimal"],
                 greedy_exits=stats[m]["greedy_exits"],
                 reached=stats[m]["reached"],
+                capped=stats[m]["capped"],
                 states=stats[m]["states"],
             )
             for m in METHODS

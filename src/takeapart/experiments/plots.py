@@ -32,7 +32,9 @@ def plot_maze_learning_curves(result: MazeResult) -> Any:
     """Fig. 3, bottom: mean ± std (shaded) over runs of the actions per episode, one panel per method.
 
     Each panel also gives the fraction of runs whose greedy policy is a shortest path, on a second
-    axis, since the action counts alone hide the ε-exploration that goes on after convergence.
+    axis, since the action counts alone hide the ε-exploration that goes on after convergence. A
+    panel whose method had episodes cut off at ``max_actions`` says so in a second title line: each
+    counts with ``max_actions`` actions, and a few of them can make most of the curve.
     """
     from matplotlib.figure import Figure
 
@@ -46,7 +48,7 @@ def plot_maze_learning_curves(result: MazeResult) -> Any:
         marker = "o" if result.episodes == 1 else None  # a single episode is a point, not a line
         ax.plot(episodes, mean, color="C0", marker=marker, label="actions per episode (mean)")
         ax.fill_between(episodes, np.maximum(mean - std, 0), mean + std, color="C0", alpha=0.25, lw=0)
-        ax.set_title(_TITLES[method])
+        ax.set_title(_title_with_cuts(method, result), fontsize="medium")
         ax.set_xlabel("episode")
         ax.set_ylabel("high-level actions to reach the exit")
         ax.set_xlim(*((1, result.episodes) if result.episodes > 1 else (0.5, 1.5)))  # no empty range
@@ -66,6 +68,19 @@ def plot_maze_learning_curves(result: MazeResult) -> Any:
         ax.legend(lines, [str(line.get_label()) for line in lines], loc="center right", fontsize="small")
     fig.suptitle(f"{result.layout.name}: {result.runs} runs, start {result.start} (shaded: ± 1 std)")
     return fig
+
+
+def _title_with_cuts(method: str, result: MazeResult) -> str:
+    """The panel title, with a line on the episodes cut off at ``max_actions`` if there were any."""
+    runs = result.methods[method]
+    capped = int(runs.capped.sum())
+    if not capped:
+        return _TITLES[method]
+    limit = f"{result.config.max_actions:,}".replace(",", " ")
+    return (
+        f"{_TITLES[method]}\n{capped} of {runs.capped.size} episodes cut at {limit} actions, "
+        f"with {runs.capped_actions_fraction():.0%} of all actions"
+    )
 
 
 def plot_maze_states(result: MazeResult) -> Any:
