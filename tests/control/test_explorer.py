@@ -21,7 +21,7 @@ from takeapart.control.explorer import (
 from takeapart.errors import InputError
 from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
 from takeapart.learning.protocol import StateKind
-from takeapart.worlds.pointmass import Box, PointMassRobot, bulb_slot, grid_maze
+from takeapart.worlds.pointmass import Box, ConstraintGeometry, PointMassRobot, bulb_slot, grid_maze
 
 MAZE_CONFIG = ExplorerConfig(
     move_threshold=0.004,
@@ -203,6 +203,38 @@ def test_a_start_beyond_the_safety_limit_fails_the_reset_clearly() -> None:
     ex = CompliantExplorer(PointMassRobot(geometry), ("z", "rz"), ExplorerConfig(), np.random.default_rng(0))
     with pytest.raises(SafetyLimitError, match=r"reset: .*at the start.*safety limit 40 N"):
         ex.reset()
+
+
+def test_an_edge_its_primitive_cannot_encode_fails_and_returns() -> None:
+    """A slot that turns +100°, rises, and turns back to a dead end at −90°: the edge's orientation
+    passes 190° from its end, which the orientation DMP refuses. The edge fails with that reason and
+    the part is retraced to the start (the fit's error escaped explore, the part left at the dead end)."""
+    r, c, h = 0.025, 3e-4, 0.013
+
+    def arc(deg: float) -> float:
+        return r * math.radians(deg)
+
+    geometry = ConstraintGeometry(
+        (
+            Box((-c, -c, -c, arc(-1.5)), (c, c, c, arc(101.4))),
+            Box((-c, -c, -c, arc(98.6)), (c, c, h + c, arc(101.4))),
+            Box((-c, -c, h - c, arc(-90.0)), (c, c, h + c, arc(101.4))),
+        ),
+        (0.0, 0.0, 0.0),
+        0.0,
+        r,
+    )
+    cfg = ExplorerConfig(test_spacing_deg=9.0, edge_time_limit=120.0)
+    ex = CompliantExplorer(PointMassRobot(geometry), ("z", "rz"), cfg, np.random.default_rng(0))
+    start = ex.reset()
+    tr = ex.explore(start.place, start.directions[0])
+    assert not tr.ok
+    assert tr.edge is None
+    assert "cannot be encoded" in tr.reason
+    assert "180°" in tr.reason
+    assert tr.arrival is start
+    assert ex.same_place(ex._place(), start.place)
+    assert abs(_angle(ex._place())) < 2.0
 
 
 def test_maze_bend_junction_and_exit() -> None:

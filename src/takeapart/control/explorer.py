@@ -46,8 +46,10 @@ filters 3-D positions; here the filtered vector mixes metres and radians (the bu
   Sec. III), kept in a :class:`RecordedEdge`. A known edge is replayed from its DMP under impedance
   control (:meth:`CompliantExplorer.execute`), and reversed with the reverse DMP
   (:meth:`CompliantExplorer.back`), never explored again.
-- an edge that exceeds its time budget, the safety limits of the contact wrench or the number of bends
-  fails: the part retraces the recorded path to where it started and the learner gets ``ok = False``.
+- an edge that exceeds its time budget, the safety limits of the contact wrench or the number of bends,
+  or that cannot be encoded as a primitive (a turn of more than 180° from its end, which the orientation
+  DMP cannot represent), fails: the part retraces the recorded path to where it started and the learner
+  gets ``ok = False`` with the reason. A probe that reaches the safety limits only finds its way blocked.
 """
 
 from __future__ import annotations
@@ -67,6 +69,7 @@ from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
 from takeapart.errors import InputError, TakeapartError
 from takeapart.geometry import Pose
 from takeapart.learning.protocol import Observation, StateKind, Transition
+from takeapart.primitives import PrimitiveInputError
 from takeapart.primitives.dmp import CartesianDMP, reverse_phase
 from takeapart.primitives.rbf import PhaseSignal
 
@@ -829,14 +832,17 @@ class CompliantExplorer:
         rec = _Recorder()
         try:
             kind, dirs, bends = self._follow_to_state(u, rec)
+            arrival: Observation[Pose, Direction] = Observation(self._place(), kind, dirs)
+            try:
+                edge = self._encode(origin, arrival, tuple(float(x) for x in u), rec, bends)
+            except PrimitiveInputError as exc:  # e.g. a turn of more than 180° to the edge's end
+                raise _Abort(f"the edge cannot be encoded as a motion primitive: {exc}") from None
         except _Abort as exc:
             self._retrace(rec)
             self._here = origin
             return Transition(
                 False, origin, None, self._steps - start_steps, self.sim_time - start_time, str(exc)
             )
-        arrival: Observation[Pose, Direction] = Observation(self._place(), kind, dirs)
-        edge = self._encode(origin, arrival, tuple(float(x) for x in u), rec, bends)
         self._here = arrival
         return Transition(True, arrival, edge, self._steps - start_steps, self.sim_time - start_time)
 
