@@ -232,3 +232,20 @@ def test_episodes_cut_at_max_actions_are_counted_and_shown() -> None:
     assert all(v["capped_episodes"] == 0 for v in summary_from_result(result)["methods"].values())
     titles = [ax.get_title() for ax in plot_maze_learning_curves(result).axes if ax.get_title()]
     assert not any("cut" in title for title in titles)
+
+
+def test_start_cells_vary_across_runs_and_are_shared_by_both_methods(monkeypatch: pytest.MonkeyPatch) -> None:
+    from takeapart.experiments import maze_learning
+
+    starts: dict[str, list[tuple[int, int]]] = {m: [] for m in METHODS}
+    make = maze_learning._lower_level
+
+    def recording(method: str, layout: Layout, start: tuple[int, int]) -> object:
+        starts[method].append(start)
+        return make(method, layout, start)
+
+    monkeypatch.setattr(maze_learning, "_lower_level", recording)
+    result = run_maze_experiment(paper_layout(), runs=8, episodes=1, seed=0)
+    assert starts["sarsa"] == starts["hrl"] == list(result.start_cells)
+    assert len(set(result.start_cells)) >= 4  # drawn per run, from about 30 corridor cells
+    assert [g.states[0].place for g in result.example_graphs.values()] == [result.start_cells[0]] * 2

@@ -171,15 +171,23 @@ def test_terminal_update_is_alpha_times_reward_error() -> None:
 
 @pytest.mark.parametrize("seed", range(5))
 def test_only_listed_actions_are_taken(seed: int) -> None:
+    # Every way on is reported late somewhere (a probe that misses it on the first visit) and one
+    # fails: each action must be one its place had reported before it was taken, not merely one that
+    # was reported at some time; and the late ways, once reported, are taken.
     world = fork_world()
+    world.late.update({"A": ("left",), "B": ("up",), "C": ("on",)})
+    world.failing.add(("C", "back"))  # on the first visit to C its only way: C is stuck until "on" shows
     lrn = learner(world, seed, epsilon=0.5)
     lrn.learn(30)
-    for kind, place, direction in world.log:
-        if kind != "back":
-            assert direction in world.reported[place], (kind, place, direction)
-    # "back" is taken at penalty states only, and only there.
-    backs = {place for kind, place, _ in world.log if kind == "back"}
-    assert backs <= {p for p, k in world.kinds.items() if k is StateKind.PENALTY}
+    assert len(world.reported_before) == len(world.log)
+    for (kind, place, direction), reported in zip(world.log, world.reported_before, strict=True):
+        if kind == "back":  # "back" is taken at penalty states only, which report no directions
+            assert world.kinds[place] is StateKind.PENALTY, (kind, place, direction)
+        else:
+            assert direction in reported, (kind, place, direction, reported)
+    taken = {entry[1:] for entry in world.log}
+    assert {("A", "left"), ("B", "up"), ("C", "on")} <= taken
+    assert sum(entry[1:] == ("C", "back") for entry in world.log) == 2  # dropped after max_failures
 
 
 def test_episode_stats_add_up() -> None:

@@ -23,7 +23,8 @@ class ToyWorld:
     that a place reports only from its second observation on (a probe that missed a way the first time).
     ``slips`` maps a log entry ``(call, place, direction)`` of ``execute`` or ``back`` to the place the
     motion ends at instead (a lower level that reports success elsewhere than at the edge's end).
-    Every call is logged so that tests can check what the learner asked for.
+    Every call is logged so that tests can check what the learner asked for, and with it (in
+    ``reported_before``) the directions its place had reported until then.
     """
 
     start: str
@@ -35,6 +36,7 @@ class ToyWorld:
     position: str = ""
     log: list[tuple[str, str, str]] = field(default_factory=list)
     reported: dict[str, set[str]] = field(default_factory=dict)
+    reported_before: list[frozenset[str]] = field(default_factory=list)
     _seen: set[str] = field(default_factory=set)
 
     def observe(self, place: str) -> Observation[str, str]:
@@ -55,7 +57,7 @@ class ToyWorld:
 
     def explore(self, place: str, direction: str) -> Transition[str, str, ToyEdge]:
         assert place == self.position, (place, self.position)
-        self.log.append(("explore", place, direction))
+        self._log(("explore", place, direction))
         if (place, direction) in self.failing:
             return Transition(False, self.observe(place), None, 3, reason="stuck")
         end, moves = self.links[place][direction]
@@ -64,13 +66,13 @@ class ToyWorld:
     def execute(self, edge: ToyEdge) -> Transition[str, str, ToyEdge]:
         assert edge.origin == self.position
         entry = ("execute", edge.origin, edge.direction)
-        self.log.append(entry)
+        self._log(entry)
         return self._go(edge, self.slips.get(entry, edge.end))
 
     def back(self, edge: ToyEdge) -> Transition[str, str, ToyEdge]:
         assert edge.end == self.position
         entry = ("back", edge.end, edge.direction)
-        self.log.append(entry)
+        self._log(entry)
         return self._go(edge, self.slips.get(entry, edge.origin))
 
     def same_place(self, a: str, b: str) -> bool:
@@ -78,6 +80,10 @@ class ToyWorld:
 
     def same_direction(self, a: str, b: str) -> bool:
         return a == b
+
+    def _log(self, entry: tuple[str, str, str]) -> None:
+        self.log.append(entry)
+        self.reported_before.append(frozenset(self.reported.get(entry[1], ())))
 
     def _go(self, edge: ToyEdge, to: str) -> Transition[str, str, ToyEdge]:
         self.position = to
