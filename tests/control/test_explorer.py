@@ -237,6 +237,25 @@ def test_an_edge_its_primitive_cannot_encode_fails_and_returns() -> None:
     assert abs(_angle(ex._place())) < 2.0
 
 
+def test_the_time_budget_counts_the_probes_at_the_arrival() -> None:
+    """An edge that takes T to its decision, probes and confirmation included, fails under a budget
+    just short of T (the budget was checked only while following, so it passed up to ~1.5 s late)."""
+
+    def first_edge(budget: float):
+        cfg = ExplorerConfig(edge_time_limit=budget)
+        ex = CompliantExplorer(PointMassRobot(bulb_slot()), ("z", "rz"), cfg, np.random.default_rng(0))
+        start = ex.reset()
+        return ex, start, ex.explore(start.place, start.directions[0])
+
+    _, _, full = first_edge(60.0)
+    assert full.ok
+    assert full.arrival.kind is StateKind.DECISION
+    ex, start, short = first_edge(full.duration - 0.05)  # after the last follow, during the probes
+    assert not short.ok
+    assert "time budget" in short.reason
+    assert ex.same_place(ex._place(), start.place)
+
+
 def test_maze_bend_junction_and_exit() -> None:
     """Corridor following through a bend: the bend is not a state (method.md §2)."""
     layout = ["#E###", "#...#", "##.##"]

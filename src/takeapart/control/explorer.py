@@ -1196,6 +1196,7 @@ class CompliantExplorer:
             if outcome == "start":
                 assert self._start is not None
                 self._move_stiffly(self._start_s, rec, t)
+                self._check_budget(t0)
                 return StateKind.START, self._start.directions, bends
             # The path the part came by, before the approach: a test pulse that found an opening may
             # leave it displaced into the opening (slow to spring back against friction), and the move
@@ -1226,10 +1227,12 @@ class CompliantExplorer:
             # into itself. A way on there is followed further; none is a pocket, no way on.
             near_origin = self.same_place(self._place(), origin_place)
             if is_target:
+                self._check_budget(t0)
                 return StateKind.TARGET, (), bends
             if not dirs:
                 if near_origin:
                     raise _Abort("the way ends within the place tolerance of where it started")
+                self._check_budget(t0)
                 return StateKind.PENALTY, (), bends
             if len(dirs) >= 2 and near_origin:  # go on the way most along the motion (no need to confirm)
                 t = np.asarray(max(dirs, key=lambda d: float(np.asarray(d) @ t)))
@@ -1237,6 +1240,7 @@ class CompliantExplorer:
             if len(dirs) >= 2:
                 dirs = self._confirm_ways(dirs, t0, came_by)
             if len(dirs) >= 2:
+                self._check_budget(t0)
                 return StateKind.DECISION, (*dirs, self._way_back(came_by, t)), bends
             # One way on: a bend (or a false alarm on a straight), not a state (method.md §2).
             new = np.asarray(dirs[0])
@@ -1245,8 +1249,15 @@ class CompliantExplorer:
                 if bends > cfg.max_bends:
                     raise _Abort(f"more than {cfg.max_bends} bends on one edge")
             t = new
-            if self.sim_time - t0 > cfg.edge_time_limit:
-                raise _Abort(f"no key state within the time budget of {cfg.edge_time_limit:g} s")
+            self._check_budget(t0)
+
+    def _check_budget(self, t0: float) -> None:
+        """Fail the edge begun at ``t0`` once it has run longer than ``edge_time_limit``: checked while
+        following and again before a state is handed up, so that the probes and the confirmation of a
+        decision's ways (which run after the last follow) count against the budget too."""
+        limit = self.config.edge_time_limit
+        if self.sim_time - t0 > limit:
+            raise _Abort(f"no key state within the time budget of {limit:g} s")
 
     def _centre_on_opening(
         self, t: FloatArray, rec: _Recorder, came_by: FloatArray | None
@@ -1402,8 +1413,7 @@ class CompliantExplorer:
         frame_t = t.copy()
         limit_steps = round(cfg.edge_time_limit / dt)
         for _ in range(limit_steps):
-            if self.sim_time - t0 > cfg.edge_time_limit:
-                raise _Abort(f"no key state within the time budget of {cfg.edge_time_limit:g} s")
+            self._check_budget(t0)
             target = s + carrot * t
             if float(frame_t @ t) < 0.9998:
                 frames = self._frames(t, along, across)
