@@ -256,6 +256,41 @@ def test_the_time_budget_counts_the_probes_at_the_arrival() -> None:
     assert ex.same_place(ex._place(), start.place)
 
 
+def _channel(height: float, exit_open: bool) -> ConstraintGeometry:
+    """A vertical channel with 0.3 mm of play (the part held centred: no contact in it), open above
+    ``height`` into free space or closed there."""
+    c = 3e-4
+    channel = Box((-c, -c, -c, -math.inf), (c, c, height, math.inf))
+    free = Box((-math.inf, -math.inf, height, -math.inf), (math.inf,) * 4)
+    return ConstraintGeometry((channel, free) if exit_open else (channel,), (0.0, 0.0, 0.0))
+
+
+def test_a_one_dof_search_finds_the_target_in_free_space() -> None:
+    """Searching z alone: nothing stops the part once out of the channel, and there is no direction
+    across z to test, so it used to rise until the time budget ran out. Moving on without contact, the
+    explorer pulses the held translations: met by the channel's walls at first, free beyond its exit."""
+    cfg = ExplorerConfig(edge_time_limit=10.0)
+    ex = CompliantExplorer(PointMassRobot(_channel(0.013, True)), ("z",), cfg, np.random.default_rng(0))
+    start = ex.reset()
+    assert start.directions == ((1.0,),)  # down is the channel's floor
+    out = ex.explore(start.place, start.directions[0])
+    assert out.ok, out.reason
+    assert out.arrival.kind is StateKind.TARGET
+    assert 0.013 < out.arrival.place.position[2] < 0.013 + 2 * cfg.approach_distance
+    assert out.edge.bends == 0
+    ex.reset()
+    again = ex.execute(out.edge)
+    assert again.ok
+    assert again.arrival.kind is StateKind.TARGET
+    # Closed at the top, the same channel ends in a dead end.
+    ex = CompliantExplorer(PointMassRobot(_channel(0.013, False)), ("z",), cfg, np.random.default_rng(0))
+    start = ex.reset()
+    shut = ex.explore(start.place, start.directions[0])
+    assert shut.ok
+    assert shut.arrival.kind is StateKind.PENALTY
+    assert shut.arrival.place.position[2] == pytest.approx(0.013, abs=5e-4)
+
+
 def test_maze_bend_junction_and_exit() -> None:
     """Corridor following through a bend: the bend is not a state (method.md §2)."""
     layout = ["#E###", "#...#", "##.##"]

@@ -31,6 +31,10 @@ filters 3-D positions; here the filtered vector mixes metres and radians (the bu
 - *test positions*, equally spaced along the path: hold, pulse ±f₀ across t (n, and b when it lies in
   the subspace). A pulse that moves the part by more than δ found an opening: advance a little into
   it, probe, classify.
+- *a 1-DOF search* has no direction across t, and in free space nothing stops the part: after moving
+  ``approach_distance`` without contact it pulses the held translations, and when all of them are free
+  it stops and probes there (free ahead and quiet: the target); in a channel with play their pulses
+  meet its walls and it follows on.
 - *classification* of a stop or an opening (the way back excluded): none → penalty; one → a bend, not
   a state: follow on; two or more → decision, each way first followed a little to tell it from a
   pocket (:meth:`CompliantExplorer._confirm_ways`); free in (nearly) every probed direction without
@@ -199,7 +203,8 @@ class ExplorerConfig:
     test_both_signs: bool = True
     """Pulse +f₀ and −f₀ at each test position (False: alternate the sign, as the paper does)."""
     approach_distance: float = 0.007
-    """After a test found an opening, advance this far [m] (half an opening) before probing."""
+    """After a test found an opening, advance this far [m] (half an opening) before probing. A 1-DOF
+    search tests the held translations for free space after moving this far without contact."""
     approach_deg: float = 1.4
     """The rotational counterpart of ``approach_distance``."""
     centre_on_openings: bool = False
@@ -1068,6 +1073,46 @@ class CompliantExplorer:
             disp = np.zeros(len(hold))
         return disp
 
+    def _held_free(self, hold: FloatArray) -> bool:
+        """Whether the part is free in every held translation at ``hold`` (scaled, k): pulse ±f₀ along
+        each world axis that is not searched, with the probe stiffness on it (the searched DOFs held
+        with the follow stiffness, the other held ones with their hold stiffness); free when each pulse
+        moves the part by more than δ. The 1-DOF search's test for free space (:meth:`_follow`): there
+        is no direction across its tangent inside the searched subspace. Rotations are not tested
+        (free space frees them too, and a guide may take them up). Stops at the first blocked pulse.
+        """
+        cfg = self.config
+        dt = self.robot.dt
+        eye = np.eye(3)
+        p, q = self._pose_of(hold)
+        base = np.array([cfg.hold_stiffness] * 3 + [cfg.hold_rot_stiffness] * 3)
+        base[self._axes] = np.where(self._rot, cfg.follow_rot_stiffness, cfg.follow_stiffness)
+        delta = cfg.move_threshold
+        for axis in (i for i in range(3) if i not in self._axes):
+            k = base.copy()
+            k[axis] = cfg.probe_stiffness
+            for sign in (1.0, -1.0):
+                wrench = np.zeros(6)
+                wrench[axis] = sign * cfg.probe_force
+                self._command_pose(p, q, eye, eye, k, wrench)
+                moved = 0.0
+                self._over_limit = False
+                try:
+                    for _ in range(max(1, round(cfg.probe_duration / dt))):
+                        moved = sign * float(self._step().position[axis] - p[axis])
+                        if moved > 1.5 * delta:
+                            break
+                except _Abort:
+                    pass  # blocked (below)
+                self._command_pose(p, q, eye, eye, base)
+                with self._limits_off():
+                    for _ in range(max(1, round(cfg.return_duration / dt))):
+                        if abs(float(self._step().position[axis] - p[axis])) < 0.2 * delta:
+                            break
+                if self._over_limit or moved <= delta:
+                    return False
+        return True
+
     def _probe(
         self, incoming: FloatArray | None, came_by: FloatArray | None = None
     ) -> tuple[tuple[Direction, ...], bool, int]:
@@ -1381,7 +1426,13 @@ class CompliantExplorer:
         """Follow along ``t`` until the motion stops, a test pulse finds an opening, or (when ``limit``
         is given) the part has advanced ``limit`` scaled units. Returns ``(outcome, tangent, sign)``,
         outcome ``"stop"``, ``"opening"`` or ``"advanced"``, or ``"start"`` when (``limit`` not given)
-        the part comes back near the start after leaving it; ``sign`` is the next test pulse's sign."""
+        the part comes back near the start after leaving it; ``sign`` is the next test pulse's sign.
+
+        A 1-DOF search has no direction across t to test, and in free space nothing stops the part:
+        once it has moved ``approach_distance`` (``approach_deg``) without contact (the wrench below
+        the target's thresholds), the held translations are pulsed (:meth:`_held_free`); free in all of
+        them, the part is out of its constraint and the outcome is ``"free"`` (probed like a stop). In a
+        channel with play the held pulses meet its walls and the follow goes on."""
         cfg = self.config
         dt = self.robot.dt
         along = (cfg.follow_stiffness, cfg.follow_rot_stiffness)
@@ -1400,6 +1451,10 @@ class CompliantExplorer:
         depart = self._mix(
             t, cfg.depart_distance / cfg.move_threshold, cfg.depart_deg / cfg.turn_threshold_deg
         )
+        approach = self._mix(
+            t, cfg.approach_distance / cfg.move_threshold, cfg.approach_deg / cfg.turn_threshold_deg
+        )
+        free_run = 0.0  # 1-DOF search: distance moved on since the last contact (or held test)
         gain = cfg.filter_gain * cfg.move_threshold
         window = max(2, round(cfg.stop_window / dt))
         history = np.empty((window, len(t)))
@@ -1446,6 +1501,19 @@ class CompliantExplorer:
                 moved = s - history[n % window]
                 if float(moved @ moved) < 0.0625:
                     return "stop", t, sign
+            if limit is None and len(t) == 1:
+                quiet = (
+                    math.sqrt(float(st.force @ st.force)) < cfg.target_force
+                    and math.sqrt(float(st.torque @ st.torque)) < 0.1 * cfg.target_force
+                )
+                free_run = free_run + max(progress, 0.0) if quiet else 0.0
+                if free_run >= approach:
+                    free_run = 0.0
+                    if self._held_free(s.copy()):
+                        return "free", t, sign
+                    s = self._scaled(self.robot.state())
+                    n = 0
+                    carrot = 0.0
             if limit is None and len(t) > 1 and travelled >= depart and since_test >= spacing:
                 since_test = 0.0
                 hold = s.copy()
