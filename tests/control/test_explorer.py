@@ -152,11 +152,16 @@ def test_learner_over_the_explorer_finds_the_bulb_graph() -> None:
 
 
 def test_mirrored_lock_is_found_turning_the_other_way() -> None:
+    """Without a dead end the junction is a bend (the channel up is the only way on, not a decision):
+    one edge from the start turns the other way, bends up the channel and ends out of the casing."""
     ex = _bulb(lock=-30.0, dead_end_deg=0.0)
     start = ex.reset()
     assert start.directions[0][1] < -0.98
     tr = ex.explore(start.place, start.directions[0])
-    assert tr.arrival.kind is StateKind.DECISION or tr.arrival.kind is StateKind.TARGET
+    assert tr.ok, tr.reason
+    assert tr.arrival.kind is StateKind.TARGET
+    assert tr.edge.bends == 1
+    assert tr.arrival.place.position[2] > 0.013
     assert -32.5 < _angle(tr.arrival.place) < -28.0
 
 
