@@ -9,7 +9,10 @@ offered only after the ways on (a Q0 below theirs) and dropped (method.md sectio
 start: edges that run on through it instead of ending there (`stop_at_start=False`; the compliant
 explorer did so before it ended edges at the pose it began at).
 
-    python examples/maze_state_counts.py [--runs-per-start 200] [--random-runs 1000]
+    python examples/maze_state_counts.py [--runs-per-start 200] [--random-runs 1000] [--per-cell]
+
+``--per-cell`` instead prints, over the maze, the fraction of runs from each start cell that find 4-7
+states (default variant; ``--runs-per-start`` runs per cell).
 
 Prints a table; the last line is one JSON object with the same figures (README, "Learning disassembly").
 """
@@ -117,11 +120,36 @@ def count_states(variant: str, cells: list[Cell], seed: int) -> dict[str, Any]:
     }
 
 
+def per_cell(runs: int) -> dict[str, float]:
+    """Fraction of runs that find 4-7 states, per start cell (the default variant)."""
+    layout = paper_layout()
+    cfg = LearningConfig(max_actions=CAP)
+    out = {}
+    for cell in layout.start_cells:
+        hits = 0
+        for k in range(runs):
+            learner = HierarchicalLearner(CorridorFollower(layout, cell), cfg, np.random.default_rng([7, k]))
+            for _ in range(EPISODES):
+                learner.run_episode()
+            hits += 4 <= len(learner.graph) <= 7
+        out[f"{cell[0]},{cell[1]}"] = round(hits / runs, 3)
+    rows, cols = layout.shape
+    for r in range(rows):
+        print(" ".join(f"{out[f'{r},{c}']:4.2f}" if f"{r},{c}" in out else " ## " for c in range(cols)))
+    values = sorted(out.values())
+    print(f"{len(values)} start cells, median {float(np.median(values)):.2f}")
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--runs-per-start", type=int, default=200)
     parser.add_argument("--random-runs", type=int, default=1000)
+    parser.add_argument("--per-cell", action="store_true")
     args = parser.parse_args()
+    if args.per_cell:
+        print(json.dumps({"fraction_4_to_7_per_start_cell": per_cell(args.runs_per_start)}))
+        return
     # The start cells `takeapart learn maze --runs 20 --seed 0` draws (disassembly_learning.learn_task).
     candidates = paper_layout().start_cells
     learn_starts = [candidates[int(i)] for i in np.random.default_rng(0).integers(len(candidates), size=20)]
