@@ -504,9 +504,10 @@ def test_probe_directions_are_unit_and_spread() -> None:
     np.testing.assert_array_equal(probe_directions(1, 8, rng), [[1.0], [-1.0]])
     # Every search of k ≥ 3 DOFs is probed in all k dimensions, with no two probes close together and
     # no direction far from every probe (3-D, 14 probes: within the 45° a probe counts in).
-    for k, count, cover_deg in ((3, 14, 45.0), (4, 8, 60.5), (4, 14, 60.5), (5, 8, 64.0), (6, 8, 66.5)):
+    cases = ((3, 8, 45.0), (3, 14, 45.0), (4, 8, 60.5), (4, 14, 60.5), (5, 8, 64.0), (6, 8, 66.5))
+    for k, count, cover_deg in cases:
         d = probe_directions(k, count, rng)
-        assert d.shape == (max(count, 2 * k), k)
+        assert d.shape == (max(count, 14 if k == 3 else 2 * k), k)
         np.testing.assert_allclose(np.linalg.norm(d, axis=1), 1.0)
         assert np.linalg.matrix_rank(d, tol=1e-6) == k
         gram = d @ d.T

@@ -543,14 +543,19 @@ def filter_tangent(tangent: FloatArray, increment: FloatArray, gain: float) -> F
     return t / n if n > 0.0 else tangent
 
 
+MIN_PROBES_3D = 14
+"""Fewest probes of a 3-DOF search: with 14 Fibonacci points every direction is within 42° of one."""
+
+
 def probe_directions(k: int, count: int, rng: np.random.Generator) -> FloatArray:
     """Unit vectors to probe in a k-dimensional subspace (method.md §4: random offset, uniform spacing).
 
-    k = 1: ±1. k = 2: ``count`` angles 2πi/count + a random offset. k = 3: ``count`` points of a
-    Fibonacci sphere turned by a random rotation. k ≥ 4: ± the axes of a random rotation (a
-    cross-polytope: the 2k best-spread directions, spanning the space), then, while fewer than
-    ``count``, the direction farthest from every probe so far among a seeded set of candidates and its
-    opposite; so ``max(count, 2k)`` probes.
+    k = 1: ±1. k = 2: ``count`` angles 2πi/count + a random offset. k = 3: ``max(count, 14)`` points
+    of a Fibonacci sphere turned by a random rotation (with fewer, some directions lie more than the 45°
+    a probe counts in from every probe: 55° with 8, 45° with 12, 42° with 14). k ≥ 4: ± the axes of a
+    random rotation (a cross-polytope: the 2k best-spread directions, spanning the space), then, while
+    fewer than ``count``, the direction farthest from every probe so far among a seeded set of
+    candidates and its opposite; so ``max(count, 2k)`` probes.
     """
     if k == 1:
         return np.array([[1.0], [-1.0]])
@@ -558,6 +563,7 @@ def probe_directions(k: int, count: int, rng: np.random.Generator) -> FloatArray
         a = rng.uniform(0.0, 2.0 * math.pi) + 2.0 * math.pi * np.arange(count) / count
         return np.column_stack([np.cos(a), np.sin(a)])
     if k == 3:
+        count = max(count, MIN_PROBES_3D)
         i = np.arange(count) + 0.5
         z = 1.0 - 2.0 * i / count
         phi = math.pi * (1.0 + math.sqrt(5.0)) * i
