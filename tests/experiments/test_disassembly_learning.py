@@ -102,3 +102,36 @@ def test_parallel_runs_report_every_roll_out_and_match_serial_ones(results) -> N
     assert sorted(i for i, _ in seen) == [0, 0, 1, 1, 2, 2]
     assert sorted(a for _, a in seen) == sorted(a for r in results.runs for a in r.actions)
     assert [r.actions for r in parallel.runs] == [r.actions for r in results.runs]
+
+
+def test_greedy_optimal_after_counts_only_a_path_that_stays_shortest(monkeypatch) -> None:
+    """The first roll-out after which the greedy path is shortest *and stays so*; -1 if it is lost."""
+    import takeapart.experiments.disassembly_learning as dl
+
+    task = task_from_dict(BULB)
+
+    def run_with(lengths: list[int]) -> dl.RunResult:
+        calls = []  # after each roll-out, then once more for the final greedy path
+
+        def scripted(learner: object) -> int:
+            calls.append(1)
+            return lengths[min(len(calls), len(lengths)) - 1]
+
+        monkeypatch.setattr(dl, "greedy_length", scripted)
+        monkeypatch.setattr(dl, "shortest_path_length", lambda graph: 2)
+        return dl.learn_run(task, index=0, episodes=len(lengths), seed=4, world="pointmass")
+
+    lost = run_with([2, -1, -1])
+    assert lost.greedy_optimal_after == -1
+    assert lost.greedy_path_lengths == (2, -1, -1)
+    assert run_with([2, 3, 2]).greedy_optimal_after == 3
+    assert run_with([-1, 2, 2]).greedy_optimal_after == 2
+
+
+def test_the_skill_records_the_episodes_and_seed_that_ran(results) -> None:
+    learning = results.runs[0].skill.learning
+    assert learning["episodes"] == 3  # not the task file's default of 6
+    assert learning["seed"] == 4
+    assert summary_from_results(results)["greedy_path_lengths"] == [
+        list(r.greedy_path_lengths) for r in results.runs
+    ]

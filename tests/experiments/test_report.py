@@ -25,3 +25,13 @@ def test_missing_image_is_refused(tmp_path: Path) -> None:
     with pytest.raises(FileNotFoundError, match=r"missing images: b\.png"):
         write_report(tmp_path, Report("r", sections=(Section("s", images=("b.png",)),)))
     assert not (tmp_path / "index.html").exists()
+
+
+@pytest.mark.parametrize("image", ["/tmp/elsewhere.png", "../outside.png", "sub/../../outside.png"])
+def test_an_image_outside_the_folder_is_refused(tmp_path: Path, image: str) -> None:
+    folder = tmp_path / "report"
+    folder.mkdir()
+    (tmp_path / "outside.png").write_bytes(b"png")
+    with pytest.raises(ValueError, match="relative paths inside its folder"):
+        write_report(folder, Report("r", sections=(Section("s", images=(image,)),)))
+    assert not (folder / "index.html").exists()

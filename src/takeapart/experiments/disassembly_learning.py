@@ -74,7 +74,8 @@ class RunResult:
     shortest_path_length: int
     """Steps of a shortest start-to-target path in the discovered graph; -1 if the target is unknown."""
     greedy_optimal_after: int
-    """The first roll-out (1-based) after which the greedy path is a shortest path, -1 if never."""
+    """The first roll-out (1-based) after which the greedy path is, and stays to the last roll-out, a
+    shortest path in the graph as finally discovered; -1 if the final greedy path is not one."""
     peak_force: float
     peak_torque: float
     sim_time: float
@@ -87,6 +88,8 @@ class RunResult:
     """``(from, to, (n, 2) polyline in the plane)`` of every explored edge."""
     skill: Any = field(default=None, repr=False, compare=False)
     """The learned :class:`~takeapart.skill.Skill` (kept for the first run only)."""
+    greedy_path_lengths: tuple[int, ...] = ()
+    """Steps of the greedy path after each roll-out (-1: it did not reach the target)."""
 
     @property
     def success(self) -> bool:
@@ -244,6 +247,7 @@ def learn_run(
     start_cell: tuple[int, int] | None = None,
     keep_skill: bool = False,
     on_episode: Callable[[int, EpisodeStats], None] | None = None,
+    experiment_seed: int | None = None,
 ) -> RunResult:
     """One learning run of ``task`` (a :class:`~takeapart.tasks.Task`): Algorithm 1 for ``episodes``
     roll-outs on a fresh robot; the same seed gives the same run."""
@@ -257,23 +261,22 @@ def learn_run(
         explorer, task.learning, np.random.default_rng(learner_seed)
     )
     greedy_lengths: list[int] = []
-    shortest: list[int] = []
 
     def after(i: int, st: EpisodeStats) -> None:
         greedy_lengths.append(greedy_length(learner))
-        shortest.append(shortest_path_length(learner.graph))
         if on_episode is not None:
             on_episode(i, st)
 
     stats = learner.learn(episodes, callback=after)
     graph = learner.graph
     final_short = shortest_path_length(graph)
+    # Optimal for the graph as finally known (a later discovery of a shortcut counts), from roll-out i
+    # to the last: a greedy path that is shortest once and then lost is not "learned after i".
     optimal_after = -1
-    for i, (g, short) in enumerate(zip(greedy_lengths, shortest, strict=True)):
-        # Optimal for the graph as finally known: a later discovery of a shortcut counts.
-        if g != -1 and g == final_short and short == final_short:
-            optimal_after = i + 1
+    for i in range(len(greedy_lengths) - 1, -1, -1):
+        if greedy_lengths[i] == -1 or greedy_lengths[i] != final_short:
             break
+        optimal_after = i + 1
     kinds = {k.value: sum(s.kind is k for s in graph.states) for k in StateKind}
     start_pose = graph.states[0].place if graph.states else Pose((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
     scene = task.task.scene
@@ -303,7 +306,10 @@ def learn_run(
             "torque_limit": task.task.torque_limit,
             "world": world,
             "run_seed": seed,
+            "episodes": episodes,  # what ran, not the task file's default
         }
+        if experiment_seed is not None:
+            extra["seed"] = experiment_seed
         params = task.scene
         if start_cell is not None:
             params = dataclasses.replace(params, start_cell=tuple(start_cell))
@@ -318,6 +324,7 @@ def learn_run(
         greedy_path_length=greedy_length(learner),
         shortest_path_length=final_short,
         greedy_optimal_after=optimal_after,
+        greedy_path_lengths=tuple(greedy_lengths),
         peak_force=explorer.peak_force,
         peak_torque=explorer.peak_torque,
         sim_time=explorer.sim_time,
@@ -400,7 +407,15 @@ def learn_task(
         rng = np.random.default_rng(seed)
         starts = [cells[int(i)] for i in rng.integers(len(cells), size=runs)]
     calls = [
-        dict(index=i, episodes=episodes, seed=seeds[i], world=world, start_cell=starts[i], keep_skill=i == 0)
+        dict(
+            index=i,
+            episodes=episodes,
+            seed=seeds[i],
+            world=world,
+            start_cell=starts[i],
+            keep_skill=i == 0,
+            experiment_seed=seed,
+        )
         for i in range(runs)
     ]
     results: list[RunResult] = []
@@ -442,6 +457,7 @@ def summary_from_results(results: LearningResults) -> dict[str, Any]:
         "greedy_path_length": [r.greedy_path_length for r in runs],
         "shortest_path_length": [r.shortest_path_length for r in runs],
         "greedy_optimal_after": [r.greedy_optimal_after for r in runs],
+        "greedy_path_lengths": [list(r.greedy_path_lengths) for r in runs],
         "peak_force_N": [round(r.peak_force, 4) for r in runs],
         "peak_torque_Nm": [round(r.peak_torque, 5) for r in runs],
         "sim_time_s": [round(r.sim_time, 3) for r in runs],

@@ -83,7 +83,15 @@ def render_html(report: Report) -> str:
 def write_report(folder: str | Path, report: Report) -> Path:
     """Write ``folder/index.html`` (atomically); refuses images that are not in the folder."""
     root = Path(folder)
-    missing: Sequence[str] = [i for s in report.sections for i in s.images if not (root / i).is_file()]
+    images = [i for s in report.sections for i in s.images]
+    inside = root.resolve()
+    outside = [i for i in images if Path(i).is_absolute() or not (root / i).resolve().is_relative_to(inside)]
+    if outside:
+        raise ValueError(
+            f"{root}: the report's images must be relative paths inside its folder (so that it can be "
+            f"moved), not {', '.join(outside)}"
+        )
+    missing: Sequence[str] = [i for i in images if not (root / i).is_file()]
     if missing:
         raise FileNotFoundError(f"{root}: the report refers to missing images: {', '.join(missing)}")
     return write_text_atomic(root / "index.html", render_html(report))
