@@ -34,6 +34,17 @@ def _umask() -> int:
     return mask
 
 
+def _sync_folder(folder: Path) -> None:
+    """Flush the folder's entry of the renamed file to disk too (POSIX), so the rename survives a crash."""
+    if os.name != "posix":
+        return
+    fd = os.open(folder, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
 def write_atomic(path: str | os.PathLike[str], writer: Callable[[IO[bytes]], None]) -> Path:
     """Call ``writer`` on a temporary binary file beside ``path``, then rename it to ``path``."""
     dest = Path(path)
@@ -51,6 +62,7 @@ def write_atomic(path: str | os.PathLike[str], writer: Callable[[IO[bytes]], Non
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, dest)
+        _sync_folder(dest.parent)
     except BaseException as exc:
         Path(tmp).unlink(missing_ok=True)
         if isinstance(exc, OSError) and not isinstance(exc, WriteError):
