@@ -104,8 +104,9 @@ def test_parallel_runs_report_every_roll_out_and_match_serial_ones(results) -> N
     assert [r.actions for r in parallel.runs] == [r.actions for r in results.runs]
 
 
-def test_greedy_optimal_after_counts_only_a_path_that_stays_shortest(monkeypatch) -> None:
-    """The first roll-out after which the greedy path is shortest *and stays so*; -1 if it is lost."""
+def test_greedy_optimal_after_is_the_first_time_and_stable_after_the_last_stretch(monkeypatch) -> None:
+    """``greedy_optimal_after``: the first roll-out after which the greedy path is shortest (issue 5);
+    ``greedy_stable_after``: the first from which it stays so; -1 when the final greedy path is lost."""
     import takeapart.experiments.disassembly_learning as dl
 
     task = task_from_dict(BULB)
@@ -122,10 +123,13 @@ def test_greedy_optimal_after_counts_only_a_path_that_stays_shortest(monkeypatch
         return dl.learn_run(task, index=0, episodes=len(lengths), seed=4, world="pointmass")
 
     lost = run_with([2, -1, -1])
-    assert lost.greedy_optimal_after == -1
+    assert (lost.greedy_optimal_after, lost.greedy_stable_after) == (1, -1)
     assert lost.greedy_path_lengths == (2, -1, -1)
-    assert run_with([2, 3, 2]).greedy_optimal_after == 3
-    assert run_with([-1, 2, 2]).greedy_optimal_after == 2
+    regained = run_with([2, 3, 2])
+    assert (regained.greedy_optimal_after, regained.greedy_stable_after) == (1, 3)
+    late = run_with([-1, 2, 2])
+    assert (late.greedy_optimal_after, late.greedy_stable_after) == (2, 2)
+    assert dl.optimal_roll_outs([2, 2, 2], [3, 2, 2]) == (2, 2)  # a shortcut found later counts
 
 
 def test_the_skill_records_the_episodes_and_seed_that_ran(results) -> None:

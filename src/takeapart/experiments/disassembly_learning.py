@@ -74,8 +74,8 @@ class RunResult:
     shortest_path_length: int
     """Steps of a shortest start-to-target path in the discovered graph; -1 if the target is unknown."""
     greedy_optimal_after: int
-    """The first roll-out (1-based) after which the greedy path is, and stays to the last roll-out, a
-    shortest path in the graph as finally discovered; -1 if the final greedy path is not one."""
+    """The first roll-out (1-based) after which the greedy path is a shortest path in the graph as
+    finally discovered, -1 if never (issue 5's definition)."""
     peak_force: float
     peak_torque: float
     sim_time: float
@@ -90,6 +90,10 @@ class RunResult:
     """The learned :class:`~takeapart.skill.Skill` (kept for the first run only)."""
     greedy_path_lengths: tuple[int, ...] = ()
     """Steps of the greedy path after each roll-out (-1: it did not reach the target)."""
+    greedy_stable_after: int = -1
+    """The first roll-out from which the greedy path is a shortest one and stays so to the last; -1 if
+    the final greedy path is not (optimism, Q0 above the returns, can lose it while untried actions
+    are tried: see the README)."""
 
     @property
     def success(self) -> bool:
@@ -237,6 +241,22 @@ def _statement(task: Any, learner: HierarchicalLearner[Any, Any, Any], stats: Se
     return f"the last roll-out did not reach the target ({last.actions} actions, {last.failures} failed)"
 
 
+def optimal_roll_outs(greedy_lengths: Sequence[int], shortest: Sequence[int]) -> tuple[int, int]:
+    """``(after, stable_after)`` (1-based roll-outs, -1 if none) from the greedy and the shortest path
+    lengths after each roll-out: the first roll-out after which the greedy path is a shortest path of
+    the graph as finally discovered (a later discovery of a shortcut counts), and the first from which
+    it stays one to the last roll-out."""
+    final = shortest[-1] if shortest else -1
+    hits = [g != -1 and g == final and s == final for g, s in zip(greedy_lengths, shortest, strict=True)]
+    after = hits.index(True) + 1 if any(hits) else -1
+    stable = -1
+    for i in range(len(hits) - 1, -1, -1):
+        if not hits[i]:
+            break
+        stable = i + 1
+    return after, stable
+
+
 def learn_run(
     task: Any,
     *,
@@ -261,22 +281,18 @@ def learn_run(
         explorer, task.learning, np.random.default_rng(learner_seed)
     )
     greedy_lengths: list[int] = []
+    shortest: list[int] = []
 
     def after(i: int, st: EpisodeStats) -> None:
         greedy_lengths.append(greedy_length(learner))
+        shortest.append(shortest_path_length(learner.graph))
         if on_episode is not None:
             on_episode(i, st)
 
     stats = learner.learn(episodes, callback=after)
     graph = learner.graph
     final_short = shortest_path_length(graph)
-    # Optimal for the graph as finally known (a later discovery of a shortcut counts), from roll-out i
-    # to the last: a greedy path that is shortest once and then lost is not "learned after i".
-    optimal_after = -1
-    for i in range(len(greedy_lengths) - 1, -1, -1):
-        if greedy_lengths[i] == -1 or greedy_lengths[i] != final_short:
-            break
-        optimal_after = i + 1
+    optimal_after, stable_after = optimal_roll_outs(greedy_lengths, shortest)
     kinds = {k.value: sum(s.kind is k for s in graph.states) for k in StateKind}
     start_pose = graph.states[0].place if graph.states else Pose((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
     scene = task.task.scene
@@ -325,6 +341,7 @@ def learn_run(
         shortest_path_length=final_short,
         greedy_optimal_after=optimal_after,
         greedy_path_lengths=tuple(greedy_lengths),
+        greedy_stable_after=stable_after,
         peak_force=explorer.peak_force,
         peak_torque=explorer.peak_torque,
         sim_time=explorer.sim_time,
@@ -458,6 +475,7 @@ def summary_from_results(results: LearningResults) -> dict[str, Any]:
         "shortest_path_length": [r.shortest_path_length for r in runs],
         "greedy_optimal_after": [r.greedy_optimal_after for r in runs],
         "greedy_path_lengths": [list(r.greedy_path_lengths) for r in runs],
+        "greedy_stable_after": [r.greedy_stable_after for r in runs],
         "peak_force_N": [round(r.peak_force, 4) for r in runs],
         "peak_torque_Nm": [round(r.peak_torque, 5) for r in runs],
         "sim_time_s": [round(r.sim_time, 3) for r in runs],
