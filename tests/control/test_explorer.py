@@ -83,6 +83,7 @@ def test_bulb_decision_at_the_junction(bulb_walk) -> None:
     # The two ways on, and the way back to the start (an action too, as on the grid).
     assert sorted(_dominant(d, ("z", "rz")) for d in obs.directions) == ["+rz", "+z", "-rz"]
     assert _dominant(obs.directions[-1], ("z", "rz")) == "-rz"
+    assert obs.way_back is obs.directions[-1]  # reported as the way back (not optimistic about it)
     assert to_decision.edge is not None
     assert to_decision.edge.bends == 0
 

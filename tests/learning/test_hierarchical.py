@@ -459,3 +459,44 @@ def test_q_table_keeps_its_initial_value() -> None:
     back = QTable.from_dict(json.loads(json.dumps(table.to_dict())))
     assert back.initial == 11.0
     assert back.row(s) == table.row(s)
+
+
+class _BayonetWithWayBack(ToyWorld):
+    """The bulb's graph: start -up-> junction; junction: left (dead end), right (out), down (the way
+    back, reported as such)."""
+
+    def observe(self, place: str):  # type: ignore[no-untyped-def]
+        obs = super().observe(place)
+        return dataclasses.replace(obs, way_back="down") if place == "D" else obs
+
+
+def _bayonet() -> _BayonetWithWayBack:
+    links = {"S": {"up": ("D", 3)}, "D": {"left": ("P", 2), "right": ("T", 4), "down": ("S", 3)}}
+    kinds = {"S": StateKind.START, "D": StateKind.DECISION, "P": StateKind.PENALTY, "T": StateKind.TARGET}
+    return _BayonetWithWayBack("S", links, kinds)
+
+
+@pytest.mark.parametrize("way_back_q", [None, 0.0])
+def test_optimism_need_not_try_a_way_back_whose_outcome_is_known(way_back_q: float | None) -> None:
+    cfg = LearningConfig(epsilon=0.0, initial_q=11.0, initial_q_way_back=way_back_q)
+    world = _bayonet()
+    learner = HierarchicalLearner(world, cfg, np.random.default_rng(0))
+    lengths = []
+    for _ in range(6):
+        learner.run_episode()
+        path = learner.greedy_path()
+        lengths.append(-1 if path is None else len(path))
+    tried_back = ("explore", "D", "down") in world.log
+    d = next(s for s in learner.graph.states if s.place == "D")
+    assert {a.direction for a in d.actions} == {"left", "right", "down"}  # still an action
+    dead_end_found = any(s.kind is StateKind.PENALTY for s in learner.graph.states)
+    assert dead_end_found  # optimism still tries every way on
+    if way_back_q is None:
+        assert tried_back  # Q0 = 11 tries it once: a roll-out whose greedy path goes back first
+        assert -1 in lengths[lengths.index(2) :], lengths  # the two-step greedy path is lost meanwhile
+    else:
+        assert not tried_back
+        back = next(i for i, a in enumerate(d.actions) if a.direction == "down")
+        assert learner.q.row(d.id)[back] == 0.0
+        first = lengths.index(2)
+        assert all(n == 2 for n in lengths[first:]), lengths  # once two steps, always two steps

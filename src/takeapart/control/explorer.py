@@ -843,7 +843,9 @@ class CompliantExplorer:
         rec = _Recorder()
         try:
             kind, dirs, bends = self._follow_to_state(u, rec)
-            arrival: Observation[Pose, Direction] = Observation(self._place(), kind, dirs)
+            # A decision's last direction is its way back (_follow_to_state).
+            back = dirs[-1] if kind is StateKind.DECISION else None
+            arrival: Observation[Pose, Direction] = Observation(self._place(), kind, dirs, back)
             try:
                 edge = self._encode(origin, arrival, tuple(float(x) for x in u), rec, bends)
             except PrimitiveInputError as exc:  # e.g. a turn of more than 180° to the edge's end

@@ -71,6 +71,12 @@ class LearningConfig:
     return (``reward_target``) is optimism in the face of uncertainty: the greedy choice then tries
     every admissible direction of a state once before it exploits, so a short graph is discovered
     whole (the bulb's dead end) instead of only where ε happens to lead."""
+    initial_q_way_back: float | None = None
+    """Q₀ of a new decision's way back, where the lower level reports which direction it is
+    (``Observation.way_back``); None: ``initial_q`` like every action. With an optimistic ``initial_q``
+    the way back would be tried once too, though its outcome (the state the part came from) is known:
+    a detour that costs a roll-out its greedy path (the bulb: 19 of 20 runs lost the two-step path for
+    one roll-out)."""
 
     def __post_init__(self) -> None:
         def bad(name: str, expected: str) -> InputError:
@@ -98,6 +104,11 @@ class LearningConfig:
             raise bad("gamma", "a number in (0, 1]")
         if not 0.0 <= self.epsilon <= 1.0:
             raise bad("epsilon", "a number in [0, 1]")
+        back = self.initial_q_way_back
+        if back is not None and (
+            isinstance(back, bool) or not isinstance(back, int | float) or not math.isfinite(back)
+        ):
+            raise bad("initial_q_way_back", "a finite number or none")
 
     def to_dict(self) -> dict[str, Any]:
         """The fields as plain data (the ``[learning]`` table of a task file)."""
@@ -324,6 +335,11 @@ class HierarchicalLearner(Generic[P, D, E]):
         if found is None:
             found = self.graph.add_state(obs.kind, obs.place, obs.directions)
             self.q.add_state(len(self.graph.states[found].actions))
+            if obs.way_back is not None and self.config.initial_q_way_back is not None:
+                for i, act in enumerate(self.graph.states[found].actions):
+                    if act.direction is not None and self.lower.same_direction(act.direction, obs.way_back):
+                        self.q.set(found, i, self.config.initial_q_way_back)
+                        break
         action = self.graph.states[s].actions[a]
         action.edge = tr.edge
         action.destination = found

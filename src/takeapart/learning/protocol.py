@@ -42,6 +42,11 @@ class Observation(Generic[P, D]):
     """Admissible directions from here: the state's actions. Every way, the way back included where
     there is more than one (without it a learner in a subtree of dead ends could not leave it); empty
     for a penalty, whose only action, back, is implicit, and for the target."""
+    way_back: D | None = None
+    """Which of ``directions`` leads back the way the part came, where the lower level knows it (a
+    decision just found by exploring); None otherwise. Its outcome is known before it is tried (the
+    state the part came from), so the learner need not be optimistic about it
+    (``LearningConfig.initial_q_way_back``)."""
 
 
 @dataclass(frozen=True)
