@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from takeapart.commands import require_at_least
+
 
 def add_parser(subparsers: Any) -> None:
     """Register ``assemble``."""
@@ -43,20 +45,13 @@ def add_parser(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the assembly experiment and print a short table."""
-    from takeapart.errors import InputError
     from takeapart.experiments.assembly_ilc import (
         parse_offset,
         parse_perturbations,
         run_assembly_from_skill,
     )
 
-    for option, value in (
-        ("--trials", args.trials),
-        ("--ilc-cycles", args.ilc_cycles),
-        ("--seed", args.seed),
-    ):
-        if value < 0:
-            raise InputError(f"{option} {value}: expected a non-negative integer")
+    require_at_least(0, {"--trials": args.trials, "--ilc-cycles": args.ilc_cycles, "--seed": args.seed})
     offset = parse_offset(args.offset)
     perturbations = parse_perturbations(args.perturb)
     _check_displacement(args, offset, perturbations)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
+from takeapart.commands import require_at_least
+
 SUBFOLDERS: dict[str, tuple[str, ...]] = {
     "learn": ("skill.json", "summary.json", "learning.png", "graph.png"),
     "assemble": ("skill.json", "summary.json", "forces.png"),
@@ -42,21 +44,12 @@ def add_parser(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the demo and print its table."""
-    from takeapart.errors import InputError
     from takeapart.experiments.assembly_ilc import parse_offset
     from takeapart.experiments.demo import run_demo
     from takeapart.io import check_writable_dir
 
-    for option, value in (
-        ("--trials", args.trials),
-        ("--ilc-cycles", args.ilc_cycles),
-        ("--seed", args.seed),
-    ):
-        if value < 0:
-            raise InputError(f"{option} {value}: expected a non-negative integer")
-    for option, value in (("--frames", args.frames), ("--episodes", args.episodes)):
-        if value is not None and value < 1:
-            raise InputError(f"{option} {value}: expected at least 1")
+    require_at_least(0, {"--trials": args.trials, "--ilc-cycles": args.ilc_cycles, "--seed": args.seed})
+    require_at_least(1, {"--frames": args.frames, "--episodes": args.episodes})
     offset = None if args.offset is None else parse_offset(args.offset)
     files = (
         "summary.json",

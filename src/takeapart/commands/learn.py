@@ -14,6 +14,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from takeapart.commands import require_at_least
+
 DEFAULT_OUT = Path("runs") / "learn"
 MAX_RUNS = 10_000
 """Most --runs (each spawns its seed and, with --jobs, a process): more is a typo, not an experiment."""
@@ -65,14 +67,11 @@ def run(args: argparse.Namespace) -> int:
     episodes = task.run.episodes if args.episodes is None else args.episodes
     seed = task.run.seed if args.seed is None else args.seed
     jobs = min(args.runs, os.cpu_count() or 1) if args.jobs is None else args.jobs
-    for name, value in (("--episodes", episodes), ("--runs", args.runs), ("--jobs", jobs)):
-        if value < 1:
-            raise InputError(f"{name} {value}: expected at least 1")
+    require_at_least(1, {"--episodes": episodes, "--runs": args.runs, "--jobs": jobs})
     for name, value, most in (("--runs", args.runs, MAX_RUNS), ("--jobs", jobs, MAX_JOBS)):
         if value > most:
             raise InputError(f"{name} {value}: expected at most {most}")
-    if seed < 0:
-        raise InputError(f"--seed {seed}: expected a non-negative integer")
+    require_at_least(0, {"--seed": seed})
     check_writable_dir(args.out, files=OUT_FILES)
     runs_bar = tqdm(total=args.runs, desc=f"{task.name} runs", unit="run", file=sys.stderr, disable=None)
     episodes_bar = tqdm(
