@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from takeapart.cli import main
+from cli_errors import one_line_error
 from takeapart.control.explorer import CompliantExplorer, ExplorerConfig
 from takeapart.learning.hierarchical import HierarchicalLearner
 from takeapart.skill import _checksum, save_skill, skill_from_learner
@@ -33,16 +33,6 @@ def learned(tmp_path_factory: pytest.TempPathFactory) -> Path:
     save_skill(skill, folder / "skill.json")
     (folder / "summary.json").write_text('{"learned": true}\n')
     return folder
-
-
-def _one_line_error(capsys: pytest.CaptureFixture[str], *argv: str | Path) -> str:
-    status = main([str(a) for a in argv])
-    err = capsys.readouterr().err
-    assert status == 2, err
-    assert "Traceback" not in err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    return lines[0]
 
 
 @pytest.mark.parametrize(
@@ -69,7 +59,7 @@ def test_bad_options_name_the_option_and_value(
     learned: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], message: str
 ) -> None:
     out = tmp_path / "out"
-    line = _one_line_error(capsys, "assemble", learned, *args, "--out", out)
+    line = one_line_error(capsys, "assemble", learned, *args, "--out", out)
     assert line.startswith("takeapart assemble: error: --"), line
     assert message in line
     assert not out.exists()
@@ -82,7 +72,7 @@ def test_the_skills_own_folder_is_refused_as_out(
     before = {p.name: p.read_bytes() for p in learned.iterdir()}
     target = str(learned) + out.removeprefix("learned")
     for skill in (learned, learned / "skill.json"):
-        line = _one_line_error(capsys, "assemble", skill, "--trials", "0", "--out", target)
+        line = one_line_error(capsys, "assemble", skill, "--trials", "0", "--out", target)
         assert f"--out {target}: is the folder of the skill {learned / 'skill.json'}" in line
         assert "give another folder" in line
     assert {p.name: p.read_bytes() for p in learned.iterdir()} == before
@@ -106,7 +96,7 @@ def test_an_unwritable_out_is_refused_before_the_trials(
             pytest.skip("needs the Linux /proc file system")
         target = Path(out)
         expected = "cannot create files in /proc"
-    line = _one_line_error(capsys, "assemble", learned, "--out", target)
+    line = one_line_error(capsys, "assemble", learned, "--out", target)
     assert line.startswith(f"takeapart assemble: error: --out {target}: ")
     assert expected in line
 
@@ -136,6 +126,6 @@ def test_a_skill_with_bad_contents_is_refused_naming_file_and_entry(
     document["sha256"] = _checksum(document["skill"])  # a valid checksum over the bad content
     path = tmp_path / "edited.json"
     path.write_text(json.dumps(document))
-    line = _one_line_error(capsys, "assemble", path, "--out", tmp_path / "out")
+    line = one_line_error(capsys, "assemble", path, "--out", tmp_path / "out")
     assert line.startswith(f"takeapart assemble: error: {path}: ")
     assert message in line

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from cli_errors import one_line_error
 from takeapart.cli import main
 
 
@@ -29,17 +30,6 @@ def test_unknown_command_is_one_line_exit_2() -> None:
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
-
-
-def _one_line_error(capsys: pytest.CaptureFixture[str], *argv: str) -> str:
-    """Run ``takeapart ARGV`` in-process; assert exit status 2 and one line on stderr; return the line."""
-    status = main(list(argv))
-    err = capsys.readouterr().err
-    assert status == 2, err
-    assert "Traceback" not in err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1, err
-    return lines[0]
 
 
 @pytest.mark.parametrize(
@@ -76,7 +66,7 @@ def test_bad_task_files_are_one_line_naming_file_key_and_value(
     task = tmp_path / "bad.toml"
     task.write_text(content + "\n")
     out = tmp_path / "out"
-    line = _one_line_error(capsys, "learn", str(task), "--world", "pointmass", "--out", str(out))
+    line = one_line_error(capsys, "learn", str(task), "--world", "pointmass", "--out", str(out))
     assert line == f"takeapart learn: error: {task}: " + line.split(f"{task}: ", 1)[1]
     assert expected in line
     assert not out.exists()
@@ -87,13 +77,13 @@ def test_a_typo_in_learning_lists_the_run_keys_too(
 ) -> None:
     task = tmp_path / "typo.toml"
     task.write_text("[learning]\nepisode = 3\n")
-    line = _one_line_error(capsys, "learn", str(task), "--world", "pointmass", "--out", str(tmp_path / "o"))
+    line = one_line_error(capsys, "learn", str(task), "--world", "pointmass", "--out", str(tmp_path / "o"))
     keys = line.split("expected one of: ", 1)[1].split(", ")
     assert {"episodes", "seed", "alpha", "max_actions"} <= set(keys)
 
 
 def test_a_folder_given_as_the_task_says_so(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    line = _one_line_error(
+    line = one_line_error(
         capsys, "learn", str(tmp_path), "--world", "pointmass", "--out", str(tmp_path / "o")
     )
     assert f"{tmp_path}: is a folder; expected a TOML task file" in line
@@ -127,7 +117,7 @@ def test_an_unwritable_out_is_refused_before_any_work(
     if target.startswith("/proc") and not Path("/proc/self").is_dir():
         pytest.skip("needs the Linux /proc file system")
     args = ["bulb", "--world", "pointmass"] if command == "learn" else ["--task", "bulb"]
-    line = _one_line_error(capsys, command, *args, "--out", target)
+    line = one_line_error(capsys, command, *args, "--out", target)
     assert f"--out {target}: " in line
     assert expected in line
     if out == "file":
@@ -157,7 +147,7 @@ def test_bad_options_name_the_option_and_its_value(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str], expected: str
 ) -> None:
     out = tmp_path / ("x.png" if argv[0] == "render" else "out")
-    line = _one_line_error(capsys, *argv, "--out", str(out))
+    line = one_line_error(capsys, *argv, "--out", str(out))
     assert expected in line
     assert not out.exists()
 
@@ -169,7 +159,7 @@ def test_render_refuses_an_out_it_cannot_write(
     if out.startswith("/proc") and not Path("/proc/self").is_dir():
         pytest.skip("needs the Linux /proc file system")
     target = str(tmp_path) if out == "folder" else out
-    line = _one_line_error(capsys, "render", "bulb", "--out", target)
+    line = one_line_error(capsys, "render", "bulb", "--out", target)
     assert f"--out {target}: " in line
     assert ("it is a folder" if out == "folder" else "cannot create files in /proc") in line
 
@@ -188,7 +178,7 @@ def test_a_file_system_error_at_writing_is_one_line(
         return 0
 
     monkeypatch.setattr(render, "run", run)
-    line = _one_line_error(capsys, "render", "bulb", "--out", "unused.png")
+    line = one_line_error(capsys, "render", "bulb", "--out", "unused.png")
     assert line.startswith(f"takeapart render: error: could not write {tmp_path / 'x.png'}: ")
 
 
@@ -201,11 +191,11 @@ def test_other_os_errors_and_memory_errors_are_one_line(
         raise PermissionError(13, "Permission denied", "/some/file")
 
     monkeypatch.setattr(render, "run", denied)
-    line = _one_line_error(capsys, "render", "bulb", "--out", "x.png")
+    line = one_line_error(capsys, "render", "bulb", "--out", "x.png")
     assert line == "takeapart render: error: /some/file: Permission denied"
 
     def huge(args: object) -> int:
         raise MemoryError
 
     monkeypatch.setattr(render, "run", huge)
-    assert "out of memory" in _one_line_error(capsys, "render", "bulb", "--out", "x.png")
+    assert "out of memory" in one_line_error(capsys, "render", "bulb", "--out", "x.png")
