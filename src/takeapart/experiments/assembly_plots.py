@@ -14,20 +14,25 @@ _COLOURS = ("tab:red", "tab:green", "tab:blue")
 
 
 def plot_assembly_forces(summary: Mapping[str, Any], path: str | Path, *, title: str = "") -> Path:
-    """``forces.png``: mean force and torque of the disassembly replays (dotted) and of the assemblies
-    after ILC (solid), on the disassembly path (edge e covers [e, e+1), from the assembled state out),
-    plus the RMS force error per ILC cycle.
+    """``forces.png``: the mean wrench on the disassembly path (edge e covers [e, e+1), from the
+    assembled state out), plus the RMS force error per ILC cycle.
 
-    Assembly forces are drawn sign-flipped (the paper: they have the opposite sign), so that where ILC
-    worked the solid lines lie on the dotted ones; the assembly before ILC is drawn faintly dashed.
+    Four curves per axis: the disassembly wrench recorded while learning (dotted: the ILC's target),
+    the assemblies after ILC (solid) and before it (faint dashed), and the disassembly replays of this
+    experiment's trials (thin dash-dot). Assembly wrenches are drawn sign-flipped (the paper: they have
+    the opposite sign), so that where ILC worked the solid lines lie on the dotted ones. On a displaced
+    fixed part the replays differ from the recording: the offset presses the part the same way in
+    both directions, which no sign flip matches; that is the error ILC removes.
     """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
     u = np.asarray(summary["path_progress"], dtype=float)
-    dis = np.asarray(summary["disassembly_force_mean"], dtype=float).reshape(-1, 6)
+    learned = -np.asarray(summary["reference_wrench"], dtype=float).reshape(-1, 6)
+    replay = np.asarray(summary["disassembly_force_mean"], dtype=float).reshape(-1, 6)
     after = np.asarray(summary["assembly_force_mean_after_ilc"], dtype=float).reshape(-1, 6)
     before = np.asarray(summary["assembly_force_mean_before_ilc"], dtype=float).reshape(-1, 6)
     rms = np.asarray(summary["ilc_rms_force_error_N"], dtype=float)
@@ -36,29 +41,35 @@ def plot_assembly_forces(summary: Mapping[str, Any], path: str | Path, *, title:
     axes = (fig.add_subplot(grid[0, :2]), fig.add_subplot(grid[1, :2]))
     labels = (("$F_x$", "$F_y$", "$F_z$"), ("$M_x$", "$M_y$", "$M_z$"))
     units = ("force [N]", "torque [N·m]")
+    styles = (
+        (learned, 1.0, ":", 1.8, 1.0, "disassembly, learned (ILC target)"),
+        (replay, 1.0, "-.", 0.7, 0.6, "disassembly, replays"),
+        (before, -1.0, "--", 0.8, 0.35, "−assembly before ILC"),
+        (after, -1.0, "-", 1.3, 1.0, "−assembly after ILC"),
+    )
     for row, ax in enumerate(axes):
         for j, colour in enumerate(_COLOURS):
             k = 3 * row + j
-            if dis.size:
-                ax.plot(u, dis[:, k], ":", color=colour, lw=1.6, label=f"{labels[row][j]} disassembly")
-            if before.size:
-                ax.plot(u, -before[:, k], "--", color=colour, lw=0.8, alpha=0.35)
-            if after.size:
-                ax.plot(u, -after[:, k], "-", color=colour, lw=1.3, label=f"−{labels[row][j]} assembly, ILC")
+            for data, sign, style, width, alpha, _ in styles:
+                if data.size:
+                    ax.plot(u, sign * data[:, k], style, color=colour, lw=width, alpha=alpha)
         ax.set_ylabel(units[row])
         ax.grid(alpha=0.3)
         edges = int(np.ceil(u.max())) if u.size else 0
         for e in range(1, edges):
             ax.axvline(e, color="0.6", lw=0.8)
-        ax.legend(fontsize=7, ncol=2, loc="upper right")
+        handles = [Line2D([], [], color=c, lw=1.5, label=labels[row][j]) for j, c in enumerate(_COLOURS)]
+        handles += [
+            Line2D([], [], color="k", ls=style, lw=width, alpha=alpha, label=name)
+            for _, _, style, width, alpha, name in styles
+        ]
+        ax.legend(handles=handles, fontsize=7, ncol=2, loc="upper right")
     axes[1].set_xlabel("position on the disassembly path (edge index + phase progress)")
-    axes[0].set_title(
-        "Mean wrench: disassembly (dotted), assembly after ILC (solid), before ILC (faint), sign-flipped"
-    )
+    axes[0].set_title("Mean wrench on the disassembly path (assembly sign-flipped)")
     ax_rms = fig.add_subplot(grid[:, 2])
     ax_rms.plot(np.arange(rms.size), rms, "o-", color="k")
     ax_rms.set_xlabel("ILC cycle (0 = before ILC)")
-    ax_rms.set_ylabel("RMS force error vs. sign-flipped disassembly [N]")
+    ax_rms.set_ylabel("RMS force error vs. the learned disassembly, sign-flipped [N]")
     ax_rms.set_ylim(bottom=0)
     ax_rms.grid(alpha=0.3)
     ax_rms.set_title("ILC")

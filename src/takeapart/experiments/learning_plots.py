@@ -38,8 +38,10 @@ def plot_learning_curve(results: LearningResults) -> Any:
     ax.set_ylim(bottom=0)
     ax.legend(fontsize="small")
     ok = sum(r.success for r in results.runs)
+    runs = len(results.runs)
     ax.set_title(
-        f"{results.task} ({results.world}): {len(results.runs)} runs, {ok} disassembled in the last roll-out",
+        f"{results.task} ({results.world}): {runs} run{'s' if runs != 1 else ''}, "
+        f"{ok} disassembled in the last roll-out",
         fontsize="medium",
     )
     return fig
