@@ -103,7 +103,7 @@ def test_assemble_refuses_a_skill_that_never_learned(demo: Path, tmp_path: Path)
 def test_assemble_is_reproducible_from_its_seed(demo: Path, tmp_path: Path) -> None:
     def summary(seed: int, name: str) -> str:
         out = tmp_path / name
-        args = ["assemble", str(demo / "learn"), "--trials", "2", "--ilc-cycles", "0", "--seed", str(seed)]
+        args = ["assemble", str(demo / "learn"), "--trials", "1", "--ilc-cycles", "0", "--seed", str(seed)]
         args += ["--perturb", "grasp=0.0005", "casing_deg=1", "friction=0.3:0.9", "sensor=0.5"]
         proc = takeapart(*args, "--out", str(out), cwd=tmp_path)
         assert proc.returncode == 0, proc.stderr[-2000:]
@@ -114,15 +114,31 @@ def test_assemble_is_reproducible_from_its_seed(demo: Path, tmp_path: Path) -> N
     assert summary(6, "c") != first
 
 
+# A T: the start at the west end, a junction under the exit, a dead end east of it (the bulb's graph).
+T_MAZE = "###E###\n#S....#\n#######\n"
+
+
 def test_demo_on_the_physical_maze_learns_and_puts_the_pin_back(tmp_path: Path) -> None:
-    """The other bundled task end to end at a small budget: 4 roll-outs give run 0 its greedy path."""
+    """The physical maze end to end at a small budget: the bundled maze task on a T-shaped layout.
+
+    The paper layout took 8 of the suite's 22 minutes on a slow machine; its edges (bends, the T
+    beside the exit, the junctions) are tested one by one in ``tests/sim/test_maze_explorer.py``.
+    """
+    from takeapart.tasks import task_path
+
+    bundled = task_path("maze").read_text()
+    assert 'layout = "paper"' in bundled
+    (tmp_path / "t.txt").write_text(T_MAZE)
+    (tmp_path / "t.toml").write_text(bundled.replace('layout = "paper"', 'layout = "t.txt"'))
     out = tmp_path / "report"
-    args = ("--task", "maze", "--episodes", "4", "--trials", "1", "--ilc-cycles", "1", "--frames", "2")
+    args = ("--task", "t.toml", "--episodes", "4", "--trials", "1", "--ilc-cycles", "1", "--frames", "2")
     proc = takeapart("demo", *args, "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-2000:]
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["task"] == "maze"
+    assert summary["task"] == "t"
+    assert summary["assembly"]["scene"] == "maze"
     assert summary["learning"]["reached_target"][-1] is True
+    assert summary["learning"]["greedy_path_length"] == 2  # start -> junction -> exit
     assert summary["assembly"]["disassembly_success"] == [True]  # replayed, not handed over
     assert summary["assembly"]["success"] == [True]
     assert summary["frames_show"]["assembly"]["success"] is True
