@@ -44,6 +44,8 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 _INF = math.inf
+_SCALAR_BOXES = 12
+"""Up to this many boxes the nearest one is found in plain Python, beyond it with numpy."""
 
 
 @dataclass(frozen=True)
@@ -134,15 +136,15 @@ class PointMassParams:
 
 @dataclass
 class _Command:
-    """The current command, unpacked into the arrays the step needs (filled by ``command``)."""
+    """The current command, unpacked into the floats the step needs (filled by ``command``)."""
 
-    position: FloatArray = field(default_factory=lambda: np.zeros(3))
+    position: list[float] = field(default_factory=lambda: [0.0] * 3)
     angle: float = 0.0
-    k_p: FloatArray = field(default_factory=lambda: np.zeros((3, 3)))
-    d_p: FloatArray = field(default_factory=lambda: np.zeros((3, 3)))
+    k_p: list[list[float]] = field(default_factory=lambda: [[0.0] * 3 for _ in range(3)])
+    d_p: list[list[float]] = field(default_factory=lambda: [[0.0] * 3 for _ in range(3)])
     k_z: float = 0.0
     d_z: float = 0.0
-    wrench: FloatArray = field(default_factory=lambda: np.zeros(6))
+    wrench: list[float] = field(default_factory=lambda: [0.0] * 6)
 
 
 def _yaw_quaternion(theta: float) -> FloatArray:
@@ -179,9 +181,12 @@ class PointMassRobot:
         self._gains_key: tuple[int, int, int, float] | None = None
         self._gains_refs: tuple[object, ...] = ()
         r = geometry.radius
-        self._inv_m_eff = 1.0 / np.array([self.params.mass] * 3 + [self.params.inertia / (r * r)])
-        self._u = np.zeros(4)
-        self._v = np.zeros(4)
+        self._inv_m_eff = [1.0 / m for m in [self.params.mass] * 3 + [self.params.inertia / (r * r)]]
+        self._boxes = [(b.lower, b.upper) for b in geometry.boxes]
+        self._inside: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+        """The box the part was last found inside (checked first: no contact while it stays there)."""
+        self._u = [0.0] * 4
+        self._v = [0.0] * 4
         self._time = 0.0
         self._state = self.reset()
 
@@ -193,8 +198,9 @@ class PointMassRobot:
     def reset(self) -> RobotState:
         """Put the part at the geometry's start, at rest, holding it there stiffly."""
         g = self.geometry
-        self._u = np.array([*g.start_position, g.radius * g.start_angle], dtype=np.float64)
-        self._v = np.zeros(4)
+        self._u = [*(float(x) for x in g.start_position), g.radius * g.start_angle]
+        self._v = [0.0] * 4
+        self._inside = None
         self._time = 0.0
         self.command(
             ImpedanceCommand(
@@ -203,7 +209,7 @@ class PointMassRobot:
                 stiffness=np.array([2000.0, 2000.0, 2000.0, 20.0, 20.0, 20.0]),
             )
         )
-        self._state = self._measure(np.zeros(4))
+        self._state = self._measure([0.0] * 4)
         return self._state
 
     def state(self) -> RobotState:
@@ -227,9 +233,9 @@ class PointMassRobot:
         except ValueError as exc:
             raise InputError(str(exc)) from None
         c = self._cmd
-        c.position = np.array(cmd.position, dtype=np.float64)
+        c.position = [float(x) for x in cmd.position]
         c.angle = _yaw_of(cmd.quaternion)
-        c.wrench = np.array(cmd.wrench, dtype=np.float64)
+        c.wrench = [float(x) for x in cmd.wrench]
         if key == self._gains_key:
             return
         p = self.params
@@ -237,8 +243,8 @@ class PointMassRobot:
         r_p = np.asarray(cmd.frame_position, dtype=np.float64)
         r_o = np.asarray(cmd.frame_orientation, dtype=np.float64)
         zeta = float(cmd.damping_ratio)
-        c.k_p = (r_p * k[:3]) @ r_p.T
-        c.d_p = (r_p * (2.0 * zeta * np.sqrt(p.mass * k[:3]))) @ r_p.T
+        c.k_p = ((r_p * k[:3]) @ r_p.T).tolist()
+        c.d_p = ((r_p * (2.0 * zeta * np.sqrt(p.mass * k[:3]))) @ r_p.T).tolist()
         # About z: the z-z entry of R_o K_o R_oᵀ (the guide takes the other axes).
         row = r_o[2]
         c.k_z = float(np.dot(row * k[3:], row))
@@ -247,7 +253,7 @@ class PointMassRobot:
         self._gains_key = key
         self._gains_refs = (cmd.stiffness, cmd.frame_position, cmd.frame_orientation)
 
-    def _contact(self, applied: FloatArray) -> FloatArray:
+    def _contact(self, applied: list[float]) -> list[float]:
         """The wall's generalised force in u-space (4,): spring-damper along the penetration, friction
         along the wall.
 
@@ -259,52 +265,96 @@ class PointMassRobot:
         the defaults), flipping the velocity's sign every step and creeping the faster the harder the
         part was pressed. The steady creep is the same, v_s f_t / (μ f_n) under a tangential push
         f_t < μ f_n, and sliding (s > v_s) meets μ f_n as before.
+
+        Scalar Python on purpose: on 4-vectors numpy's per-call overhead is most of the cost, and this
+        fake robot is stepped hundreds of thousands of times per learning run.
         """
         u = self._u
-        gap = np.minimum(np.maximum(u, self._lower), self._upper) - u
-        d2 = np.einsum("ij,ij->i", gap, gap)
-        i = int(np.argmin(d2))
-        if d2[i] == 0.0:
-            return np.zeros(4)
+        box = self._inside
+        if box is not None and all(lo <= x <= hi for lo, x, hi in zip(box[0], u, box[1], strict=True)):
+            return [0.0, 0.0, 0.0, 0.0]  # still inside the box it was last inside
+        g0, g1, g2, g3, d2 = self._nearest_gap(u)
+        if d2 == 0.0:
+            return [0.0, 0.0, 0.0, 0.0]
         p = self.params
-        depth = math.sqrt(float(d2[i]))
-        normal = gap[i] / depth
-        inv_m = self._inv_m_eff
+        depth = math.sqrt(d2)
+        n0, n1, n2, n3 = g0 / depth, g1 / depth, g2 / depth, g3 / depth
+        w0, w1, w2, w3 = self._inv_m_eff
+        v0, v1, v2, v3 = self._v
         # The effective mass of u along the normal: m for the translations, I/r² for the arc.
-        m_n = 1.0 / float(np.dot(normal * normal, inv_m))
-        v_n = float(np.dot(self._v, normal))
+        m_n = 1.0 / (n0 * n0 * w0 + n1 * n1 * w1 + n2 * n2 * w2 + n3 * n3 * w3)
+        v_n = v0 * n0 + v1 * n1 + v2 * n2 + v3 * n3
         f_n = p.wall_stiffness * depth - 2.0 * p.wall_damping_ratio * math.sqrt(p.wall_stiffness * m_n) * v_n
         f_n = max(f_n, 0.0)
-        force = f_n * normal
+        f0, f1, f2, f3 = f_n * n0, f_n * n1, f_n * n2, f_n * n3
         if p.friction > 0.0 and f_n > 0.0:
-            v_pred = self._v + p.dt * inv_m * (applied + force)
-            v_t = v_pred - float(np.dot(v_pred, normal)) * normal
-            speed = float(np.linalg.norm(v_t))
+            dt = p.dt
+            a0, a1, a2, a3 = applied
+            p0 = v0 + dt * w0 * (a0 + f0)
+            p1 = v1 + dt * w1 * (a1 + f1)
+            p2 = v2 + dt * w2 * (a2 + f2)
+            p3 = v3 + dt * w3 * (a3 + f3)
+            along = p0 * n0 + p1 * n1 + p2 * n2 + p3 * n3
+            t0, t1, t2, t3 = p0 - along * n0, p1 - along * n1, p2 - along * n2, p3 - along * n3
+            speed = math.sqrt(t0 * t0 + t1 * t1 + t2 * t2 + t3 * t3)
             if speed > 0.0:
-                e = v_t / speed
-                m_t = 1.0 / float(np.dot(e * e, inv_m))  # effective mass along the sliding direction
+                e0, e1, e2, e3 = t0 / speed, t1 / speed, t2 / speed, t3 / speed
+                m_t = 1.0 / (e0 * e0 * w0 + e1 * e1 * w1 + e2 * e2 * w2 + e3 * e3 * w3)  # along the sliding
                 coulomb = p.friction * f_n
                 viscous = coulomb / p.stiction_speed  # the slope of the law below v_s
                 # s_end = speed − dt f / m_t with f = min(viscous s_end, coulomb), solved for f:
-                f = min(coulomb, viscous * speed / (1.0 + viscous * p.dt / m_t))
-                force -= f * e
-        return force
+                f = min(coulomb, viscous * speed / (1.0 + viscous * dt / m_t))
+                f0, f1, f2, f3 = f0 - f * e0, f1 - f * e1, f2 - f * e2, f3 - f * e3
+        return [f0, f1, f2, f3]
 
-    def _measure(self, contact: FloatArray) -> RobotState:
+    def _nearest_gap(self, u: list[float]) -> tuple[float, float, float, float, float]:
+        """The step from ``u`` to the nearest point of the free space, and its squared length (0
+        inside a box, which is then remembered as :attr:`_inside`). The first nearest box wins a tie."""
+        if len(self._boxes) > _SCALAR_BOXES:
+            x = np.array(u)
+            gaps = np.minimum(np.maximum(x, self._lower), self._upper) - x
+            d2s = np.einsum("ij,ij->i", gaps, gaps)
+            i = int(np.argmin(d2s))
+            if d2s[i] == 0.0:
+                self._inside = self._boxes[i]
+            else:
+                self._inside = None
+            g = gaps[i]
+            return float(g[0]), float(g[1]), float(g[2]), float(g[3]), float(d2s[i])
+        x0, x1, x2, x3 = u
+        best = None
+        best_d2 = _INF
+        for box in self._boxes:
+            (l0, l1, l2, l3), (h0, h1, h2, h3) = box
+            g0 = min(max(x0, l0), h0) - x0
+            g1 = min(max(x1, l1), h1) - x1
+            g2 = min(max(x2, l2), h2) - x2
+            g3 = min(max(x3, l3), h3) - x3
+            d2 = g0 * g0 + g1 * g1 + g2 * g2 + g3 * g3
+            if d2 == 0.0:
+                self._inside = box
+                return 0.0, 0.0, 0.0, 0.0, 0.0
+            if d2 < best_d2:
+                best, best_d2 = (g0, g1, g2, g3), d2
+        self._inside = None
+        assert best is not None
+        return best[0], best[1], best[2], best[3], best_d2
+
+    def _measure(self, contact: list[float]) -> RobotState:
         r = self.geometry.radius
-        force = contact[:3].copy()
+        u, v = self._u, self._v
+        force = np.array(contact[:3])
         torque = np.array([0.0, 0.0, r * contact[3]])
         noise = self.params.force_noise
         if noise > 0.0:
             force += self._rng.normal(0.0, noise, 3)
             torque[2] += r * self._rng.normal(0.0, noise)
-        theta = self._u[3] / r
         return RobotState(
             time=self._time,
-            position=self._u[:3].copy(),
-            quaternion=_yaw_quaternion(theta),
-            velocity=self._v[:3].copy(),
-            angular_velocity=np.array([0.0, 0.0, self._v[3] / r]),
+            position=np.array(u[:3]),
+            quaternion=_yaw_quaternion(u[3] / r),
+            velocity=np.array(v[:3]),
+            angular_velocity=np.array([0.0, 0.0, v[3] / r]),
             force=force,
             torque=torque,
         )
@@ -314,27 +364,27 @@ class PointMassRobot:
         p = self.params
         c = self._cmd
         r = self.geometry.radius
-        pos = self._u[:3]
-        vel = self._v[:3]
-        theta = self._u[3] / r
-        omega = self._v[3] / r
-        f_cmd = c.k_p @ (c.position - pos) - c.d_p @ vel + c.wrench[:3]
-        f_cmd = np.minimum(np.maximum(f_cmd, -p.max_force), p.max_force)
+        u, v = self._u, self._v
+        x0, x1, x2, x3 = u
+        v0, v1, v2, v3 = v
+        e0, e1, e2 = c.position[0] - x0, c.position[1] - x1, c.position[2] - x2
+        f_cmd = []
+        for (k0, k1, k2), (d0, d1, d2), w in zip(c.k_p, c.d_p, c.wrench[:3], strict=True):
+            f = (k0 * e0 + k1 * e1 + k2 * e2) - (d0 * v0 + d1 * v1 + d2 * v2) + w
+            f_cmd.append(min(max(f, -p.max_force), p.max_force))
         # Shortest angular error, as 2 log(q_d ∗ q̄) does.
-        err = math.remainder(c.angle - theta, 2.0 * math.pi)
-        tau = c.k_z * err - c.d_z * omega + float(c.wrench[5])
+        err = math.remainder(c.angle - x3 / r, 2.0 * math.pi)
+        tau = c.k_z * err - c.d_z * (v3 / r) + c.wrench[5]
         tau = min(max(tau, -p.max_torque), p.max_torque)
-        applied = np.empty(4)
-        applied[:3] = f_cmd
-        applied[3] = tau / r  # the torque as a force on the arc coordinate (lever r)
+        applied = [*f_cmd, tau / r]  # the torque as a force on the arc coordinate (lever r)
         contact = self._contact(applied)
-        acc = np.empty(4)
-        acc[:3] = (f_cmd + contact[:3]) / p.mass
+        acc = [(f + fc) / p.mass for f, fc in zip(f_cmd, contact[:3], strict=True)]
         # Arc coordinate: r θ̈ = r (τ + r F_arc) / I.
-        acc[3] = r * (tau + r * contact[3]) / p.inertia
-        self._v += p.dt * acc
-        self._u += p.dt * self._v
-        self._time += p.dt
+        acc.append(r * (tau + r * contact[3]) / p.inertia)
+        dt = p.dt
+        self._v = v = [vk + dt * a for vk, a in zip(v, acc, strict=True)]
+        self._u = [uk + dt * vk for uk, vk in zip(u, v, strict=True)]
+        self._time += dt
         self._state = self._measure(contact)
         return self._state
 
