@@ -315,10 +315,7 @@ class PointMassRobot:
             gaps = np.minimum(np.maximum(x, self._lower), self._upper) - x
             d2s = np.einsum("ij,ij->i", gaps, gaps)
             i = int(np.argmin(d2s))
-            if d2s[i] == 0.0:
-                self._inside = self._boxes[i]
-            else:
-                self._inside = None
+            self._inside = self._boxes[i] if d2s[i] == 0.0 else None
             g = gaps[i]
             return float(g[0]), float(g[1]), float(g[2]), float(g[3]), float(d2s[i])
         x0, x1, x2, x3 = u
