@@ -182,7 +182,9 @@ BAD_ENTRIES = [
 
 
 @pytest.mark.parametrize(
-    ("path", "value", "match"), BAD_ENTRIES, ids=[f"{p[-1]}={v!r}" for p, v, _ in BAD_ENTRIES]
+    ("path", "value", "match"),
+    BAD_ENTRIES,
+    ids=[f"{p[-1]}={'(deleted)' if v is DELETE else repr(v)}" for p, v, _ in BAD_ENTRIES],
 )
 def test_from_dict_refuses_bad_values_naming_key_and_expectation(
     path: tuple[Any, ...], value: Any, match: str
