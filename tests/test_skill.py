@@ -5,7 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from takeapart.control.explorer import CompliantExplorer, ExplorerConfig, iter_edges
+from takeapart.control.edges import iter_edges
+from takeapart.control.explorer import CompliantExplorer, ExplorerConfig
 from takeapart.errors import SkillFileError
 from takeapart.learning.hierarchical import HierarchicalLearner
 from takeapart.skill import load_skill, save_skill, skill_from_learner

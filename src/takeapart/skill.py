@@ -28,7 +28,8 @@ import numpy as np
 
 from takeapart import __version__
 from takeapart.config import dataclass_from_mapping
-from takeapart.control.explorer import Direction, ExplorerConfig, RecordedEdge
+from takeapart.control.edges import Direction, RecordedEdge
+from takeapart.control.explorer import ExplorerConfig
 from takeapart.errors import InputError, SkillFileError
 from takeapart.geometry import Pose
 from takeapart.io import write_text_atomic

@@ -11,7 +11,8 @@ import pytest
 from takeapart.assembly.executor import ExecutionConfig, assemble, disassemble
 from takeapart.assembly.ilc import EdgeCorrection
 from takeapart.assembly.policy import AssemblyPolicy, assembly_policy
-from takeapart.control.explorer import CompliantExplorer, ExplorerConfig, RecordedEdge
+from takeapart.control.edges import RecordedEdge
+from takeapart.control.explorer import CompliantExplorer, ExplorerConfig
 from takeapart.errors import InputError
 from takeapart.experiments.assembly_ilc import run_experiment, summary_of
 from takeapart.geometry import Pose

@@ -8,10 +8,10 @@ import math
 import numpy as np
 import pytest
 
+from takeapart.control.edges import RecordedEdge
 from takeapart.control.explorer import (
     CompliantExplorer,
     ExplorerConfig,
-    RecordedEdge,
     SafetyLimitError,
     describe_direction,
     filter_tangent,

@@ -28,7 +28,8 @@ from numpy.typing import NDArray
 
 from takeapart.assembly.ilc import progress_grid
 from takeapart.control.compliance import edge_compliance
-from takeapart.control.explorer import ExplorerConfig, RecordedEdge
+from takeapart.control.edges import RecordedEdge
+from takeapart.control.explorer import ExplorerConfig
 from takeapart.errors import InputError
 from takeapart.geometry import Pose
 from takeapart.learning.protocol import StateKind

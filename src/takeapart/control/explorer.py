@@ -59,16 +59,16 @@ filters 3-D positions; here the filtered vector mixes metres and radians (the bu
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field, fields
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
 from takeapart.control.compliance import AXES, axis_stiffness, search_masks, subspace_frame
+from takeapart.control.edges import Direction, EdgeSamples, RecordedEdge
 from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
 from takeapart.errors import InputError, TakeapartError
 from takeapart.geometry import Pose
@@ -80,10 +80,7 @@ from takeapart.primitives.rbf import PhaseSignal
 __all__ = [
     "AXES",
     "CompliantExplorer",
-    "Direction",
-    "EdgeSamples",
     "ExplorerConfig",
-    "RecordedEdge",
     "SafetyLimitError",
     "describe_direction",
     "filter_tangent",
@@ -92,10 +89,6 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-
-
-Direction = tuple[float, ...]
-"""A unit vector in the scaled searched subspace, one component per searched DOF (in task order)."""
 
 
 @dataclass(frozen=True)
@@ -260,272 +253,6 @@ class ExplorerConfig:
                 raise ValueError(f"{name} = {getattr(self, name)}: expected an angle below 180")
         if self.probe_count < 3:
             raise ValueError(f"probe_count = {self.probe_count}: expected at least 3")
-
-
-@dataclass(frozen=True)
-class EdgeSamples:
-    """The raw record of an explored edge at the control period (only the following, not the pulses)."""
-
-    times: FloatArray
-    """(T,) s from the edge's start, pulses excluded."""
-    positions: FloatArray
-    """(T, 3)."""
-    quaternions: FloatArray
-    """(T, 4), wxyz."""
-    tangents_p: FloatArray
-    """(T, 3) translational part of the scaled tangent (t_p, Eq. 4)."""
-    tangents_o: FloatArray
-    """(T, 3) rotational part of the scaled tangent (t_o, Eq. 9)."""
-    forces: FloatArray
-    """(T, 3) measured contact force [N]."""
-    torques: FloatArray
-    """(T, 3) measured contact torque [N·m]."""
-
-    def to_dict(self) -> dict[str, Any]:
-        """Arrays by name."""
-        return {f.name: np.array(getattr(self, f.name)) for f in fields(self)}
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> EdgeSamples:
-        """Inverse of :meth:`to_dict`."""
-        return cls(**{f.name: np.asarray(d[f.name], dtype=np.float64) for f in fields(cls)})
-
-
-SIGNALS = ("t_p", "t_o", "force", "torque")
-"""Names of an edge's phase signals (Sec. III: tangents, captured forces and torques)."""
-
-
-@dataclass(frozen=True, eq=False)
-class RecordedEdge:
-    """An explored edge: the action's primitive (Sec. II: "actions are given as Cartesian space DMPs ...
-    together with captured forces and torques, which are encoded as RBFs").
-
-    ``dmp`` runs the disassembly motion from ``origin`` to ``arrival``; ``reverse_dmp`` (ref. [23]) runs
-    it back, and is what assembly executes. ``signals`` holds :data:`SIGNALS` on ``dmp``'s phase; a
-    reverse execution evaluates them at the mapped phase (:func:`~takeapart.primitives.dmp.reverse_phase`).
-    Compared by identity (an edge is a recorded event).
-    """
-
-    search: tuple[str, ...]
-    """The searched DOFs the edge was explored in (the components of ``direction``)."""
-    direction: Direction
-    """The admissible direction the exploration started in."""
-    origin: Pose
-    arrival: Pose
-    origin_kind: StateKind
-    arrival_kind: StateKind
-    origin_directions: tuple[Direction, ...]
-    arrival_directions: tuple[Direction, ...]
-    """What the lower level reported at the two ends (a decision's way back included)."""
-    dmp: CartesianDMP
-    reverse_dmp: CartesianDMP
-    signals: dict[str, PhaseSignal]
-    duration: float
-    """Recorded motion time [s] (= the DMP's τ)."""
-    bends: int
-    """Bends followed on the way (not states)."""
-    peak_force: float
-    peak_torque: float
-    """Largest contact wrench magnitudes while exploring."""
-    samples: EdgeSamples | None = None
-
-    @property
-    def is_free_end(self) -> bool:
-        """Whether the edge ends at the target (its last part is a free-space motion, Sec. IV)."""
-        return self.arrival_kind is StateKind.TARGET
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain data with numpy arrays (a skill file stores the arrays apart)."""
-        return {
-            "search": list(self.search),
-            "direction": list(self.direction),
-            "origin": self.origin.to_list(),
-            "arrival": self.arrival.to_list(),
-            "origin_kind": self.origin_kind.value,
-            "arrival_kind": self.arrival_kind.value,
-            "origin_directions": [list(d) for d in self.origin_directions],
-            "arrival_directions": [list(d) for d in self.arrival_directions],
-            "dmp": self.dmp.to_dict(),
-            "reverse_dmp": self.reverse_dmp.to_dict(),
-            "signals": {name: s.to_dict() for name, s in self.signals.items()},
-            "duration": self.duration,
-            "bends": self.bends,
-            "peak_force": self.peak_force,
-            "peak_torque": self.peak_torque,
-            "samples": None if self.samples is None else self.samples.to_dict(),
-        }
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> RecordedEdge:
-        """Inverse of :meth:`to_dict`; raises :class:`InputError` naming a missing, unknown or bad entry
-        and what was expected there (a skill file's loader adds the file and the graph entry)."""
-        if not isinstance(d, Mapping):
-            raise InputError(f"edge: expected a mapping of entries, got {type(d).__name__}")
-        names = {f.name for f in fields(cls)}
-        missing = [f.name for f in fields(cls) if f.name not in d and f.name != "samples"]
-        if missing:
-            raise InputError(f"edge: missing entry {missing[0]!r}")
-        unknown = sorted(str(k) for k in d if k not in names)
-        if unknown:
-            raise InputError(f"edge: unknown entry {unknown[0]!r}; expected only {', '.join(sorted(names))}")
-        search = _edge_search(d["search"])
-        k = len(search)
-        samples = d.get("samples")
-        return cls(
-            search=search,
-            direction=_edge_direction(d["direction"], k, "'direction'"),
-            origin=_edge_pose(d["origin"], "origin"),
-            arrival=_edge_pose(d["arrival"], "arrival"),
-            origin_kind=_edge_kind(d["origin_kind"], "origin_kind"),
-            arrival_kind=_edge_kind(d["arrival_kind"], "arrival_kind"),
-            origin_directions=_edge_directions(d["origin_directions"], k, "origin_directions"),
-            arrival_directions=_edge_directions(d["arrival_directions"], k, "arrival_directions"),
-            dmp=_edge_dmp(d["dmp"], "dmp"),
-            reverse_dmp=_edge_dmp(d["reverse_dmp"], "reverse_dmp"),
-            signals=_edge_signals(d["signals"]),
-            duration=_edge_number(d["duration"], "duration", positive=True),
-            bends=_edge_count(d["bends"], "bends"),
-            peak_force=_edge_number(d["peak_force"], "peak_force"),
-            peak_torque=_edge_number(d["peak_torque"], "peak_torque"),
-            samples=None if samples is None else _edge_samples(samples),
-        )
-
-
-# -- validation of a stored edge (RecordedEdge.from_dict) -------------------------------------------
-
-
-def _shown(value: Any) -> str:
-    """A bad value for a message, cut short (a stored array may be long)."""
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _is_number(value: Any) -> bool:
-    number = isinstance(value, int | float | np.integer | np.floating)
-    return number and not isinstance(value, bool | np.bool_)
-
-
-def _edge_search(value: Any) -> tuple[str, ...]:
-    expected = f"expected a non-empty list of distinct DOFs among {' '.join(AXES)}"
-    if isinstance(value, str | bytes) or not isinstance(value, Sequence | np.ndarray) or len(value) == 0:
-        raise InputError(f"edge: entry 'search' = {_shown(value)}: {expected}")
-    items = list(value)
-    if not all(isinstance(a, str) and a in AXES for a in items) or len(set(items)) != len(items):
-        raise InputError(f"edge: entry 'search' = {_shown(value)}: {expected}")
-    return tuple(items)
-
-
-def _numbers(value: Any, label: str, expected: str) -> list[float]:
-    """The finite numbers of a flat list (or 1-D array) ``value``; InputError naming the entry ``label``."""
-    flat = isinstance(value, np.ndarray) and value.ndim == 1
-    if not (flat or (isinstance(value, Sequence) and not isinstance(value, str | bytes))):
-        raise InputError(f"edge: entry {label} = {_shown(value)}: {expected}")
-    items = list(value)
-    if not all(_is_number(x) and math.isfinite(float(x)) for x in items):
-        raise InputError(f"edge: entry {label} = {_shown(value)}: {expected}")
-    return [float(x) for x in items]
-
-
-def _edge_direction(value: Any, k: int, label: str) -> Direction:
-    expected = f"expected a unit vector of {k} finite numbers (one per searched DOF)"
-    v = _numbers(value, label, expected)
-    if len(v) != k or not math.isclose(math.sqrt(sum(x * x for x in v)), 1.0, abs_tol=1e-6):
-        raise InputError(f"edge: entry {label} = {_shown(value)}: {expected}")
-    return tuple(v)
-
-
-def _edge_directions(value: Any, k: int, name: str) -> tuple[Direction, ...]:
-    if isinstance(value, str | bytes | Mapping) or not isinstance(value, Sequence | np.ndarray):
-        raise InputError(
-            f"edge: entry {name!r} = {_shown(value)}: expected a list of unit vectors of {k} numbers"
-        )
-    return tuple(_edge_direction(v, k, f"{name!r}[{i}]") for i, v in enumerate(value))
-
-
-def _edge_pose(value: Any, name: str) -> Pose:
-    expected = "expected 7 finite numbers x y z qw qx qy qz with a unit quaternion"
-    v = _numbers(value, repr(name), expected)
-    try:
-        return Pose.from_list(v)
-    except InputError:
-        raise InputError(f"edge: entry {name!r} = {_shown(value)}: {expected}") from None
-
-
-def _edge_kind(value: Any, name: str) -> StateKind:
-    kinds = [k.value for k in StateKind]
-    if not isinstance(value, str) or value not in kinds:
-        raise InputError(f"edge: entry {name!r} = {_shown(value)}: expected one of {', '.join(kinds)}")
-    return StateKind(value)
-
-
-def _edge_number(value: Any, name: str, positive: bool = False) -> float:
-    ok = _is_number(value) and math.isfinite(float(value)) and (float(value) > 0 if positive else value >= 0)
-    if not ok:
-        expected = "a finite positive number" if positive else "a finite number ≥ 0"
-        raise InputError(f"edge: entry {name!r} = {_shown(value)}: expected {expected}")
-    return float(value)
-
-
-def _edge_count(value: Any, name: str) -> int:
-    if not (isinstance(value, int | np.integer) and not isinstance(value, bool | np.bool_) and value >= 0):
-        raise InputError(f"edge: entry {name!r} = {_shown(value)}: expected an integer ≥ 0")
-    return int(value)
-
-
-def _edge_dmp(value: Any, name: str) -> CartesianDMP:
-    try:
-        return CartesianDMP.from_dict(value)
-    except KeyError as exc:
-        raise InputError(f"edge: entry {name!r}: missing key {exc.args[0]!r}") from None
-    except (TypeError, ValueError, AttributeError, IndexError) as exc:  # PrimitiveInputError included
-        raise InputError(f"edge: entry {name!r}: {exc}") from None
-
-
-def _edge_signals(value: Any) -> dict[str, PhaseSignal]:
-    expected = f"expected a mapping of the phase signals {', '.join(SIGNALS)}"
-    if not isinstance(value, Mapping):
-        raise InputError(f"edge: entry 'signals' = {_shown(value)}: {expected}")
-    if set(value) != set(SIGNALS):
-        raise InputError(f"edge: entry 'signals' has {', '.join(map(str, value)) or 'none'}: {expected}")
-    out: dict[str, PhaseSignal] = {}
-    for name in SIGNALS:
-        try:
-            signal = PhaseSignal.from_dict(value[name])
-        except KeyError as exc:
-            raise InputError(f"edge: entry 'signals'[{name!r}]: missing key {exc.args[0]!r}") from None
-        except (TypeError, ValueError, AttributeError, IndexError) as exc:
-            raise InputError(f"edge: entry 'signals'[{name!r}]: {exc}") from None
-        if signal.dim != 3:
-            raise InputError(
-                f"edge: entry 'signals'[{name!r}]: a signal of {signal.dim} components, expected 3"
-            )
-        out[name] = signal
-    return out
-
-
-def _edge_samples(value: Any) -> EdgeSamples:
-    columns = {"times": 0, "positions": 3, "quaternions": 4}
-    columns.update({name: 3 for name in ("tangents_p", "tangents_o", "forces", "torques")})
-    if not isinstance(value, Mapping):
-        raise InputError(f"edge: entry 'samples' = {_shown(value)}: expected null or a mapping of arrays")
-    arrays: dict[str, FloatArray] = {}
-    for name, width in columns.items():
-        shape = "(T,)" if width == 0 else f"(T, {width})"
-        if name not in value:
-            raise InputError(f"edge: entry 'samples': missing array {name!r}")
-        try:
-            a = np.asarray(value[name], dtype=np.float64)
-        except (TypeError, ValueError):
-            raise InputError(f"edge: entry 'samples'[{name!r}]: expected numbers of shape {shape}") from None
-        rows = len(arrays["times"]) if arrays else (a.shape[0] if a.ndim >= 1 else -1)
-        good = a.shape == ((rows,) if width == 0 else (rows, width)) and bool(np.all(np.isfinite(a)))
-        if not good:
-            raise InputError(
-                f"edge: entry 'samples'[{name!r}]: shape {list(a.shape)}, expected finite numbers of shape "
-                f"{shape} with T = {rows} (the length of 'times')"
-            )
-        arrays[name] = a
-    return EdgeSamples(**arrays)
 
 
 # -- pure functions ----------------------------------------------------------------------------------
@@ -1718,11 +1445,3 @@ class CompliantExplorer:
             # The caller's idea of where the part is differs from ours: trust the caller's place.
             return Observation(place, self._here.kind, self._here.directions)
         return self._here
-
-
-def iter_edges(graph_states: Sequence[Any]) -> Iterator[RecordedEdge]:
-    """Every explored edge of a learned graph (``DisassemblyGraph.states``), in discovery order."""
-    for state in graph_states:
-        for action in state.actions:
-            if isinstance(action.edge, RecordedEdge):
-                yield action.edge

@@ -28,7 +28,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from takeapart.control.explorer import CompliantExplorer, RecordedEdge
+from takeapart.control.edges import RecordedEdge
+from takeapart.control.explorer import CompliantExplorer
 from takeapart.control.robot import Robot
 from takeapart.errors import InputError
 from takeapart.geometry import Pose
