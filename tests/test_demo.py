@@ -118,18 +118,13 @@ def test_assemble_is_reproducible_from_its_seed(demo: Path, tmp_path: Path) -> N
 T_MAZE = "###E###\n#S....#\n#######\n"
 
 
-def test_demo_on_the_physical_maze_learns_and_puts_the_pin_back(tmp_path: Path) -> None:
+def test_demo_on_the_physical_maze_learns_and_puts_the_pin_back(tmp_path: Path, maze_task_on) -> None:
     """The physical maze end to end at a small budget: the bundled maze task on a T-shaped layout.
 
     The paper layout took 8 of the suite's 22 minutes on a slow machine; its edges (bends, the T
     beside the exit, the junctions) are tested one by one in ``tests/sim/test_maze_explorer.py``.
     """
-    from takeapart.tasks import task_path
-
-    bundled = task_path("maze").read_text()
-    assert 'layout = "paper"' in bundled
-    (tmp_path / "t.txt").write_text(T_MAZE)
-    (tmp_path / "t.toml").write_text(bundled.replace('layout = "paper"', 'layout = "t.txt"'))
+    maze_task_on("t", T_MAZE)
     out = tmp_path / "report"
     args = ("--task", "t.toml", "--episodes", "4", "--trials", "1", "--ilc-cycles", "1", "--frames", "2")
     proc = takeapart("demo", *args, "--out", str(out), cwd=tmp_path)

@@ -14,7 +14,7 @@ import pytest
 
 from takeapart.experiments.disassembly_learning import build_explorer, build_robot
 from takeapart.learning.protocol import StateKind
-from takeapart.tasks import load_task, task_path
+from takeapart.tasks import load_task
 
 # A perfect maze of 3 × 4 rooms whose exit (1, 8) is east, beside the T (1, 7): its stem comes from the
 # west, its side arm goes south.
@@ -65,15 +65,11 @@ def test_the_top_rows_bends_are_passed_and_the_t_is_a_decision(seed: int) -> Non
 
 
 @pytest.mark.parametrize("seed", [3, 8])
-def test_a_t_beside_the_exit_is_a_decision_not_the_target(seed: int, tmp_path) -> None:
+def test_a_t_beside_the_exit_is_a_decision_not_the_target(seed: int, maze_task_on) -> None:
     """Passing the side arm's rounded mouth, the compliant follow drifts ~2 mm into it and its tangent
     turns 30°. Probed from there, every forward direction was free (the exit's groove ahead, the arm
     beside) and these seeds took the T for the target, until the centring kept to the incoming line."""
-    (tmp_path / "east.txt").write_text(EAST_EXIT)
-    bundled = task_path("maze").read_text()
-    assert 'layout = "paper"' in bundled
-    (tmp_path / "east.toml").write_text(bundled.replace('layout = "paper"', 'layout = "east.txt"'))
-    tr = _east_from(load_task(tmp_path / "east.toml"), (1, 1), seed)
+    tr = _east_from(load_task(maze_task_on("east", EAST_EXIT)), (1, 1), seed)
     assert tr.arrival.kind is StateKind.DECISION
     row, col = _cell(tr.arrival.place.position, rows=7)
     assert abs(row - 1) < 0.1
