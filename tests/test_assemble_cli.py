@@ -53,6 +53,8 @@ def learned(tmp_path_factory: pytest.TempPathFactory) -> Path:
         (["--seed", "-1"], "--seed -1: expected a non-negative integer"),
         (["--trials", "-1"], "--trials -1: expected a non-negative integer"),
         (["--ilc-cycles", "-3"], "--ilc-cycles -3: expected a non-negative integer"),
+        (["--trials", "10001"], "--trials 10001: expected at most 10000"),
+        (["--ilc-cycles", "1001"], "--ilc-cycles 1001: expected at most 1000"),
     ],
 )
 def test_bad_options_name_the_option_and_value(

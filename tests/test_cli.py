@@ -129,6 +129,11 @@ def test_an_unwritable_out_is_refused_before_any_work(
     [
         (["learn", "bulb", "--runs", "1000000000"], "--runs 1000000000: expected at most 10000"),
         (["learn", "bulb", "--runs", "2", "--jobs", "100000"], "--jobs 100000: expected at most 256"),
+        (["learn", "bulb", "--episodes", "100000"], "--episodes 100000: expected at most 10000"),
+        (["demo", "--episodes", "10001"], "--episodes 10001: expected at most 10000"),
+        (["demo", "--trials", "10001"], "--trials 10001: expected at most 10000"),
+        (["demo", "--ilc-cycles", "1001"], "--ilc-cycles 1001: expected at most 1000"),
+        (["demo", "--frames", "101"], "--frames 101: expected at most 100"),
         (["demo", "--trials", "-1"], "--trials -1: expected a non-negative integer"),
         (["demo", "--ilc-cycles", "-2"], "--ilc-cycles -2: expected a non-negative integer"),
         (["demo", "--frames", "0"], "--frames 0: expected at least 1"),

@@ -9,6 +9,15 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
+MAX_EPISODES = 10_000
+"""Most --episodes (roll-outs per run) of ``learn``, ``demo`` and ``maze``."""
+MAX_TRIALS = 10_000
+"""Most assembly --trials of ``assemble`` and ``demo``."""
+MAX_ILC_CYCLES = 1_000
+"""Most --ilc-cycles (the ILC converges within a handful)."""
+MAX_FRAMES = 100
+"""Most rendered --frames of each motion in the demo's report."""
+
 
 def require_at_least(minimum: int, options: Mapping[str, int | None]) -> None:
     """Refuse an option value below ``minimum`` (None: not given) with one line naming it."""
@@ -18,3 +27,13 @@ def require_at_least(minimum: int, options: Mapping[str, int | None]) -> None:
     for option, value in options.items():
         if value is not None and value < minimum:
             raise InputError(f"{option} {value}: expected {expected}")
+
+
+def require_at_most(options: Mapping[str, tuple[int | None, int]]) -> None:
+    """Refuse an option value above its bound (``{option: (value, most)}``; None: not given) with one
+    line naming it. The bounds are far beyond any experiment: they catch a typo before hours of work."""
+    from takeapart.errors import InputError
+
+    for option, (value, most) in options.items():
+        if value is not None and value > most:
+            raise InputError(f"{option} {value}: expected at most {most}")

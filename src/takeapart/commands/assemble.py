@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from takeapart.commands import require_at_least
+from takeapart.commands import MAX_ILC_CYCLES, MAX_TRIALS, require_at_least, require_at_most
 
 
 def add_parser(subparsers: Any) -> None:
@@ -52,6 +52,9 @@ def run(args: argparse.Namespace) -> int:
     )
 
     require_at_least(0, {"--trials": args.trials, "--ilc-cycles": args.ilc_cycles, "--seed": args.seed})
+    require_at_most(
+        {"--trials": (args.trials, MAX_TRIALS), "--ilc-cycles": (args.ilc_cycles, MAX_ILC_CYCLES)}
+    )
     offset = parse_offset(args.offset)
     perturbations = parse_perturbations(args.perturb)
     _check_displacement(args, offset, perturbations)

@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from takeapart.commands import require_at_least
+from takeapart.commands import (
+    MAX_EPISODES,
+    MAX_FRAMES,
+    MAX_ILC_CYCLES,
+    MAX_TRIALS,
+    require_at_least,
+    require_at_most,
+)
 
 SUBFOLDERS: dict[str, tuple[str, ...]] = {
     "learn": ("skill.json", "summary.json", "learning.png", "graph.png"),
@@ -50,6 +57,14 @@ def run(args: argparse.Namespace) -> int:
 
     require_at_least(0, {"--trials": args.trials, "--ilc-cycles": args.ilc_cycles, "--seed": args.seed})
     require_at_least(1, {"--frames": args.frames, "--episodes": args.episodes})
+    require_at_most(
+        {
+            "--episodes": (args.episodes, MAX_EPISODES),
+            "--trials": (args.trials, MAX_TRIALS),
+            "--ilc-cycles": (args.ilc_cycles, MAX_ILC_CYCLES),
+            "--frames": (args.frames, MAX_FRAMES),
+        }
+    )
     offset = None if args.offset is None else parse_offset(args.offset)
     files = (
         "summary.json",

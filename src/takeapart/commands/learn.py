@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from takeapart.commands import require_at_least
+from takeapart.commands import MAX_EPISODES, require_at_least, require_at_most
 
 DEFAULT_OUT = Path("runs") / "learn"
 MAX_RUNS = 10_000
@@ -56,7 +56,6 @@ def add_parser(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from takeapart.errors import InputError
     from takeapart.experiments.disassembly_learning import learn_task, summary_from_results
     from takeapart.experiments.learning_plots import plot_learning_curve, plot_state_graph
     from takeapart.io import check_writable_dir, save_figure_atomic, write_json_atomic
@@ -68,9 +67,9 @@ def run(args: argparse.Namespace) -> int:
     seed = task.run.seed if args.seed is None else args.seed
     jobs = min(args.runs, os.cpu_count() or 1) if args.jobs is None else args.jobs
     require_at_least(1, {"--episodes": episodes, "--runs": args.runs, "--jobs": jobs})
-    for name, value, most in (("--runs", args.runs, MAX_RUNS), ("--jobs", jobs, MAX_JOBS)):
-        if value > most:
-            raise InputError(f"{name} {value}: expected at most {most}")
+    require_at_most(
+        {"--episodes": (episodes, MAX_EPISODES), "--runs": (args.runs, MAX_RUNS), "--jobs": (jobs, MAX_JOBS)}
+    )
     require_at_least(0, {"--seed": seed})
     check_writable_dir(args.out, files=OUT_FILES)
     runs_bar = tqdm(total=args.runs, desc=f"{task.name} runs", unit="run", file=sys.stderr, disable=None)

@@ -12,12 +12,12 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from takeapart.commands import MAX_EPISODES, require_at_most
+
 DEFAULT_OUT = Path("runs") / "maze"
 _REPORTED_EPISODES = (1, 2, 5, 10)
 MAX_RUNS = 10_000
 """Most --runs: the results keep every episode of every run (more is a typo, not an experiment)."""
-MAX_EPISODES = 10_000
-"""Most --episodes per run."""
 OUT_FILES = ("summary.json", "learning_curves.png", "maze.png")
 
 
@@ -53,7 +53,6 @@ def add_parser(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from takeapart.errors import InputError
     from takeapart.experiments.maze_learning import (
         check_experiment_arguments,
         run_maze_experiment,
@@ -67,9 +66,7 @@ def run(args: argparse.Namespace) -> int:
     check_experiment_arguments(
         layout, runs=args.runs, episodes=args.episodes, seed=args.seed, start=args.start
     )
-    for name, value, most in (("--runs", args.runs, MAX_RUNS), ("--episodes", args.episodes, MAX_EPISODES)):
-        if value > most:
-            raise InputError(f"{name} {value}: expected at most {most}")
+    require_at_most({"--runs": (args.runs, MAX_RUNS), "--episodes": (args.episodes, MAX_EPISODES)})
     check_writable_dir(args.out, files=OUT_FILES)
     # disable=None: a bar on a terminal only, so that a log or a pipe gets no carriage-return litter.
     with tqdm(
