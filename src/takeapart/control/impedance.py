@@ -350,7 +350,6 @@ class ImpedanceController:
         self.n = n_joints
         self._solve = solve if solve is not None else numpy_solve6
         self.max_torque = np.asarray(self.config.torque_limits, dtype=float)
-        self._neg_max_torque = -self.max_torque
         self.max_step = self.config.torque_rate_limit * dt
         self._kn = float(self.config.posture_stiffness)
         self._dn = float(self.config.posture_damping)
@@ -362,9 +361,10 @@ class ImpedanceController:
         self._e = np.zeros(12)
         """[e_p, e_ω, ṗ, ω]: errors and twist, so that F = [K | −D] e + f_c is one product."""
         self._e_p, self._e_v = self._e[0:3], self._e[6:12]
-        self._qq = np.zeros(2 * n_joints)
-        self._posture_gain = np.hstack([-self._kn * np.eye(n_joints), -self._dn * np.eye(n_joints)])
+        self._neg_kn, self._neg_dn = -self._kn, -self._dn
         self._posture_bias = np.zeros(n_joints)
+        self._posture_bias_list = [0.0] * n_joints
+        self._max_torque_list = self.max_torque.tolist()
         self._kd = np.zeros((6, 12))
         """[K | −D]: the block-diagonal gains, so that F = [K | −D] [e; ẋ] + f_c is one product."""
         self._gains = np.zeros((2, 3))
@@ -444,6 +444,7 @@ class ImpedanceController:
         """Set q_n, the null-space posture (Eq. 11)."""
         self.posture[:] = q_n
         self._posture_bias[:] = self._kn * self.posture
+        self._posture_bias_list = self._posture_bias.tolist()
 
     def reset(self, tau: npt.ArrayLike) -> None:
         """Start the rate limiter from the torque ``tau`` (e.g. g(q) at rest); re-read Λ next step."""
@@ -488,28 +489,27 @@ class ImpedanceController:
         f = self._wrench
         np.dot(self._kd, e, out=f)
         f += self._ff
-        # τ₀ = K_n (q_n − q) − D_n q̇  =  K_n q_n − [K_n I, D_n I] [q; q̇]
-        qq = self._qq
-        qq[: self.n] = q
-        qq[self.n :] = qd
-        tau0 = self._tau0
-        np.dot(self._posture_gain, qq, out=tau0)
-        tau0 += self._posture_bias
+        # τ₀ = K_n (q_n − q) − D_n q̇. The per-joint sums and limits run in floats: for seven joints a
+        # handful of scalar operations costs less than one array call each (the same roundings).
+        kn, dn = self._neg_kn, self._neg_dn
+        tau0 = [
+            (kn * qi + dn * vi) + bi
+            for qi, vi, bi in zip(q.tolist(), qd.tolist(), self._posture_bias_list, strict=False)
+        ]
+        self._tau0[:] = tau0
         # N τ₀ = τ₀ − Jᵀ Λ J M⁻¹ τ₀ folded into the task term: τ = Jᵀ (F − Λ J M⁻¹ τ₀) + τ₀ + c + g
-        jt = jacobian.T
-        tmp6 = self._tmp6
-        self._solve(self._lam_inv, np.dot(jminv, tau0, out=tmp6), self._y6)
+        self._solve(self._lam_inv, np.dot(jminv, self._tau0, out=self._tmp6), self._y6)
         np.subtract(f, self._y6, out=self._f_task)  # not in place: ``wrench`` reports F itself
-        tau = self._tau
-        np.dot(jt, self._f_task, out=tau)
-        tau += tau0
-        tau += bias
-        # rate limit, then magnitude limit
-        prev = self.tau_prev
-        tau -= prev
-        np.minimum(tau, self.max_step, out=tau)
-        np.maximum(tau, -self.max_step, out=tau)
-        prev += tau
-        np.minimum(prev, self.max_torque, out=prev)
-        np.maximum(prev, self._neg_max_torque, out=prev)
-        return prev
+        np.dot(jacobian.T, self._f_task, out=self._tau)
+        # rate limit, then magnitude limit (a NaN passes both, as through np.minimum / np.maximum)
+        step, most = self.max_step, self._max_torque_list
+        out = []
+        for task, t0, b, prev, m in zip(
+            self._tau.tolist(), tau0, bias.tolist(), self.tau_prev.tolist(), most, strict=False
+        ):
+            d = (task + t0 + b) - prev
+            d = step if d > step else (-step if d < -step else d)
+            p = prev + d
+            out.append(m if p > m else (-m if p < -m else p))
+        self.tau_prev[:] = out
+        return self.tau_prev

@@ -270,6 +270,7 @@ class PandaRobot:
             )
         self.scene = scene
         self.model = m
+        self._dt = float(m.opt.timestep)
         self.data = mujoco.MjData(m)
         self._scratch = mujoco.MjData(m)
         names = scene.names
@@ -332,7 +333,7 @@ class PandaRobot:
     @property
     def dt(self) -> float:
         """Control period [s] (= the physics step, 1 ms)."""
-        return float(self.model.opt.timestep)
+        return self._dt
 
     def place(self, tcp_pose: Pose) -> RobotState:
         """Reset with the TCP at ``tcp_pose`` (:class:`~takeapart.control.robot.Placeable`)."""
