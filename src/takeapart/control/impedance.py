@@ -349,7 +349,8 @@ class ImpedanceController:
             )
         self.n = n_joints
         self._solve = solve if solve is not None else numpy_solve6
-        self.max_torque = np.asarray(self.config.torque_limits, dtype=float)
+        self._max_torque = [float(x) for x in self.config.torque_limits]
+        """± the per-joint torque limits [N·m], as floats for the limiter in :meth:`torque`."""
         self.max_step = self.config.torque_rate_limit * dt
         self._kn = float(self.config.posture_stiffness)
         self._dn = float(self.config.posture_damping)
@@ -364,7 +365,6 @@ class ImpedanceController:
         self._neg_kn, self._neg_dn = -self._kn, -self._dn
         self._posture_bias = np.zeros(n_joints)
         self._posture_bias_list = [0.0] * n_joints
-        self._max_torque_list = self.max_torque.tolist()
         self._kd = np.zeros((6, 12))
         """[K | −D]: the block-diagonal gains, so that F = [K | −D] [e; ẋ] + f_c is one product."""
         self._gains = np.zeros((2, 3))
@@ -502,7 +502,7 @@ class ImpedanceController:
         np.subtract(f, self._y6, out=self._f_task)  # not in place: ``wrench`` reports F itself
         np.dot(jacobian.T, self._f_task, out=self._tau)
         # rate limit, then magnitude limit (a NaN passes both, as through np.minimum / np.maximum)
-        step, most = self.max_step, self._max_torque_list
+        step, most = self.max_step, self._max_torque
         out = []
         for task, t0, b, prev, m in zip(
             self._tau.tolist(), tau0, bias.tolist(), self.tau_prev.tolist(), most, strict=False
