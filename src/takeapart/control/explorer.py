@@ -47,9 +47,9 @@ filters 3-D positions; here the filtered vector mixes metres and radians (the bu
   corridor follower stops there too, so both lower levels give the learner the same graph.
 - every closed edge is fitted with a :class:`~takeapart.primitives.dmp.CartesianDMP` and
   :class:`~takeapart.primitives.rbf.PhaseSignal` s of t_p, t_o, force and torque on its phase (end of
-  Sec. III), kept in a :class:`RecordedEdge`. A known edge is replayed from its DMP under impedance
-  control (:meth:`CompliantExplorer.execute`), and reversed with the reverse DMP
-  (:meth:`CompliantExplorer.back`), never explored again.
+  Sec. III), kept in a :class:`~takeapart.control.edges.RecordedEdge`. A known edge is replayed from
+  its DMP under impedance control (:meth:`CompliantExplorer.execute`), and reversed with the reverse
+  DMP (:meth:`CompliantExplorer.back`), never explored again.
 - an edge that exceeds its time budget, the safety limits of the contact wrench or the number of bends,
   or that cannot be encoded as a primitive (a turn of more than 180° from its end, which the orientation
   DMP cannot represent), fails: the part retraces the recorded path to where it started and the learner
@@ -468,7 +468,7 @@ class _Plan:
 class CompliantExplorer:
     """The lower level on a robot (Table I, right column): implements
     :class:`~takeapart.learning.protocol.LowerLevel` with places :class:`Pose`, directions
-    :data:`Direction` and edges :class:`RecordedEdge`.
+    :data:`~takeapart.control.edges.Direction` and edges :class:`~takeapart.control.edges.RecordedEdge`.
 
     Args:
         robot: any :class:`~takeapart.control.robot.Robot` holding the part.
