@@ -61,11 +61,13 @@ def test_maze_command_with_a_layout_file_and_its_start(tmp_path: Path) -> None:
         (b"#E#\n#.\n", (), ":2:3: row of 2 characters"),
         (b"#E#\n#\x00#\n", (), ":2:2: binary data"),
         (b"#E#\n#.#\n", ("--start", "S"), ":1:1: no start 'S'"),
-        (b"#E#\n#.#\n", ("--runs", "0"), "runs: 0, expected an integer >= 1"),
+        (b"#E#\n#.#\n", ("--runs", "0"), "--runs 0: expected at least 1"),
+        (b"#E#\n#.#\n", ("--episodes", "0"), "--episodes 0: expected at least 1"),
+        (b"#E#\n#.#\n", ("--seed", "-1"), "--seed -1: expected a non-negative integer"),
         (b"#E#\n#.#\n", ("--runs", "1000000000"), "--runs 1000000000: expected at most 10000"),
         (b"#E#\n#.#\n", ("--episodes", "100000000000"), "--episodes 100000000000: expected at most 10000"),
     ],
-    ids=["ragged", "binary", "no-S", "runs", "huge-runs", "huge-episodes"],
+    ids=["ragged", "binary", "no-S", "runs", "episodes", "seed", "huge-runs", "huge-episodes"],
 )
 def test_bad_input_is_one_line_and_exit_2(
     tmp_path: Path, content: bytes, args: tuple[str, ...], expected: str

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from takeapart.commands import MAX_EPISODES, require_at_most
+from takeapart.commands import MAX_EPISODES, require_at_least, require_at_most
 
 DEFAULT_OUT = Path("runs") / "maze"
 _REPORTED_EPISODES = (1, 2, 5, 10)
@@ -63,6 +63,8 @@ def run(args: argparse.Namespace) -> int:
     from takeapart.worlds.gridmaze import load_layout
 
     layout = load_layout(args.layout)
+    require_at_least(1, {"--runs": args.runs, "--episodes": args.episodes})
+    require_at_least(0, {"--seed": args.seed})
     check_experiment_arguments(
         layout, runs=args.runs, episodes=args.episodes, seed=args.seed, start=args.start
     )
