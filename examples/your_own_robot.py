@@ -41,10 +41,9 @@ from pathlib import Path
 import numpy as np
 
 from takeapart.assembly.policy import assembly_policy
-from takeapart.control.explorer import CompliantExplorer
 from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
 from takeapart.experiments.assembly_ilc import run_experiment
-from takeapart.experiments.disassembly_learning import build_robot
+from takeapart.experiments.disassembly_learning import build_explorer, build_robot
 from takeapart.learning.hierarchical import HierarchicalLearner
 from takeapart.skill import load_skill, save_skill, skill_from_learner
 from takeapart.tasks import load_task
@@ -90,16 +89,10 @@ def main() -> None:
     arm = MyArm(driver)
     robot: Robot = arm  # a type checker holds MyArm to the protocol (mypy examples/your_own_robot.py)
 
-    # Learn the disassembly (what `takeapart learn` does for one run).
+    # Learn the disassembly (what `takeapart learn` does for one run): the compliant explorer is the
+    # lower level on the arm, with the task's searched DOFs, [explorer] settings and safety limits.
     rng = np.random.default_rng(args.seed)
-    explorer = CompliantExplorer(
-        robot,
-        task.task.search,
-        task.explorer,
-        rng,
-        force_limit=task.task.force_limit,
-        torque_limit=task.task.torque_limit,
-    )
+    explorer = build_explorer(task, robot, rng)
     learner = HierarchicalLearner(explorer, task.learning, rng)
     stats = learner.learn(args.episodes)
     extra = {"force_limit": task.task.force_limit, "torque_limit": task.task.torque_limit}
