@@ -57,6 +57,8 @@ def test_unknown_command_is_one_line_exit_2() -> None:
         ),
         ("[explorer]\nprobe_force = inf", "[explorer] probe_force = inf: expected a finite number"),
         ("[learning]\nalpha = nan", "[learning] alpha = nan: expected a finite number"),
+        ("[learning]\nalpha = 2", "[learning] alpha = 2.0: expected a number in (0, 1]"),
+        ("[learning]\nmax_failures = 0", "[learning] max_failures = 0: expected an integer >= 1"),
     ],
     ids=lambda v: v.split("\n")[-1] if "\n" in v or "=" in v else None,
 )

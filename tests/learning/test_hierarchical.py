@@ -407,7 +407,7 @@ def test_reset_to_another_start_is_refused() -> None:
     ],
 )
 def test_config_names_the_bad_field(field: str, value: object) -> None:
-    with pytest.raises(InputError, match=rf"learning\.{field}: "):
+    with pytest.raises(InputError, match=rf"^{field} = .*: expected "):
         LearningConfig(**{field: value})  # type: ignore[arg-type]
 
 

@@ -80,7 +80,8 @@ class LearningConfig:
 
     def __post_init__(self) -> None:
         def bad(name: str, expected: str) -> InputError:
-            return InputError(f"learning.{name}: {getattr(self, name)!r}, expected {expected}")
+            # The form of every task-file message: the [learning] table names itself in front.
+            return InputError(f"{name} = {getattr(self, name)!r}: expected {expected}")
 
         for name in (
             "alpha",
