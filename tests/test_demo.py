@@ -66,6 +66,10 @@ def test_demo_writes_a_report_with_its_figures(demo: Path) -> None:
     assert summary["frames_show"]["disassembly"]["success"] is True
     assert summary["frames_show"]["assembly"]["success"] is True
     assert "Assembly (succeeded)" in page
+    # the states read as on the terminal, not as JSON
+    cell = page.split("<td>states found</td><td>", 1)[1].split("</td>", 1)[0]
+    kinds = {f"{k} {n}" for k, n in summary["learning"]["state_kinds"].items() if n}
+    assert set(cell.split(", ")) == kinds, cell
     skill = json.loads((demo / "assemble" / "skill.json").read_text())
     assert skill["skill"]["ilc"] is not None  # the correction is stored for the next run
 

@@ -13,7 +13,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +33,11 @@ plate 0.3 mm (0.5 mm groove clearance; a rotation about the plate's corner would
 millimetres)."""
 
 
+def state_kinds_text(kinds: dict[str, int]) -> str:
+    """States found by kind, as the terminal table and the report show them: ``start 1, decision 1``."""
+    return ", ".join(f"{kind} {n}" for kind, n in kinds.items() if n)
+
+
 @dataclass(frozen=True)
 class DemoResult:
     """What the demo wrote and measured."""
@@ -47,7 +51,7 @@ class DemoResult:
         peaks = [v for v in s["assembly"]["peak_force_N"] if v is not None]
         rows = [
             ("task", s["task"]),
-            ("states found", ", ".join(f"{k} {v}" for k, v in s["learning"]["state_kinds"].items() if v)),
+            ("states found", state_kinds_text(s["learning"]["state_kinds"])),
             ("greedy disassembly", f"{s['learning']['greedy_path_length']} steps"),
             ("assemblies", f"{sum(s['assembly']['success'])} / {s['assembly']['trials']}"),
             ("peak force (assembly)", f"{max(peaks):.1f} N" if peaks else "-"),
@@ -261,7 +265,7 @@ def _write_index(folder: Path, summary: dict[str, Any]) -> None:
     results = Table(
         ("quantity", "value"),
         (
-            ("states found", json.dumps(lrn["state_kinds"])),
+            ("states found", state_kinds_text(lrn["state_kinds"])),
             ("greedy disassembly (steps)", str(lrn["greedy_path_length"])),
             ("actions per roll-out", " ".join(str(v) for v in lrn["actions"])),
             ("peak force, learning [N]", f"{lrn['peak_force_N']:.2f}"),
