@@ -55,6 +55,8 @@ def learned(tmp_path_factory: pytest.TempPathFactory) -> Path:
         (["--ilc-cycles", "-3"], "--ilc-cycles -3: expected a non-negative integer"),
         (["--trials", "10001"], "--trials 10001: expected at most 10000"),
         (["--ilc-cycles", "1001"], "--ilc-cycles 1001: expected at most 1000"),
+        (["--jobs", "0"], "--jobs 0: expected at least 1"),
+        (["--jobs", "257"], "--jobs 257: expected at most 256"),
     ],
 )
 def test_bad_options_name_the_option_and_value(

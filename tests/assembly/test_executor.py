@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 
 import numpy as np
@@ -306,6 +307,36 @@ def test_noisy_sensor_and_friction_still_assemble(policy: AssemblyPolicy) -> Non
 
     experiment = run_experiment(policy, factory, trials=4, ilc_cycles=0)
     assert sum(t.success for t in experiment.trials) >= 4
+
+
+def test_trials_in_parallel_give_the_same_results(policy: AssemblyPolicy) -> None:
+    world = shifted(GEOMETRY, dx=0.0003)
+
+    def factory(trial: int) -> PointMassRobot:  # trial i's robot from i alone, as run_experiment asks
+        friction = float(np.random.default_rng(trial + 1).uniform(0.1, 0.4))
+        return PointMassRobot(world, PointMassParams(force_noise=0.3, friction=friction), seed=50 + trial)
+
+    def figures(jobs: int) -> tuple[str, list[str]]:
+        labels: list[str] = []
+        experiment = run_experiment(
+            policy, factory, trials=3, ilc_cycles=1, progress=labels.append, jobs=jobs
+        )
+        return json.dumps(summary_of(experiment), sort_keys=True), labels
+
+    alone, labels_alone = figures(1)
+    together, labels_together = figures(2)
+    assert together == alone
+    assert labels_together == labels_alone  # the trials are reported in order
+    assert [label.split(":")[0] for label in labels_alone][-3:] == ["trial 0", "trial 1", "trial 2"]
+    # the trials differ (friction, noise): the comparison is not of three copies of one run
+    peaks = json.loads(alone)["peak_force_N"]
+    assert len(set(peaks)) == 3, peaks
+
+
+@pytest.mark.parametrize("jobs", [0, -1, 1.5, True])
+def test_run_experiment_refuses_bad_jobs(policy: AssemblyPolicy, jobs: object) -> None:
+    with pytest.raises(InputError, match=r"^jobs = .*: expected an integer >= 1$"):
+        run_experiment(policy, lambda t: PointMassRobot(GEOMETRY), trials=1, ilc_cycles=0, jobs=jobs)  # type: ignore[arg-type]
 
 
 def test_policy_refuses_a_path_that_is_not_a_disassembly(

@@ -17,6 +17,15 @@ MAX_ILC_CYCLES = 1_000
 """Most --ilc-cycles (the ILC converges within a handful)."""
 MAX_FRAMES = 100
 """Most rendered --frames of each motion in the demo's report."""
+MAX_JOBS = 256
+"""Most --jobs (parallel processes) of ``learn`` and ``assemble``."""
+
+
+def default_jobs(tasks: int) -> int:
+    """--jobs when not given: one process per independent task (run, trial), at most the CPU cores."""
+    import os
+
+    return max(1, min(tasks, os.cpu_count() or 1))
 
 
 def require_at_least(minimum: int, options: Mapping[str, int | None]) -> None:

@@ -5,7 +5,14 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from takeapart.commands import MAX_ILC_CYCLES, MAX_TRIALS, require_at_least, require_at_most
+from takeapart.commands import (
+    MAX_ILC_CYCLES,
+    MAX_JOBS,
+    MAX_TRIALS,
+    default_jobs,
+    require_at_least,
+    require_at_most,
+)
 
 
 def add_parser(subparsers: Any) -> None:
@@ -37,6 +44,12 @@ def add_parser(subparsers: Any) -> None:
         metavar="NAME=VALUE",
         help="per-trial random errors: grasp=M casing=M casing_deg=DEG friction=LO:HI sensor=N",
     )
+    p.add_argument(
+        "--jobs",
+        type=int,
+        default=None,
+        help="parallel processes for the trials (default: the CPU cores); the results do not depend on it",
+    )
     p.add_argument("--task", default=None, help="refuse the skill unless it was learned on this task")
     p.add_argument("--seed", type=int, default=0, help="seed of the random perturbations (default 0)")
     p.add_argument("--out", default="runs/assemble", help="results folder (default runs/assemble)")
@@ -52,8 +65,13 @@ def run(args: argparse.Namespace) -> int:
     )
 
     require_at_least(0, {"--trials": args.trials, "--ilc-cycles": args.ilc_cycles, "--seed": args.seed})
+    require_at_least(1, {"--jobs": args.jobs})
     require_at_most(
-        {"--trials": (args.trials, MAX_TRIALS), "--ilc-cycles": (args.ilc_cycles, MAX_ILC_CYCLES)}
+        {
+            "--trials": (args.trials, MAX_TRIALS),
+            "--ilc-cycles": (args.ilc_cycles, MAX_ILC_CYCLES),
+            "--jobs": (args.jobs, MAX_JOBS),
+        }
     )
     offset = parse_offset(args.offset)
     perturbations = parse_perturbations(args.perturb)
@@ -68,6 +86,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         task=args.task,
         progress=True,
+        jobs=default_jobs(args.trials) if args.jobs is None else args.jobs,
     )
     print(result.table())
     return 0

@@ -10,6 +10,7 @@ from takeapart.commands import (
     MAX_FRAMES,
     MAX_ILC_CYCLES,
     MAX_TRIALS,
+    default_jobs,
     require_at_least,
     require_at_most,
 )
@@ -81,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         frames=args.frames,
         offset=offset,
+        jobs=default_jobs(args.trials),
     )
     print(result.table())
     return 0

@@ -9,18 +9,15 @@ writes into ``--out``: ``skill.json`` (the first run's skill, for ``takeapart as
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from pathlib import Path
 from typing import Any
 
-from takeapart.commands import MAX_EPISODES, require_at_least, require_at_most
+from takeapart.commands import MAX_EPISODES, MAX_JOBS, default_jobs, require_at_least, require_at_most
 
 DEFAULT_OUT = Path("runs") / "learn"
 MAX_RUNS = 10_000
 """Most --runs (each spawns its seed and, with --jobs, a process): more is a typo, not an experiment."""
-MAX_JOBS = 256
-"""Most --jobs (parallel processes)."""
 OUT_FILES = ("skill.json", "summary.json", "learning.png", "graph.png")
 
 
@@ -65,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     task = load_task(args.task)
     episodes = task.run.episodes if args.episodes is None else args.episodes
     seed = task.run.seed if args.seed is None else args.seed
-    jobs = min(args.runs, os.cpu_count() or 1) if args.jobs is None else args.jobs
+    jobs = default_jobs(args.runs) if args.jobs is None else args.jobs
     require_at_least(1, {"--episodes": episodes, "--runs": args.runs, "--jobs": jobs})
     require_at_most(
         {"--episodes": (episodes, MAX_EPISODES), "--runs": (args.runs, MAX_RUNS), "--jobs": (jobs, MAX_JOBS)}

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
@@ -22,7 +22,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from takeapart.assembly.executor import ExecutionConfig, ExecutionResult, Observer, assemble, disassemble
-from takeapart.assembly.ilc import ForceILC, ILCConfig, bin_by_progress
+from takeapart.assembly.ilc import EdgeCorrection, ForceILC, ILCConfig, bin_by_progress
 from takeapart.assembly.policy import AssemblyPolicy
 from takeapart.control.robot import Placeable, Robot
 from takeapart.errors import InputError
@@ -144,6 +144,7 @@ def run_experiment(
     ilc_config: ILCConfig | None = None,
     execution: ExecutionConfig | None = None,
     progress: Callable[[str], None] | None = None,
+    jobs: int = 1,
 ) -> AssemblyExperiment:
     """ILC cycles on the deterministic scene, then ``trials`` perturbed trials with the correction.
 
@@ -151,8 +152,14 @@ def run_experiment(
         policy: the reversed disassembly path; its grids must have ``ilc_config.samples`` samples.
         factory: makes the robot of each trial (−1: the deterministic scene of the ILC cycles).
         ilc: a correction learned before (from the skill file): the cycles continue from it.
-        progress: called with a short label after every cycle and trial.
+        progress: called with a short label after every cycle and trial (trials in order).
+        jobs: processes for the trials (joblib; the ILC cycles, each learning from the last, run here).
+            With ``jobs > 1`` the factory is sent to the workers, so it must make trial i's robot from
+            i alone (as :func:`sim_factory` does), not from a state it changes: then the results do not
+            depend on ``jobs``.
     """
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise InputError(f"jobs = {jobs!r}: expected an integer >= 1")
     cfg = ilc_config or (ilc.config if ilc is not None else ILCConfig())
     if any(e.samples != cfg.samples for e in policy.edges):
         raise ValueError(f"policy grids have {policy.edges[0].samples} samples, the ILC {cfg.samples}")
@@ -184,18 +191,18 @@ def run_experiment(
         if progress:
             progress(f"ILC cycle {cycle}: RMS force error {rms_f[-1]:.3f} N")
     results: list[TrialResult] = []
-    for trial in range(trials):
-        robot = factory(trial)
-        replay, blocked = take_apart(robot, policy, exe)
-        if blocked:
-            results.append(TrialResult(replay, None, path_profile(replay, policy, n), None, blocked))
-        else:
-            result = assemble(robot, policy, exe, learner.edges)
-            results.append(
-                TrialResult(replay, result, path_profile(replay, policy, n), path_profile(result, policy, n))
-            )
+    corrections = learner.edges
+    if jobs == 1 or trials < 2:
+        done: Iterable[TrialResult] = (_trial(factory, t, policy, exe, corrections, n) for t in range(trials))
+    else:
+        from joblib import Parallel, delayed
+
+        parallel = Parallel(n_jobs=min(jobs, trials), return_as="generator")
+        done = parallel(delayed(_trial)(factory, t, policy, exe, corrections, n) for t in range(trials))
+    for trial, outcome in enumerate(done):
+        results.append(outcome)
         if progress:
-            progress(f"trial {trial}: {'assembled' if results[-1].success else 'FAILED'}")
+            progress(f"trial {trial}: {'assembled' if outcome.success else 'FAILED'}")
     grid = np.concatenate([e + (np.arange(n) + 0.5) / n for e in range(policy.path_length)])
     return AssemblyExperiment(
         tuple(rms_f),
@@ -210,6 +217,24 @@ def run_experiment(
         reference,
         grid,
     )
+
+
+def _trial(
+    factory: RobotFactory,
+    trial: int,
+    policy: AssemblyPolicy,
+    exe: ExecutionConfig,
+    corrections: Sequence[EdgeCorrection],
+    samples: int,
+) -> TrialResult:
+    """One trial of :func:`run_experiment`: replay the disassembly on ``factory(trial)``, then assemble."""
+    robot = factory(trial)
+    replay, blocked = take_apart(robot, policy, exe)
+    replayed = path_profile(replay, policy, samples)
+    if blocked:
+        return TrialResult(replay, None, replayed, None, blocked)
+    result = assemble(robot, policy, exe, corrections)
+    return TrialResult(replay, result, replayed, path_profile(result, policy, samples))
 
 
 def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
@@ -496,9 +521,11 @@ def run_assembly_from_skill(
     task: str | None = None,
     execution: ExecutionConfig | None = None,
     progress: bool = False,
+    jobs: int = 1,
 ) -> AssemblyRun:
     """Load a skill, run ILC cycles and trials in its MuJoCo scene, write the results into ``out``:
-    ``summary.json``, ``forces.png`` and ``skill.json`` (the skill with its ILC correction)."""
+    ``summary.json``, ``forces.png`` and ``skill.json`` (the skill with its ILC correction). The trials
+    run in ``jobs`` processes; the results do not depend on it."""
     from pathlib import Path
 
     from tqdm import tqdm
@@ -547,7 +574,14 @@ def run_assembly_from_skill(
 
     try:
         experiment = run_experiment(
-            policy, factory, trials=trials, ilc_cycles=ilc_cycles, ilc=ilc, execution=exe, progress=tick
+            policy,
+            factory,
+            trials=trials,
+            ilc_cycles=ilc_cycles,
+            ilc=ilc,
+            execution=exe,
+            progress=tick,
+            jobs=jobs,
         )
     finally:
         bar.close()

@@ -149,8 +149,10 @@ def run_demo(
     frames: int = 5,
     offset: tuple[float, float, float, float] | None = None,
     progress: bool = True,
+    jobs: int = 1,
 ) -> DemoResult:
-    """Learn, assemble, render and report (see the module docstring).
+    """Learn, assemble, render and report (see the module docstring); the assembly trials run in
+    ``jobs`` processes (the results do not depend on it).
 
     After learning, the fixed part is displaced by ``offset`` (dx, dy, dz [m], rz [deg]; the robot is not
     told): the assembly then meets an error of deterministic origin, which the ILC cycles learn away
@@ -222,6 +224,7 @@ def run_demo(
         offset=offset,
         seed=seed,
         progress=progress,
+        jobs=jobs,
     )
     policy = assembly_policy(skill.greedy_edges(), skill.explorer)
     params = scene_params_of(skill, str(folder / "learn"))
