@@ -363,8 +363,8 @@ class ImpedanceController:
         """[e_p, e_ω, ṗ, ω]: errors and twist, so that F = [K | −D] e + f_c is one product."""
         self._e_p, self._e_v = self._e[0:3], self._e[6:12]
         self._neg_kn, self._neg_dn = -self._kn, -self._dn
-        self._posture_bias = np.zeros(n_joints)
-        self._posture_bias_list = [0.0] * n_joints
+        self._posture_bias = [0.0] * n_joints
+        """K_n q_n per joint, as floats for :meth:`torque`."""
         self._kd = np.zeros((6, 12))
         """[K | −D]: the block-diagonal gains, so that F = [K | −D] [e; ẋ] + f_c is one product."""
         self._gains = np.zeros((2, 3))
@@ -443,8 +443,7 @@ class ImpedanceController:
     def set_posture(self, q_n: npt.ArrayLike) -> None:
         """Set q_n, the null-space posture (Eq. 11)."""
         self.posture[:] = q_n
-        self._posture_bias[:] = self._kn * self.posture
-        self._posture_bias_list = self._posture_bias.tolist()
+        self._posture_bias = (self._kn * self.posture).tolist()
 
     def reset(self, tau: npt.ArrayLike) -> None:
         """Start the rate limiter from the torque ``tau`` (e.g. g(q) at rest); re-read Λ next step."""
@@ -494,7 +493,7 @@ class ImpedanceController:
         kn, dn = self._neg_kn, self._neg_dn
         tau0 = [
             (kn * qi + dn * vi) + bi
-            for qi, vi, bi in zip(q.tolist(), qd.tolist(), self._posture_bias_list, strict=False)
+            for qi, vi, bi in zip(q.tolist(), qd.tolist(), self._posture_bias, strict=False)
         ]
         self._tau0[:] = tau0
         # N τ₀ = τ₀ − Jᵀ Λ J M⁻¹ τ₀ folded into the task term: τ = Jᵀ (F − Λ J M⁻¹ τ₀) + τ₀ + c + g
