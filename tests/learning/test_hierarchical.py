@@ -11,6 +11,7 @@ import pytest
 from toyworld import ToyEdge, ToyWorld, fork_world
 
 from takeapart.errors import InputError
+from takeapart.experiments.disassembly_learning import greedy_length
 from takeapart.learning.graph import Codec, DisassemblyGraph
 from takeapart.learning.hierarchical import EpisodeStats, HierarchicalLearner, LearningConfig
 from takeapart.learning.protocol import Observation, StateKind, Transition
@@ -311,7 +312,7 @@ def test_max_actions_ends_an_episode_without_a_target() -> None:
     assert not stats.reached_target
 
 
-def test_greedy_path_is_undetermined_through_ties_and_unexplored_actions() -> None:
+def test_greedy_path_is_undetermined_through_an_unexplored_best_action() -> None:
     lrn = learner(fork_world(), 0)
     assert lrn.greedy_path() is None  # nothing learned yet
     lrn.learn(40)
@@ -319,10 +320,64 @@ def test_greedy_path_is_undetermined_through_ties_and_unexplored_actions() -> No
     b = next(s for s in lrn.graph.states if s.place == "B")
     best = int(np.argmax(lrn.q.values(b.id)))
     other = next(i for i in range(len(b.actions)) if i != best)
-    lrn.q.set(b.id, other, lrn.q.get(b.id, best))  # a tie
-    assert lrn.greedy_path() is None
     lrn.q.set(b.id, other, lrn.q.get(b.id, best) + 1.0)  # best is now another action...
     b.actions[other].edge, b.actions[other].destination = None, None  # ...and unexplored
+    assert lrn.greedy_path() is None
+    assert lrn.greedy_routes() is None
+
+
+def fork_learner(b_values: list[float]) -> HierarchicalLearner[str, str, ToyEdge]:
+    """fork_world with every edge but the dead end's explored, Q(A) = [−5, 9] and Q(C) = [10, 0]:
+    A's right leads to B, whose values are ``b_values`` for (up: → T, down: → C, back: → A)."""
+    world = fork_world()
+    graph, q = hand_set(
+        world,
+        [
+            (StateKind.START, "A", ["left", "right"], [-5.0, 9.0]),
+            (StateKind.DECISION, "B", ["up", "down", "back"], b_values),
+            (StateKind.DECISION, "C", ["on", "back"], [10.0, 0.0]),
+            (StateKind.TARGET, "T", [], []),
+        ],
+    )
+    ids = {"A": 0, "B": 1, "C": 2, "T": 3}
+    for state in graph.states:
+        for action in state.actions:
+            direction = str(action.direction)
+            to, cost = world.links[state.place][direction]
+            if to in ids:
+                action.edge, action.destination = ToyEdge(state.place, direction, to, cost), ids[to]
+    return HierarchicalLearner(world, LearningConfig(epsilon=0.0), np.random.default_rng(0), graph=graph, q=q)
+
+
+def test_greedy_path_takes_the_shortest_way_through_a_tie_whose_ways_all_get_out() -> None:
+    # B's up (→ T) and down (→ C → T) tie: the ε = 0 policy tosses a coin, and either way gets out.
+    lrn = fork_learner([5.0, 5.0, 0.0])
+    assert lrn.greedy_routes() == [[(0, 1), (1, 0)], [(0, 1), (1, 1), (2, 0)]]
+    assert lrn.greedy_path() == [(0, 1), (1, 0)]  # the skill takes the short way
+    lrn.graph.states[1].actions.reverse()  # B's actions in the order back, down, up...
+    for a, v in enumerate([0.0, 5.0, 5.0]):
+        lrn.q.set(1, a, v)
+    assert lrn.greedy_routes() == [[(0, 1), (1, 1), (2, 0)], [(0, 1), (1, 2)]]
+    assert lrn.greedy_path() == [(0, 1), (1, 2)]  # ...the long way first: the short one still
+    assert [lrn.graph.states[s].actions[a].direction for s, a in lrn.greedy_path() or []] == ["right", "up"]
+    # The learning statistics count the longest way the coin may take: optimal only if every way is.
+    assert greedy_length(lrn) == 3
+    lrn.q.set(1, 1, 4.0)  # down below up: the policy is determined
+    assert greedy_length(lrn) == 2
+
+
+def test_greedy_path_is_undetermined_through_a_tie_with_a_way_that_does_not_get_out() -> None:
+    lrn = fork_learner([5.0, 5.0, 5.0])  # B's back returns to A: that way of the tie loops
+    assert lrn.greedy_routes() is None
+    assert lrn.greedy_path() is None
+    lrn = fork_learner([5.0, 5.0, 0.0])
+    lrn.q.set(2, 1, 10.0)  # C's back to B ties with its way on: a loop again
+    assert lrn.greedy_path() is None
+    lrn = fork_learner([5.0, 5.0, 0.0])
+    lrn.graph.states[2].actions[0].edge = lrn.graph.states[2].actions[0].destination = None
+    assert lrn.greedy_path() is None  # the long way's last action is unexplored
+    lrn = fork_learner([5.0, 5.0, 0.0])
+    lrn.graph.states[2].kind = StateKind.PENALTY  # the long way ends in a dead end
     assert lrn.greedy_path() is None
 
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from takeapart.errors import InputError
-from takeapart.learning.sarsa import QTable, epsilon_greedy, greedy_action, sarsa_update, strict_argmax
+from takeapart.learning.sarsa import QTable, epsilon_greedy, greedy_action, sarsa_update
 
 
 def test_sarsa_update_is_eq_2() -> None:
@@ -52,12 +52,6 @@ def test_selection_is_reproducible_from_the_seed() -> None:
 
     assert draws(7) == draws(7)
     assert draws(7) != draws(8)
-
-
-def test_strict_argmax_is_none_on_ties() -> None:
-    assert strict_argmax([0.0, 2.0, 1.0]) == 1
-    assert strict_argmax([2.0, 2.0]) is None
-    assert strict_argmax([]) is None
 
 
 @pytest.mark.parametrize("bad", [[], [[1.0, 2.0]]])

@@ -71,7 +71,9 @@ class RunResult:
     state_kinds: dict[str, int]
     """Number of discovered states per kind."""
     greedy_path_length: int
-    """Steps of the final greedy path from the start to the target; -1 if it does not get there."""
+    """Steps of the final greedy policy from the start to the target (through an exact tie, the
+    longest way it may take; the skill executes the shortest: :func:`greedy_length`); -1 if it does
+    not get there."""
     shortest_path_length: int
     """Steps of a shortest start-to-target path in the discovered graph; -1 if the target is unknown."""
     greedy_optimal_after: int
@@ -156,9 +158,11 @@ def shortest_path_length(graph: Graph) -> int:
 
 
 def greedy_length(learner: HierarchicalLearner[Any, Any, Any]) -> int:
-    """Steps of the learner's greedy path to the target, -1 when it does not get there."""
-    path = learner.greedy_path()
-    return -1 if path is None else len(path)
+    """Steps of the learner's greedy policy to the target, the longest way its exact ties may take
+    (:meth:`~takeapart.learning.hierarchical.HierarchicalLearner.greedy_routes`), so that it is a
+    shortest path only if every way is; -1 when some way does not get there."""
+    routes = learner.greedy_routes()
+    return -1 if routes is None else max(len(r) for r in routes)
 
 
 def build_robot(task: Any, world: str, *, start_cell: tuple[int, int] | None, seed: int) -> tuple[Robot, Any]:

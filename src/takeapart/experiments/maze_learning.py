@@ -23,8 +23,7 @@ from numpy.typing import NDArray
 
 from takeapart.errors import InputError, LayoutError
 from takeapart.learning.graph import DisassemblyGraph
-from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
-from takeapart.learning.protocol import StateKind
+from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig, greedy_routes
 from takeapart.learning.sarsa import QTable
 from takeapart.worlds.gridmaze import Cell, CellStepper, Corridor, CorridorFollower, Layout, Step
 
@@ -113,38 +112,20 @@ class MazeResult:
 
 def greedy_route_moves(graph: MazeGraph, q: QTable) -> frozenset[int] | None:
     """The cell moves of the greedy policy's (ε = 0 in Eq. 3) route from the start to an exit, over
-    every way it may break its ties; None if some way does not get out.
-
-    The best values are those of the actions not dropped, as for the learner's own ε = 0 choice. Every
-    branch through a tie of best values is followed (exact ties of positive values do occur, between
-    equally short routes); each must use explored actions only, pass no penalty state and visit no
-    state twice. A single number in the set means the greedy route's length is determined.
+    every way it may break its ties (:func:`~takeapart.learning.hierarchical.greedy_routes`: explored
+    actions only, no penalty state, no state twice); None if some way does not get out. A single
+    number in the set means the greedy route's length is determined.
     """
-    lengths: set[int] = set()
-
-    def branch(s: int, moves: int, seen: frozenset[int]) -> bool:
-        state = graph.states[s]
-        if state.kind is StateKind.TARGET:
-            lengths.add(moves)
-            return True
-        actions = state.actions
-        row = [(i, v) for i, v in enumerate(q.row(s)) if not actions[i].dropped]
-        if s in seen or state.kind is StateKind.PENALTY or not row:
-            return False
-        best = max(v for _, v in row)
-        for i, value in row:
-            if value != best:
-                continue
-            action = actions[i]
-            if action.destination is None or action.edge is None:
-                return False
-            if not branch(action.destination, moves + action.edge.moves, seen | {s}):
-                return False
-        return True
-
-    if not graph.states or not branch(0, 0, frozenset()):
+    routes = greedy_routes(graph, q)
+    if routes is None:
         return None
-    return frozenset(lengths)
+    moves = set()
+    for route in routes:
+        edges = [graph.states[s].actions[a].edge for s, a in route]
+        if any(e is None for e in edges):  # an arrival without its corridor: not a route one can follow
+            return None
+        moves.add(sum(e.moves for e in edges if e is not None))
+    return frozenset(moves)
 
 
 def greedy_is_optimal(graph: MazeGraph, q: QTable, optimal_moves: int) -> bool:

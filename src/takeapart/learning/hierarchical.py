@@ -36,9 +36,9 @@ import numpy as np
 from takeapart.errors import InputError, TakeapartError
 from takeapart.learning.graph import DisassemblyGraph
 from takeapart.learning.protocol import LowerLevel, Observation, StateKind, Transition
-from takeapart.learning.sarsa import QTable, epsilon_greedy, sarsa_update, strict_argmax
+from takeapart.learning.sarsa import QTable, epsilon_greedy, sarsa_update
 
-__all__ = ["EpisodeStats", "HierarchicalLearner", "LearningConfig"]
+__all__ = ["EpisodeStats", "HierarchicalLearner", "LearningConfig", "greedy_routes"]
 
 P = TypeVar("P")
 D = TypeVar("D")
@@ -276,39 +276,22 @@ class HierarchicalLearner(Generic[P, D, E]):
 
     # -- the learned policy --------------------------------------------------------------------------
 
-    def greedy_path(self) -> list[tuple[int, int]] | None:
-        """The greedy policy (ε = 0) read off Q from the start: ``[(state_id, action_index), ...]`` up
-        to the target, the last action being the one that arrives there.
+    def greedy_routes(self) -> list[list[tuple[int, int]]] | None:
+        """Every route the greedy policy (ε = 0) may take from the start to the target: see
+        :func:`greedy_routes`."""
+        return greedy_routes(self.graph, self.q)
 
-        The best action is taken among the actions not dropped, as the ε = 0 policy of
-        :meth:`run_episode` takes it. None when the greedy path is undetermined or does not reach the
-        target: through a tie of the best values (the policy would toss a coin), an unexplored best
-        action (its end is unknown), a state whose actions are all dropped, a penalty state (the
-        greedy path leads into a dead end), or a state visited twice (the greedy path loops). An
-        empty graph has no path either.
+    def greedy_path(self) -> list[tuple[int, int]] | None:
+        """The learned disassembly: ``[(state_id, action_index), ...]`` from the start to the target,
+        the last action being the one that arrives there; the route a skill executes.
+
+        The shortest (fewest actions) of :meth:`greedy_routes`, the first in action order among equally
+        short ones: where the ε = 0 policy would toss a coin between equally valued ways that all
+        get out, the skill takes the shortest, deterministically. None when some way of the greedy
+        policy does not reach the target (see :func:`greedy_routes`).
         """
-        if not self.graph.states:
-            return None
-        steps: list[tuple[int, int]] = []
-        seen = set()
-        s = 0
-        while self.graph.states[s].kind is not StateKind.TARGET:
-            state = self.graph.states[s]
-            available = state.available()
-            if s in seen or state.kind is StateKind.PENALTY or not available:
-                return None
-            seen.add(s)
-            row = self.q.row(s)
-            best = strict_argmax([row[i] for i in available])
-            if best is None:
-                return None
-            a = available[best]
-            action = state.actions[a]
-            if action.destination is None:
-                return None
-            steps.append((s, a))
-            s = action.destination
-        return steps
+        routes = self.greedy_routes()
+        return None if routes is None else min(routes, key=len)
 
     # -- helpers -------------------------------------------------------------------------------------
 
@@ -366,3 +349,39 @@ class HierarchicalLearner(Generic[P, D, E]):
         if not available:
             return None
         return available[epsilon_greedy([row[i] for i in available], self.config.epsilon, self.rng)]
+
+
+def greedy_routes(graph: DisassemblyGraph[Any, Any, Any], q: QTable) -> list[list[tuple[int, int]]] | None:
+    """Every route the greedy policy (ε = 0 in Eq. 3) may take from the start (state 0) to the target,
+    one per way it may break exact ties of the best values, in action order: each a list of
+    ``(state_id, action_index)``, the last action arriving at the target.
+
+    The best values are those of the actions not dropped, as for the learner's own ε = 0 choice. None
+    when some way does not get there: it takes an unexplored action (its end is unknown), meets a state
+    whose actions are all dropped or a penalty state (a dead end), or visits a state twice (a loop).
+    An empty graph has no route either. Exact ties of positive values do occur, between equally short
+    ways (a maze with a loop, two ways up a bayonet's junction).
+    """
+    routes: list[list[tuple[int, int]]] = []
+
+    def branch(s: int, steps: list[tuple[int, int]], seen: frozenset[int]) -> bool:
+        state = graph.states[s]
+        if state.kind is StateKind.TARGET:
+            routes.append(steps)
+            return True
+        available = state.available()
+        if s in seen or state.kind is StateKind.PENALTY or not available:
+            return False
+        row = q.row(s)
+        best = max(row[i] for i in available)
+        for i in available:
+            if row[i] != best:
+                continue
+            destination = state.actions[i].destination
+            if destination is None or not branch(destination, [*steps, (s, i)], seen | {s}):
+                return False
+        return True
+
+    if not graph.states or not branch(0, [], frozenset()):
+        return None
+    return routes

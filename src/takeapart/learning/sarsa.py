@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 
 from takeapart.errors import InputError
 
-__all__ = ["QTable", "epsilon_greedy", "greedy_action", "sarsa_update", "strict_argmax"]
+__all__ = ["QTable", "epsilon_greedy", "greedy_action", "sarsa_update"]
 
 
 def _as_list(q_values: npt.ArrayLike) -> list[float]:
@@ -62,20 +62,6 @@ def epsilon_greedy(q_values: npt.ArrayLike, epsilon: float, rng: np.random.Gener
     if epsilon > 0.0 and rng.random() < epsilon:
         return _uniform_index(len(q), rng)
     return _greedy(q, rng)
-
-
-def strict_argmax(q_values: npt.ArrayLike) -> int | None:
-    """The index of the unique maximum of ``q_values`` (shape ``(n,)``), or None on a tie or when
-    empty.
-
-    Used to read a policy off the table (ε = 0) without randomness: through a tie the greedy
-    policy is undetermined.
-    """
-    q = np.asarray(q_values, dtype=np.float64)
-    if q.size == 0:
-        return None
-    best = np.flatnonzero(q == q.max())
-    return int(best[0]) if best.size == 1 else None
 
 
 def sarsa_update(q: float, reward: float, q_next: float, alpha: float, gamma: float) -> float:
