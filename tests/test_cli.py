@@ -20,9 +20,19 @@ def test_help_lists_commands(capsys: pytest.CaptureFixture[str]) -> None:
     assert "COMMAND" in capsys.readouterr().out
 
 
+def test_python_dash_m_takeapart_is_the_command() -> None:
+    from takeapart import __version__
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "takeapart", "--version"], capture_output=True, text=True, check=False
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == f"takeapart {__version__}"
+
+
 def test_unknown_command_is_one_line_exit_2() -> None:
     proc = subprocess.run(
-        [sys.executable, "-m", "takeapart.cli", "no-such-command"],
+        [sys.executable, "-m", "takeapart", "no-such-command"],
         capture_output=True,
         text=True,
         check=False,
