@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -119,7 +120,10 @@ def test_an_unwritable_out_is_refused_before_the_runs(tmp_path: Path, out: str) 
 def test_a_single_episode_draws_without_warnings(tmp_path: Path) -> None:
     proc = takeapart("maze", "--runs", "2", "--episodes", "1", "--out", tmp_path)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stderr == ""
+    # stderr is a pipe here: the progress comes as lines, one per run of two, and nothing else (no warning)
+    line = re.compile(r"maze: (\d)/2 runs \(\d+ %\), \d+ s")
+    progress = [line.fullmatch(x) for x in proc.stderr.splitlines()]
+    assert [m.group(1) if m else None for m in progress] == ["1", "2"], proc.stderr
     assert (tmp_path / "learning_curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

@@ -9,7 +9,6 @@ writes into ``--out``: ``skill.json`` (the first run's skill, for ``takeapart as
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -51,11 +50,10 @@ def add_parser(subparsers: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
     from takeapart.experiments.disassembly_learning import learn_task, summary_from_results
     from takeapart.experiments.learning_plots import plot_learning_curve, plot_state_graph
     from takeapart.io import check_writable_dir, save_figure_atomic, write_json_atomic
+    from takeapart.progress import Progress
     from takeapart.skill import save_skill
     from takeapart.tasks import load_task
 
@@ -69,10 +67,8 @@ def run(args: argparse.Namespace) -> int:
     )
     require_at_least(0, {"--seed": seed})
     check_writable_dir(args.out, files=OUT_FILES)
-    runs_bar = tqdm(total=args.runs, desc=f"{task.name} runs", unit="run", file=sys.stderr, disable=None)
-    episodes_bar = tqdm(
-        total=args.runs * episodes, desc="roll-outs", unit="roll-out", file=sys.stderr, disable=None
-    )
+    runs_bar = Progress(args.runs, f"learn {task.name}", "run")
+    episodes_bar = Progress(args.runs * episodes, f"learn {task.name}", "roll-out")
     try:
         results = learn_task(
             task,

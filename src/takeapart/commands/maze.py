@@ -8,7 +8,6 @@ table of the result.
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 from typing import Any
 
@@ -51,8 +50,6 @@ def add_parser(subparsers: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
     from takeapart.experiments.maze_learning import (
         check_experiment_arguments,
         run_maze_experiment,
@@ -60,6 +57,7 @@ def run(args: argparse.Namespace) -> int:
     )
     from takeapart.experiments.plots import plot_maze_learning_curves, plot_maze_states
     from takeapart.io import check_writable_dir, save_figure_atomic, write_json_atomic
+    from takeapart.progress import Progress
     from takeapart.worlds.gridmaze import load_layout
 
     layout = load_layout(args.layout)
@@ -70,10 +68,7 @@ def run(args: argparse.Namespace) -> int:
     )
     require_at_most({"--runs": (args.runs, MAX_RUNS), "--episodes": (args.episodes, MAX_EPISODES)})
     check_writable_dir(args.out, files=OUT_FILES)
-    # disable=None: a bar on a terminal only, so that a log or a pipe gets no carriage-return litter.
-    with tqdm(
-        total=args.runs, desc="maze runs", unit="run", file=sys.stderr, leave=False, disable=None
-    ) as bar:
+    with Progress(args.runs, "maze", "run") as bar:
         result = run_maze_experiment(
             layout,
             runs=args.runs,

@@ -528,11 +528,10 @@ def run_assembly_from_skill(
     run in ``jobs`` processes; the results do not depend on it."""
     from pathlib import Path
 
-    from tqdm import tqdm
-
     from takeapart.assembly.policy import assembly_policy
     from takeapart.experiments.assembly_plots import plot_assembly_forces
     from takeapart.io import check_writable_dir, write_json_atomic
+    from takeapart.progress import Progress
     from takeapart.skill import load_skill, save_skill, skill_path
     from takeapart.tasks import load_task
 
@@ -566,7 +565,7 @@ def run_assembly_from_skill(
     }
     exe = execution or ExecutionConfig(**limits)  # type: ignore[arg-type]
     factory = sim_factory(skill.scene, params, offset=offset, perturbations=perturb, seed=seed)
-    bar = tqdm(total=ilc_cycles + 1 + trials, desc="assemble", unit="run", disable=None if progress else True)
+    bar = Progress(ilc_cycles + 1 + trials, "assemble", "run", enabled=progress)
 
     def tick(label: str) -> None:
         bar.set_postfix_str(label)

@@ -161,14 +161,13 @@ def run_demo(
     """
     import time
 
-    from tqdm import tqdm
-
     from takeapart.assembly.policy import assembly_policy
     from takeapart.errors import InputError
     from takeapart.experiments.assembly_ilc import run_assembly_from_skill, scene_params_of
     from takeapart.experiments.disassembly_learning import learn_task, summary_from_results
     from takeapart.experiments.learning_plots import plot_learning_curve, plot_state_graph
     from takeapart.io import save_figure_atomic
+    from takeapart.progress import Progress
     from takeapart.skill import save_skill
     from takeapart.tasks import load_task
 
@@ -178,8 +177,7 @@ def run_demo(
         offset = DEMO_OFFSETS[task.task.scene]
     folder = Path(out)
     n_episodes = episodes if episodes is not None else task.run.episodes
-    # disable=None: a bar on a terminal only (a log or a pipe gets no carriage-return litter).
-    bar = tqdm(total=n_episodes, desc="learn", unit="roll-out", disable=None if progress else True)
+    bar = Progress(n_episodes, "learn", "roll-out", enabled=progress)
 
     def on_episode(i: int, stats: Any) -> None:
         bar.set_postfix_str(f"{stats.actions} actions, {'out' if stats.reached_target else 'not out'}")
