@@ -34,8 +34,8 @@ class Progress:
         self.total, self.desc, self.unit, self.lines = total, desc, unit, lines
         self.n = 0
         self._bar: Any = None
-        self._lines = enabled and not sys.stderr.isatty()
-        if enabled and not self._lines:
+        self._as_lines = enabled and not sys.stderr.isatty()
+        if enabled and not self._as_lines:
             from tqdm import tqdm
 
             self._bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr)
@@ -48,7 +48,7 @@ class Progress:
         self.n += n
         if self._bar is not None:
             self._bar.update(n)
-        if not self._lines:
+        if not self._as_lines:
             return
         milestone = self.lines if self.n >= self.total else self.n * self.lines // max(self.total, 1)
         if milestone > self._shown:
