@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 import sys
@@ -67,6 +68,14 @@ def test_learn_bulb_on_the_simulated_panda(tmp_path: Path) -> None:
     assert summary["success"] == [True]
     assert summary["greedy_path_length"] == [2]
     assert summary["peak_force_N"][0] < 40.0
+    # The decision state, which the assembly retraces, lies within 1° of the exit channel's centre line
+    # (the lock angle, 30°; the channel's play is ±1.4°). The bundled task probes the junction from the
+    # middle of the channel: this seed's state at 30.45° (29.51° with the fixed approach, which put
+    # another seed's at 28.65°, README "Assembly").
+    skill = load_skill(tmp_path / "skill.json")
+    (decision,) = [s for s in skill.graph.states if s.kind.value == "decision"]
+    w, _, _, z = decision.place.quaternion
+    assert abs(math.degrees(2.0 * math.atan2(z, w)) - skill.scene_params["lock_angle_deg"]) < 1.0
 
 
 def test_errors_are_one_line(tmp_path: Path) -> None:
