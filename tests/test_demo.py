@@ -111,6 +111,9 @@ def test_assemble_is_reproducible_from_its_seed(demo: Path, tmp_path: Path) -> N
         args += ["--perturb", "grasp=0.0005", "casing_deg=1", "friction=0.3:0.9", "sensor=0.5"]
         proc = takeapart(*args, "--out", str(out), cwd=tmp_path)
         assert proc.returncode == 0, proc.stderr[-2000:]
+        # without ILC cycles the table gives the uncorrected run's error, and says that no ILC ran
+        assert "RMS force error, no ILC" in proc.stdout, proc.stdout
+        assert "ILC RMS" not in proc.stdout
         return (out / "summary.json").read_text()
 
     first = summary(5, "a")

@@ -489,11 +489,14 @@ class AssemblyRun:
         ok = sum(bool(v) for v in s["success"])
         peaks = [v for v in s["peak_force_N"] if v is not None]
         rms = s["ilc_rms_force_error_N"]
+        # cycle 0 is the uncorrected run on the deterministic scene, against the disassembly's wrench
+        cycles = len(rms) - 1
+        rms_label = f"ILC RMS force error, cycles 0 → {cycles}" if cycles else "RMS force error, no ILC"
         rows = [
             ("trials assembled", f"{ok} / {s['trials']}"),
             ("peak contact force", f"{max(peaks):.1f} N (limit {s['force_limit_N']:g} N)" if peaks else "-"),
             ("slow-downs / back-offs", f"{sum(s['slowdowns'])} / {sum(s['backoffs'])}"),
-            ("ILC RMS force error", " → ".join(f"{v:.2f}" for v in rms) + " N"),
+            (rms_label, " → ".join(f"{v:.2f}" for v in rms) + " N"),
             ("results", self.out),
         ]
         width = max(len(r[0]) for r in rows)
