@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 import os
 import subprocess
 import sys
@@ -11,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+from takeapart.experiments.disassembly_learning import plane_coordinates
+from takeapart.learning.protocol import StateKind
 from takeapart.skill import load_skill
 
 
@@ -73,9 +74,10 @@ def test_learn_bulb_on_the_simulated_panda(tmp_path: Path) -> None:
     # middle of the channel: this seed's state at 30.45° (29.51° with the fixed approach, which put
     # another seed's at 28.65°, README "Assembly").
     skill = load_skill(tmp_path / "skill.json")
-    (decision,) = [s for s in skill.graph.states if s.kind.value == "decision"]
-    w, _, _, z = decision.place.quaternion
-    assert abs(math.degrees(2.0 * math.atan2(z, w)) - skill.scene_params["lock_angle_deg"]) < 1.0
+    start = skill.graph.states[0]
+    (decision,) = [s for s in skill.graph.states if s.kind is StateKind.DECISION]
+    angle, _ = plane_coordinates("bulb", skill.search, decision.place, start.place)
+    assert abs(angle - skill.scene_params["lock_angle_deg"]) < 1.0
 
 
 def test_errors_are_one_line(tmp_path: Path) -> None:

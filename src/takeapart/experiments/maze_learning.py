@@ -121,10 +121,13 @@ def greedy_route_moves(graph: MazeGraph, q: QTable) -> frozenset[int] | None:
         return None
     moves = set()
     for route in routes:
-        edges = [graph.states[s].actions[a].edge for s, a in route]
-        if any(e is None for e in edges):  # an arrival without its corridor: not a route one can follow
-            return None
-        moves.add(sum(e.moves for e in edges if e is not None))
+        total = 0
+        for s, a in route:
+            edge = graph.states[s].actions[a].edge
+            if edge is None:  # an arrival without its corridor: not a route one can follow
+                return None
+            total += edge.moves
+        moves.add(total)
     return frozenset(moves)
 
 
