@@ -25,3 +25,16 @@ def test_your_own_robot_learns_saves_and_assembles_through_the_robot_seam(tmp_pa
     assert figures["assembled"] is True
     assert 0 < figures["peak_force_N"] < 40  # in contact, under the bulb task's safety limit
     assert (tmp_path / "skill.json").is_file()
+
+
+def test_loop_diagnosis_sorts_every_run_into_one_class() -> None:
+    script = EXAMPLES / "loop_diagnosis.py"
+    proc = subprocess.run(
+        [sys.executable, str(script), "--runs", "3"], capture_output=True, text=True, timeout=300, check=False
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    figures = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert len(figures["shapes"]) == 4
+    for counts in figures["shapes"].values():
+        assert sum(counts.values()) == 3 * 8  # runs x maze seeds, each run in exactly one class
+    assert sum(figures["total"].values()) == 4 * 3 * 8

@@ -83,8 +83,9 @@ def test_with_loops_hrl_mostly_gets_out_and_beats_flat_sarsa(
     strict=True,
     raises=AssertionError,
     reason="known limitation (issue 2, open): with loops, SARSA with Q0 = 0 keeps the first route it found "
-    "to the exit (the unexplored alternatives stay at 0, below any positive value) and Eq. 2 carries values "
-    "back one decision per visit, so the greedy route is often not the shortest by episode 5 (README, "
+    "to the exit: Eq. 2 carries values back one decision per visit, so an alternative keeps the value its "
+    "first visit left (0 or below) until the greedy policy takes it again, which at epsilon = 0.05 it rarely "
+    "does; in 73 % of the misses a shortest route is already explored (examples/loop_diagnosis.py; README, "
     "'Grid maze')",
 )
 @pytest.mark.parametrize(("rows", "cols", "loops", "side"), LOOPY, ids=LOOPY_IDS)

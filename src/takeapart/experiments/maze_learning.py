@@ -14,7 +14,7 @@ returns data; :mod:`takeapart.experiments.plots` draws it.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -35,6 +35,7 @@ __all__ = [
     "greedy_is_optimal",
     "greedy_route_moves",
     "run_maze_experiment",
+    "run_seeds",
     "summary_from_result",
 ]
 
@@ -153,6 +154,27 @@ def check_experiment_arguments(layout: Layout, *, runs: int, episodes: int, seed
         raise LayoutError(f"{layout.name}:1:1: no start 'S' in the layout; expected one with --start S")
 
 
+def run_seeds(
+    layout: Layout, *, runs: int, seed: int, start: str = "random"
+) -> Iterator[tuple[Cell, dict[str, np.random.Generator]]]:
+    """Each run's start cell and the random generator of each method, as :func:`run_maze_experiment`
+    draws them (for scripts that look inside the learners of the same runs).
+
+    ``SeedSequence(seed)`` spawns one child per run, and each child three streams: the start cell (from
+    ``layout.start_cells``, or the layout's ``S`` with ``start="S"``), flat SARSA, hierarchical RL.
+    """
+    check_experiment_arguments(layout, runs=runs, episodes=1, seed=seed, start=start)
+    candidates = layout.start_cells
+    for child in np.random.SeedSequence(seed).spawn(runs):
+        start_seq, *method_seqs = child.spawn(1 + len(METHODS))
+        if start == "S":
+            assert layout.start is not None  # checked above
+            cell = layout.start
+        else:
+            cell = candidates[int(np.random.default_rng(start_seq).integers(len(candidates)))]
+        yield cell, {m: np.random.default_rng(s) for m, s in zip(METHODS, method_seqs, strict=True)}
+
+
 def run_maze_experiment(
     layout: Layout,
     *,
@@ -165,9 +187,9 @@ def run_maze_experiment(
 ) -> MazeResult:
     """Run both methods ``runs`` times for ``episodes`` episodes each (Fig. 3, bottom).
 
-    Seeding: ``SeedSequence(seed)`` spawns one child per run, and each child three streams (the start
-    cell, flat SARSA, hierarchical RL), so a run's result does not depend on the other runs and the
-    same seed gives the same result. ``progress`` is called after every run.
+    Seeding (:func:`run_seeds`): ``SeedSequence(seed)`` spawns one child per run, and each child three
+    streams (the start cell, flat SARSA, hierarchical RL), so a run's result does not depend on the
+    other runs and the same seed gives the same result. ``progress`` is called after every run.
     """
     check_experiment_arguments(layout, runs=runs, episodes=episodes, seed=seed, start=start)
     cfg = config if config is not None else LearningConfig()
@@ -188,18 +210,11 @@ def run_maze_experiment(
     starts: list[Cell] = []
     optimal = np.zeros(runs, dtype=np.int64)
     examples: dict[str, MazeGraph] = {}
-    candidates = layout.start_cells
-    for run, child in enumerate(np.random.SeedSequence(seed).spawn(runs)):
-        start_seq, *method_seqs = child.spawn(1 + len(METHODS))
-        if start == "S":
-            assert layout.start is not None  # checked above
-            cell = layout.start
-        else:
-            cell = candidates[int(np.random.default_rng(start_seq).integers(len(candidates)))]
+    for run, (cell, rngs) in enumerate(run_seeds(layout, runs=runs, seed=seed, start=start)):
         starts.append(cell)
         optimal[run] = layout.exit_distance[cell]
-        for method, seq in zip(METHODS, method_seqs, strict=True):
-            learner = HierarchicalLearner(_lower_level(method, layout, cell), cfg, np.random.default_rng(seq))
+        for method, rng in rngs.items():
+            learner = HierarchicalLearner(_lower_level(method, layout, cell), cfg, rng)
             s = stats[method]
             for e in range(episodes):
                 ep = learner.run_episode()
