@@ -4,6 +4,9 @@ phase of a reverse execution, fast paths equal to the plain formula, exact seria
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -189,3 +192,35 @@ def test_fit_refuses_bad_input_by_name(
 def test_from_dict_refuses_another_kind(dmp: CartesianDMP) -> None:
     with pytest.raises(PrimitiveInputError, match="kind"):
         PhaseSignal.from_dict(dmp.to_dict())
+
+
+_FIT_SCRIPT = """
+import hashlib
+import numpy as np
+from takeapart.primitives.rbf import PhaseSignal
+rng = np.random.default_rng(0)
+x = np.exp(-2.0 * np.linspace(0.0, 1.0, 6832))  # the size of a bulb edge's fit that differed
+values = np.cumsum(rng.standard_normal((6832, 6)), axis=0)
+c = np.exp(-2.0 * np.linspace(0.0, 1.0, 69))
+h = np.r_[np.diff(c) ** -2.0, np.diff(c)[-1] ** -2.0]
+s = PhaseSignal.fit(x, values, centers=c, widths=h)
+print(hashlib.sha256(s.weights.tobytes() + s.signal(x).tobytes()).hexdigest())
+"""
+
+
+def test_a_fit_is_bit_identical_for_any_number_of_blas_threads() -> None:
+    # joblib's workers run one BLAS thread each, the main process one a core: a skill learned with
+    # --jobs 1 and --jobs 2 must be the same file (with ``a.T @ b`` these hashes differed).
+    def digest(threads: int) -> str:
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": str(threads), "OMP_NUM_THREADS": str(threads)}
+        proc = subprocess.run(
+            [sys.executable, "-c", _FIT_SCRIPT],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=120,
+            check=True,
+        )
+        return proc.stdout.strip()
+
+    assert digest(1) == digest(2) == digest(4)

@@ -257,7 +257,10 @@ class PhaseSignal:
             out = self._eval(float(x))  # type: ignore[arg-type]
             value: NDArray[np.float64] = out[:-1] / out[-1]
             return value
-        values: NDArray[np.float64] = rbf_activations(x, self.centers, self.widths) @ self.weights
+        # einsum, not @: the same values for any number of BLAS threads (see _fixed_order_product)
+        values: NDArray[np.float64] = np.einsum(
+            "tn,nd->td", rbf_activations(x, self.centers, self.widths), self.weights
+        )
         return values
 
     def to_dict(self) -> dict[str, Any]:
@@ -313,6 +316,18 @@ class PhaseSignalStack:
         return tuple(s[sl] for sl in self._slices)
 
 
+def _fixed_order_product(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``a.T @ b`` summed in one fixed order (numpy's own loops, not BLAS).
+
+    BLAS splits a long product over its threads, and a float sum's last bits depend on how it was split:
+    with ``a.T @ b`` the same learning run saved different DMP weights (by ~1e-15) with ``--jobs 1``
+    (the main process, one BLAS thread per core) and ``--jobs 2`` (joblib's workers, one thread each).
+    A few milliseconds a fit, a few fits an edge.
+    """
+    out: NDArray[np.float64] = np.einsum("ti,tj->ij", a, b)
+    return out
+
+
 def _least_squares(
     design: NDArray[np.float64], targets: NDArray[np.float64], ridge: float
 ) -> NDArray[np.float64]:
@@ -322,11 +337,14 @@ def _least_squares(
     well conditioned (condition number ≈ 50 for N = 100 on a 10 s edge, so ≈ 2500 for the Gram matrix,
     far from losing digits that matter), and this is several times faster than an SVD. Falls back to
     ``lstsq`` if the Gram matrix is singular (kernels with no samples under them and no ridge).
+
+    The products are :func:`_fixed_order_product`, so a fit is bit-identical whatever the number of
+    BLAS threads (``--jobs``, the machine's cores).
     """
-    gram = design.T @ design
+    gram = _fixed_order_product(design, design)
     if ridge > 0.0:
         gram[np.diag_indices_from(gram)] += ridge
-    rhs = design.T @ targets
+    rhs = _fixed_order_product(design, targets)
     try:
         factor = sla.cho_factor(gram, check_finite=False)
         w = sla.cho_solve(factor, rhs, check_finite=False)
