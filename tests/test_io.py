@@ -12,7 +12,9 @@ from takeapart.io import (
     WriteError,
     check_writable_dir,
     check_writable_file,
+    json_bytes,
     write_atomic,
+    write_files_atomic,
     write_json_atomic,
     write_text_atomic,
 )
@@ -101,3 +103,23 @@ def test_a_read_only_place_is_refused() -> None:
 def test_an_output_file_that_is_a_folder_is_refused(tmp_path: Path) -> None:
     with pytest.raises(InputError, match=r"^--out .*: it is a folder; expected a file"):
         check_writable_file(tmp_path)
+
+
+def test_files_written_together_are_all_written(tmp_path: Path) -> None:
+    a, b = tmp_path / "skill.json", tmp_path / "sub" / "summary.json"
+    assert write_files_atomic({a: b"new skill", b: json_bytes({"x": 1})}) == [a, b]
+    assert a.read_bytes() == b"new skill"
+    assert b.read_text() == '{\n  "x": 1\n}\n'
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["skill.json", "sub", "summary.json"]
+
+
+def test_a_group_that_cannot_all_be_written_leaves_every_file_as_it_was(tmp_path: Path) -> None:
+    skill, summary, folder = tmp_path / "skill.json", tmp_path / "summary.json", tmp_path / "graph.png"
+    skill.write_bytes(b"old skill")
+    summary.write_bytes(b"old summary")
+    folder.mkdir()  # a destination that cannot be written, after two that can
+    with pytest.raises(WriteError, match="graph.png"):
+        write_files_atomic({skill: b"new skill", summary: b"new summary", folder: b"picture"})
+    assert skill.read_bytes() == b"old skill"  # not a new skill beside an old picture
+    assert summary.read_bytes() == b"old summary"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["graph.png", "skill.json", "summary.json"]

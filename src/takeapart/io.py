@@ -5,16 +5,23 @@ content is written to a temporary file in the same folder, flushed to disk, then
 destination (``os.replace`` is atomic on POSIX and Windows). A destination that cannot be written
 raises :class:`WriteError` (an ``OSError`` naming the destination, not the temporary file).
 
+A command's results are several files (a summary, its pictures, a skill) that belong together;
+:func:`write_files_atomic` writes them as one: every content is on disk in its temporary file before
+the first rename, so a failure while writing (a full disk, a refused NaN, a picture that cannot be
+drawn: all computed before anything is written) leaves every earlier file as it was, not a new summary
+beside an old skill.
+
 A command checks its output folder with :func:`check_writable_dir` (or its output file with
 :func:`check_writable_file`) before it computes anything, so that a bad ``--out`` fails at once.
 """
 
 from __future__ import annotations
 
+import io
 import json
 import os
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import IO, Any
 
@@ -45,9 +52,16 @@ def _sync_folder(folder: Path) -> None:
         os.close(fd)
 
 
-def write_atomic(path: str | os.PathLike[str], writer: Callable[[IO[bytes]], None]) -> Path:
-    """Call ``writer`` on a temporary binary file beside ``path``, then rename it to ``path``."""
-    dest = Path(path)
+def _as_write_error(exc: BaseException, dest: Path) -> BaseException:
+    """An ``OSError`` as a :class:`WriteError` naming ``dest``; anything else unchanged."""
+    if isinstance(exc, OSError) and not isinstance(exc, WriteError):
+        return WriteError(exc.errno, exc.strerror or str(exc), str(dest))
+    return exc
+
+
+def _stage(dest: Path, writer: Callable[[IO[bytes]], None]) -> Path:
+    """Write a temporary file beside ``dest`` with ``writer`` and flush it to disk; return its path.
+    On failure nothing is left behind."""
     try:
         if dest.is_dir():
             raise IsADirectoryError(21, "it is a folder; expected a file", str(dest))
@@ -61,23 +75,61 @@ def write_atomic(path: str | os.PathLike[str], writer: Callable[[IO[bytes]], Non
             writer(fh)
             fh.flush()
             os.fsync(fh.fileno())
-        os.replace(tmp, dest)
-        _sync_folder(dest.parent)
     except BaseException as exc:
         Path(tmp).unlink(missing_ok=True)
-        if isinstance(exc, OSError) and not isinstance(exc, WriteError):
-            raise WriteError(exc.errno, exc.strerror or str(exc), str(dest)) from exc
-        raise
+        raise _as_write_error(exc, dest) from exc
+    return Path(tmp)
+
+
+def _commit(tmp: Path, dest: Path) -> None:
+    """Rename the staged ``tmp`` over ``dest`` (atomic) and flush the folder's entry."""
+    try:
+        os.replace(tmp, dest)
+        _sync_folder(dest.parent)
+    except OSError as exc:
+        raise WriteError(exc.errno, exc.strerror or str(exc), str(dest)) from exc
+
+
+def write_atomic(path: str | os.PathLike[str], writer: Callable[[IO[bytes]], None]) -> Path:
+    """Call ``writer`` on a temporary binary file beside ``path``, then rename it to ``path``."""
+    dest = Path(path)
+    tmp = _stage(dest, writer)
+    try:
+        _commit(tmp, dest)
+    finally:
+        tmp.unlink(missing_ok=True)  # gone after a rename; removed if the rename failed
     return dest
+
+
+def write_files_atomic(files: Mapping[Path, bytes]) -> list[Path]:
+    """Write several files that belong together: all staged (on disk, in temporary files) first,
+    then renamed over their destinations in the given order.
+
+    A failure while staging leaves every destination as it was. Only a failing rename (after every
+    content is safely on disk) could leave the earlier ones renamed; each file is whole either way.
+    """
+    staged: list[tuple[Path, Path]] = []
+    try:
+        for dest, data in files.items():
+            staged.append((_stage(dest, _bytes_writer(data)), dest))
+        for tmp, dest in staged:
+            _commit(tmp, dest)
+    finally:
+        for tmp, _ in staged:
+            tmp.unlink(missing_ok=True)
+    return [dest for _, dest in staged]
+
+
+def _bytes_writer(data: bytes) -> Callable[[IO[bytes]], None]:
+    def writer(fh: IO[bytes]) -> None:
+        fh.write(data)
+
+    return writer
 
 
 def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> Path:
     """Write ``data`` to ``path`` atomically."""
-
-    def writer(fh: IO[bytes]) -> None:
-        fh.write(data)
-
-    return write_atomic(path, writer)
+    return write_atomic(path, _bytes_writer(data))
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> Path:
@@ -85,9 +137,21 @@ def write_text_atomic(path: str | os.PathLike[str], text: str) -> Path:
     return write_bytes_atomic(path, text.encode("utf-8"))
 
 
+def json_bytes(obj: Any) -> bytes:
+    """``obj`` as the project's results JSON: indented, key-sorted, UTF-8; NaN refused (ValueError)."""
+    return (json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n").encode("utf-8")
+
+
 def write_json_atomic(path: str | os.PathLike[str], obj: Any) -> Path:
-    """Write ``obj`` as indented, key-sorted JSON (NaN refused) to ``path`` atomically."""
-    return write_text_atomic(path, json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n")
+    """Write ``obj`` as :func:`json_bytes` to ``path`` atomically."""
+    return write_bytes_atomic(path, json_bytes(obj))
+
+
+def figure_bytes(fig: Any, fmt: str = "png", **savefig_kwargs: Any) -> bytes:
+    """A matplotlib figure rendered to ``fmt`` (``savefig`` into memory)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, format=fmt, **savefig_kwargs)
+    return buf.getvalue()
 
 
 def save_figure_atomic(fig: Any, path: str | os.PathLike[str], **savefig_kwargs: Any) -> Path:

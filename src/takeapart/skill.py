@@ -32,7 +32,7 @@ from takeapart.control.edges import Direction, RecordedEdge
 from takeapart.control.explorer import ExplorerConfig
 from takeapart.errors import InputError, SkillFileError
 from takeapart.geometry import Pose
-from takeapart.io import write_text_atomic
+from takeapart.io import write_bytes_atomic
 from takeapart.learning.graph import Codec, DisassemblyGraph
 from takeapart.learning.protocol import StateKind
 from takeapart.learning.sarsa import QTable
@@ -282,8 +282,9 @@ def skill_path(path: str | Path) -> Path:
     return p / SKILL_FILE if p.is_dir() or not p.suffix else p
 
 
-def save_skill(skill: Skill, path: str | Path) -> Path:
-    """Write ``skill`` to ``path`` (a file, or a folder that gets ``skill.json``), atomically."""
+def skill_bytes(skill: Skill) -> bytes:
+    """The content of ``skill``'s file (what :func:`save_skill` writes), for writing it beside other
+    results with :func:`takeapart.io.write_files_atomic`."""
     body = skill.to_dict()
     document = {
         "format": FORMAT,
@@ -292,8 +293,12 @@ def save_skill(skill: Skill, path: str | Path) -> Path:
         "sha256": _checksum(body),
         "skill": body,
     }
-    text = json.dumps(document, indent=1, sort_keys=True, allow_nan=False) + "\n"
-    return write_text_atomic(skill_path(path), text)
+    return (json.dumps(document, indent=1, sort_keys=True, allow_nan=False) + "\n").encode("utf-8")
+
+
+def save_skill(skill: Skill, path: str | Path) -> Path:
+    """Write ``skill`` to ``path`` (a file, or a folder that gets ``skill.json``), atomically."""
+    return write_bytes_atomic(skill_path(path), skill_bytes(skill))
 
 
 def load_skill(path: str | Path) -> Skill:

@@ -52,9 +52,9 @@ def add_parser(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     from takeapart.experiments.disassembly_learning import learn_task, summary_from_results
     from takeapart.experiments.learning_plots import plot_learning_curve, plot_state_graph
-    from takeapart.io import check_writable_dir, save_figure_atomic, write_json_atomic
+    from takeapart.io import check_writable_dir, figure_bytes, json_bytes, write_files_atomic
     from takeapart.progress import Progress
-    from takeapart.skill import save_skill
+    from takeapart.skill import skill_bytes
     from takeapart.tasks import load_task
 
     task = load_task(args.task)
@@ -86,11 +86,11 @@ def run(args: argparse.Namespace) -> int:
     out: Path = args.out
     summary = summary_from_results(results)
     first = results.runs[0]
-    if first.skill is not None:
-        save_skill(first.skill, out / "skill.json")
-    write_json_atomic(out / "summary.json", summary)
-    save_figure_atomic(plot_learning_curve(results), out / "learning.png", dpi=120)
-    save_figure_atomic(plot_state_graph(results), out / "graph.png", dpi=120)
+    files = {} if first.skill is None else {out / "skill.json": skill_bytes(first.skill)}
+    files[out / "learning.png"] = figure_bytes(plot_learning_curve(results), dpi=120)
+    files[out / "graph.png"] = figure_bytes(plot_state_graph(results), dpi=120)
+    files[out / "summary.json"] = json_bytes(summary)
+    write_files_atomic(files)  # all or nothing: never a new skill beside an old summary
     _print_table(summary, out)
     return 0
 

@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
         summary_from_result,
     )
     from takeapart.experiments.plots import plot_maze_learning_curves, plot_maze_states
-    from takeapart.io import check_writable_dir, save_figure_atomic, write_json_atomic
+    from takeapart.io import check_writable_dir, figure_bytes, json_bytes, write_files_atomic
     from takeapart.progress import Progress
     from takeapart.worlds.gridmaze import load_layout
 
@@ -79,9 +79,13 @@ def run(args: argparse.Namespace) -> int:
         )
     summary = summary_from_result(result)
     out: Path = args.out
-    write_json_atomic(out / "summary.json", summary)
-    save_figure_atomic(plot_maze_learning_curves(result), out / "learning_curves.png", dpi=120)
-    save_figure_atomic(plot_maze_states(result), out / "maze.png", dpi=120)
+    write_files_atomic(
+        {
+            out / "learning_curves.png": figure_bytes(plot_maze_learning_curves(result), dpi=120),
+            out / "maze.png": figure_bytes(plot_maze_states(result), dpi=120),
+            out / "summary.json": json_bytes(summary),
+        }
+    )
     print(format_table(summary))
     print(f"wrote {out / 'summary.json'}, {out / 'learning_curves.png'}, {out / 'maze.png'}")
     return 0

@@ -533,9 +533,9 @@ def run_assembly_from_skill(
 
     from takeapart.assembly.policy import assembly_policy
     from takeapart.experiments.assembly_plots import plot_assembly_forces
-    from takeapart.io import check_writable_dir, write_json_atomic
+    from takeapart.io import check_writable_dir, figure_bytes, json_bytes, write_files_atomic
     from takeapart.progress import Progress
-    from takeapart.skill import load_skill, save_skill, skill_path
+    from takeapart.skill import load_skill, skill_bytes, skill_path
     from takeapart.tasks import load_task
 
     source = str(skill_path(skill_file))
@@ -600,7 +600,12 @@ def run_assembly_from_skill(
         **summary_of(experiment),
     }
     folder = Path(out)
-    write_json_atomic(folder / "summary.json", summary)
-    plot_assembly_forces(summary, folder / "forces.png", title=f"{skill.task}: assembly after ILC")
-    save_skill(skill.with_ilc(experiment.ilc.to_dict()), folder / "skill.json")
+    forces = plot_assembly_forces(summary, title=f"{skill.task}: assembly after ILC")
+    write_files_atomic(  # all or nothing: never a new summary beside an old skill
+        {
+            folder / "skill.json": skill_bytes(skill.with_ilc(experiment.ilc.to_dict())),
+            folder / "forces.png": figure_bytes(forces, dpi=110),
+            folder / "summary.json": json_bytes(summary),
+        }
+    )
     return AssemblyRun(summary, str(folder), experiment, exe)

@@ -1,19 +1,21 @@
-"""Pictures of the assembly experiment (paper Fig. 6). Draws from ``summary.json``-shaped data."""
+"""Pictures of the assembly experiment (paper Fig. 6). Draws from ``summary.json``-shaped data.
+
+Each function returns a ``matplotlib.figure.Figure`` (no pyplot, no GUI backend); the caller saves it."""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from takeapart.io import save_figure_atomic
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 _COLOURS = ("tab:red", "tab:green", "tab:blue")
 
 
-def plot_assembly_forces(summary: Mapping[str, Any], path: str | Path, *, title: str = "") -> Path:
+def plot_assembly_forces(summary: Mapping[str, Any], *, title: str = "") -> Figure:
     """``forces.png``: the mean wrench on the disassembly path (edge e covers [e, e+1), from the
     assembled state out), plus the RMS force error per ILC cycle.
 
@@ -24,10 +26,7 @@ def plot_assembly_forces(summary: Mapping[str, Any], path: str | Path, *, title:
     fixed part the replays differ from the recording: the offset presses the part the same way in
     both directions, which no sign flip matches; that is the error ILC removes.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
     from matplotlib.lines import Line2D
 
     u = np.asarray(summary["path_progress"], dtype=float)
@@ -36,7 +35,7 @@ def plot_assembly_forces(summary: Mapping[str, Any], path: str | Path, *, title:
     after = np.asarray(summary["assembly_force_mean_after_ilc"], dtype=float).reshape(-1, 6)
     before = np.asarray(summary["assembly_force_mean_before_ilc"], dtype=float).reshape(-1, 6)
     rms = np.asarray(summary["ilc_rms_force_error_N"], dtype=float)
-    fig = plt.figure(figsize=(11, 7.5), layout="constrained")
+    fig = Figure(figsize=(11, 7.5), layout="constrained")
     grid = fig.add_gridspec(2, 3)
     axes = (fig.add_subplot(grid[0, :2]), fig.add_subplot(grid[1, :2]))
     labels = (("$F_x$", "$F_y$", "$F_z$"), ("$M_x$", "$M_y$", "$M_z$"))
@@ -75,6 +74,4 @@ def plot_assembly_forces(summary: Mapping[str, Any], path: str | Path, *, title:
     ax_rms.set_title("ILC")
     if title:
         fig.suptitle(title)
-    out = save_figure_atomic(fig, path, dpi=110)
-    plt.close(fig)
-    return out
+    return fig

@@ -13,6 +13,7 @@
 from __future__ import annotations
 
 import dataclasses
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from takeapart.experiments.report import Report, Section, Table, write_report
-from takeapart.io import write_bytes_atomic, write_json_atomic
+from takeapart.experiments.report import Report, Section, Table, checked_html
+from takeapart.io import json_bytes, write_files_atomic
 
 DEMO_OFFSETS: dict[str, tuple[float, float, float, float]] = {
     "bulb": (0.0005, 0.0, 0.0, 1.0),
@@ -98,7 +99,9 @@ def render_run(
     trials are (``execution``: their monitoring and safety settings; a failed replay hands the part over
     at the disassembled pose).
 
-    Returns the pictures written and, per motion, ``{"success": bool, "reason": str}``: what they show.
+    Frames of an earlier run that this one did not draw (fewer ``frames``, no assembly after a blocked
+    replay) are removed, so that ``frames/`` holds what the report shows. Returns the pictures written
+    and, per motion, ``{"success": bool, "reason": str}``: what they show.
     """
     from takeapart.assembly.executor import ExecutionConfig, assemble
     from takeapart.experiments.assembly_ilc import take_apart
@@ -111,6 +114,7 @@ def render_run(
     robot = PandaRobot(scene)
     renderer = scene_renderer(scene, 480, 360)
     written: dict[str, list[str]] = {}
+    pictures: dict[Path, bytes] = {}
     outcome: dict[str, dict[str, Any]] = {}
     try:
         for name in ("disassembly", "assembly"):
@@ -128,13 +132,16 @@ def render_run(
                 outcome[name] = {"success": result.success, "reason": result.reason}
             shots = snap.finish()
             pick = np.unique(np.linspace(0, len(shots) - 1, frames).round().astype(int))
-            written[name] = []
-            for k, i in enumerate(pick):
-                rel = f"frames/{name}_{k}.png"
-                write_bytes_atomic(folder / rel, png_bytes(shots[int(i)]))
-                written[name].append(rel)
+            written[name] = [f"frames/{name}_{k}.png" for k in range(len(pick))]
+            pictures.update(
+                {folder / rel: png_bytes(shots[int(i)]) for rel, i in zip(written[name], pick, strict=True)}
+            )
     finally:
         renderer.close()
+    write_files_atomic(pictures)
+    for old in (folder / "frames").glob("*.png"):  # a previous run's frames that this one did not draw
+        if re.fullmatch(r"(dis)?assembly_\d+\.png", old.name) and old not in pictures:
+            old.unlink()
     return written, outcome
 
 
@@ -166,9 +173,9 @@ def run_demo(
     from takeapart.experiments.assembly_ilc import run_assembly_from_skill, scene_params_of
     from takeapart.experiments.disassembly_learning import learn_task, summary_from_results
     from takeapart.experiments.learning_plots import plot_learning_curve, plot_state_graph
-    from takeapart.io import save_figure_atomic
+    from takeapart.io import figure_bytes
     from takeapart.progress import Progress
-    from takeapart.skill import save_skill
+    from takeapart.skill import skill_bytes
     from takeapart.tasks import load_task
 
     start = time.perf_counter()
@@ -197,11 +204,14 @@ def run_demo(
             "policy does not reach it); use more --episodes"
         )
     skill = run.skill
-    save_skill(skill, folder / "learn" / "skill.json")
-    learning = summary_from_results(results)
-    write_json_atomic(folder / "learn" / "summary.json", learning)
-    save_figure_atomic(plot_learning_curve(results), folder / "learn" / "learning.png", dpi=110)
-    save_figure_atomic(plot_state_graph(results), folder / "learn" / "graph.png", dpi=110)
+    write_files_atomic(  # the learning's results as one: never a new skill beside an old summary
+        {
+            folder / "learn" / "skill.json": skill_bytes(skill),
+            folder / "learn" / "learning.png": figure_bytes(plot_learning_curve(results), dpi=110),
+            folder / "learn" / "graph.png": figure_bytes(plot_state_graph(results), dpi=110),
+            folder / "learn" / "summary.json": json_bytes(summary_from_results(results)),
+        }
+    )
     learning = {
         "episodes": n_episodes,
         "actions": list(run.actions),
@@ -246,8 +256,12 @@ def run_demo(
         "frames_show": shown,
         "wall_time_s": round(time.perf_counter() - start, 2),
     }
-    write_json_atomic(folder / "summary.json", summary)
-    _write_index(folder, summary)
+    write_files_atomic(
+        {
+            folder / "index.html": _index_html(folder, summary).encode("utf-8"),
+            folder / "summary.json": json_bytes(summary),
+        }
+    )
     return DemoResult(folder, summary)
 
 
@@ -260,7 +274,7 @@ def _rendered_title(title: str, shown: dict[str, Any] | None) -> str:
     return f"{title} (FAILED: {shown['reason']})"
 
 
-def _write_index(folder: Path, summary: dict[str, Any]) -> None:
+def _index_html(folder: Path, summary: dict[str, Any]) -> str:
     a = summary["assembly"]
     lrn = summary["learning"]
     results = Table(
@@ -306,4 +320,4 @@ def _write_index(folder: Path, summary: dict[str, Any]) -> None:
             ),
         ),
     )
-    write_report(folder, report)
+    return checked_html(folder, report)

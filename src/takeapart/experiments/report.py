@@ -82,6 +82,12 @@ def render_html(report: Report) -> str:
 
 def write_report(folder: str | Path, report: Report) -> Path:
     """Write ``folder/index.html`` (atomically); refuses images that are not in the folder."""
+    return write_text_atomic(Path(folder) / "index.html", checked_html(folder, report))
+
+
+def checked_html(folder: str | Path, report: Report) -> str:
+    """The page of ``report`` for ``folder/index.html``; refuses images that are not in the folder
+    (ValueError) or not there (FileNotFoundError)."""
     root = Path(folder)
     images = [i for s in report.sections for i in s.images]
     inside = root.resolve()
@@ -94,4 +100,4 @@ def write_report(folder: str | Path, report: Report) -> Path:
     missing: Sequence[str] = [i for i in images if not (root / i).is_file()]
     if missing:
         raise FileNotFoundError(f"{root}: the report refers to missing images: {', '.join(missing)}")
-    return write_text_atomic(root / "index.html", render_html(report))
+    return render_html(report)
