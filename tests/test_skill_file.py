@@ -180,3 +180,74 @@ def test_a_skill_file_without_a_suffix_is_a_file_not_a_folder(skill: Skill, tmp_
     assert skill_path(tmp_path / "myskill") == tmp_path / "myskill"
     assert load_skill(tmp_path / "myskill").to_dict() == skill.to_dict()
     assert skill_path(tmp_path / "results") == tmp_path / "results" / "skill.json"  # a folder to be
+
+
+def test_numbers_no_skill_holds_are_refused_as_corrupt(skill: Skill, tmp_path: Path) -> None:
+    text = save_skill(skill, tmp_path / "good.json").read_text()
+    friction = '"friction": ' + json.dumps(skill.scene_params["friction"])
+    assert friction in text
+    for bad in ("NaN", "Infinity", "-Infinity", "1e999", "1" + "0" * 400):
+        path = tmp_path / "edited.json"
+        path.write_text(text.replace(friction, f'"friction": {bad}', 1))  # a hand edit: checksum not redone
+        with pytest.raises(
+            SkillFileError, match=r"corrupt: the number .* is not finite or out of range"
+        ) as exc:
+            load_skill(path)
+        assert str(exc.value).startswith(f"{path}: ")
+
+
+def test_a_file_nested_too_deeply_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "deep.json"
+    path.write_text("[" * 100_000 + "]" * 100_000)
+    with pytest.raises(SkillFileError, match="nested too deeply"):
+        load_skill(path)
+
+
+def _graph_edited(skill: Skill, folder: Path, edit: object) -> Path:
+    """The skill with its ``graph`` entry changed by ``edit(graph_dict)``, checksum redone."""
+    from takeapart.skill import _checksum
+
+    document = json.loads(save_skill(skill, folder / "edited.json").read_text())
+    edit(document["skill"])  # type: ignore[operator]
+    document["sha256"] = _checksum(document["skill"])
+    path = folder / "edited.json"
+    path.write_text(json.dumps(document))
+    return path
+
+
+def _first_edge(body: dict[str, object]) -> dict[str, object]:
+    for state in body["graph"]["states"]:  # type: ignore[index]
+        for action in state["actions"]:
+            if action.get("edge") is not None:
+                return action  # type: ignore[no-any-return]
+    raise AssertionError("no explored edge")
+
+
+def test_entries_that_do_not_fit_together_are_refused(skill: Skill, tmp_path: Path) -> None:
+    def q_row_short(body: dict[str, object]) -> None:
+        body["q"]["values"][0] = body["q"]["values"][0][:-1]  # type: ignore[index]
+
+    def direction_3d(body: dict[str, object]) -> None:
+        _first_edge(body)["direction"] = [0.0, 1.0, 0.0]
+
+    def goal_far(body: dict[str, object]) -> None:
+        dmp = _first_edge(body)["edge"]["dmp"]  # type: ignore[index]
+        dmp["goal_position"] = {**dmp["goal_position"], "data": [1e308, -1e308, 1e308]}
+
+    def huge_weights(body: dict[str, object]) -> None:
+        weights = _first_edge(body)["edge"]["reverse_dmp"]["weights"]  # type: ignore[index]
+        weights["data"] = [1e300] * len(weights["data"])
+
+    cases = [
+        (q_row_short, r"the Q table does not match the graph: state 0 has \d+ actions, its Q row \d+ values"),
+        (
+            direction_3d,
+            r"direction \[0.0, 1.0, 0.0\] has 3 components; expected 2, one per searched DOF \(z rz\)",
+        ),
+        (goal_far, r"dmp.goal_position = \[1e\+308, -1e\+308, 1e\+308\] m: expected within 2.0 m"),
+        (huge_weights, r"reverse_dmp.weights reach 1e\+300; expected at most 1e\+09"),
+    ]
+    for edit, message in cases:
+        path = _graph_edited(skill, tmp_path, edit)
+        with pytest.raises(SkillFileError, match=message):
+            load_skill(path)

@@ -176,6 +176,7 @@ class Skill:
         greedy = _greedy_path(_entry(body, "greedy_path"))
         if len(q) != len(graph):
             raise InputError("the Q table does not match the graph")
+        _check_graph(graph, q, search)
         if greedy is not None:
             for s, a in greedy:
                 if not (0 <= s < len(graph) and 0 <= a < len(graph.states[s].actions)):
@@ -191,6 +192,60 @@ class Skill:
             greedy_path=greedy,
             learning=learning,
             ilc=ilc,
+        )
+
+
+REACH = 2.0
+"""[m] Farther from the fixed part than this, a pose of a skill is corrupt: the Panda reaches 0.855 m."""
+MAX_FORCING_WEIGHT = 1e9
+"""A DMP forcing weight larger than this in magnitude is corrupt: a recorded edge's are below ~1e4
+(τ² p̈ of an edge up to a minute long); near a float's range they would overflow in a roll-out."""
+
+
+def _check_graph(graph: SkillGraph, q: QTable, search: tuple[str, ...]) -> None:
+    """Refuse a graph whose Q rows, directions or primitives cannot be the skill's own (InputError)."""
+    for s, state in enumerate(graph.states):
+        if q.n_actions(s) != len(state.actions):
+            raise InputError(
+                f"the Q table does not match the graph: state {s} has {len(state.actions)} actions, "
+                f"its Q row {q.n_actions(s)} values"
+            )
+        _check_pose(state.place, f"graph: state {s}")
+        for a, action in enumerate(state.actions):
+            where = f"graph: state {s} action {a}"
+            if action.direction is not None and len(action.direction) != len(search):
+                raise InputError(
+                    f"{where}: direction {list(action.direction)} has {len(action.direction)} components; "
+                    f"expected {len(search)}, one per searched DOF ({' '.join(search)})"
+                )
+            edge = action.edge
+            if edge is None:
+                continue
+            if tuple(edge.search) != search:
+                raise InputError(
+                    f"{where}: edge explored in {' '.join(edge.search)}; expected {' '.join(search)}"
+                )
+            for name, dmp in (("dmp", edge.dmp), ("reverse_dmp", edge.reverse_dmp)):
+                for end in ("start_position", "goal_position"):
+                    _check_position(getattr(dmp, end), f"{where}: {name}.{end}")
+                if float(np.max(np.abs(dmp.weights))) > MAX_FORCING_WEIGHT:
+                    raise InputError(
+                        f"{where}: {name}.weights reach {float(np.max(np.abs(dmp.weights))):.3g}; "
+                        f"expected at most {MAX_FORCING_WEIGHT:.0e} (a corrupt primitive)"
+                    )
+
+
+def _check_pose(place: Any, where: str) -> None:
+    if isinstance(place, Pose):
+        _check_position(place.position, where)
+
+
+def _check_position(position: Any, where: str) -> None:
+    p = np.asarray(position, dtype=float)
+    if not (np.all(np.abs(p) <= REACH) and float(np.linalg.norm(p)) <= REACH):  # abs first: no overflow
+        values = [float(v) for v in p]
+        raise InputError(
+            f"{where} = {values} m: expected within {REACH} m of the fixed part (the arm's reach)"
         )
 
 
@@ -268,6 +323,31 @@ def _greedy_path(value: Any) -> tuple[tuple[int, int], ...] | None:
     return tuple((int(s), int(a)) for s, a in value)
 
 
+class _NonFinite(ValueError):
+    """A number of a skill file that is NaN or infinite (the text of the number)."""
+
+
+def _refuse_constant(name: str) -> float:
+    """``json.loads``'s hook for ``NaN``, ``Infinity`` and ``-Infinity``, which no skill holds."""
+    raise _NonFinite(name)
+
+
+def _finite_float(text: str) -> float:
+    """``json.loads``'s hook for numbers with a fraction or exponent: ``1e999`` would be inf."""
+    value = float(text)
+    if not math.isfinite(value):
+        raise _NonFinite(text)
+    return value
+
+
+def _sized_int(text: str) -> int:
+    """``json.loads``'s hook for integers: one with more digits than a float's range is refused (as
+    not finite), so every number of a skill converts to a float."""
+    if len(text.lstrip("-")) > 308:
+        raise _NonFinite(f"{text[:12]}... ({len(text)} digits)")
+    return int(text)
+
+
 def _checksum(body: Mapping[str, Any]) -> str:
     canonical = json.dumps(body, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(canonical.encode("utf-8")).hexdigest()
@@ -306,13 +386,29 @@ def load_skill(path: str | Path) -> Skill:
     p = skill_path(path)
     if not p.is_file():
         raise SkillFileError(f"{p}: no such skill file (give a skill file or the --out folder of 'learn')")
-    raw = p.read_bytes()
     try:
-        document = json.loads(raw.decode("utf-8"))
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise SkillFileError(
+            f"{p}: cannot be read ({exc.strerror}); expected a readable skill file"
+        ) from None
+    try:
+        document = json.loads(
+            raw.decode("utf-8"),
+            parse_constant=_refuse_constant,
+            parse_float=_finite_float,
+            parse_int=_sized_int,
+        )
     except UnicodeDecodeError:
         raise SkillFileError(f"{p}: not a skill file (binary content)") from None
     except json.JSONDecodeError as exc:
         raise SkillFileError(f"{p}: not a skill file, or truncated: invalid JSON ({exc})") from None
+    except _NonFinite as exc:
+        raise SkillFileError(
+            f"{p}: corrupt: the number {exc} is not finite or out of range; a skill holds finite numbers"
+        ) from None
+    except RecursionError:
+        raise SkillFileError(f"{p}: not a skill file (nested too deeply)") from None
     if not isinstance(document, dict) or document.get("format") != FORMAT:
         raise SkillFileError(f"{p}: not a skill file (no 'format': {FORMAT!r} header)")
     version = document.get("version")
