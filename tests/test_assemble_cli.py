@@ -46,6 +46,10 @@ def learned(tmp_path_factory: pytest.TempPathFactory) -> Path:
         (["--perturb", "sensor=nan"], "--perturb 'sensor=nan': sensor = nan: expected a non-negative number"),
         (["--perturb", "grasp=-0.001"], "--perturb 'grasp=-0.001': grasp = -0.001: expected a non-negative"),
         (
+            ["--perturb", "grasp=0.001", "grasp=0.002"],
+            "--perturb 'grasp=0.002': grasp is given twice; expected each NAME once",
+        ),
+        (
             ["--offset", "0.008,0,0,0", "--perturb", "casing=0.005"],
             "--offset '0.008,0,0,0' with --perturb casing=0.005 casing_deg=0: the casing would be up to "
             "13 mm",

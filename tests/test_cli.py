@@ -67,6 +67,7 @@ def test_unknown_command_is_one_line_exit_2() -> None:
         ),
         ("[explorer]\nprobe_force = inf", "[explorer] probe_force = inf: expected a finite number"),
         ("[learning]\nalpha = nan", "[learning] alpha = nan: expected a finite number"),
+        ("[learning]\nepisodes = 100000000", "[learning] episodes = 100000000: expected from 1 to 10000"),
         ("[learning]\nalpha = 2", "[learning] alpha = 2.0: expected a number in (0, 1]"),
         ("[learning]\nmax_failures = 0", "[learning] max_failures = 0: expected an integer >= 1"),
     ],
@@ -82,6 +83,17 @@ def test_bad_task_files_are_one_line_naming_file_key_and_value(
     assert line == f"takeapart learn: error: {task}: " + line.split(f"{task}: ", 1)[1]
     assert expected in line
     assert not out.exists()
+
+
+def test_a_task_file_nested_too_deeply_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    task = tmp_path / "deep.toml"
+    task.write_text("x = " + "[" * 5000 + "]" * 5000 + "\n")
+    line = one_line_error(capsys, "learn", str(task), "--world", "pointmass", "--out", str(tmp_path / "o"))
+    assert (
+        line == f"takeapart learn: error: {task}: not a task file (nested too deeply); expected TOML tables"
+    )
 
 
 def test_a_typo_in_learning_lists_the_run_keys_too(
@@ -169,6 +181,16 @@ def test_bad_options_name_the_option_and_its_value(
     assert not out.exists()
 
 
+@pytest.mark.parametrize("name", ["picture.jpg", "picture.txt", "picture"])
+def test_render_refuses_an_out_that_is_not_a_png(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], name: str
+) -> None:
+    target = tmp_path / name
+    line = one_line_error(capsys, "render", "bulb", "--out", str(target))
+    assert line == f"takeapart render: error: --out {target}: expected a .png file (the picture is a PNG)"
+    assert not target.exists()
+
+
 @pytest.mark.parametrize("out", ["folder", "/proc/x.png"])
 def test_render_refuses_an_out_it_cannot_write(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], out: str
@@ -216,3 +238,40 @@ def test_other_os_errors_and_memory_errors_are_one_line(
 
     monkeypatch.setattr(render, "run", huge)
     assert "out of memory" in one_line_error(capsys, "render", "bulb", "--out", "x.png")
+
+
+@pytest.mark.parametrize(
+    ("argv", "argument"),
+    [
+        (["maze", "--out", ""], "--out"),
+        (["maze", "--layout", " "], "--layout"),
+        (["learn", ""], "TASK"),
+        (["learn", "bulb", "--out", ""], "--out"),
+        (["assemble", ""], "SKILL"),
+        (["assemble", "runs/learn", "--out", ""], "--out"),
+        (["demo", "--out", ""], "--out"),
+        (["demo", "--task", ""], "--task"),
+        (["render", "bulb", "--out", ""], "--out"),
+    ],
+)
+def test_an_empty_path_is_refused_not_read_as_the_current_folder(
+    capsys: pytest.CaptureFixture[str], argv: list[str], argument: str
+) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert f"argument {argument}: " in err
+    assert "expected a file or folder name, not an empty string" in err
+
+
+def test_the_command_line_starts_without_the_heavy_libraries() -> None:
+    # `takeapart --help` and every usage error must not wait for scipy, MuJoCo or matplotlib (scipy.signal
+    # alone took ~1 s when the primitives imported it at the top).
+    code = (
+        "import sys; from takeapart.cli import build_parser; build_parser(); "
+        "print(' '.join(m for m in ('scipy', 'mujoco', 'matplotlib', 'joblib') if m in sys.modules))"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == ""

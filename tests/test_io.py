@@ -118,7 +118,7 @@ def test_a_group_that_cannot_all_be_written_leaves_every_file_as_it_was(tmp_path
     skill.write_bytes(b"old skill")
     summary.write_bytes(b"old summary")
     folder.mkdir()  # a destination that cannot be written, after two that can
-    with pytest.raises(WriteError, match="graph.png"):
+    with pytest.raises(WriteError, match=r"graph\.png"):
         write_files_atomic({skill: b"new skill", summary: b"new summary", folder: b"picture"})
     assert skill.read_bytes() == b"old skill"  # not a new skill beside an old picture
     assert summary.read_bytes() == b"old summary"

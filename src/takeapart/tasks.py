@@ -85,6 +85,11 @@ class TaskSection:
                 raise ValueError(f"{name} = {value}: expected a finite positive number [{unit}]")
 
 
+MAX_EPISODES = 10_000
+"""Most roll-outs (episodes) of a run: a task file's ``[learning] episodes`` and the commands'
+``--episodes``."""
+
+
 @dataclass(frozen=True)
 class RunSettings:
     """The run settings kept in the ``[learning]`` table beside :class:`LearningConfig`."""
@@ -95,8 +100,8 @@ class RunSettings:
     """Seed of the run's random generator: the same seed gives the same run."""
 
     def __post_init__(self) -> None:
-        if self.episodes < 1:
-            raise ValueError(f"episodes = {self.episodes}: expected at least 1")
+        if not 1 <= self.episodes <= MAX_EPISODES:
+            raise ValueError(f"episodes = {self.episodes}: expected from 1 to {MAX_EPISODES}")
         if self.seed < 0:
             raise ValueError(f"seed = {self.seed}: expected a non-negative integer")
 
@@ -144,11 +149,18 @@ def load_task(name_or_path: str | Path) -> Task:
             f"{path}: no such task file (bundled tasks: {', '.join(bundled_tasks())}, or give a path)"
         )
     try:
-        raw = tomllib.loads(path.read_bytes().decode("utf-8"))
+        data = path.read_bytes()
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise ConfigError(f"{path}: cannot be read ({reason}); expected a readable TOML task file") from None
+    try:
+        raw = tomllib.loads(data.decode("utf-8"))
     except UnicodeDecodeError:
         raise ConfigError(f"{path}: not a text file (expected a TOML task file)") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"{path}: not a task file (nested too deeply); expected TOML tables") from None
     return task_from_dict(raw, source=path)
 
 

@@ -78,6 +78,8 @@ MALFORMED = [
     ("empty row", b"#E#\n\n#.#\n", 2, 1, "row of 0 characters"),
     ("binary NUL", b"#E#\n#.\x00\n", 2, 3, "binary data"),
     ("binary bytes", b"#E#\n\xff\xfe..\n", 2, 1, "binary data"),
+    ("too wide", b"E" + b"." * 100_000 + b"\n", 1, 201, "a row of 100001 cells; expected at most 200 cells"),
+    ("too tall", b"E.\n" + b"..\n" * 300, 201, 1, "301 rows; expected at most 200 rows"),
 ]
 
 

@@ -8,9 +8,10 @@ so that ``takeapart --help`` stays fast.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from pathlib import Path
 
-MAX_EPISODES = 10_000
-"""Most --episodes (roll-outs per run) of ``learn``, ``demo`` and ``maze``."""
+from takeapart.tasks import MAX_EPISODES as MAX_EPISODES  # also bounds a task file's [learning] episodes
+
 MAX_TRIALS = 10_000
 """Most assembly --trials of ``assemble`` and ``demo``."""
 MAX_ILC_CYCLES = 1_000
@@ -19,6 +20,21 @@ MAX_FRAMES = 100
 """Most rendered --frames of each motion in the demo's report."""
 MAX_JOBS = 256
 """Most --jobs (parallel processes) of ``learn`` and ``assemble``."""
+
+
+def path_text(text: str) -> str:
+    """argparse ``type`` of an argument that names a file or folder: refuses the empty string, which
+    ``Path`` would silently read as the current folder."""
+    import argparse
+
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: expected a file or folder name, not an empty string")
+    return text
+
+
+def path_of(text: str) -> Path:
+    """argparse ``type`` of a path argument: :func:`path_text` as a ``Path``."""
+    return Path(path_text(text))
 
 
 def default_jobs(tasks: int) -> int:

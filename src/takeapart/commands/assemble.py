@@ -10,6 +10,7 @@ from takeapart.commands import (
     MAX_JOBS,
     MAX_TRIALS,
     default_jobs,
+    path_text,
     require_at_least,
     require_at_most,
 )
@@ -28,7 +29,12 @@ def add_parser(subparsers: Any) -> None:
             "and DIR/skill.json (the skill with its ILC correction)."
         ),
     )
-    p.add_argument("skill", metavar="SKILL", help="a skill file, or the --out folder of 'takeapart learn'")
+    p.add_argument(
+        "skill",
+        type=path_text,
+        metavar="SKILL",
+        help="a skill file, or the --out folder of 'takeapart learn'",
+    )
     p.add_argument("--trials", type=int, default=20, help="assembly trials after ILC (default 20)")
     p.add_argument("--ilc-cycles", type=int, default=5, help="ILC cycles before the trials (default 5)")
     p.add_argument(
@@ -50,9 +56,13 @@ def add_parser(subparsers: Any) -> None:
         default=None,
         help="parallel processes for the trials (default: the CPU cores); the results do not depend on it",
     )
-    p.add_argument("--task", default=None, help="refuse the skill unless it was learned on this task")
+    p.add_argument(
+        "--task", type=path_text, default=None, help="refuse the skill unless it was learned on this task"
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the random perturbations (default 0)")
-    p.add_argument("--out", default="runs/assemble", help="results folder (default runs/assemble)")
+    p.add_argument(
+        "--out", type=path_text, default="runs/assemble", help="results folder (default runs/assemble)"
+    )
     p.set_defaults(run=run)
 
 

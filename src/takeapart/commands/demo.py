@@ -11,6 +11,7 @@ from takeapart.commands import (
     MAX_ILC_CYCLES,
     MAX_TRIALS,
     default_jobs,
+    path_text,
     require_at_least,
     require_at_most,
 )
@@ -33,8 +34,10 @@ def add_parser(subparsers: Any) -> None:
             "learned disassembly with force monitoring and ILC, rendered frames, and an HTML report."
         ),
     )
-    p.add_argument("--task", default="bulb", help="bundled task name or TOML path (default: bulb)")
-    p.add_argument("--out", default="report", help="report folder (default: report)")
+    p.add_argument(
+        "--task", type=path_text, default="bulb", help="bundled task name or TOML path (default: bulb)"
+    )
+    p.add_argument("--out", type=path_text, default="report", help="report folder (default: report)")
     p.add_argument("--episodes", type=int, default=None, help="learning roll-outs (default: the task's)")
     p.add_argument("--trials", type=int, default=5, help="assembly trials after ILC (default 5)")
     p.add_argument("--ilc-cycles", type=int, default=5, help="ILC cycles (default 5)")

@@ -12,7 +12,15 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from takeapart.commands import MAX_EPISODES, MAX_JOBS, default_jobs, require_at_least, require_at_most
+from takeapart.commands import (
+    MAX_EPISODES,
+    MAX_JOBS,
+    default_jobs,
+    path_of,
+    path_text,
+    require_at_least,
+    require_at_most,
+)
 
 DEFAULT_OUT = Path("runs") / "learn"
 MAX_RUNS = 10_000
@@ -27,7 +35,9 @@ def add_parser(subparsers: Any) -> None:
         description="Learn the disassembly of TASK with the compliant explorer under hierarchical RL "
         "(Algorithm 1). Writes skill.json, summary.json, learning.png and graph.png to --out.",
     )
-    parser.add_argument("task", metavar="TASK", help="a bundled task (bulb, maze) or a task file (TOML)")
+    parser.add_argument(
+        "task", type=path_text, metavar="TASK", help="a bundled task (bulb, maze) or a task file (TOML)"
+    )
     parser.add_argument("--episodes", type=int, default=None, help="roll-outs per run (default: the task's)")
     parser.add_argument("--runs", type=int, default=1, help="independent learning runs (default: 1)")
     parser.add_argument(
@@ -44,7 +54,11 @@ def add_parser(subparsers: Any) -> None:
         "(default: sim)",
     )
     parser.add_argument(
-        "--out", type=Path, default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default: {DEFAULT_OUT})"
+        "--out",
+        type=path_of,
+        default=DEFAULT_OUT,
+        metavar="DIR",
+        help=f"output folder (default: {DEFAULT_OUT})",
     )
     parser.set_defaults(run=run)
 

@@ -11,7 +11,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from takeapart.commands import MAX_EPISODES, require_at_least, require_at_most
+from takeapart.commands import MAX_EPISODES, path_of, path_text, require_at_least, require_at_most
 
 DEFAULT_OUT = Path("runs") / "maze"
 _REPORTED_EPISODES = (1, 2, 5, 10)
@@ -29,6 +29,7 @@ def add_parser(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--layout",
+        type=path_text,
         default="paper",
         metavar="PATH|paper",
         help="layout file, one line per row of '#' wall, '.' corridor, 'E' exit, 'S' start; "
@@ -44,7 +45,11 @@ def add_parser(subparsers: Any) -> None:
         help="each run's start: a random corridor cell, or the layout's S (default: random)",
     )
     parser.add_argument(
-        "--out", type=Path, default=DEFAULT_OUT, metavar="DIR", help=f"output folder (default: {DEFAULT_OUT})"
+        "--out",
+        type=path_of,
+        default=DEFAULT_OUT,
+        metavar="DIR",
+        help=f"output folder (default: {DEFAULT_OUT})",
     )
     parser.set_defaults(run=run)
 

@@ -377,6 +377,8 @@ def parse_perturbations(items: list[str]) -> Perturbations:
             raise InputError(
                 f"--perturb {item!r}: expected NAME=VALUE with NAME one of {', '.join(sorted(names))}"
             )
+        if name in values:
+            raise InputError(f"--perturb {item!r}: {name} is given twice; expected each NAME once")
         try:
             if name == "friction":
                 lo, sep2, hi = text.partition(":")

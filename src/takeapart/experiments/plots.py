@@ -89,7 +89,10 @@ def plot_maze_states(result: MazeResult) -> Any:
     from matplotlib.figure import Figure
 
     rows, cols = result.layout.shape
-    fig = Figure(figsize=(2 * (cols * 0.55 + 0.6), rows * 0.55 + 1.0), layout="constrained")
+    cell = min(0.55, 8.0 / max(rows, cols))  # inches a cell; a large maze is shrunk to fit ~16 × 9 in
+    fig = Figure(
+        figsize=(max(2 * (cols * cell + 0.6), 6.0), max(rows * cell + 1.0, 3.0)), layout="constrained"
+    )
     axes = fig.subplots(1, 2)
     for ax, method in zip(axes, ("sarsa", "hrl"), strict=True):
         _draw_maze(ax, result.layout, result.example_graphs[method])
@@ -114,9 +117,10 @@ def _draw_maze(ax: Any, layout: Layout, graph: MazeGraph) -> None:
             Rectangle((c - 0.5, r - 0.5), 1, 1, facecolor=KIND_COLOURS[state.kind.value], edgecolor="none")
         )
         ax.text(c, r, str(state.id + 1), ha="center", va="center", fontsize=fontsize)
-    ax.set_xticks(np.arange(-0.5, cols, 1), minor=True)
-    ax.set_yticks(np.arange(-0.5, rows, 1), minor=True)
-    ax.grid(which="minor", color="#d0d0d0", lw=0.5)
+    if max(rows, cols) <= 60:  # cell lines; beyond, they would be all there is to see
+        ax.set_xticks(np.arange(-0.5, cols, 1), minor=True)
+        ax.set_yticks(np.arange(-0.5, rows, 1), minor=True)
+        ax.grid(which="minor", color="#d0d0d0", lw=0.5)
     ax.tick_params(which="both", length=0, labelbottom=False, labelleft=False)
     handles = [Rectangle((0, 0), 1, 1, facecolor=colour) for colour in KIND_COLOURS.values()]
     ax.legend(

@@ -53,7 +53,6 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
-from scipy import signal as sps
 
 from takeapart.primitives._errors import PrimitiveInputError
 from takeapart.primitives.quaternion import (
@@ -713,6 +712,8 @@ def _low_pass(
     """
     if cutoff >= 0.8 * 0.5 / dt:
         return p, q
+    from scipy import signal as sps  # here, not at the top: it costs ~1 s, and --help needs none of it
+
     sos = sps.butter(2, cutoff, fs=1.0 / dt, output="sos")
     pad = min(len(p) - 1, round(3.0 / (cutoff * dt)))
     p_f = np.asarray(sps.sosfiltfilt(sos, p, axis=0, padtype="even", padlen=pad), dtype=np.float64)

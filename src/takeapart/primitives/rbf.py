@@ -33,7 +33,6 @@ from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
-import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from takeapart.primitives._errors import PrimitiveInputError
@@ -341,6 +340,8 @@ def _least_squares(
     The products are :func:`_fixed_order_product`, so a fit is bit-identical whatever the number of
     BLAS threads (``--jobs``, the machine's cores).
     """
+    import scipy.linalg as sla  # here, not at the top: --help needs none of scipy
+
     gram = _fixed_order_product(design, design)
     if ridge > 0.0:
         gram[np.diag_indices_from(gram)] += ridge

@@ -64,6 +64,10 @@ DIRECTION_NAMES: dict[Step, str] = dict(zip(STEPS, ("north", "east", "south", "w
 EXIT_SIDES: tuple[str, ...] = ("north", "east", "south", "west")
 
 WALL, CORRIDOR, EXIT, START = "#", ".", "E", "S"
+MAX_SIDE = 200
+"""Most rows, and most cells a row, of a layout (the paper's maze is 6 × 9; a 200 × 200 grid is
+40 000 cells, far more than a tabular learner is meant for, and its pictures would be unreadable)."""
+
 _CHARS = WALL + CORRIDOR + EXIT + START
 _EXPECTED_CHARS = "'#' (wall), '.' (corridor), 'E' (exit) or 'S' (start)"
 PAPER_LAYOUT = "paper-6x9.txt"
@@ -230,6 +234,10 @@ def parse_layout(data: str | bytes, name: str = "<layout>") -> Layout:
         raise fail(1, 1, "the layout is empty", "one line per row of " + _EXPECTED_CHARS)
 
     width = len(lines[0])
+    if width > MAX_SIDE:
+        raise fail(1, MAX_SIDE + 1, f"a row of {width} cells", f"at most {MAX_SIDE} cells a row")
+    if len(lines) > MAX_SIDE:
+        raise fail(MAX_SIDE + 1, 1, f"{len(lines)} rows", f"at most {MAX_SIDE} rows")
     starts: list[Cell] = []
     for r, row_text in enumerate(lines):
         for c, ch in enumerate(row_text):
