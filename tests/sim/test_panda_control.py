@@ -155,3 +155,15 @@ def test_the_same_seed_gives_the_same_trajectory_step_for_step(scene) -> None:  
     a, b, c = run(7), run(7), run(8)
     np.testing.assert_array_equal(a, b)
     assert not np.array_equal(a[:, 7:13], c[:, 7:13])  # the noise is seeded, not fixed
+
+
+def test_each_reset_meets_new_noise_and_the_seed_still_fixes_the_sequence(scene) -> None:  # type: ignore[no-untyped-def]
+    def forces(robot: PandaRobot) -> np.ndarray:
+        robot.reset()
+        return np.array([robot.step().force for _ in range(50)])
+
+    a, b = PandaRobot(scene, seed=5), PandaRobot(scene, seed=5)
+    first, second = forces(a), forces(a)
+    assert not np.array_equal(first, second)  # the second roll-out is not a replay of the first's noise
+    np.testing.assert_array_equal(first, forces(b))
+    np.testing.assert_array_equal(second, forces(b))

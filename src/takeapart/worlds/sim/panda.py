@@ -247,7 +247,9 @@ class PandaRobot:
 
     Args:
         scene: the scene to act in (its model is shared, its data is this robot's own).
-        seed: seed of the sensor noise (default: the scene's ``noise_seed``).
+        seed: seed of the sensor noise (default: the scene's ``noise_seed``). One stream for the robot's
+            life, not restarted by :meth:`reset`: every roll-out meets new noise, and the same seed
+            gives the same roll-outs in the same order.
         force_noise: std [N] of the Gaussian noise on each force axis of the wrist sensor
             (default: the scene's ``force_noise``).
         torque_noise: std [N·m] on each torque axis (default: the scene's ``torque_noise``).
@@ -371,7 +373,6 @@ class PandaRobot:
                 )
         d.ctrl[:] = d.qfrc_bias[:7]
         mujoco.mj_forward(m, d)
-        self._rng = np.random.default_rng(self._seed)
         self._controller.set_posture(q)
         self._controller.reset(d.qfrc_bias[:7])
         self._update_kinematics()
