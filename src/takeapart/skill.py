@@ -29,7 +29,7 @@ import numpy as np
 from takeapart import __version__
 from takeapart.config import dataclass_from_mapping
 from takeapart.control.edges import Direction, RecordedEdge
-from takeapart.control.explorer import ExplorerConfig
+from takeapart.control.explorer import ExplorerConfig, describe_direction
 from takeapart.errors import InputError, SkillFileError
 from takeapart.geometry import Pose
 from takeapart.io import write_bytes_atomic
@@ -37,6 +37,7 @@ from takeapart.learning.graph import Codec, DisassemblyGraph
 from takeapart.learning.protocol import StateKind
 from takeapart.learning.sarsa import QTable
 from takeapart.primitives import PrimitiveInputError
+from takeapart.primitives.quaternion import rotation_error
 from takeapart.tasks import SCENES, SEARCH_AXES
 
 FORMAT = "takeapart-skill"
@@ -428,6 +429,60 @@ def load_skill(path: str | Path) -> Skill:
         return Skill.from_dict(body)
     except InputError as exc:
         raise SkillFileError(f"{p}: {exc}") from None
+
+
+def skill_overview(skill: Skill) -> dict[str, Any]:
+    """What a skill holds, as plain data (``takeapart show``): its states with their places in the
+    searched DOFs, their actions (direction, where they lead, Q, and the recorded edge's duration and
+    peak wrench), the greedy disassembly and whether an ILC correction is stored.
+
+    Places are in the object frame: positions in mm, rotations as the rotation vector's components in
+    degrees (the bulb's assembled start is the origin, turned by 0°).
+    """
+    axes = {"x": 0, "y": 1, "z": 2, "rx": 0, "ry": 1, "rz": 2}
+
+    def place(pose: Pose) -> dict[str, float]:
+        rotation = np.degrees(rotation_error(pose.quaternion, (1.0, 0.0, 0.0, 0.0)))
+        return {
+            (f"{dof}_mm" if dof in "xyz" else f"{dof}_deg"): round(
+                1e3 * pose.position[axes[dof]] if dof in "xyz" else float(rotation[axes[dof]]), 2
+            )
+            for dof in skill.search
+        }
+
+    states = []
+    for state in skill.graph.states:
+        actions = []
+        for a, action in enumerate(state.actions):
+            edge = action.edge
+            actions.append(
+                {
+                    "direction": None
+                    if action.direction is None
+                    else describe_direction(action.direction, skill.search),
+                    "to": action.destination,
+                    "q": round(skill.q.get(state.id, a), 4),
+                    "explored": edge is not None,
+                    "dropped": action.dropped,
+                    "duration_s": None if edge is None else round(edge.duration, 3),
+                    "peak_force_N": None if edge is None else round(edge.peak_force, 2),
+                    "peak_torque_Nm": None if edge is None else round(edge.peak_torque, 3),
+                }
+            )
+        states.append(
+            {"id": state.id, "kind": state.kind.value, "place": place(state.place), "actions": actions}
+        )
+    path = [] if skill.greedy_path is None else [list(step) for step in skill.greedy_path]
+    return {
+        "task": skill.task,
+        "scene": skill.scene,
+        "search": list(skill.search),
+        "learning": {k: skill.learning[k] for k in ("seed", "episodes", "run_seed") if k in skill.learning},
+        "states": states,
+        "greedy_path": path,
+        "greedy_duration_s": round(sum(e.duration for e in skill.greedy_edges()), 3) if path else None,
+        "ilc_cycles": None if skill.ilc is None else int(skill.ilc.get("cycles", 0)),
+    }
 
 
 def skill_from_learner(

@@ -1,0 +1,77 @@
+"""``takeapart show SKILL``: a learned skill printed as a table or JSON, and a bad file refused."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cli_errors import one_line_error
+from takeapart.cli import main
+from takeapart.control.explorer import CompliantExplorer, ExplorerConfig
+from takeapart.learning.hierarchical import HierarchicalLearner
+from takeapart.skill import Skill, load_skill, save_skill, skill_from_learner, skill_overview
+from takeapart.tasks import load_task
+from takeapart.worlds.pointmass import PointMassRobot, bulb_slot
+
+
+@pytest.fixture(scope="module")
+def skill_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A skill learned on the bulb's point-mass analogue (three roll-outs)."""
+    task = load_task("bulb")
+    explorer = CompliantExplorer(
+        PointMassRobot(bulb_slot()), task.task.search, ExplorerConfig(), np.random.default_rng(0)
+    )
+    learner = HierarchicalLearner(explorer, task.learning, np.random.default_rng(1))
+    learner.learn(3)
+    skill = skill_from_learner(task, learner, explorer=ExplorerConfig(), extra={"seed": 4, "episodes": 3})
+    return save_skill(skill, tmp_path_factory.mktemp("learned"))
+
+
+def test_show_prints_every_state_and_action_and_the_greedy_path(
+    skill_file: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    skill: Skill = load_skill(skill_file)
+    assert main(["show", str(skill_file.parent)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "skill of task bulb (scene bulb), searched z rz; seed 4, episodes 3"
+    n_states = len(skill.graph.states)
+    assert lines[1].startswith(f"{n_states} states (start 1, ")
+    table = lines[lines.index("") + 1 :]
+    rows = table[1 : table.index("")]
+    assert len(rows) == sum(max(1, len(s.actions)) for s in skill.graph.states)  # a row per action
+    for state in skill.graph.states:  # each state's row names its kind, once
+        assert sum(r.split()[:2] == [str(state.id), state.kind.value] for r in rows) == 1
+    assert skill.greedy_path is not None
+    steps = " ".join(
+        f"-{'+z' if i else '+rz'}-> {skill.graph.states[s].actions[a].destination}"
+        for i, (s, a) in enumerate(skill.greedy_path)
+    )
+    assert lines[-1].startswith(f"greedy disassembly: 0 {steps} ({len(skill.greedy_path)} steps, ")
+
+
+def test_show_json_is_the_overview(skill_file: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["show", str(skill_file), "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    overview = skill_overview(load_skill(skill_file))
+    assert printed == json.loads(json.dumps(overview))
+    start = printed["states"][0]
+    assert start["kind"] == "start"
+    assert set(start["place"]) == {"z_mm", "rz_deg"}
+    assert abs(start["place"]["z_mm"]) < 1.0  # the assembled start is the object frame's origin
+    decision = next(s for s in printed["states"] if s["kind"] == "decision")
+    assert 25.0 < decision["place"]["rz_deg"] < 35.0  # the bayonet's junction, 30° on
+    assert printed["ilc_cycles"] is None
+    assert printed["greedy_duration_s"] > 0
+
+
+def test_show_refuses_a_bad_skill_in_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    bad = tmp_path / "skill.json"
+    bad.write_text('{"format": "takeapart-skill", "version": 1, "skill": {"a": NaN}}')
+    line = one_line_error(capsys, "show", bad)
+    assert line == (
+        f"takeapart show: error: {bad}: corrupt: the number NaN is not finite or out of range; "
+        "a skill holds finite numbers"
+    )
