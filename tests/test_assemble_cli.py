@@ -6,28 +6,21 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from cli_errors import one_line_error
-from takeapart.control.explorer import CompliantExplorer, ExplorerConfig
-from takeapart.learning.hierarchical import HierarchicalLearner
-from takeapart.skill import _checksum, save_skill, skill_from_learner
+from pointmass_skill import pointmass_bulb_skill
+from takeapart.skill import _checksum, save_skill
 from takeapart.tasks import load_task
-from takeapart.worlds.pointmass import PointMassRobot, bulb_slot
 
 
 @pytest.fixture(scope="module")
 def learned(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A results folder of 'learn': a skill learned on the bulb's point-mass analogue, and a summary."""
     task = load_task("bulb")
-    explorer = CompliantExplorer(
-        PointMassRobot(bulb_slot()), task.task.search, ExplorerConfig(), np.random.default_rng(0)
+    skill = pointmass_bulb_skill(
+        {"force_limit": task.task.force_limit, "torque_limit": task.task.torque_limit}
     )
-    learner = HierarchicalLearner(explorer, task.learning, np.random.default_rng(1))
-    learner.learn(3)
-    extra = {"force_limit": task.task.force_limit, "torque_limit": task.task.torque_limit}
-    skill = skill_from_learner(task, learner, explorer=ExplorerConfig(), extra=extra)
     assert skill.greedy_path
     folder = tmp_path_factory.mktemp("learn")
     save_skill(skill, folder / "skill.json")

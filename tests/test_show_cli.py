@@ -5,29 +5,17 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from cli_errors import one_line_error
+from pointmass_skill import pointmass_bulb_skill
 from takeapart.cli import main
-from takeapart.control.explorer import CompliantExplorer, ExplorerConfig
-from takeapart.learning.hierarchical import HierarchicalLearner
-from takeapart.skill import Skill, load_skill, save_skill, skill_from_learner, skill_overview
-from takeapart.tasks import load_task
-from takeapart.worlds.pointmass import PointMassRobot, bulb_slot
+from takeapart.skill import Skill, load_skill, save_skill, skill_overview
 
 
 @pytest.fixture(scope="module")
 def skill_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A skill learned on the bulb's point-mass analogue (three roll-outs)."""
-    task = load_task("bulb")
-    explorer = CompliantExplorer(
-        PointMassRobot(bulb_slot()), task.task.search, ExplorerConfig(), np.random.default_rng(0)
-    )
-    learner = HierarchicalLearner(explorer, task.learning, np.random.default_rng(1))
-    learner.learn(3)
-    skill = skill_from_learner(task, learner, explorer=ExplorerConfig(), extra={"seed": 4, "episodes": 3})
-    return save_skill(skill, tmp_path_factory.mktemp("learned"))
+    return save_skill(pointmass_bulb_skill({"seed": 4, "episodes": 3}), tmp_path_factory.mktemp("learned"))
 
 
 def test_show_prints_every_state_and_action_and_the_greedy_path(

@@ -8,24 +8,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from takeapart.control.explorer import CompliantExplorer, ExplorerConfig
+from pointmass_skill import pointmass_bulb_skill
 from takeapart.errors import InputError, SkillFileError
-from takeapart.learning.hierarchical import HierarchicalLearner
-from takeapart.skill import Skill, load_skill, save_skill, skill_from_learner
-from takeapart.tasks import load_task
-from takeapart.worlds.pointmass import PointMassRobot, bulb_slot
+from takeapart.skill import Skill, load_skill, save_skill
 
 
 @pytest.fixture(scope="module")
 def skill() -> Skill:
-    task = load_task("bulb")
-    config = ExplorerConfig()
-    explorer = CompliantExplorer(
-        PointMassRobot(bulb_slot()), task.task.search, config, np.random.default_rng(0)
-    )
-    learner = HierarchicalLearner(explorer, task.learning, np.random.default_rng(1))
-    learner.learn(3)
-    return skill_from_learner(task, learner, explorer=config, extra={"runs": 1})
+    return pointmass_bulb_skill({"runs": 1})
 
 
 def test_round_trip_is_exact(skill: Skill, tmp_path: Path) -> None:
