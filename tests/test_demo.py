@@ -171,3 +171,22 @@ def test_demo_refuses_a_run_whose_greedy_policy_does_not_reach_the_target(
         "but the greedy policy does not reach it); use more --episodes"
     )
     assert not out.exists()
+
+
+def test_a_previous_runs_frames_are_removed_and_nothing_else(tmp_path: Path) -> None:
+    from takeapart.experiments.demo import remove_stale_frames
+
+    frames = tmp_path / "frames"
+    frames.mkdir()
+    for name in ("disassembly_0.png", "disassembly_1.png", "assembly_0.png", "assembly_7.png", "mine.png"):
+        (frames / name).write_bytes(b"png")
+    (frames / "notes.txt").write_text("keep")
+    keep = [frames / "disassembly_0.png", tmp_path / "frames" / "assembly_0.png"]
+    removed = remove_stale_frames(tmp_path, keep)
+    assert [p.name for p in removed] == ["assembly_7.png", "disassembly_1.png"]
+    assert sorted(p.name for p in frames.iterdir()) == [
+        "assembly_0.png",
+        "disassembly_0.png",
+        "mine.png",
+        "notes.txt",
+    ]

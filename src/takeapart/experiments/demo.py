@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import dataclasses
 import re
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -139,10 +139,22 @@ def render_run(
     finally:
         renderer.close()
     write_files_atomic(pictures)
-    for old in (folder / "frames").glob("*.png"):  # a previous run's frames that this one did not draw
-        if re.fullmatch(r"(dis)?assembly_\d+\.png", old.name) and old not in pictures:
-            old.unlink()
+    remove_stale_frames(folder, pictures)
     return written, outcome
+
+
+def remove_stale_frames(folder: Path, keep: Iterable[Path]) -> list[Path]:
+    """Delete the frames of an earlier run (``frames/disassembly_K.png``, ``frames/assembly_K.png``)
+    that are not in ``keep``; nothing else in ``frames/`` is touched. Returns what was deleted."""
+    kept = {p.resolve() for p in keep}
+    stale = [
+        p
+        for p in sorted((folder / "frames").glob("*.png"))
+        if re.fullmatch(r"(dis)?assembly_\d+\.png", p.name) and p.resolve() not in kept
+    ]
+    for p in stale:
+        p.unlink()
+    return stale
 
 
 def run_demo(
