@@ -534,3 +534,64 @@ def test_config_refuses_impossible_values() -> None:
 def test_directions_have_short_names() -> None:
     assert describe_direction((0.0, -1.0), ("z", "rz")) == "-rz"
     assert describe_direction((0.6, 0.8), ("x", "y")) == "(+0.60x, +0.80y)"
+
+
+class _NoisyStillRobot:
+    """A robot at rest in free space whose wrist sensor reads only white noise (1 N, 0.05 N·m an axis)."""
+
+    dt = 1e-3
+
+    def __init__(self) -> None:
+        from takeapart.control.robot import RobotState
+
+        self._rng = np.random.default_rng(0)
+        self._make = RobotState
+        self._state = self._measure()
+
+    def _measure(self):  # type: ignore[no-untyped-def]
+        return self._make(
+            time=0.0,
+            position=np.zeros(3),
+            quaternion=np.array([1.0, 0.0, 0.0, 0.0]),
+            velocity=np.zeros(3),
+            angular_velocity=np.zeros(3),
+            force=self._rng.normal(0.0, 1.0, 3),
+            torque=self._rng.normal(0.0, 0.05, 3),
+        )
+
+    def reset(self):  # type: ignore[no-untyped-def]
+        return self._state
+
+    def state(self):  # type: ignore[no-untyped-def]
+        return self._state
+
+    def command(self, cmd) -> None:  # type: ignore[no-untyped-def]
+        pass
+
+    def step(self):  # type: ignore[no-untyped-def]
+        self._state = self._measure()
+        return self._state
+
+
+@pytest.mark.parametrize(
+    ("filter_time", "quiet_at_least", "quiet_at_most"), [(0.0, 0.0, 0.4), (0.02, 0.99, 1.0)]
+)
+def test_a_noisy_sensor_reads_quiet_in_free_space_only_through_the_filter(
+    filter_time: float, quiet_at_least: float, quiet_at_most: float
+) -> None:
+    # Raw, the norm of 1 N of noise an axis is below target_force (1 N) in only ~20 % of the steps, so a
+    # probe's single reading rarely says "near-zero contact"; low-passed over 20 ms it always does.
+    ex = CompliantExplorer(
+        _NoisyStillRobot(),
+        ("z", "rz"),
+        ExplorerConfig(wrench_filter_time=filter_time),
+        np.random.default_rng(0),
+    )
+    for _ in range(100):  # let the filter settle (5 time constants)
+        ex._step()
+    quiet = []
+    for _ in range(2000):
+        ex._step()
+        quiet.append(ex._quiet())
+    assert quiet_at_least <= float(np.mean(quiet)) <= quiet_at_most
+    assert ex.peak_force > 2.0  # the safety limits and peaks still see the raw wrench

@@ -148,6 +148,13 @@ class ExplorerConfig:
     succeeded ..."""
     target_force: float = 1.0
     """... and the contact force at rest is below this [N] (torque below a tenth of it, in N·m)."""
+    wrench_filter_time: float = 0.0
+    """[s] Time constant of a first-order low-pass of the measured wrench used for "at rest with
+    near-zero contact" (the target, and free space while following); 0: the raw wrench, for a sensor
+    as quiet as the simulation's default. A noisy sensor needs it: with 1 N (0.05 N·m) of white noise
+    per axis the raw force alone is ~1.6 N, above ``target_force``, no target is ever quiet, and the
+    bulb went on out into free space, where every probe passes for a way (16-44 decisions). The safety
+    limits always see the raw wrench."""
     target_probe_angle_deg: float = 45.0
     """For the target a probe counts as free only if the part moved within this angle of the push (the
     default is that of ``probe_angle_deg``). In free space nothing deflects it; at a T junction met from
@@ -235,6 +242,10 @@ class ExplorerConfig:
             value = getattr(self, f.name)
             if isinstance(value, bool):
                 continue
+            if f.name in _MAY_BE_ZERO:
+                if not math.isfinite(value) or value < 0:
+                    raise ValueError(f"{f.name} = {value}: expected a number ≥ 0 (0: off)")
+                continue
             if not math.isfinite(value) or value <= 0:
                 raise ValueError(f"{f.name} = {value}: expected a positive number")
         for name in ("target_fraction",):
@@ -253,6 +264,10 @@ class ExplorerConfig:
                 raise ValueError(f"{name} = {getattr(self, name)}: expected an angle below 180")
         if self.probe_count < 3:
             raise ValueError(f"probe_count = {self.probe_count}: expected at least 3")
+
+
+_MAY_BE_ZERO = frozenset({"wrench_filter_time"})
+"""ExplorerConfig fields for which 0 means "off"; every other number must be positive."""
 
 
 # -- pure functions ----------------------------------------------------------------------------------
@@ -531,6 +546,13 @@ class CompliantExplorer:
         self.peak_torque = 0.0
         self.sim_time = 0.0
         self._steps = 0
+        self._lp_gain = (
+            1.0 if cfg.wrench_filter_time <= 0 else 1.0 - math.exp(-robot.dt / cfg.wrench_filter_time)
+        )
+        self._lp_force = 0.0  # |f| and |m| of the low-passed wrench (the raw ones with no filter)
+        self._lp_torque = 0.0
+        self._lp_f = np.zeros(3)
+        self._lp_m = np.zeros(3)
         self._check_limits = True
         self._over_limit = False  # set by every step whose wrench exceeds a limit (checked or not)
 
@@ -715,6 +737,13 @@ class CompliantExplorer:
         self.sim_time += self.robot.dt
         f = math.sqrt(float(st.force @ st.force))
         m = math.sqrt(float(st.torque @ st.torque))
+        if self._lp_gain < 1.0:
+            self._lp_f += self._lp_gain * (st.force - self._lp_f)
+            self._lp_m += self._lp_gain * (st.torque - self._lp_m)
+            self._lp_force = math.sqrt(float(self._lp_f @ self._lp_f))
+            self._lp_torque = math.sqrt(float(self._lp_m @ self._lp_m))
+        else:
+            self._lp_force, self._lp_torque = f, m
         self.peak_force = max(self.peak_force, f)
         self.peak_torque = max(self.peak_torque, m)
         if f > self.force_limit or m > self.torque_limit:
@@ -725,6 +754,11 @@ class CompliantExplorer:
                     f"{self.force_limit:g} N / {self.torque_limit:g} N·m"
                 )
         return st
+
+    def _quiet(self) -> bool:
+        """Near-zero contact wrench at the last step (low-passed by ``wrench_filter_time``)."""
+        limit = self.config.target_force
+        return self._lp_force < limit and self._lp_torque < 0.1 * limit
 
     @contextmanager
     def _limits_off(self) -> Iterator[None]:
@@ -886,12 +920,8 @@ class CompliantExplorer:
                 free_ahead += not back and float(d @ u) / n >= cos_free
         self._over_limit = False
         with self._limits_off():  # holding where the part rested (just after a probe's impact)
-            st = self._settle(hold, 0.05)
-        quiet = (
-            not self._over_limit
-            and math.sqrt(float(st.force @ st.force)) < cfg.target_force
-            and math.sqrt(float(st.torque @ st.torque)) < 0.1 * cfg.target_force
-        )
+            self._settle(hold, 0.05)
+        quiet = not self._over_limit and self._quiet()
         # Unconstrained: free in (nearly) every direction but the way back, which may still be walled
         # just behind the part (it has only just left the casing or the maze's exit).
         is_target = quiet and free_ahead >= cfg.target_fraction * max(ahead, 1)
@@ -1237,11 +1267,7 @@ class CompliantExplorer:
                 if float(moved @ moved) < 0.0625:
                     return "stop", t, sign
             if limit is None and len(t) == 1:
-                quiet = (
-                    math.sqrt(float(st.force @ st.force)) < cfg.target_force
-                    and math.sqrt(float(st.torque @ st.torque)) < 0.1 * cfg.target_force
-                )
-                free_run = free_run + max(progress, 0.0) if quiet else 0.0
+                free_run = free_run + max(progress, 0.0) if self._quiet() else 0.0
                 if free_run >= approach:
                     free_run = 0.0
                     if self._held_free(s.copy()):
