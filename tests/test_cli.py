@@ -275,3 +275,10 @@ def test_the_command_line_starts_without_the_heavy_libraries() -> None:
     )
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert proc.stdout.strip() == ""
+
+
+def test_an_unknown_option_names_the_command_it_was_given_to(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exc:
+        main(["maze", "--bogus", "1"])
+    assert exc.value.code == 2
+    assert capsys.readouterr().err == "takeapart maze: error: unrecognized arguments: --bogus 1\n"
