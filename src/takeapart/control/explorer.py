@@ -738,8 +738,9 @@ class CompliantExplorer:
         f = math.sqrt(float(st.force @ st.force))
         m = math.sqrt(float(st.torque @ st.torque))
         if self._lp_gain < 1.0:
-            self._lp_f += self._lp_gain * (st.force - self._lp_f)
-            self._lp_m += self._lp_gain * (st.torque - self._lp_m)
+            gain = self._lp_gain if self._steps > 1 else 1.0  # the first reading starts the filter
+            self._lp_f += gain * (st.force - self._lp_f)
+            self._lp_m += gain * (st.torque - self._lp_m)
             self._lp_force = math.sqrt(float(self._lp_f @ self._lp_f))
             self._lp_torque = math.sqrt(float(self._lp_m @ self._lp_m))
         else:
