@@ -154,12 +154,6 @@ def figure_bytes(fig: Any, fmt: str = "png", **savefig_kwargs: Any) -> bytes:
     return buf.getvalue()
 
 
-def save_figure_atomic(fig: Any, path: str | os.PathLike[str], **savefig_kwargs: Any) -> Path:
-    """Save a matplotlib figure to ``path`` atomically (format from the suffix)."""
-    fmt = Path(path).suffix.lstrip(".") or "png"
-    return write_atomic(path, lambda fh: fig.savefig(fh, format=fmt, **savefig_kwargs))
-
-
 def _unwritable(folder: Path) -> str | None:
     """Why no file can be written in ``folder`` (made first if need be), or None if one can."""
     if folder.exists() and not folder.is_dir():

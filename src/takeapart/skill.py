@@ -439,16 +439,17 @@ def skill_overview(skill: Skill) -> dict[str, Any]:
     Places are in the object frame: positions in mm, rotations as the rotation vector's components in
     degrees (the bulb's assembled start is the origin, turned by 0°).
     """
-    axes = {"x": 0, "y": 1, "z": 2, "rx": 0, "ry": 1, "rz": 2}
 
     def place(pose: Pose) -> dict[str, float]:
         rotation = np.degrees(rotation_error(pose.quaternion, (1.0, 0.0, 0.0, 0.0)))
-        return {
-            (f"{dof}_mm" if dof in "xyz" else f"{dof}_deg"): round(
-                1e3 * pose.position[axes[dof]] if dof in "xyz" else float(rotation[axes[dof]]), 2
-            )
-            for dof in skill.search
-        }
+        out = {}
+        for dof in skill.search:
+            i = SEARCH_AXES.index(dof)  # x y z rx ry rz
+            if i < 3:
+                out[f"{dof}_mm"] = round(1e3 * pose.position[i], 2)
+            else:
+                out[f"{dof}_deg"] = round(float(rotation[i - 3]), 2)
+        return out
 
     states = []
     for state in skill.graph.states:

@@ -2,7 +2,7 @@
 :class:`~takeapart.experiments.disassembly_learning.LearningResults`.
 
 Each function returns a ``matplotlib.figure.Figure`` (no pyplot, no GUI backend); the caller saves it
-through :func:`takeapart.io.save_figure_atomic`.
+through :func:`takeapart.io.figure_bytes` and :func:`takeapart.io.write_files_atomic`.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Figures of the experiments: functions that take an experiment's result and return a matplotlib
-``Figure`` (saved by the caller through :func:`takeapart.io.save_figure_atomic`).
+``Figure`` (rendered by the caller with :func:`takeapart.io.figure_bytes` and written with the other results).
 
 Figures are built with ``matplotlib.figure.Figure``, not ``pyplot``, so no GUI backend or global
 state is involved.
