@@ -190,3 +190,25 @@ def test_a_previous_runs_frames_are_removed_and_nothing_else(tmp_path: Path) -> 
         "mine.png",
         "notes.txt",
     ]
+
+
+def test_a_hard_push_during_the_assembly_is_met_by_a_back_off_and_a_retry_that_succeeds(
+    demo: Path, tmp_path: Path
+) -> None:
+    """The exception strategy's recovery on the Panda: a 60 N push (someone bumping the part) trips the
+    40 N safety limit, the robot backs off along the forward DMP, retries, and assembles."""
+    out = tmp_path / "pushed"
+    args = ["assemble", str(demo / "learn"), "--trials", "2", "--ilc-cycles", "0", "--perturb", "push=60"]
+    proc = takeapart(*args, "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "a 60 N push included" in proc.stdout  # the peak force it reports is the push's
+    s = json.loads((out / "summary.json").read_text())
+    assert s["perturbations"]["push_N"] == 60.0
+    assert s["success"] == [True, True]
+    for events in s["events"]:
+        kinds = [e["kind"] for e in events]
+        assert "backoff" in kinds, kinds
+        backoff = kinds.index("backoff")
+        assert kinds[backoff + 1] == "retry", kinds
+        assert events[backoff]["force_N"] > s["force_limit_N"]
+        assert "giveup" not in kinds

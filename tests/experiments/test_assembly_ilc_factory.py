@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import dataclasses
 
+import numpy as np
 import pytest
 
 from takeapart.errors import InputError
-from takeapart.experiments.assembly_ilc import Perturbations, sim_factory
+from takeapart.experiments.assembly_ilc import PUSH_DURATION, Perturbations, sim_disturbance, sim_factory
 from takeapart.worlds.sim.bulb_scene import BulbSceneParams
 
 
@@ -43,3 +44,55 @@ def test_each_trial_draws_its_own_perturbations_from_the_seed() -> None:
     assert p.offset == (0.0005, 0.0, 0.0, 1.0)
     assert p.grasp_offset == BulbSceneParams().grasp_offset
     assert p.force_noise == BulbSceneParams().force_noise
+
+
+class _Recorder:
+    """A robot stand-in that records the pushes it is given."""
+
+    def __init__(self) -> None:
+        self.pushes: list[tuple[np.ndarray, float, float]] = []
+
+    def push(self, force: np.ndarray, *, delay: float, duration: float) -> None:
+        self.pushes.append((np.array(force), delay, duration))
+
+
+def test_a_trials_push_comes_from_its_own_stream_in_the_assembly_and_at_full_strength() -> None:
+    assert sim_disturbance(Perturbations(sensor=0.5), seed=3) is None
+    push = sim_disturbance(Perturbations(push=45.0), seed=3)
+    assert push is not None
+
+    def drawn(trial: int, duration: float = 8.0) -> tuple[np.ndarray, float, float]:
+        robot = _Recorder()
+        push(robot, trial, duration)  # type: ignore[arg-type]
+        (one,) = robot.pushes
+        return one
+
+    force, delay, duration = drawn(0)
+    assert np.linalg.norm(force) == pytest.approx(45.0)
+    assert 0.0 <= delay < 8.0
+    assert duration == PUSH_DURATION
+    again = drawn(0)
+    np.testing.assert_array_equal(again[0], force)
+    assert again[1] == delay
+    others = [drawn(t) for t in range(1, 40)]
+    assert all(not np.array_equal(o[0], force) for o in others)
+    # directions cover the sphere (up and down, every side), starts the whole assembly
+    directions = np.array([o[0] for o in others]) / 45.0
+    assert (directions.min(axis=0) < -0.5).all()
+    assert (directions.max(axis=0) > 0.5).all()
+    starts = [o[1] for o in others]
+    assert min(starts) < 2.0
+    assert max(starts) > 6.0
+    # the other perturbations of a trial do not change when a push is added
+    base = Perturbations(grasp=0.0005, casing_deg=1.0)
+    pushed = dataclasses.replace(base, push=45.0)
+    a = sim_factory("bulb", BulbSceneParams(), perturbations=base, seed=3)(2).scene.params
+    b = sim_factory("bulb", BulbSceneParams(), perturbations=pushed, seed=3)(2).scene.params
+    assert (a.offset, a.grasp_offset, a.noise_seed) == (b.offset, b.grasp_offset, b.noise_seed)
+
+
+def test_a_push_on_a_robot_that_cannot_be_pushed_is_refused() -> None:
+    push = sim_disturbance(Perturbations(push=10.0))
+    assert push is not None
+    with pytest.raises(InputError, match="push=10: this robot cannot be pushed"):
+        push(object(), 0, 5.0)  # type: ignore[arg-type]

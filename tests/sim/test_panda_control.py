@@ -167,3 +167,33 @@ def test_each_reset_meets_new_noise_and_the_seed_still_fixes_the_sequence(scene)
     assert not np.array_equal(first, second)  # the second roll-out is not a replay of the first's noise
     np.testing.assert_array_equal(first, forces(b))
     np.testing.assert_array_equal(second, forces(b))
+
+
+def test_a_push_reads_on_the_wrist_sensor_as_the_force_it_is_for_as_long_as_it_lasts() -> None:
+    """A scheduled push is a half sine of force at the TCP: the sensor reads it (the part hangs free),
+    with no torque about the TCP, nothing before it starts or after it ends; a reset cancels it."""
+    robot = PandaRobot(build_bulb_scene())
+    start = robot.reset(_free_pose(robot.scene))
+    robot.command(ImpedanceCommand(position=start.position, quaternion=start.quaternion, stiffness=STIFF))
+    peak = np.array([6.0, -8.0, 5.0])
+    robot.push(peak, delay=0.1, duration=0.4)
+    states = [robot.step() for _ in range(700)]
+    force = np.array([s.force for s in states])
+    torque = np.array([s.torque for s in states])
+    t = np.array([s.time for s in states]) - start.time
+    during = (t > 0.1 + 1e-9) & (t < 0.5 - 1e-9)
+    assert np.abs(force[t < 0.1 - 1e-9]).max() < 1e-9
+    assert np.abs(force[t > 0.5 + 2e-3]).max() < 1e-9
+    # The state after step k carries the wrench of that step, applied at the time it began (t − dt).
+    shape = np.sin(np.pi * (t[during] - robot.dt - 0.1) / 0.4)
+    np.testing.assert_allclose(force[during], shape[:, None] * peak, atol=1e-6)
+    assert np.abs(torque[during]).max() < 1e-6
+    assert np.linalg.norm(force[np.argmin(np.abs(t - 0.3 - robot.dt))]) == pytest.approx(np.linalg.norm(peak))
+
+    robot.push(peak, delay=0.0, duration=0.4)
+    robot.reset(_free_pose(robot.scene))
+    assert max(np.linalg.norm(robot.step().force) for _ in range(100)) < 1e-9
+    with pytest.raises(ValueError, match="expected delay ≥ 0 and duration > 0"):
+        robot.push(peak, delay=-1.0, duration=0.4)
+    with pytest.raises(ValueError, match="expected three finite numbers"):
+        robot.push([1.0, math.nan, 0.0], delay=0.0, duration=0.4)

@@ -162,6 +162,16 @@ def test_the_casing_free_space_is_the_slot(params: BulbSceneParams) -> None:
             {"force_noise": math.inf},
             "force_noise = inf: expected a finite standard deviation",
         ),
+        (
+            MazeSceneParams,
+            {"force_noise": 6.0},
+            "force_noise = 6.0: expected a finite standard deviation from 0 to 5 N",
+        ),
+        (
+            BulbSceneParams,
+            {"torque_noise": 0.3},
+            "torque_noise = 0.3: expected a finite standard deviation from 0 to 0.25 N·m",
+        ),
     ],
 )
 def test_non_finite_values_are_refused_by_the_scene_dataclasses(cls, kwargs, message: str) -> None:  # type: ignore[no-untyped-def]

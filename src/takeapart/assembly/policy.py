@@ -83,6 +83,11 @@ class AssemblyPolicy:
         """Number of edges."""
         return len(self.edges)
 
+    @property
+    def duration(self) -> float:
+        """[s] the nominal duration of the assembly: the sum of the edges' recorded durations."""
+        return float(sum(e.reverse.tau for e in self.edges))
+
 
 def free_space_mask(
     edge: RecordedEdge, progress: FloatArray, free_length: float, free_angle_deg: float

@@ -48,7 +48,7 @@ def add_parser(subparsers: Any) -> None:
         nargs="*",
         default=[],
         metavar="NAME=VALUE",
-        help="per-trial random errors: grasp=M casing=M casing_deg=DEG friction=LO:HI sensor=N",
+        help="per-trial random errors: grasp=M casing=M casing_deg=DEG friction=LO:HI sensor=N push=N",
     )
     p.add_argument(
         "--jobs",

@@ -16,7 +16,7 @@ import dataclasses
 import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,11 +26,17 @@ from takeapart.assembly.ilc import EdgeCorrection, ForceILC, ILCConfig, bin_by_p
 from takeapart.assembly.policy import AssemblyPolicy
 from takeapart.control.robot import Placeable, Robot
 from takeapart.errors import InputError
+from takeapart.worlds.sim import MAX_FORCE_NOISE
 
 FloatArray = NDArray[np.float64]
 
 RobotFactory = Callable[[int], Robot]
 """``factory(trial) -> Robot``: trial −1 is the deterministic scene of the ILC cycles, 0… the trials."""
+
+Disturbance = Callable[[Robot, int, float], None]
+"""``disturbance(robot, trial, duration)``: called as trial ``trial``'s assembly starts (after the
+replay), with the assembly's nominal duration [s]; what the world does to the robot during that
+assembly, such as a push (:func:`sim_disturbance`). Like the factory, it must depend on the trial alone."""
 
 
 @dataclass(frozen=True)
@@ -145,12 +151,14 @@ def run_experiment(
     execution: ExecutionConfig | None = None,
     progress: Callable[[str], None] | None = None,
     jobs: int = 1,
+    disturbance: Disturbance | None = None,
 ) -> AssemblyExperiment:
     """ILC cycles on the deterministic scene, then ``trials`` perturbed trials with the correction.
 
     Args:
         policy: the reversed disassembly path; its grids must have ``ilc_config.samples`` samples.
         factory: makes the robot of each trial (−1: the deterministic scene of the ILC cycles).
+        disturbance: acts on each trial's assembly (not on the ILC cycles, nor on the replays).
         ilc: a correction learned before (from the skill file): the cycles continue from it.
         progress: called with a short label after every cycle and trial (trials in order).
         jobs: processes for the trials (joblib; the ILC cycles, each learning from the last, run here).
@@ -193,12 +201,16 @@ def run_experiment(
     results: list[TrialResult] = []
     corrections = learner.edges
     if jobs == 1 or trials < 2:
-        done: Iterable[TrialResult] = (_trial(factory, t, policy, exe, corrections, n) for t in range(trials))
+        done: Iterable[TrialResult] = (
+            _trial(factory, t, policy, exe, corrections, n, disturbance) for t in range(trials)
+        )
     else:
         from joblib import Parallel, delayed
 
         parallel = Parallel(n_jobs=min(jobs, trials), return_as="generator")
-        done = parallel(delayed(_trial)(factory, t, policy, exe, corrections, n) for t in range(trials))
+        done = parallel(
+            delayed(_trial)(factory, t, policy, exe, corrections, n, disturbance) for t in range(trials)
+        )
     for trial, outcome in enumerate(done):
         results.append(outcome)
         if progress:
@@ -226,6 +238,7 @@ def _trial(
     exe: ExecutionConfig,
     corrections: Sequence[EdgeCorrection],
     samples: int,
+    disturbance: Disturbance | None = None,
 ) -> TrialResult:
     """One trial of :func:`run_experiment`: replay the disassembly on ``factory(trial)``, then assemble."""
     robot = factory(trial)
@@ -233,6 +246,8 @@ def _trial(
     replayed = path_profile(replay, policy, samples)
     if blocked:
         return TrialResult(replay, None, replayed, None, blocked)
+    if disturbance is not None:
+        disturbance(robot, trial, policy.duration)
     result = assemble(robot, policy, exe, corrections)
     return TrialResult(replay, result, replayed, path_profile(result, policy, samples))
 
@@ -320,28 +335,33 @@ class Perturbations:
     """Friction coefficient drawn uniformly from this range (None: the scene's)."""
     sensor: float = 0.0
     """[N] std of the force sensor noise per axis; the torque noise is this × :data:`TORQUE_LEVER`."""
+    push: float = 0.0
+    """[N] peak of a push on the part during the assembly: a half sine of :data:`PUSH_DURATION`, in a
+    random direction, starting at a random moment of the assembly's nominal duration (someone bumping
+    the part; see :func:`sim_disturbance`)."""
 
     MAX_M: ClassVar[float] = 0.01
     """[m] the largest displacement of a part the scenes take (their ``check_perturbations``)."""
     MAX_DEG: ClassVar[float] = 10.0
     """[deg] the largest rotation of the fixed part the scenes take."""
+    MAX_PUSH: ClassVar[float] = 100.0
+    """[N] the strongest push (2.5 × the default safety limit)."""
 
     def __post_init__(self) -> None:
+        scenes = f"the scenes take displacements within {self.MAX_M * 1e3:g} mm and {self.MAX_DEG:g}°"
         limits = {
-            "grasp": (self.MAX_M, " m"),
-            "casing": (self.MAX_M, " m"),
-            "casing_deg": (self.MAX_DEG, "°"),
+            "grasp": (self.MAX_M, " m", scenes),
+            "casing": (self.MAX_M, " m", scenes),
+            "casing_deg": (self.MAX_DEG, "°", scenes),
+            "sensor": (MAX_FORCE_NOISE, " N", "a real wrist sensor's noise is below 1 N"),
+            "push": (self.MAX_PUSH, " N", "2.5 × the default safety limit"),
         }
-        for name in ("grasp", "casing", "casing_deg", "sensor"):
+        for name, (limit, unit, why) in limits.items():
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name} = {value}: expected a non-negative number")
-            if name in limits and value > limits[name][0]:
-                limit, unit = limits[name]
-                raise ValueError(
-                    f"{name} = {value:g}: expected at most {limit:g}{unit} (the scenes take displacements "
-                    f"within {self.MAX_M * 1e3:g} mm and {self.MAX_DEG:g}°)"
-                )
+            if value > limit:
+                raise ValueError(f"{name} = {value:g}: expected at most {limit:g}{unit} ({why})")
         if self.friction is not None:
             lo, hi = self.friction
             if not 0 <= lo <= hi <= 2:
@@ -350,7 +370,7 @@ class Perturbations:
     @property
     def any(self) -> bool:
         """Whether anything is perturbed."""
-        return bool(self.grasp or self.casing or self.casing_deg or self.friction or self.sensor)
+        return bool(self.grasp or self.casing or self.casing_deg or self.friction or self.sensor or self.push)
 
     def as_dict(self) -> dict[str, object]:
         """For ``summary.json``."""
@@ -360,6 +380,8 @@ class Perturbations:
             "casing_deg": self.casing_deg,
             "friction": list(self.friction) if self.friction else None,
             "sensor_noise_N": self.sensor,
+            "push_N": self.push,
+            "push_duration_s": PUSH_DURATION,
         }
 
 
@@ -472,6 +494,40 @@ def sim_factory(
     return make
 
 
+PUSH_DURATION = 0.4
+"""[s] of a push (:attr:`Perturbations.push`): a bump by hand, rising for 0.2 s, longer than the
+executor's ``rise_window``, so that a strong one is met by a back-off, not a slow-down alone."""
+
+
+@runtime_checkable
+class Pushable(Protocol):
+    """A robot whose part can be pushed (:meth:`takeapart.worlds.sim.panda.PandaRobot.push`)."""
+
+    def push(self, force: FloatArray, *, delay: float, duration: float) -> None: ...
+
+
+def sim_disturbance(perturbations: Perturbations, seed: int = 0) -> Disturbance | None:
+    """The push of :attr:`Perturbations.push` on each trial's assembly, or None without one.
+
+    Trial ``t``'s push has its own random stream, ``(seed, t, 1)``: a direction uniform on the sphere
+    and a start uniform over the assembly's nominal duration. (The other perturbations draw from
+    ``(seed, t)``, which a push leaves as it was.)
+    """
+    peak = perturbations.push
+    if not peak:
+        return None
+
+    def push(robot: Robot, trial: int, duration: float) -> None:
+        if not isinstance(robot, Pushable):
+            raise InputError(f"--perturb push={peak:g}: this robot cannot be pushed")
+        rng = np.random.default_rng([seed, trial, 1])
+        direction = rng.normal(size=3)
+        direction /= np.linalg.norm(direction)
+        robot.push(peak * direction, delay=float(rng.uniform(0.0, duration)), duration=PUSH_DURATION)
+
+    return push
+
+
 # -- the whole experiment from a skill file ---------------------------------------------------------------
 
 
@@ -494,9 +550,12 @@ class AssemblyRun:
         # cycle 0 is the uncorrected run on the deterministic scene, against the disassembly's wrench
         cycles = len(rms) - 1
         rms_label = f"ILC RMS force error, cycles 0 → {cycles}" if cycles else "RMS force error, no ILC"
+        # a push is measured as it is: its peak can pass the limit before the back-off it causes
+        push = s["perturbations"]["push_N"]
+        limit = f"limit {s['force_limit_N']:g} N" + (f"; a {push:g} N push included" if push else "")
         rows = [
             ("trials assembled", f"{ok} / {s['trials']}"),
-            ("peak contact force", f"{max(peaks):.1f} N (limit {s['force_limit_N']:g} N)" if peaks else "-"),
+            ("peak contact force", f"{max(peaks):.1f} N ({limit})" if peaks else "-"),
             ("slow-downs / back-offs", f"{sum(s['slowdowns'])} / {sum(s['backoffs'])}"),
             (rms_label, " → ".join(f"{v:.2f}" for v in rms) + " N"),
             ("results", self.out),
@@ -586,6 +645,7 @@ def run_assembly_from_skill(
             execution=exe,
             progress=tick,
             jobs=jobs,
+            disturbance=sim_disturbance(perturb, seed),
         )
     finally:
         bar.close()

@@ -35,6 +35,7 @@ Where the simulation is kinder than a real Panda (say so when quoting its figure
 
 from __future__ import annotations
 
+import math
 from importlib import resources
 
 import mujoco
@@ -327,6 +328,10 @@ class PandaRobot:
         self._v_force = d.sensordata[self._f_adr : self._f_adr + 3]
         self._v_torque = d.sensordata[self._t_adr : self._t_adr + 3]
         self._v_wrist_rot = d.site_xmat[self._wrist]
+        self._v_push = d.xfrc_applied[self._part]
+        self._v_part_com = d.xipos[self._part]
+        self._push: tuple[float, float, FloatArray] | None = None
+        """A scheduled push: (start time, duration, peak force), see :meth:`push`."""
         self._command: ImpedanceCommand | None = None
         self.reset()
 
@@ -375,6 +380,7 @@ class PandaRobot:
         mujoco.mj_forward(m, d)
         self._controller.set_posture(q)
         self._controller.reset(d.qfrc_bias[:7])
+        self._push = None
         self._update_kinematics()
         self._compute_wrench()
         position, quaternion = self._pose()
@@ -397,6 +403,8 @@ class PandaRobot:
     def step(self) -> RobotState:
         """One control period: impedance law on the current kinematics, then one physics step."""
         m, d = self.model, self.data
+        if self._push is not None:
+            self._apply_push()
         mujoco.mj_solveM(m, d, self._jminv, self._jac)
         self._v_ctrl[:] = self._controller.torque(
             self._p,
@@ -417,6 +425,44 @@ class PandaRobot:
         return self._state
 
     # -- extras ------------------------------------------------------------------------------------
+
+    def push(self, force: npt.ArrayLike, *, delay: float, duration: float) -> None:
+        """Schedule an external push on the part: someone bumping it, a cable tugging at it.
+
+        A pure force at the TCP (object-frame axes; MuJoCo's ``xfrc_applied`` on the part, with the
+        moment that moves it from the part's centre of mass to the TCP) that rises and falls as a half
+        sine, peak ``force``, over ``duration`` seconds from ``delay`` seconds after now. The wrist
+        sensor measures it as it would any force on the part: to the controller it is contact. One push
+        at a time (a new one replaces the one scheduled); :meth:`reset` cancels it.
+
+        Args:
+            force: (3,) the peak force [N].
+            delay: [s] from now to the start of the push, ≥ 0.
+            duration: [s] of the push, > 0.
+        """
+        peak = np.array(force, dtype=float)
+        if peak.shape != (3,) or not np.isfinite(peak).all():
+            raise ValueError(f"push force = {force!r}: expected three finite numbers [N]")
+        if not (math.isfinite(delay) and delay >= 0.0) or not (math.isfinite(duration) and duration > 0.0):
+            raise ValueError(
+                f"push delay = {delay}, duration = {duration}: expected delay ≥ 0 and duration > 0 [s]"
+            )
+        self._push = (self.data.time + delay, duration, peak)
+
+    def _apply_push(self) -> None:
+        """Write the push of the coming step into ``xfrc_applied`` (zero it, and drop it, once over)."""
+        assert self._push is not None
+        start, duration, peak = self._push
+        s = (self.data.time - start) / duration
+        if s < 0.0:
+            return
+        if s >= 1.0:
+            self._v_push[:] = 0.0
+            self._push = None
+            return
+        force = peak * math.sin(math.pi * s)
+        self._v_push[:3] = force
+        self._v_push[3:] = np.cross(self._v_tcp - self._v_part_com, force)
 
     @property
     def current_command(self) -> ImpedanceCommand:

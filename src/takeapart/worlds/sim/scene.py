@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from takeapart.geometry import Pose
+from takeapart.worlds.sim import MAX_FORCE_NOISE, MAX_TORQUE_NOISE
 
 FloatArray = NDArray[np.float64]
 
@@ -89,9 +90,12 @@ def check_perturbations(params: Any) -> None:
             f"offset = {list(offset)}, grasp_offset = {list(grasp)}: expected perturbations within 10 mm "
             "and 10°"
         )
-    for name in ("force_noise", "torque_noise"):
+    noise = (("force_noise", MAX_FORCE_NOISE, "N"), ("torque_noise", MAX_TORQUE_NOISE, "N·m"))
+    for name, most, unit in noise:
         value = getattr(params, name)
-        if not (math.isfinite(value) and value >= 0):
-            raise ValueError(f"{name} = {value}: expected a finite standard deviation ≥ 0")
+        if not (math.isfinite(value) and 0 <= value <= most):
+            raise ValueError(
+                f"{name} = {value}: expected a finite standard deviation from 0 to {most:g} {unit}"
+            )
     if params.noise_seed < 0:
         raise ValueError(f"noise_seed = {params.noise_seed}: expected a non-negative integer")
