@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 ENV = {**os.environ, "MPLBACKEND": "Agg", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
@@ -50,7 +51,13 @@ def demo(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_demo_writes_a_report_with_its_figures(demo: Path) -> None:
     page = (demo / "index.html").read_text()
-    images = ("learn/learning.png", "learn/graph.png", "assemble/forces.png", "frames/assembly_1.png")
+    images = (
+        "learn/learning.png",
+        "learn/graph.png",
+        "assemble/forces.png",
+        "assemble/exceptions.png",
+        "frames/assembly_1.png",
+    )
     for image in images:
         assert (demo / image).is_file(), image
         assert f'src="{image}"' in page
@@ -205,6 +212,13 @@ def test_a_hard_push_during_the_assembly_is_met_by_a_back_off_and_a_retry_that_s
     s = json.loads((out / "summary.json").read_text())
     assert s["perturbations"]["push_N"] == 60.0
     assert s["success"] == [True, True]
+    assert (out / "exceptions.png").is_file()
+    for push, trace in zip(s["disturbances"], s["force_traces"], strict=True):
+        assert push["kind"] == "push"
+        assert np.linalg.norm(push["force_N"]) == pytest.approx(60.0, abs=1e-3)
+        # the push happened during the assembly, where the trace has its peak
+        peak_time = max(trace, key=lambda row: row[1])[0]
+        assert push["start_s"] <= peak_time <= push["start_s"] + push["duration_s"] + 0.05
     for events in s["events"]:
         kinds = [e["kind"] for e in events]
         assert "backoff" in kinds, kinds

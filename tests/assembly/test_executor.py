@@ -15,7 +15,8 @@ from takeapart.assembly.policy import AssemblyPolicy, assembly_policy
 from takeapart.control.edges import RecordedEdge
 from takeapart.control.explorer import CompliantExplorer, ExplorerConfig
 from takeapart.errors import InputError
-from takeapart.experiments.assembly_ilc import run_experiment, summary_of
+from takeapart.experiments.assembly_ilc import TRACE_PERIOD, run_experiment, summary_of
+from takeapart.experiments.assembly_plots import plot_exceptions
 from takeapart.geometry import Pose
 from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
 from takeapart.learning.protocol import StateKind
@@ -363,3 +364,46 @@ def test_scalar_ilc_rotation_equals_the_quaternion_helpers() -> None:
         assert np.allclose(_turned(q, d), quat_mul(quat_exp(0.5 * d), q), atol=1e-12)
     q = np.array([1.0, 0.0, 0.0, 0.0])
     assert _turned(q, np.zeros(3)) is q
+
+
+def test_each_trial_keeps_its_force_trace_and_the_disturbance_it_met(policy: AssemblyPolicy) -> None:
+    """The trace behind ``exceptions.png``: every 20 ms the largest force since the last row, so the
+    trial's peak is in it; the disturbance is called as each trial's assembly starts, with the nominal
+    duration, and what it returns is in the summary."""
+    world = shifted(GEOMETRY, dx=0.0005)  # pressed against the channel: real contact forces
+    calls: list[tuple[int, float]] = []
+
+    def disturbance(robot: object, trial: int, duration: float) -> dict[str, object]:
+        calls.append((trial, duration))
+        return {"kind": "push", "start_s": 0.5 * trial, "duration_s": 0.4, "force_N": [0.0, 0.0, 0.0]}
+
+    experiment = run_experiment(
+        policy,
+        lambda trial: PointMassRobot(world, seed=30 + trial),
+        trials=3,
+        ilc_cycles=0,
+        disturbance=disturbance,  # type: ignore[arg-type]
+    )
+    nominal = sum(e.reverse.tau for e in policy.edges)
+    assert policy.duration == pytest.approx(nominal)
+    assert calls == [(0, nominal), (1, nominal), (2, nominal)]  # trials only, not the ILC cycle
+    summary = summary_of(experiment)
+    assert [d["start_s"] for d in summary["disturbances"]] == [0.0, 0.5, 1.0]  # type: ignore[index,union-attr]
+    assert summary["force_trace_period_s"] == TRACE_PERIOD
+    traces = summary["force_traces"]
+    assert len(traces) == 3  # type: ignore[arg-type]
+    for trial, trace in zip(experiment.trials, traces, strict=True):  # type: ignore[call-overload]
+        assert trial.assembly is not None
+        rows = np.array(trace)
+        steps = np.diff(rows[:, 0])
+        np.testing.assert_allclose(steps[:-1], TRACE_PERIOD, atol=2e-6)
+        assert 0.0 < steps[-1] <= TRACE_PERIOD + 1e-6  # the last, partial window is kept too
+        assert rows[-1, 0] == pytest.approx(trial.assembly.duration, abs=1e-6)
+        assert rows[:, 1].max() == pytest.approx(trial.assembly.peak_force, abs=1e-3)
+        assert rows[:, 1].max() > 0.5  # a trace of real contact, not of zeros
+    figure = plot_exceptions({**summary, "force_limit_N": ExecutionConfig().force_limit})  # as assemble adds
+    assert len(figure.axes) == 3
+    assert [ax.get_title(loc="left") for ax in figure.axes] == [
+        f"trial {i}: assembled" if ok else f"trial {i}: FAILED"
+        for i, ok in enumerate(summary["success"])  # type: ignore[arg-type]
+    ]

@@ -25,8 +25,8 @@ def add_parser(subparsers: Any) -> None:
             "Each trial replays the learned disassembly from the assembled state, then assembles with the "
             "reversed policy under force monitoring (slow down, back off, retry). First, --ilc-cycles "
             "cycles of ILC run on the deterministic scene (--offset); the trials then use the learned "
-            "correction, with the random errors of --perturb. Writes DIR/summary.json, DIR/forces.png "
-            "and DIR/skill.json (the skill with its ILC correction)."
+            "correction, with the random errors of --perturb. Writes DIR/summary.json, DIR/forces.png, "
+            "DIR/exceptions.png and DIR/skill.json (the skill with its ILC correction)."
         ),
     )
     p.add_argument(

@@ -18,7 +18,7 @@ from takeapart.commands import (
 
 SUBFOLDERS: dict[str, tuple[str, ...]] = {
     "learn": ("skill.json", "summary.json", "learning.png", "graph.png"),
-    "assemble": ("skill.json", "summary.json", "forces.png"),
+    "assemble": ("skill.json", "summary.json", "forces.png", "exceptions.png"),
     "frames": (),
 }
 """The folders the demo writes into its --out, and their files."""

@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from takeapart.assembly.executor import ExecutionConfig, ExecutionResult, Observer, assemble, disassemble
 from takeapart.assembly.ilc import EdgeCorrection, ForceILC, ILCConfig, bin_by_progress
 from takeapart.assembly.policy import AssemblyPolicy
-from takeapart.control.robot import Placeable, Robot
+from takeapart.control.robot import Placeable, Robot, RobotState
 from takeapart.errors import InputError
 from takeapart.worlds.sim import MAX_FORCE_NOISE
 
@@ -33,10 +33,11 @@ FloatArray = NDArray[np.float64]
 RobotFactory = Callable[[int], Robot]
 """``factory(trial) -> Robot``: trial −1 is the deterministic scene of the ILC cycles, 0… the trials."""
 
-Disturbance = Callable[[Robot, int, float], None]
-"""``disturbance(robot, trial, duration)``: called as trial ``trial``'s assembly starts (after the
-replay), with the assembly's nominal duration [s]; what the world does to the robot during that
-assembly, such as a push (:func:`sim_disturbance`). Like the factory, it must depend on the trial alone."""
+Disturbance = Callable[[Robot, int, float], dict[str, Any]]
+"""``disturbance(robot, trial, duration) -> description``: called as trial ``trial``'s assembly starts
+(after the replay), with the assembly's nominal duration [s]; what the world does to the robot during
+that assembly, such as a push (:func:`sim_disturbance`), described for ``summary.json`` (times from
+the start of the assembly). Like the factory, it must depend on the trial alone."""
 
 
 @dataclass(frozen=True)
@@ -52,6 +53,11 @@ class TrialResult:
     assembly_wrench: FloatArray | None
     blocked: str = ""
     """Why the assembly could not even start (the part could not be placed), or empty."""
+    disturbance: dict[str, Any] | None = None
+    """What the disturbance did to this trial's assembly (see :data:`Disturbance`), or None."""
+    force_trace: FloatArray = dataclasses.field(default_factory=lambda: np.zeros((0, 2)))
+    """(T, 2) [time since the assembly began [s], contact force [N]] of the assembly, the force the
+    largest of each :data:`TRACE_PERIOD` (peak-preserving; see :class:`_ForceTrace`)."""
 
     @property
     def success(self) -> bool:
@@ -246,10 +252,44 @@ def _trial(
     replayed = path_profile(replay, policy, samples)
     if blocked:
         return TrialResult(replay, None, replayed, None, blocked)
-    if disturbance is not None:
-        disturbance(robot, trial, policy.duration)
-    result = assemble(robot, policy, exe, corrections)
-    return TrialResult(replay, result, replayed, path_profile(result, policy, samples))
+    disturbed = disturbance(robot, trial, policy.duration) if disturbance is not None else None
+    trace = _ForceTrace(max(1, round(TRACE_PERIOD / robot.dt)))
+    result = assemble(robot, policy, exe, corrections, observer=trace.observe)
+    profile = path_profile(result, policy, samples)
+    return TrialResult(replay, result, replayed, profile, disturbance=disturbed, force_trace=trace.array())
+
+
+TRACE_PERIOD = 0.02
+"""[s] between the samples of a trial's force trace (50 Hz: a 15 s assembly is 750 rows)."""
+
+TRACED_TRIALS = 8
+"""``summary.json`` keeps the force traces of this many trials (the first), for ``exceptions.png``."""
+
+
+class _ForceTrace:
+    """An executor observer keeping the largest contact force of every ``every`` control periods: a
+    1–2 ms contact spike or a push's peak stays in the trace, as a slow-down or back-off saw it."""
+
+    def __init__(self, every: int) -> None:
+        self.every = every
+        self.rows: list[tuple[float, float]] = []
+        self._n = 0
+        self._peak = 0.0
+        self._time = 0.0
+
+    def observe(self, time: float, state: RobotState) -> None:
+        f = state.force
+        self._peak = max(self._peak, math.sqrt(float(f @ f)))
+        self._time = time
+        self._n += 1
+        if self._n == self.every:
+            self.rows.append((time, self._peak))
+            self._n, self._peak = 0, 0.0
+
+    def array(self) -> FloatArray:
+        """(T, 2) the rows so far, the last one of a window not yet full included."""
+        rows = self.rows + ([(self._time, self._peak)] if self._n else [])
+        return np.array(rows, dtype=float).reshape(-1, 2)
 
 
 def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
@@ -299,6 +339,12 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
             for a in assembled
         ],
         "assembly_time_s": [round(a.duration, 4) if a else None for a in assembled],
+        "disturbances": [t.disturbance for t in trials],
+        "force_trace_period_s": TRACE_PERIOD,
+        "force_traces": [
+            [[round(float(t), 3), round(float(f), 3)] for t, f in trial.force_trace]
+            for trial in trials[:TRACED_TRIALS]
+        ],
         "ilc_cycles": len(experiment.ilc_rms_force_error) - 1,
         "ilc_rms_force_error_N": [round(v, 5) for v in experiment.ilc_rms_force_error],
         "ilc_rms_torque_error_Nm": [round(v, 6) for v in experiment.ilc_rms_torque_error],
@@ -517,13 +563,20 @@ def sim_disturbance(perturbations: Perturbations, seed: int = 0) -> Disturbance 
     if not peak:
         return None
 
-    def push(robot: Robot, trial: int, duration: float) -> None:
+    def push(robot: Robot, trial: int, duration: float) -> dict[str, Any]:
         if not isinstance(robot, Pushable):
             raise InputError(f"--perturb push={peak:g}: this robot cannot be pushed")
         rng = np.random.default_rng([seed, trial, 1])
         direction = rng.normal(size=3)
-        direction /= np.linalg.norm(direction)
-        robot.push(peak * direction, delay=float(rng.uniform(0.0, duration)), duration=PUSH_DURATION)
+        force = peak * direction / np.linalg.norm(direction)
+        start = float(rng.uniform(0.0, duration))
+        robot.push(force, delay=start, duration=PUSH_DURATION)
+        return {
+            "kind": "push",
+            "start_s": round(start, 4),
+            "duration_s": PUSH_DURATION,
+            "force_N": [round(float(v), 4) for v in force],
+        }
 
     return push
 
@@ -593,7 +646,7 @@ def run_assembly_from_skill(
     from pathlib import Path
 
     from takeapart.assembly.policy import assembly_policy
-    from takeapart.experiments.assembly_plots import plot_assembly_forces
+    from takeapart.experiments.assembly_plots import plot_assembly_forces, plot_exceptions
     from takeapart.io import check_writable_dir, figure_bytes, json_bytes, write_files_atomic
     from takeapart.progress import Progress
     from takeapart.skill import load_skill, skill_bytes, skill_path
@@ -605,7 +658,7 @@ def run_assembly_from_skill(
             f"--out {out}: is the folder of the skill {source}, whose summary.json and skill.json the "
             f"results would overwrite; give another folder (e.g. {Path(out) / 'assemble'})"
         )
-    check_writable_dir(out, files=("summary.json", "forces.png", "skill.json"))
+    check_writable_dir(out, files=("summary.json", "forces.png", "exceptions.png", "skill.json"))
     skill = load_skill(skill_file)
     if task is not None:
         wanted = load_task(task)
@@ -663,10 +716,12 @@ def run_assembly_from_skill(
     }
     folder = Path(out)
     forces = plot_assembly_forces(summary, title=f"{skill.task}: assembly after ILC")
+    exceptions = plot_exceptions(summary, title=f"{skill.task}: force monitoring during the assembly trials")
     write_files_atomic(  # all or nothing: never a new summary beside an old skill
         {
             folder / "skill.json": skill_bytes(skill.with_ilc(experiment.ilc.to_dict())),
             folder / "forces.png": figure_bytes(forces, dpi=110),
+            folder / "exceptions.png": figure_bytes(exceptions, dpi=110),
             folder / "summary.json": json_bytes(summary),
         }
     )

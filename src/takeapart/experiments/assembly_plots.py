@@ -5,11 +5,13 @@ Each function returns a ``matplotlib.figure.Figure`` (no pyplot, no GUI backend)
 from __future__ import annotations
 
 from collections.abc import Mapping
+from itertools import pairwise
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 if TYPE_CHECKING:
+    from matplotlib.artist import Artist
     from matplotlib.figure import Figure
 
 _COLOURS = ("tab:red", "tab:green", "tab:blue")
@@ -74,4 +76,72 @@ def plot_assembly_forces(summary: Mapping[str, Any], *, title: str = "") -> Figu
     ax_rms.set_title("ILC")
     if title:
         fig.suptitle(title)
+    return fig
+
+
+_EVENT_STYLE = {
+    "slowdown": ("v", "tab:orange", "slow-down"),
+    "backoff": ("X", "tab:red", "back-off"),
+    "retry": ("^", "tab:green", "retry"),
+    "giveup": ("s", "k", "give-up"),
+    "timeout": ("D", "k", "time-out"),
+}
+"""Marker, colour and legend name of each kind of exception event."""
+
+
+def plot_exceptions(summary: Mapping[str, Any], *, title: str = "") -> Figure:
+    """``exceptions.png``: the exception strategy at work, one panel per traced trial.
+
+    Each panel is the contact force of the trial's assembly over time (``force_traces``: the largest
+    of every ``force_trace_period_s``, so short peaks stay), the safety limit, and the events
+    (slow-down, back-off, retry, give-up, time-out) where they happened, at the force measured then;
+    shaded, a push (``disturbances``) and the time spent backing off. The title of a panel says
+    whether that trial assembled.
+    """
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    traces = summary["force_traces"]
+    n = max(1, len(traces))
+    fig = Figure(figsize=(9, 1.2 + 1.5 * n), layout="constrained")
+    axes = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
+    limit = float(summary["force_limit_N"])
+    if not traces:
+        axes[0].text(0.5, 0.5, "no assembly trials", ha="center", va="center", transform=axes[0].transAxes)
+    for i, (ax, trace) in enumerate(zip(axes, traces, strict=False)):
+        rows = np.asarray(trace, dtype=float).reshape(-1, 2)
+        disturbance = summary["disturbances"][i]
+        if disturbance:
+            start = float(disturbance["start_s"])
+            ax.axvspan(start, start + float(disturbance["duration_s"]), color="tab:blue", alpha=0.15, lw=0)
+        events = summary["events"][i]
+        for back, retry in pairwise(events):
+            if back["kind"] == "backoff" and retry["kind"] == "retry":
+                ax.axvspan(back["time_s"], retry["time_s"], color="tab:red", alpha=0.12, lw=0)
+        ax.plot(rows[:, 0], rows[:, 1], color="0.25", lw=0.9)
+        ax.axhline(limit, color="tab:red", ls="--", lw=0.8)
+        for e in events:
+            marker, colour, _ = _EVENT_STYLE.get(e["kind"], ("o", "tab:purple", e["kind"]))
+            ax.plot(e["time_s"], e["force_N"], marker, color=colour, ms=7, mec="k", mew=0.5)
+        ok = summary["success"][i]
+        ax.set_title(f"trial {i}: {'assembled' if ok else 'FAILED'}", fontsize=9, loc="left")
+        ax.set_ylabel("|F| [N]")
+        ax.set_ylim(bottom=0, top=max(limit * 1.15, float(rows[:, 1].max(initial=0.0)) * 1.1))
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time since the assembly began [s]")
+    period_ms = 1e3 * float(summary["force_trace_period_s"])
+    handles: list[Artist] = [
+        Line2D([], [], color="0.25", lw=0.9, label=f"contact force (max per {period_ms:g} ms)"),
+        Line2D([], [], color="tab:red", ls="--", lw=0.8, label=f"safety limit {limit:g} N"),
+        Patch(color="tab:blue", alpha=0.15, lw=0, label="push (--perturb push)"),
+        Patch(color="tab:red", alpha=0.12, lw=0, label="backing off"),
+    ]
+    handles += [
+        Line2D([], [], ls="", marker=m, color=c, mec="k", mew=0.5, label=name)
+        for m, c, name in _EVENT_STYLE.values()
+    ]
+    fig.legend(handles=handles, loc="outside upper right", ncol=4, fontsize=7)
+    if title:
+        fig.suptitle(title, x=0.02, ha="left", fontsize=10)
     return fig

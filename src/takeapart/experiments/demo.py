@@ -320,6 +320,7 @@ def _index_html(folder: Path, summary: dict[str, Any]) -> str:
             Section("Results", tables=(results,)),
             Section("Disassembly learning", images=learning_images, image_width=520),
             Section("Assembly forces (Fig. 6) and ILC", images=("assemble/forces.png",), image_width=900),
+            Section("Force monitoring", images=("assemble/exceptions.png",), image_width=700),
             Section(
                 _rendered_title("Disassembly replay", summary["frames_show"].get("disassembly")),
                 images=tuple(summary["frames"].get("disassembly", ())),
