@@ -6,7 +6,10 @@ libfranka on a real Panda, with the Cartesian impedance law in the arm's own 1 k
 simulator's place by implementing five members:
 
 - ``dt``: the control period [s];
-- ``reset()``: go to the start (the part assembled, at rest) and return the state;
+- ``reset()``: go to the start (the part assembled, at rest) and return the state. A real arm cannot
+  put the part back by itself: with ``[explorer] retrace_to_start = true`` (set below) the explorer
+  calls it once, before the first roll-out, and brings the part back along its own path after every
+  other (method.md §2), so ``reset()`` may be "wait until the operator has put the part in";
 - ``state()``: the latest :class:`~takeapart.control.robot.RobotState`: time; TCP position and
   quaternion (w, x, y, z); linear and angular velocity; the contact force and torque that the
   environment exerts on the part, about the TCP, with the load's weight and inertia removed. All in
@@ -34,6 +37,7 @@ Prints a table; the last line is one JSON object with the same figures.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import tempfile
 from pathlib import Path
@@ -56,12 +60,15 @@ class MyArm:
         self._driver = driver
         self.peak_force = 0.0
         """Largest contact force [N] measured since construction."""
+        self.resets = 0
+        """Calls of :meth:`reset`: on hardware, each one is the operator's work."""
 
     @property
     def dt(self) -> float:
         return self._driver.dt
 
     def reset(self) -> RobotState:
+        self.resets += 1
         return self._driver.reset()
 
     def state(self) -> RobotState:
@@ -85,6 +92,8 @@ def main() -> None:
     args = parser.parse_args()
 
     task = load_task("bulb")
+    # On hardware the part goes back along its path between roll-outs; reset() only to begin.
+    task = dataclasses.replace(task, explorer=dataclasses.replace(task.explorer, retrace_to_start=True))
     driver, _ = build_robot(task, "pointmass", start_cell=None, seed=args.seed)
     arm = MyArm(driver)
     robot: Robot = arm  # a type checker holds MyArm to the protocol (mypy examples/your_own_robot.py)
@@ -95,6 +104,7 @@ def main() -> None:
     explorer = build_explorer(task, robot, rng)
     learner = HierarchicalLearner(explorer, task.learning, rng)
     stats = learner.learn(args.episodes)
+    resets_while_learning = arm.resets
     extra = {"force_limit": task.task.force_limit, "torque_limit": task.task.torque_limit}
     skill = skill_from_learner(task, learner, explorer=task.explorer, extra=extra)
 
@@ -117,6 +127,8 @@ def main() -> None:
         "assembled": experiment.trials[0].success,
         "peak_force_N": round(arm.peak_force, 2),
         "learning_sim_time_s": round(explorer.sim_time, 2),
+        "resets_while_learning": resets_while_learning,
+        "returns_along_the_path": explorer.retraced_returns,
     }
     print("the bulb on MyArm (a point-mass stand-in behind the Robot seam)")
     for name, value in figures.items():

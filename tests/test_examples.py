@@ -25,6 +25,8 @@ def test_your_own_robot_learns_saves_and_assembles_through_the_robot_seam(tmp_pa
     assert figures["assembled"] is True
     assert 0 < figures["peak_force_N"] < 40  # in contact, under the bulb task's safety limit
     assert (tmp_path / "skill.json").is_file()
+    # the arm was reset once, to begin; the second roll-out began by running the first one back
+    assert (figures["resets_while_learning"], figures["returns_along_the_path"]) == (1, 1)
 
 
 def test_loop_diagnosis_sorts_every_run_into_one_class() -> None:

@@ -19,8 +19,9 @@ from takeapart.control.explorer import (
     subspace_frame,
 )
 from takeapart.errors import InputError
+from takeapart.geometry import Pose
 from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
-from takeapart.learning.protocol import StateKind
+from takeapart.learning.protocol import StateKind, Transition
 from takeapart.worlds.pointmass import Box, ConstraintGeometry, PointMassRobot, bulb_slot, grid_maze
 
 MAZE_CONFIG = ExplorerConfig(
@@ -595,3 +596,70 @@ def test_a_noisy_sensor_reads_quiet_in_free_space_only_through_the_filter(
         quiet.append(ex._quiet())
     assert quiet_at_least <= float(np.mean(quiet)) <= quiet_at_most
     assert ex.peak_force > 2.0  # the safety limits and peaks still see the raw wrench
+
+
+def _retracing_bulb(seed: int = 1) -> CompliantExplorer:
+    robot = PointMassRobot(bulb_slot())
+    config = dataclasses.replace(ExplorerConfig(), retrace_to_start=True)
+    return CompliantExplorer(robot, ("z", "rz"), config, np.random.default_rng(seed))
+
+
+def test_retrace_to_start_runs_the_path_back_instead_of_resetting_the_robot() -> None:
+    """As on a real arm (method.md §2): only the first roll-out resets the robot; after every other the
+    part goes back along its own path, and it is at the start when the next roll-out begins."""
+    ex = _retracing_bulb()
+    learner = HierarchicalLearner(ex, LearningConfig(max_actions=30), np.random.default_rng(1))
+    stats = learner.learn(4)
+    assert (ex.resets, ex.retraced_returns) == (1, 3)
+    kinds = [s.kind for s in learner.graph.states]
+    assert kinds.count(StateKind.DECISION) == 1
+    assert kinds.count(StateKind.TARGET) == 1
+    assert all(st.reached_target for st in stats)
+    assert len(learner.greedy_path()) == 2
+    # the part really is back: at the start's pose, locked, not merely told it is
+    start = learner.graph.states[0].place
+    ex.reset()
+    state = ex.robot.state()
+    assert np.linalg.norm(state.position - np.asarray(start.position)) < 0.5e-3
+    assert abs(_angle(Pose.of(state.position, state.quaternion)) - _angle(start)) < 1.0
+
+
+def test_the_return_cuts_the_loops_of_the_path() -> None:
+    """start → decision → dead end → back → decision → target goes back by two edges, not four."""
+    retracing = _retracing_bulb()
+    start = retracing.reset()
+    first = retracing.explore(start.place, start.directions[0])
+    names = {_dominant(d, retracing.search): d for d in first.arrival.directions}
+    dead_end = retracing.explore(first.arrival.place, names["+rz"])
+    assert dead_end.arrival.kind is StateKind.PENALTY
+    assert retracing.back(dead_end.edge).ok
+    out = retracing.explore(first.arrival.place, names["+z"])
+    assert out.arrival.kind is StateKind.TARGET
+    runs: list[tuple[RecordedEdge, bool]] = []
+    along = retracing._along
+
+    def spy(edge: RecordedEdge, *, forward: bool, here):  # type: ignore[no-untyped-def]
+        runs.append((edge, forward))
+        return along(edge, forward=forward, here=here)
+
+    retracing._along = spy  # type: ignore[method-assign]
+    retracing.reset()
+    assert runs == [(out.edge, False), (first.edge, False)]
+    assert (retracing.resets, retracing.retraced_returns) == (1, 1)
+
+
+def test_a_return_that_fails_falls_back_to_the_robots_reset() -> None:
+    ex = _retracing_bulb()
+    start = ex.reset()
+    first = ex.explore(start.place, start.directions[0])
+    assert first.ok
+
+    def fails(edge: RecordedEdge, *, forward: bool, here):  # type: ignore[no-untyped-def]
+        return Transition(False, here, None, 0, 0.0, "blocked")
+
+    ex._along = fails  # type: ignore[method-assign]
+    again = ex.reset()
+    assert (ex.resets, ex.retraced_returns) == (2, 0)
+    assert again.kind is StateKind.START
+    assert ex.same_place(again.place, start.place)
+    assert np.linalg.norm(ex.robot.state().position - np.asarray(start.place.position)) < 0.5e-3

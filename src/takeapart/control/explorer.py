@@ -231,6 +231,14 @@ class ExplorerConfig:
     direction_tolerance_deg: float = 45.0
     """Two directions found at one state are the same action when closer than this [deg]."""
 
+    # -- between roll-outs ------------------------------------------------------------------------------
+    retrace_to_start: bool = False
+    """Bring the part back to the start between roll-outs along the roll-out's own path, reversed, its
+    loops cut (method.md §2: on a robot, "by running the traversed path back"): the robot's ``reset()``
+    is then called only before the first roll-out, and again only where a return fails (on a real arm,
+    the operator puts the part back). False: every roll-out begins with ``reset()`` (the simulation puts
+    the part back at once)."""
+
     # -- recording ------------------------------------------------------------------------------------
     sample_stride: int = 4
     """Fit the primitives on every n-th control-period sample of the recorded edge."""
@@ -542,6 +550,12 @@ class CompliantExplorer:
         stiff = (cfg.follow_stiffness, cfg.follow_rot_stiffness)
         self._return_frames = self._frames(np.zeros(len(search)), stiff, stiff)
         self._plans: dict[int, tuple[RecordedEdge, _Plan, _Plan]] = {}
+        self._trail: list[tuple[RecordedEdge, bool, Observation[Pose, Direction]]] = []
+        """The motions since the part was last at the start: (edge, run forward, the state it ended at)."""
+        self.resets = 0
+        """Calls of the robot's ``reset()`` (see ``retrace_to_start``)."""
+        self.retraced_returns = 0
+        """Returns to the start along the path travelled (``retrace_to_start``)."""
         self.peak_force = 0.0
         self.peak_torque = 0.0
         self.sim_time = 0.0
@@ -562,9 +576,19 @@ class CompliantExplorer:
         """Bring the part to the start and probe there (Table I: start state, "searching for admissible
         directions"); the start's directions include every way (there is no way back).
 
+        With ``retrace_to_start``, once the start is known the part goes back along the path it
+        travelled since (see :meth:`_return_to_start`), and the start keeps the directions first
+        probed there; the robot's ``reset()`` only where that return fails.
+
         A probe that reaches the safety limits finds its direction blocked (as everywhere); the contact
         wrench exceeding them while the part is merely held at the start raises
         :class:`SafetyLimitError` (no edge to fail: the limits are too low for the start)."""
+        if self.config.retrace_to_start and self._start is not None and self._return_to_start():
+            self.retraced_returns += 1
+            self._here = self._start
+            return self._start
+        self._trail.clear()
+        self.resets += 1
         st = self.robot.reset()
         self._ref_p = np.array(st.position, dtype=np.float64)
         q = st.quaternion
@@ -606,21 +630,54 @@ class CompliantExplorer:
                 False, origin, None, self._steps - start_steps, self.sim_time - start_time, str(exc)
             )
         self._here = arrival
+        self._trail.append((edge, True, arrival))
         return Transition(True, arrival, edge, self._steps - start_steps, self.sim_time - start_time)
 
     def execute(self, edge: RecordedEdge) -> Transition[Pose, Direction, RecordedEdge]:
         """Replay a known edge from its DMP under impedance control (Algorithm 1, line 10)."""
-        origin = self._here_or(edge.origin)
-        forward, _ = self._plans_of(edge)
-        arrival = Observation(edge.arrival, edge.arrival_kind, edge.arrival_directions)
-        return self._run_plan(forward, edge.arrival, arrival, origin, edge)
+        tr = self._along(edge, forward=True, here=self._here_or(edge.origin))
+        if tr.ok:
+            self._trail.append((edge, True, tr.arrival))
+        return tr
 
     def back(self, edge: RecordedEdge) -> Transition[Pose, Direction, RecordedEdge]:
         """Return along ``edge`` with its reverse DMP (line 18, "turn back"; ref. [23])."""
-        here = self._here_or(edge.arrival)
-        _, backward = self._plans_of(edge)
+        tr = self._along(edge, forward=False, here=self._here_or(edge.arrival))
+        if tr.ok:
+            self._trail.append((edge, False, tr.arrival))
+        return tr
+
+    def _along(
+        self, edge: RecordedEdge, *, forward: bool, here: Observation[Pose, Direction]
+    ) -> Transition[Pose, Direction, RecordedEdge]:
+        """Run a known edge from its primitives, forward (its DMP) or back (its reverse DMP)."""
+        plans = self._plans_of(edge)
+        if forward:
+            arrival = Observation(edge.arrival, edge.arrival_kind, edge.arrival_directions)
+            return self._run_plan(plans[0], edge.arrival, arrival, here, edge)
         origin = Observation(edge.origin, edge.origin_kind, edge.origin_directions)
-        return self._run_plan(backward, edge.origin, origin, here, edge)
+        return self._run_plan(plans[1], edge.origin, origin, here, edge)
+
+    def _return_to_start(self) -> bool:
+        """Run the motions since the start back, last first, each edge the other way, with the loops of
+        the path cut (an excursion into a dead end and back is not run again); True when the part has
+        arrived at the start."""
+        assert self._start is not None
+        states = [self._start]
+        chain: list[tuple[RecordedEdge, bool]] = []
+        for edge, forward, end in self._trail:
+            again = next((i for i, o in enumerate(states) if self.same_place(o.place, end.place)), None)
+            if again is None:
+                chain.append((edge, forward))
+                states.append(end)
+            else:  # back at a state of the path: what lay between is a loop
+                del chain[again:]
+                del states[again + 1 :]
+        self._trail.clear()
+        for (edge, forward), here in zip(reversed(chain), reversed(states[1:]), strict=True):
+            if not self._along(edge, forward=not forward, here=here).ok:
+                return False
+        return self.same_place(self._place(), self._start.place)
 
     def same_place(self, a: Pose, b: Pose) -> bool:
         """Whether two poses are one key state (method.md §2: within the place tolerances)."""

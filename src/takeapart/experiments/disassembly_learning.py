@@ -83,6 +83,11 @@ class RunResult:
     peak_torque: float
     sim_time: float
     wall_time: float
+    robot_resets: int
+    """Calls of the robot's ``reset()``: one per roll-out, or with ``[explorer] retrace_to_start`` one,
+    plus one for every return to the start that failed."""
+    retraced_returns: int
+    """Roll-outs begun by running the previous one's path back (``retrace_to_start``)."""
     statement: str
     """Why the run did not disassemble (empty when it did)."""
     states: tuple[tuple[int, str, tuple[float, float]], ...]
@@ -351,6 +356,8 @@ def learn_run(
         peak_torque=explorer.peak_torque,
         sim_time=explorer.sim_time,
         wall_time=time.perf_counter() - wall0,
+        robot_resets=explorer.resets,
+        retraced_returns=explorer.retraced_returns,
         statement=_statement(task, learner, stats),
         states=states,
         edges=tuple(edges),
@@ -485,6 +492,8 @@ def summary_from_results(results: LearningResults) -> dict[str, Any]:
         "peak_torque_Nm": [round(r.peak_torque, 5) for r in runs],
         "sim_time_s": [round(r.sim_time, 3) for r in runs],
         "wall_time_s": [round(r.wall_time, 3) for r in runs],
+        "robot_resets": [r.robot_resets for r in runs],
+        "retraced_returns": [r.retraced_returns for r in runs],
         "start": [list(r.start) for r in runs],
         "statements": [r.statement for r in runs],
     }
