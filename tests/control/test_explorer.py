@@ -151,6 +151,7 @@ def test_learner_over_the_explorer_finds_the_bulb_graph() -> None:
     assert len(learner.greedy_path()) == 2
     assert all(st.reached_target for st in stats)
     assert stats[-1].actions == 2
+    assert (ex.resets, ex.retraced_returns) == (4, 0)  # the default: the robot's reset every roll-out
 
 
 def test_mirrored_lock_is_found_turning_the_other_way() -> None:

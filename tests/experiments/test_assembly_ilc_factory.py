@@ -96,3 +96,19 @@ def test_a_push_on_a_robot_that_cannot_be_pushed_is_refused() -> None:
     assert push is not None
     with pytest.raises(InputError, match="push=10: this robot cannot be pushed"):
         push(object(), 0, 5.0)  # type: ignore[arg-type]
+
+
+def test_a_push_leaves_the_scene_alone_and_the_others_keep_what_the_skill_had() -> None:
+    """A push acts during the assembly only; the scene perturbations add to the skill's own scene
+    (its grasp offset, its sensor noise unless ``sensor`` is given)."""
+    stored = dataclasses.replace(
+        BulbSceneParams(), force_noise=0.5, torque_noise=0.01, grasp_offset=(2e-4, 0, 0)
+    )
+    alone = sim_factory("bulb", stored, perturbations=Perturbations(push=45.0), seed=3)(0).scene.params
+    assert alone == stored
+    grasped = sim_factory("bulb", stored, perturbations=Perturbations(grasp=5e-4), seed=3)(0).scene.params
+    assert (grasped.force_noise, grasped.torque_noise) == (0.5, 0.01)
+    assert grasped.grasp_offset != stored.grasp_offset
+    assert abs(grasped.grasp_offset[0] - 2e-4) <= 5e-4
+    noisy = sim_factory("bulb", stored, perturbations=Perturbations(sensor=1.0), seed=3)(0).scene.params
+    assert noisy.force_noise == 1.0

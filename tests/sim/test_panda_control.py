@@ -190,9 +190,20 @@ def test_a_push_reads_on_the_wrist_sensor_as_the_force_it_is_for_as_long_as_it_l
     assert np.abs(torque[during]).max() < 1e-6
     assert np.linalg.norm(force[np.argmin(np.abs(t - 0.3 - robot.dt))]) == pytest.approx(np.linalg.norm(peak))
 
+    # a push replaced mid-way stops at once, not when the new one begins
     robot.push(peak, delay=0.0, duration=0.4)
+    for _ in range(100):
+        robot.step()
+    robot.push(peak, delay=0.3, duration=0.4)
+    assert max(np.linalg.norm(robot.step().force) for _ in range(250)) < 1e-9
+    # a reset cancels a push under way: were it kept, it would come back within 1.5 s of the reset
     robot.reset(_free_pose(robot.scene))
-    assert max(np.linalg.norm(robot.step().force) for _ in range(100)) < 1e-9
+    robot.command(ImpedanceCommand(position=start.position, quaternion=start.quaternion, stiffness=STIFF))
+    robot.push(peak, delay=0.0, duration=0.4)
+    for _ in range(50):
+        robot.step()
+    robot.reset(_free_pose(robot.scene))
+    assert max(np.linalg.norm(robot.step().force) for _ in range(1500)) < 1e-9
     with pytest.raises(ValueError, match="expected delay ≥ 0 and duration > 0"):
         robot.push(peak, delay=-1.0, duration=0.4)
     with pytest.raises(ValueError, match="expected three finite numbers"):

@@ -233,11 +233,11 @@ class ExplorerConfig:
 
     # -- between roll-outs ------------------------------------------------------------------------------
     retrace_to_start: bool = False
-    """Bring the part back to the start between roll-outs along the roll-out's own path, reversed, its
-    loops cut (method.md §2: on a robot, "by running the traversed path back"): the robot's ``reset()``
-    is then called only before the first roll-out, and again only where a return fails (on a real arm,
-    the operator puts the part back). False: every roll-out begins with ``reset()`` (the simulation puts
-    the part back at once)."""
+    """Before each roll-out but the first, bring the part back to the start along the previous
+    roll-out's own path, reversed, its loops cut (method.md §2: on a robot, "by running the traversed
+    path back"): the robot's ``reset()`` is then called before the first roll-out only, and again only
+    where a return fails (on a real arm, the operator puts the part back). False: every roll-out begins
+    with ``reset()`` (the simulation puts the part back at once)."""
 
     # -- recording ------------------------------------------------------------------------------------
     sample_stride: int = 4
@@ -555,7 +555,8 @@ class CompliantExplorer:
         self.resets = 0
         """Calls of the robot's ``reset()`` (see ``retrace_to_start``)."""
         self.retraced_returns = 0
-        """Returns to the start along the path travelled (``retrace_to_start``)."""
+        """Returns to the start along the path travelled (``retrace_to_start``; one that had no way to
+        go, the part being at the start already, is not counted)."""
         self.peak_force = 0.0
         self.peak_torque = 0.0
         self.sim_time = 0.0
@@ -577,14 +578,13 @@ class CompliantExplorer:
         directions"); the start's directions include every way (there is no way back).
 
         With ``retrace_to_start``, once the start is known the part goes back along the path it
-        travelled since (see :meth:`_return_to_start`), and the start keeps the directions first
-        probed there; the robot's ``reset()`` only where that return fails.
+        travelled since (see :meth:`_return_to_start`), and the start keeps the directions probed
+        there before; the robot's ``reset()`` (and a new probe) only where that return fails.
 
         A probe that reaches the safety limits finds its direction blocked (as everywhere); the contact
         wrench exceeding them while the part is merely held at the start raises
         :class:`SafetyLimitError` (no edge to fail: the limits are too low for the start)."""
         if self.config.retrace_to_start and self._start is not None and self._return_to_start():
-            self.retraced_returns += 1
             self._here = self._start
             return self._start
         self._trail.clear()
@@ -677,6 +677,14 @@ class CompliantExplorer:
         for (edge, forward), here in zip(reversed(chain), reversed(states[1:]), strict=True):
             if not self._along(edge, forward=not forward, here=here).ok:
                 return False
+        if chain:
+            self.retraced_returns += 1
+        # Each edge ends within the place tolerance of its recorded end; hold the start's own pose, so
+        # that the edges explored from it next begin where the start is.
+        try:
+            self._settle(self._start_s, self.config.settle_time)
+        except _Abort:
+            return False
         return self.same_place(self._place(), self._start.place)
 
     def same_place(self, a: Pose, b: Pose) -> bool:

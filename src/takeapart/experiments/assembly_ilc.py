@@ -372,7 +372,8 @@ class Perturbations:
     """
 
     grasp: float = 0.0
-    """[m] the part sits up to ± this off its nominal grasp, along x and y (uniform)."""
+    """[m] the part sits up to ± this off its grasp (the scene's ``grasp_offset``), along x and y
+    (uniform)."""
     casing: float = 0.0
     """[m] the fixed part sits up to ± this off its pose, along x and y (uniform), on top of ``--offset``."""
     casing_deg: float = 0.0
@@ -380,7 +381,8 @@ class Perturbations:
     friction: tuple[float, float] | None = None
     """Friction coefficient drawn uniformly from this range (None: the scene's)."""
     sensor: float = 0.0
-    """[N] std of the force sensor noise per axis; the torque noise is this × :data:`TORQUE_LEVER`."""
+    """[N] std of the force sensor noise per axis; the torque noise is this × :data:`TORQUE_LEVER`
+    (0: the scene's own noise, the skill's ``[scene] force_noise``)."""
     push: float = 0.0
     """[N] peak of a push on the part during the assembly: a half sine of :data:`PUSH_DURATION`, in a
     random direction, starting at a random moment of the assembly's nominal duration (someone bumping
@@ -416,7 +418,12 @@ class Perturbations:
     @property
     def any(self) -> bool:
         """Whether anything is perturbed."""
-        return bool(self.grasp or self.casing or self.casing_deg or self.friction or self.sensor or self.push)
+        return self.any_in_scene or bool(self.push)
+
+    @property
+    def any_in_scene(self) -> bool:
+        """Whether the scene of a trial is perturbed (all but the push, which acts during the assembly)."""
+        return bool(self.grasp or self.casing or self.casing_deg or self.friction or self.sensor)
 
     def as_dict(self) -> dict[str, object]:
         """For ``summary.json``."""
@@ -516,10 +523,11 @@ def sim_factory(
 
     def make(trial: int) -> Robot:
         p = base
-        if trial >= 0 and perturb.any:
+        if trial >= 0 and perturb.any_in_scene:
             rng = np.random.default_rng([seed, trial])
             u = rng.uniform(-1.0, 1.0, size=5)
             dx, dy, dz, drz = p.offset
+            gx, gy, gz = p.grasp_offset
             changes: dict[str, Any] = {
                 "offset": (
                     dx + perturb.casing * u[0],
@@ -527,11 +535,12 @@ def sim_factory(
                     dz,
                     drz + perturb.casing_deg * u[2],
                 ),
-                "grasp_offset": (perturb.grasp * u[3], perturb.grasp * u[4], 0.0),
-                "force_noise": perturb.sensor,
-                "torque_noise": perturb.sensor * TORQUE_LEVER,
+                "grasp_offset": (gx + perturb.grasp * u[3], gy + perturb.grasp * u[4], gz),
                 "noise_seed": int(rng.integers(2**31)),
             }
+            if perturb.sensor:  # else the scene's own noise (a skill learned with a noisy sensor keeps it)
+                changes["force_noise"] = perturb.sensor
+                changes["torque_noise"] = perturb.sensor * TORQUE_LEVER
             if perturb.friction is not None:
                 changes["friction"] = float(rng.uniform(*perturb.friction))
             p = dataclasses.replace(p, **changes)
