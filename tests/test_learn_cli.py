@@ -58,6 +58,20 @@ def test_learn_bulb_on_the_point_mass(tmp_path: Path) -> None:
     summary = _check_outputs(tmp_path, 2, 2)
     assert summary["success"] == [True, True]
     assert "disassembled in the last roll-out: 2/2" in proc.stdout
+    assert (summary["robot_resets"], summary["retraced_returns"]) == ([2, 2], [0, 0])
+    assert "returns to the start" not in proc.stdout
+
+
+def test_learn_with_returns_along_the_path_resets_the_robot_once(tmp_path: Path) -> None:
+    task = tmp_path / "bulb_retrace.toml"
+    task.write_text('[task]\nscene = "bulb"\nsearch = ["z", "rz"]\n[explorer]\nretrace_to_start = true\n')
+    out = tmp_path / "out"
+    proc = _learn(str(task), "--world", "pointmass", "--episodes", "3", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["success"] == [True]
+    assert (summary["robot_resets"], summary["retraced_returns"]) == ([1], [2])
+    assert "returns to the start along the path: 2; robot resets: 1 (1 to begin the runs)" in proc.stdout
 
 
 def test_learn_bulb_on_the_simulated_panda(tmp_path: Path) -> None:

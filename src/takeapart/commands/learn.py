@@ -130,6 +130,11 @@ def _print_table(summary: dict[str, Any], out: Path) -> None:
     mean = " ".join(f"{v:.2f}" for v in summary["actions_mean"])
     print(f"actions per roll-out (mean over runs): {mean}")
     print(f"disassembled in the last roll-out: {sum(summary['success'])}/{runs}")
+    if any(summary["retraced_returns"]):  # [explorer] retrace_to_start
+        print(
+            f"returns to the start along the path: {sum(summary['retraced_returns'])}; "
+            f"robot resets: {sum(summary['robot_resets'])} ({runs} to begin the runs)"
+        )
     for i, statement in enumerate(summary["statements"]):
         if statement:
             print(f"run {i}: {statement}")
