@@ -416,11 +416,6 @@ class Perturbations:
                 raise ValueError(f"friction = {lo}:{hi}: expected 0 ≤ LO ≤ HI ≤ 2")
 
     @property
-    def any(self) -> bool:
-        """Whether anything is perturbed."""
-        return self.any_in_scene or bool(self.push)
-
-    @property
     def any_in_scene(self) -> bool:
         """Whether the scene of a trial is perturbed (all but the push, which acts during the assembly)."""
         return bool(self.grasp or self.casing or self.casing_deg or self.friction or self.sensor)

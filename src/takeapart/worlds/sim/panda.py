@@ -51,8 +51,7 @@ from takeapart.control.impedance import (
 from takeapart.control.robot import ImpedanceCommand, RobotState
 from takeapart.errors import InputError
 from takeapart.geometry import Pose
-from takeapart.worlds.sim import MAX_FORCE_NOISE, MAX_TORQUE_NOISE
-from takeapart.worlds.sim.scene import Scene
+from takeapart.worlds.sim.scene import Scene, check_sensor_noise
 
 FloatArray = NDArray[np.float64]
 
@@ -294,11 +293,7 @@ class PandaRobot:
         self.torque_noise = float(
             torque_noise if torque_noise is not None else getattr(params, "torque_noise", 0.0)
         )
-        if not (0 <= self.force_noise <= MAX_FORCE_NOISE and 0 <= self.torque_noise <= MAX_TORQUE_NOISE):
-            raise ValueError(
-                f"force_noise = {self.force_noise}, torque_noise = {self.torque_noise}: expected standard "
-                f"deviations from 0 to {MAX_FORCE_NOISE:g} N and {MAX_TORQUE_NOISE:g} N·m"
-            )
+        check_sensor_noise(self.force_noise, self.torque_noise)
         self._seed = int(seed if seed is not None else getattr(params, "noise_seed", 0))
         self._rng = np.random.default_rng(self._seed)
         self._controller = ImpedanceController(7, m.opt.timestep, controller, solve=self._solve6)

@@ -90,12 +90,20 @@ def check_perturbations(params: Any) -> None:
             f"offset = {list(offset)}, grasp_offset = {list(grasp)}: expected perturbations within 10 mm "
             "and 10°"
         )
-    noise = (("force_noise", MAX_FORCE_NOISE, "N"), ("torque_noise", MAX_TORQUE_NOISE, "N·m"))
-    for name, most, unit in noise:
-        value = getattr(params, name)
+    check_sensor_noise(params.force_noise, params.torque_noise)
+    if params.noise_seed < 0:
+        raise ValueError(f"noise_seed = {params.noise_seed}: expected a non-negative integer")
+
+
+def check_sensor_noise(force_noise: float, torque_noise: float) -> None:
+    """Validate the wrist sensor's noise (standard deviations per axis, up to :data:`MAX_FORCE_NOISE`
+    and :data:`MAX_TORQUE_NOISE`); raises ``ValueError`` naming the field."""
+    noise = (
+        ("force_noise", force_noise, MAX_FORCE_NOISE, "N"),
+        ("torque_noise", torque_noise, MAX_TORQUE_NOISE, "N·m"),
+    )
+    for name, value, most, unit in noise:
         if not (math.isfinite(value) and 0 <= value <= most):
             raise ValueError(
                 f"{name} = {value}: expected a finite standard deviation from 0 to {most:g} {unit}"
             )
-    if params.noise_seed < 0:
-        raise ValueError(f"noise_seed = {params.noise_seed}: expected a non-negative integer")
