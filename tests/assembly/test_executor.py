@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import json
 import math
 
 import numpy as np
 import pytest
 
-from takeapart.assembly.executor import ExecutionConfig, assemble, disassemble
+from takeapart.assembly.executor import ExecutionConfig, ExecutionResult, assemble, disassemble
 from takeapart.assembly.ilc import EdgeCorrection
 from takeapart.assembly.policy import AssemblyPolicy, assembly_policy
 from takeapart.control.edges import RecordedEdge
@@ -166,6 +167,31 @@ def test_the_reference_is_the_recorded_wrench_sign_flipped_at_the_same_phase(
             np.testing.assert_allclose(a.reference[k, 3:], [0.0, -0.3 * s_k, 0.5 * s_k], atol=0.02)
 
 
+def test_assembly_replays_the_damping_the_edges_were_recorded_with(
+    learned: tuple[list[RecordedEdge], ExplorerConfig],
+) -> None:
+    """The compliance of disassembly is its stiffness, frames and damping: a task that explores at
+    ζ = 0.7 assembles at ζ = 0.7, every command of it (the give-up's hold too)."""
+    edges, config = learned
+    policy = assembly_policy(edges, dataclasses.replace(config, damping_ratio=0.7))
+    assert policy.damping_ratio == 0.7
+    zetas: list[float] = []
+
+    class Log(_CommandLog):
+        def command(self, cmd) -> None:  # type: ignore[no-untyped-def]
+            zetas.append(cmd.damping_ratio)
+            self.robot.command(cmd)
+
+    robot = PointMassRobot(GEOMETRY, seed=3)
+    robot.reset()
+    assert disassemble(Log(robot), policy).success  # type: ignore[arg-type]
+    assert assemble(Log(robot), policy).success  # type: ignore[arg-type]
+    failed = assemble(Log(_blocked_robot(policy)), policy, ExecutionConfig(max_retries=0))  # type: ignore[arg-type]
+    assert not failed.success
+    assert len(zetas) > 1000
+    assert set(zetas) == {0.7}
+
+
 def test_a_path_whose_edges_do_not_meet_is_refused(
     learned: tuple[list[RecordedEdge], ExplorerConfig],
 ) -> None:
@@ -273,6 +299,54 @@ def test_every_retry_meets_the_jam_before_it_gives_up(policy: AssemblyPolicy) ->
     for trace in result.traces:
         d = np.diff(trace.progress)
         assert np.all(d <= 1e-12), (trace.edge, d.max(), np.argmax(d), len(d))
+
+
+def _pushed_up(policy: AssemblyPolicy, peak: float, *, delay: float, duration: float) -> ExecutionResult:
+    """Assemble while someone pushes the part up (+z, out of the casing) with a half sine of ``peak`` N:
+    the exit channel lets it move, so the wrist sensor reads the push (a wall would take it)."""
+    robot = PointMassRobot(GEOMETRY, seed=3)
+    robot.reset()
+    assert disassemble(robot, policy).success
+    robot.push([0.0, 0.0, peak], delay=delay, duration=duration)
+    return assemble(robot, policy)
+
+
+def test_a_slow_push_backs_off_on_the_rising_force_below_the_limit(policy: AssemblyPolicy) -> None:
+    """The rule of ref. [11] on its own: a deviation that keeps rising while the motion is slowed is met by
+    a back-off, long before the safety limit (here the push never reaches it)."""
+    config = ExecutionConfig()
+    delay, duration, peak = 1.0, 2.0, 0.5 * config.force_limit
+    assert _pushed_up(policy, 0.0, delay=delay, duration=duration).events == ()  # nothing without it
+    result = _pushed_up(policy, peak, delay=delay, duration=duration)
+    assert result.success, result.reason
+    kinds = [e.kind for e in result.events]
+    first = kinds.index("backoff")
+    assert "slowdown" in kinds[:first]
+    assert kinds[first + 1] == "retry"
+    backoff = result.events[first]
+    assert delay < backoff.time < delay + duration / 2  # while the push still rises ...
+    assert config.force_tolerance < backoff.force < peak  # ... below its peak, far below the limit
+
+
+def test_a_retry_is_judged_on_its_own_measurements(policy: AssemblyPolicy) -> None:
+    """Someone leans on the part for 4 s (25 N, rising for 2 s). A retry into the still-rising push backs
+    off again only once its own window shows the rise, not at its first step on the deviation the back-off
+    measured (which spent the retries in milliseconds and gave up); once the push falls, a slowed motion
+    waits it out: no back-off below the limit while the deviation falls."""
+    config = ExecutionConfig()
+    delay, duration = 1.0, 4.0
+    result = _pushed_up(policy, 25.0, delay=delay, duration=duration)
+    assert result.success, result.reason
+    events = result.events
+    again = [(a, b) for a, b in itertools.pairwise(events) if a.kind == "retry" and b.kind == "backoff"]
+    assert again  # a retry into the rising push is met by another back-off ...
+    for retry, backoff in again:
+        assert backoff.time - retry.time >= config.rise_window - 1e-9, (retry, backoff)  # ... a window on
+    below = [e for e in events if e.kind == "backoff" and e.force < config.force_limit]
+    assert len(below) >= 2
+    for e in below:
+        assert e.time < delay + duration / 2 + config.rise_window, e  # the push was rising
+    assert any(e.kind == "retry" and e.time > delay + duration / 2 for e in events)  # retried as it fell
 
 
 def test_lateral_offset_ilc_reduces_force_error(policy: AssemblyPolicy) -> None:

@@ -81,6 +81,38 @@ def test_wall_stops_the_part_with_a_spring_force() -> None:
     assert st.force[2] < 0
 
 
+def test_a_push_moves_the_part_and_reads_on_the_sensor_unless_a_wall_takes_it() -> None:
+    """The point mass takes a push as the Panda does (a half sine at the TCP): in free space it moves the
+    part by F/K at its slow peak and the sensor reads it; pressed into the slot's wall, the wall takes it
+    and the sensor reads almost nothing; a reset cancels a push under way."""
+    k = (500.0, 500.0, 500.0, 20.0, 20.0, 20.0)
+    peak, duration = np.array([0.0, 4.0, -3.0]), 4.0  # slow: the part follows quasi-statically
+    robot = PointMassRobot(FREE)
+    _hold(robot, (0, 0, 0), 0.0, k, seconds=0.1)
+    robot.push(peak, delay=0.5, duration=duration)
+    st = _hold(robot, (0, 0, 0), 0.0, k, seconds=0.5 + duration / 2)  # to the push's peak
+    np.testing.assert_allclose(st.force, peak, atol=1e-5)  # the last step began 1 ms before the peak
+    # F/K, lagging by the critically damped 2 kg on 500 N/m (ω = 16 rad/s against the push's 0.8)
+    np.testing.assert_allclose(st.position, peak / 500.0, rtol=0.015, atol=1e-6)
+    st = _hold(robot, (0, 0, 0), 0.0, k, seconds=duration / 2 + 0.5)  # over: back at the set point
+    np.testing.assert_allclose(st.force, 0.0)
+    np.testing.assert_allclose(st.position, 0.0, atol=1e-5)  # of the 8 mm it moved
+
+    slot = PointMassRobot(bulb_slot())  # locked in the slot: the walls above and below take a push up
+    slot.push([0.0, 0.0, 20.0], delay=0.0, duration=duration)
+    st = _hold(slot, (0, 0, 0), 0.0, (3000, 3000, 500, 20, 20, 20), seconds=duration / 2)
+    assert st.position[2] < 3e-4 + 4e-4  # the clearance and the wall spring's give (20 N at 5e4 N/m)
+    assert abs(st.force[2]) < 0.5, st.force  # the push minus the wall's answer
+
+    robot.push(peak, delay=0.0, duration=duration)
+    _hold(robot, (0, 0, 0), 0.0, k, seconds=0.5)
+    robot.reset()
+    st = _hold(robot, (0, 0, 0), 0.0, k, seconds=duration)
+    np.testing.assert_allclose(st.force, 0.0)
+    with pytest.raises(ValueError, match="expected delay ≥ 0"):
+        robot.push(peak, delay=-1.0, duration=1.0)
+
+
 def _press_and_push(normal: float, tangential: float, seconds: float = 3.0) -> tuple[np.ndarray, np.ndarray]:
     """Press the part onto the wall y = 0 with ``normal`` [N] and push it along x with ``tangential``
     (no stiffness along x); the x velocities and contact forces y of the last half second."""

@@ -73,8 +73,6 @@ class ExecutionConfig:
     """[m] the assembly succeeded when the part ends this close to the assembled pose ..."""
     angle_tolerance_deg: float = 3.0
     """... and this close in orientation."""
-    damping_ratio: float = 1.0
-    """ζ of the impedance law."""
     correction_blend_time: float = 0.2
     """[s] at the start of an edge, the ILC offset still applied at the key state (the previous edge's
     last one, or none) fades into the new edge's own over this time: each edge's correction is learned
@@ -153,6 +151,8 @@ class _Run:
 
     robot: Robot
     config: ExecutionConfig
+    damping_ratio: float
+    """ζ of every command: the policy's (the compliance of disassembly)."""
     observer: Observer | None = None
     time: float = 0.0
     peak_force: float = 0.0
@@ -231,7 +231,7 @@ def _give_up(run: _Run, edge: AssemblyEdge, i: int, reason: str, kind: str, s: f
         stiffness=edge.stiffness[i],
         frame_position=edge.frames_p[i],
         frame_orientation=edge.frames_o[i],
-        damping_ratio=run.config.damping_ratio,
+        damping_ratio=run.damping_ratio,
     )
     for _ in range(max(1, round(run.config.settle_time / run.robot.dt))):
         run.step(hold)
@@ -265,7 +265,11 @@ def _run_edge(
     nu_cap = 1.0
     blend = min(1.0, dt / cfg.nu_time_constant)
     window = max(1, round(cfg.rise_window / dt))
-    history = [0.0] * window
+    # The deviation of the last `window` steps of this try: "rising" compares with the one a window ago,
+    # so a try (the edge's first, or a retry) is judged on what it measured itself: a retry into a push
+    # that is still rising backs off again a window later, not at its first step on the deviation the
+    # back-off measured.
+    history = [math.inf] * window
     slowed = False
     retries = 0
     backoff_left = 0.0
@@ -293,7 +297,7 @@ def _run_edge(
                 else:
                     carrying = False
             offset = (dp, dphi) if correction is not None or carrying else None
-        st = run.step(_command(edge, i, state, offset, cfg.damping_ratio))
+        st = run.step(_command(edge, i, state, offset, run.damping_ratio))
         elapsed += dt
         f_mag = math.sqrt(float(st.force @ st.force))
         m_mag = math.sqrt(float(st.torque @ st.torque))
@@ -358,6 +362,7 @@ def _run_edge(
                     wrench.pop()
                 nu_cap *= cfg.retry_slowdown
                 nu = min(law, nu_cap)
+                history = [math.inf] * window
                 run.events.append(Event("retry", run.time, edge.index, s, f_mag))
             continue
         if s_own >= 1.0:
@@ -399,7 +404,7 @@ def _execute(
     corrections: Sequence[EdgeCorrection] | None,
     observer: Observer | None,
 ) -> ExecutionResult:
-    run = _Run(robot, config, observer)
+    run = _Run(robot, config, policy.damping_ratio, observer)
     edges = policy.edges if reverse else tuple(reversed(policy.edges))
     traces = []
     reason = ""

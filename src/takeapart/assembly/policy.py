@@ -77,6 +77,8 @@ class AssemblyPolicy:
     goal: Pose
     """The assembled pose (the start state of disassembly) where assembly must end."""
     search: tuple[str, ...]
+    damping_ratio: float = 1.0
+    """ζ of the impedance law the edges were recorded with (the explorer's), replayed with their stiffness."""
 
     @property
     def path_length(self) -> int:
@@ -178,4 +180,10 @@ def assembly_policy(
                 edge.arrival,
             )
         )
-    return AssemblyPolicy(tuple(reversed(edges)), path[-1].arrival, path[0].origin, tuple(path[0].search))
+    return AssemblyPolicy(
+        tuple(reversed(edges)),
+        path[-1].arrival,
+        path[0].origin,
+        tuple(path[0].search),
+        config.damping_ratio,
+    )

@@ -286,6 +286,11 @@ def filter_tangent(tangent: FloatArray, increment: FloatArray, gain: float) -> F
 
     ``tangent`` and ``increment`` are (k,) in scaled coordinates; ``gain`` λ per scaled unit. The
     projection keeps the filter from changing the norm; it turns t towards the motion.
+
+    Unlike the frames of a recorded path (:mod:`takeapart.primitives.frames`), this filter is not
+    re-initialised when the motion reverses (method.md §3): here t is the direction the explorer drives
+    along, and an increment against it is the part bouncing off a wall or jittering at a stop (about
+    1 % of the steps of a bulb run), which must not turn the follow around; a stop ends the follow.
     """
     along = float(tangent @ increment)
     t = tangent + gain * (increment - along * tangent)
@@ -844,7 +849,7 @@ class CompliantExplorer:
         return w
 
     def _settle(self, target: FloatArray, duration: float) -> RobotState:
-        """Hold ``target`` with the probe stiffness until at rest (or ``duration``)."""
+        """Hold ``target`` with the probe stiffness for ``duration`` seconds (enough to come to rest)."""
         r_p, r_o, k = self._hold_frames()
         self._command(target, r_p, r_o, k)
         st = self.robot.state()

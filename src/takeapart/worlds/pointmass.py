@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from takeapart.control.impedance import validate_gains, validate_set_point
 from takeapart.control.robot import ImpedanceCommand, RobotState
 from takeapart.errors import InputError
+from takeapart.worlds.push import Push
 
 __all__ = [
     "Box",
@@ -188,6 +189,10 @@ class PointMassRobot:
         self._u = [0.0] * 4
         self._v = [0.0] * 4
         self._time = 0.0
+        self._push: Push | None = None
+        """The push scheduled or under way, see :meth:`push`."""
+        self._push_now = [0.0, 0.0, 0.0]
+        """The push's force in the step under way (measured with the contact)."""
         self._state = self.reset()
 
     @property
@@ -202,6 +207,8 @@ class PointMassRobot:
         self._v = [0.0] * 4
         self._inside = None
         self._time = 0.0
+        self._push = None
+        self._push_now = [0.0, 0.0, 0.0]
         self.command(
             ImpedanceCommand(
                 position=np.array(g.start_position, dtype=np.float64),
@@ -252,6 +259,16 @@ class PointMassRobot:
         # Keep the arrays alive so that their ids cannot be reused by new objects.
         self._gains_key = key
         self._gains_refs = (cmd.stiffness, cmd.frame_position, cmd.frame_orientation)
+
+    def push(self, force: npt.ArrayLike, *, delay: float, duration: float) -> None:
+        """Schedule an external push on the part, as :meth:`takeapart.worlds.sim.panda.PandaRobot.push`
+        does: a half sine of force at the part (the TCP: no moment), peak ``force``, over ``duration``
+        seconds from ``delay`` seconds after now. It moves the part and the sensor reads it with the
+        contact force. One push at a time (a new one replaces the one scheduled, which stops at once);
+        :meth:`reset` cancels it.
+        """
+        self._push = Push.schedule(force, now=self._time, delay=delay, duration=duration)
+        self._push_now = [0.0, 0.0, 0.0]
 
     def _contact(self, applied: list[float]) -> list[float]:
         """The wall's generalised force in u-space (4,): spring-damper along the penetration, friction
@@ -340,7 +357,7 @@ class PointMassRobot:
     def _measure(self, contact: list[float]) -> RobotState:
         r = self.geometry.radius
         u, v = self._u, self._v
-        force = np.array(contact[:3])
+        force = np.array(contact[:3]) + self._push_now
         torque = np.array([0.0, 0.0, r * contact[3]])
         noise = self.params.force_noise
         if noise > 0.0:
@@ -373,6 +390,14 @@ class PointMassRobot:
         err = math.remainder(c.angle - x3 / r, 2.0 * math.pi)
         tau = c.k_z * err - c.d_z * (v3 / r) + c.wrench[5]
         tau = min(max(tau, -p.max_torque), p.max_torque)
+        if self._push is not None:
+            push = self._push.force_at(self._time)
+            if push is None:
+                self._push = None
+                self._push_now = [0.0, 0.0, 0.0]
+            else:
+                self._push_now = push.tolist()
+                f_cmd = [f + fp for f, fp in zip(f_cmd, self._push_now, strict=True)]
         applied = [*f_cmd, tau / r]  # the torque as a force on the arc coordinate (lever r)
         contact = self._contact(applied)
         acc = [(f + fc) / p.mass for f, fc in zip(f_cmd, contact[:3], strict=True)]

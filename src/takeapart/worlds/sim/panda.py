@@ -35,7 +35,6 @@ Where the simulation is kinder than a real Panda (say so when quoting its figure
 
 from __future__ import annotations
 
-import math
 from importlib import resources
 
 import mujoco
@@ -51,6 +50,7 @@ from takeapart.control.impedance import (
 from takeapart.control.robot import ImpedanceCommand, RobotState
 from takeapart.errors import InputError
 from takeapart.geometry import Pose
+from takeapart.worlds.push import Push
 from takeapart.worlds.sim.scene import Scene, check_sensor_noise
 
 FloatArray = NDArray[np.float64]
@@ -329,8 +329,8 @@ class PandaRobot:
         self._v_wrist_rot = d.site_xmat[self._wrist]
         self._v_push = d.xfrc_applied[self._part]
         self._v_part_com = d.xipos[self._part]
-        self._push: tuple[float, float, FloatArray] | None = None
-        """A scheduled push: (start time, duration, peak force), see :meth:`push`."""
+        self._push: Push | None = None
+        """The push scheduled or under way, see :meth:`push`."""
         self._command: ImpedanceCommand | None = None
         self.reset()
 
@@ -439,28 +439,18 @@ class PandaRobot:
             delay: [s] from now to the start of the push, ≥ 0.
             duration: [s] of the push, > 0.
         """
-        peak = np.array(force, dtype=float)
-        if peak.shape != (3,) or not np.isfinite(peak).all():
-            raise ValueError(f"push force = {force!r}: expected three finite numbers [N]")
-        if not (math.isfinite(delay) and delay >= 0.0) or not (math.isfinite(duration) and duration > 0.0):
-            raise ValueError(
-                f"push delay = {delay}, duration = {duration}: expected delay ≥ 0 and duration > 0 [s]"
-            )
+        push = Push.schedule(force, now=self.data.time, delay=delay, duration=duration)
         self._v_push[:] = 0.0  # a push replaced mid-way stops now, not when the new one starts
-        self._push = (self.data.time + delay, duration, peak)
+        self._push = push
 
     def _apply_push(self) -> None:
         """Write the push of the coming step into ``xfrc_applied`` (zero it, and drop it, once over)."""
         assert self._push is not None
-        start, duration, peak = self._push
-        s = (self.data.time - start) / duration
-        if s < 0.0:
-            return
-        if s >= 1.0:
+        force = self._push.force_at(self.data.time)
+        if force is None:
             self._v_push[:] = 0.0
             self._push = None
             return
-        force = peak * math.sin(math.pi * s)
         self._v_push[:3] = force
         self._v_push[3:] = np.cross(self._v_tcp - self._v_part_com, force)
 
