@@ -66,7 +66,6 @@ def test_demo_writes_a_report_with_its_figures(demo: Path) -> None:
     assert summary["assembly"]["trials"] == 1
     assert summary["assembly"]["disassembly_success"] == [True]  # replayed, not handed over
     assert summary["assembly"]["success"] == [True]
-    assert summary["frames_show"]["assembly"]["success"] is True
     assert summary["assembly"]["ilc_cycle_success"] == [True, True]
     assert len(summary["assembly"]["ilc_rms_force_error_N"]) == 2
     # the rendered runs are checked, and the report says what they show

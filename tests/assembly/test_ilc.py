@@ -82,6 +82,10 @@ def test_deadband_and_saturation() -> None:
         np.zeros((n, 3)), big, frames, 100.0, gain=0.5, deadband_width=0.0, cutoff=0.5, order=1, limit=0.002
     )
     assert np.all(np.linalg.norm(offset, axis=1) <= 0.002 + 1e-12)
+    # saturated, not zeroed: the whole limit, against the error (a force on the part along +x is met by
+    # moving the set point along -x)
+    np.testing.assert_allclose(np.linalg.norm(offset, axis=1), 0.002, rtol=1e-9)
+    assert np.all(offset[:, 0] < 0.0)
 
 
 def test_bin_by_progress_averages_and_fills_gaps() -> None:
@@ -103,7 +107,10 @@ def test_bin_by_progress_leaves_the_unreached_part_of_an_edge_unmeasured() -> No
 
 
 def test_round_trip_and_interpolation() -> None:
-    ilc = ForceILC.zeros(2, ILCConfig(samples=50))
+    config = ILCConfig(
+        gain=0.7, cutoff=0.15, order=1, force_deadband=0.3, torque_deadband=0.02, samples=50, max_offset=0.002
+    )
+    ilc = ForceILC.zeros(2, config)
     rng = np.random.default_rng(0)
     frames = np.repeat(np.eye(3)[None], 50, axis=0)
     ilc.update(
@@ -112,6 +119,7 @@ def test_round_trip_and_interpolation() -> None:
     ilc.cycles = 1
     back = ForceILC.from_dict(ilc.to_dict())
     assert back.cycles == 1
+    assert back.config == config  # every setting, not the defaults
     for a, b in zip(ilc.edges, back.edges, strict=True):
         assert np.array_equal(a.position, b.position)
         assert np.array_equal(a.rotation, b.rotation)

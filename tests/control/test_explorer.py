@@ -318,6 +318,30 @@ def test_maze_bend_junction_and_exit() -> None:
     assert out.arrival.place.position[1] > 0.015
 
 
+def test_an_edges_dmp_reproduces_its_path_through_a_bend() -> None:
+    """The primitive is the path, not only its end: rolled out, the DMP of an edge that turns a corner
+    stays within a millimetre of every recorded sample (the chord from its start to its end is 10 mm and
+    more away from the path: a DMP that had learned no shape would cut the corner through the wall)."""
+    layout = ["#E###", "#...#", "##.##"]
+    robot = PointMassRobot(grid_maze(layout, start_cell=(2, 2), corridor=0.003))
+    cfg = dataclasses.replace(MAZE_CONFIG, keep_samples=True)
+    ex = CompliantExplorer(robot, ("x", "y"), cfg, np.random.default_rng(0))
+    start = ex.reset()
+    junction = ex.explore(start.place, start.directions[0]).arrival
+    west = next(d for d in junction.directions if _dominant(d, ex.search) == "-x")
+    edge = ex.explore(junction.place, west).edge
+    assert edge.bends == 1
+    assert edge.samples is not None
+    recorded = edge.samples.positions
+    roll = edge.dmp.rollout(robot.dt)
+    t = np.linspace(0.0, edge.dmp.tau, len(roll.positions))
+    rolled = np.stack([np.interp(edge.samples.times, t, roll.positions[:, k]) for k in range(3)], axis=1)
+    assert np.linalg.norm(rolled - recorded, axis=1).max() < 1e-3
+    a, b = recorded[0], recorded[-1]
+    chord = np.linalg.norm(np.cross(recorded - a, b - a), axis=1) / np.linalg.norm(b - a)
+    assert chord.max() > 0.01
+
+
 def test_an_opening_of_the_state_just_left_is_no_new_state() -> None:
     """Leaving a junction, a test pulse 2 mm out still reaches into the junction's other arm. Taken for
     a decision, that arrival is the junction itself (within the place tolerance): an edge into its own
@@ -620,6 +644,7 @@ def test_retrace_to_start_runs_the_path_back_instead_of_resetting_the_robot() ->
     # the part really is back: at the start's pose, locked, not merely told it is
     start = learner.graph.states[0].place
     ex.reset()
+    assert (ex.resets, ex.retraced_returns) == (1, 4)  # by its path, not by the robot's reset
     state = ex.robot.state()
     assert np.linalg.norm(state.position - np.asarray(start.position)) < 0.5e-3
     assert abs(_angle(Pose.of(state.position, state.quaternion)) - _angle(start)) < 1.0

@@ -106,9 +106,19 @@ def test_a_push_leaves_the_scene_alone_and_the_others_keep_what_the_skill_had() 
     )
     alone = sim_factory("bulb", stored, perturbations=Perturbations(push=45.0), seed=3)(0).scene.params
     assert alone == stored
-    grasped = sim_factory("bulb", stored, perturbations=Perturbations(grasp=5e-4), seed=3)(0).scene.params
-    assert (grasped.force_noise, grasped.torque_noise) == (0.5, 0.01)
-    assert grasped.grasp_offset != stored.grasp_offset
-    assert abs(grasped.grasp_offset[0] - 2e-4) <= 5e-4
+    drawn = Perturbations(grasp=5e-4, casing=5e-4, casing_deg=1.0)
+    given = (3e-4, -1e-4, 0.0, 0.5)  # --offset
+    bare = dataclasses.replace(stored, grasp_offset=(0.0, 0.0, 0.0))
+    # The same draws on the skill's scene with --offset and on a bare scene: they differ by exactly the
+    # skill's grasp offset and the given casing offset (added to, not replaced by, what was drawn).
+    for trial in (0, 1):
+        grasped = sim_factory("bulb", stored, offset=given, perturbations=drawn, seed=3)(trial).scene.params
+        plain = sim_factory("bulb", bare, perturbations=drawn, seed=3)(trial).scene.params
+        assert (grasped.force_noise, grasped.torque_noise) == (0.5, 0.01)
+        assert plain.grasp_offset != (0.0, 0.0, 0.0)  # something was drawn
+        np.testing.assert_allclose(
+            np.subtract(grasped.grasp_offset, plain.grasp_offset), (2e-4, 0, 0), atol=1e-15
+        )
+        np.testing.assert_allclose(np.subtract(grasped.offset, plain.offset), given, atol=1e-15)
     noisy = sim_factory("bulb", stored, perturbations=Perturbations(sensor=1.0), seed=3)(0).scene.params
     assert noisy.force_noise == 1.0

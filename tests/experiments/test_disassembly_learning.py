@@ -64,6 +64,8 @@ def test_same_seed_same_result() -> None:
     b = learn_task(task, runs=1, episodes=2, seed=11, world="pointmass")
     assert a.runs[0].actions == b.runs[0].actions
     assert a.runs[0].sim_time == b.runs[0].sim_time
+    other = learn_task(task, runs=1, episodes=2, seed=12, world="pointmass")  # the seed is used
+    assert other.runs[0].sim_time != a.runs[0].sim_time
 
 
 def test_a_search_that_cannot_free_the_part_says_so() -> None:
@@ -102,6 +104,8 @@ def test_parallel_runs_report_every_roll_out_and_match_serial_ones(results) -> N
     assert sorted(i for i, _ in seen) == [0, 0, 1, 1, 2, 2]
     assert sorted(a for _, a in seen) == sorted(a for r in results.runs for a in r.actions)
     assert [r.actions for r in parallel.runs] == [r.actions for r in results.runs]
+    assert [r.sim_time for r in parallel.runs] == [r.sim_time for r in results.runs]
+    assert parallel.runs[0].sim_time != parallel.runs[1].sim_time  # each run has its own stream
 
 
 def test_greedy_optimal_after_is_the_first_time_and_stable_after_the_last_stretch(monkeypatch) -> None:

@@ -232,7 +232,8 @@ def test_episodes_cut_at_max_actions_are_counted_and_shown() -> None:
     result = run_maze_experiment(paper_layout(), runs=2, episodes=2, seed=0)
     assert all(v["capped_episodes"] == 0 for v in summary_from_result(result)["methods"].values())
     titles = [ax.get_title() for ax in plot_maze_learning_curves(result).axes if ax.get_title()]
-    assert not any("cut" in title for title in titles)
+    assert len(titles) == 2  # both panels are titled ...
+    assert not any("cut" in title for title in titles)  # ... and say nothing of cut episodes
 
 
 def test_start_cells_vary_across_runs_and_are_shared_by_both_methods(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -493,7 +493,7 @@ def test_optimistic_initial_values_discover_the_whole_graph_and_still_converge(s
         paths.append(named_path(lrn))
     assert sorted(s.kind.value for s in lrn.graph.states) == ["decision", "penalty", "start", "target"]
     assert paths[1] == [("start", "turn"), ("junction", "up")]
-    assert all(p == paths[1] for p in paths[1:] if p is not None)
+    assert all(p == paths[1] for p in paths[1:])
 
 
 def test_zero_initial_values_often_miss_the_dead_end() -> None:

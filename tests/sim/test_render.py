@@ -21,7 +21,9 @@ def test_a_frame_is_an_image_of_the_scene() -> None:
     mujoco.mj_forward(scene.model, data)
     try:
         renderer = scene_renderer(scene, 160, 120)
-    except InputError as exc:  # no EGL on this machine
+    except InputError as exc:  # no EGL on this machine; any other refusal is a failure
+        if "offscreen rendering is unavailable" not in str(exc):
+            raise
         pytest.skip(str(exc))
     image = renderer.frame(data)
     renderer.close()

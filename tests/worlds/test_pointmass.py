@@ -233,3 +233,6 @@ def test_same_seed_same_trajectory() -> None:
     sb = _hold(b, (0, 0, 0.01), 0.1, (3000, 3000, 500, 20, 20, 2), seconds=0.5)
     np.testing.assert_array_equal(sa.force, sb.force)
     np.testing.assert_array_equal(sa.position, sb.position)
+    c = PointMassRobot(bulb_slot(), params, seed=4)  # another seed, other noise
+    sc = _hold(c, (0, 0, 0.01), 0.1, (3000, 3000, 500, 20, 20, 2), seconds=0.5)
+    assert not np.array_equal(sc.force, sa.force)
