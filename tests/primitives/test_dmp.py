@@ -328,6 +328,7 @@ def test_a_turn_of_more_than_180_degrees_to_the_goal_is_refused() -> None:
 
 def test_no_worse_than_movement_primitives(trajectory: tuple) -> None:
     import movement_primitives.dmp as mp_dmp  # a [dev] dependency: missing, the test fails, not skips
+
     t, p, q = trajectory
     p_n, q_n = noisy(p, q, seed=11)
     ours = CartesianDMP.fit(t, p_n, q_n)
