@@ -213,6 +213,7 @@ def test_impossible_assembly_gives_up_below_the_force_limit(policy: AssemblyPoli
     result = assemble(robot, policy, config)
     assert not result.success
     assert "gave up after 2 retries" in result.reason
+    assert result.reason.endswith(" N·m)")  # the torque beside the force: a jam in a turn shows as torque
     assert result.count("backoff") == config.max_retries
     assert result.count("retry") == config.max_retries
     assert result.final_force < config.force_limit
@@ -349,6 +350,34 @@ def test_a_retry_is_judged_on_its_own_measurements(policy: AssemblyPolicy) -> No
     assert any(e.kind == "retry" and e.time > delay + duration / 2 for e in events)  # retried as it fell
 
 
+def test_an_edge_left_part_way_teaches_the_ilc_what_it_measured(policy: AssemblyPolicy) -> None:
+    """The bore 0.8 mm aside (beyond the 0.3 mm clearance, no chamfer): the descent meets the rim and gives
+    up part-way along its edge. The ILC learns from the bins that edge measured (not nothing, as when a
+    partly measured edge was skipped whole), the next cycle gets further, and the unmeasured far end of
+    the edge keeps no offset."""
+    world = shifted(GEOMETRY, dx=0.0008)
+    experiment = run_experiment(
+        policy, lambda trial: PointMassRobot(world, seed=10 + trial), trials=0, ilc_cycles=2
+    )
+    first = experiment.cycle_results[0]
+    assert not first.success
+    assert "gave up" in first.reason
+    coverage = experiment.ilc_coverage
+    assert coverage[0] < 0.5
+    assert coverage[1] > coverage[0]
+    assert coverage[2] > coverage[1]
+    jammed = policy.edges[0].index  # the edge assembly runs first, the descent, left part-way
+    corr = experiment.ilc.edges[jammed]
+    n = corr.position.shape[0]
+    measured = experiment.before_ilc_wrench[jammed * n : (jammed + 1) * n]
+    reached = ~np.isnan(measured).any(axis=1)
+    assert 0 < reached.sum() < n
+    assert np.abs(corr.position[reached]).max() > 1e-4  # learned where it measured
+    far = ~reached & (np.abs(np.arange(n) - np.flatnonzero(reached).min()) > 40)
+    assert far.any()
+    assert np.abs(corr.position[far]).max() < 1e-5  # nothing where it never was
+
+
 def test_lateral_offset_ilc_reduces_force_error(policy: AssemblyPolicy) -> None:
     world = shifted(GEOMETRY, dx=0.0005)
     experiment = run_experiment(
@@ -361,6 +390,8 @@ def test_lateral_offset_ilc_reduces_force_error(policy: AssemblyPolicy) -> None:
     assert len(summary["ilc_rms_force_error_N"]) == 4  # type: ignore[arg-type]
     assert summary["ilc_prior_cycles"] == 0
     assert summary["ilc_cycle_coverage"] == [1.0, 1.0, 1.0, 1.0]
+    assert summary["ilc_cycle_reasons"] == ["", "", "", ""]
+    assert summary["ilc_cycle_backoffs"] == [c.count("backoff") for c in experiment.cycle_results]
     # continuing from the learned correction: cycle 0 is no longer "before ILC", and the summary says so
     again = run_experiment(
         policy,

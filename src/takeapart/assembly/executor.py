@@ -308,7 +308,12 @@ def _run_edge(
         if not monitor and over:
             # A replay is not force-monitored, but the safety limits hold on every motion.
             reason = _give_up(
-                run, edge, i, f"edge {edge.index}: stopped at the safety limit ({f_mag:.1f} N)", "giveup", s
+                run,
+                edge,
+                i,
+                f"edge {edge.index}: stopped at the safety limit ({f_mag:.1f} N, {m_mag:.2f} N·m)",
+                "giveup",
+                s,
             )
             break
         if monitor:
@@ -336,7 +341,7 @@ def _run_edge(
                         edge,
                         i,
                         f"edge {edge.index}: gave up after {cfg.max_retries} retries at phase progress "
-                        f"{s:.2f} ({why}; {f_mag:.1f} N)",
+                        f"{s:.2f} ({why}; {f_mag:.1f} N, {m_mag:.2f} N·m)",
                         "giveup",
                         s,
                     )

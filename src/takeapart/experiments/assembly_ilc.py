@@ -139,9 +139,12 @@ def _learn_cycle(ilc: ForceILC, policy: AssemblyPolicy, measured: FloatArray) ->
     n = ilc.config.samples
     for edge in policy.edges:
         block = measured[edge.index * n : (edge.index + 1) * n]
-        if np.isnan(block).any():
+        reached = np.asarray(np.isfinite(block).all(axis=1))
+        if not reached.any():
             continue  # an edge the assembly never reached teaches nothing
-        error = edge.reference - block
+        # An edge left part-way (a give-up) teaches on the bins it measured, as ILC over trials of varying
+        # length does; beyond, the error is taken as zero (the Q-filter only smooths the offset there).
+        error = np.where(reached[:, None], edge.reference - block, 0.0)
         ilc.update(edge.index, error[:, :3], error[:, 3:], edge.frames_p, edge.frames_o, edge.stiffness)
     ilc.cycles += 1
 
@@ -349,6 +352,8 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
         "ilc_rms_force_error_N": [round(v, 5) for v in experiment.ilc_rms_force_error],
         "ilc_rms_torque_error_Nm": [round(v, 6) for v in experiment.ilc_rms_torque_error],
         "ilc_cycle_success": [c.success for c in experiment.cycle_results],
+        "ilc_cycle_reasons": [c.reason for c in experiment.cycle_results],
+        "ilc_cycle_backoffs": [c.count("backoff") for c in experiment.cycle_results],
         "ilc_cycle_coverage": [round(v, 4) for v in experiment.ilc_coverage],
         "ilc_prior_cycles": experiment.ilc_prior_cycles,
         "path_progress": [round(float(v), 5) for v in experiment.path_progress],
