@@ -163,6 +163,11 @@ def test_an_unwritable_out_is_refused_before_any_work(
         (["demo", "--frames", "0"], "--frames 0: expected at least 1"),
         (["demo", "--episodes", "0"], "--episodes 0: expected at least 1"),
         (["demo", "--seed", "-1"], "--seed -1: expected a non-negative integer"),
+        (["demo", "--seed", str(2**64)], f"--seed {2**64}: expected at most {2**64 - 1}"),
+        (["learn", "bulb", "--seed", str(10**310)], "expected at most 18446744073709551615"),
+        (["maze", "--seed", str(2**64)], f"--seed {2**64}: expected at most {2**64 - 1}"),
+        (["demo", "--offset", "-1,0,0,0"], "--offset '-1,0,0,0': expected DX, DY, DZ within ±0.01 m"),
+        (["demo", "--offset", "-.5,0,0,0"], "--offset '-.5,0,0,0': expected DX, DY, DZ within ±0.01 m"),
         (["demo", "--offset", "1,0,0,0"], "--offset '1,0,0,0': expected DX, DY, DZ within ±0.01 m"),
         (["demo", "--offset", "0,0,0,11"], "RZ_DEG within ±10°"),
         (

@@ -18,7 +18,7 @@ class _Example:
     flag: bool = False
     axes: tuple[str, ...] = ("x",)
     offset: tuple[float, float] = (0.0, 0.0)
-    layout: str = field(default="paper", metadata={"relative_path": True})
+    layout: str = field(default="paper", metadata={"relative_path": True, "names": ("paper",)})
     maybe: float | None = None
 
     def __post_init__(self) -> None:
@@ -68,8 +68,9 @@ def test_range_check_gets_file_and_table() -> None:
 
 
 def test_relative_paths_resolve_against_the_task_file() -> None:
-    assert _load({"layout": "paper"}).layout == "paper"
+    assert _load({"layout": "paper"}).layout == "paper"  # a name the field knows
     assert _load({"layout": "mazes/a.txt"}).layout == str(Path("/tmp/tasks/mazes/a.txt"))
+    assert _load({"layout": "mymaze"}).layout == str(Path("/tmp/tasks/mymaze"))  # beside the task, too
 
 
 def test_table_must_be_a_table() -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import IO
 
@@ -123,3 +124,29 @@ def test_a_group_that_cannot_all_be_written_leaves_every_file_as_it_was(tmp_path
     assert skill.read_bytes() == b"old skill"  # not a new skill beside an old picture
     assert summary.read_bytes() == b"old summary"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["graph.png", "skill.json", "summary.json"]
+
+
+def test_a_rename_that_fails_undoes_the_renames_before_it(tmp_path: Path, monkeypatch) -> None:
+    """Everything staged, then the third destination refuses to be replaced (an immutable file, a
+    share that changed under the command): the two already renamed get their old content back, a new
+    one is removed, and nothing temporary is left."""
+    skill, picture, summary = tmp_path / "skill.json", tmp_path / "new.png", tmp_path / "summary.json"
+    skill.write_bytes(b"old skill")
+    summary.write_bytes(b"old summary")
+    real = os.replace
+
+    def replace(src, dst) -> None:  # type: ignore[no-untyped-def]
+        if Path(dst) == summary and str(src).endswith(".tmp"):
+            raise PermissionError(1, "Operation not permitted", str(dst))
+        real(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace)
+    with pytest.raises(WriteError, match=r"summary\.json: Operation not permitted"):
+        write_files_atomic({skill: b"new skill", picture: b"new picture", summary: b"new summary"})
+    assert skill.read_bytes() == b"old skill"
+    assert summary.read_bytes() == b"old summary"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["skill.json", "summary.json"]
+    monkeypatch.setattr(os, "replace", real)
+    write_files_atomic({skill: b"new skill", summary: b"new summary"})  # and the next write works
+    assert (skill.read_bytes(), summary.read_bytes()) == (b"new skill", b"new summary")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["skill.json", "summary.json"]

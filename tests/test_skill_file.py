@@ -126,6 +126,9 @@ BAD_CONTENTS = [
     ),
     ("greedy_path", 5, "entry 'greedy_path': expected null or a list of [state, action] pairs"),
     ("greedy_path", [[0, "a"]], "entry 'greedy_path': expected null or a list of [state, action] pairs"),
+    ("greedy_path", [[0, 0], [0, 0]], "greedy_path: step 1 leaves state 0, but the path is at state "),
+    ("greedy_path", [[0, 0]], "greedy_path: ends in state 1, a decision; expected a target"),
+    ("greedy_path", [[7, 0]], "greedy_path: (7, 0) is not an action of the graph"),
     ("q", 5, "Q table: expected a mapping"),
     ("graph", 5, "graph: expected a mapping"),
 ]

@@ -51,7 +51,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
     parser = build_parser()
-    args, unknown = parser.parse_known_args(argv)
+    args, unknown = parser.parse_known_args(_joined_offsets(sys.argv[1:] if argv is None else argv))
     if unknown:  # argparse would say "takeapart: error", not which command was given them
         args._commands[args.command].error(f"unrecognized arguments: {' '.join(unknown)}")
     try:
@@ -70,6 +70,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write(f"takeapart {args.command}: interrupted\n")
         return 130
+
+
+def _joined_offsets(argv: Sequence[str]) -> list[str]:
+    """``--offset -0.001,0,0,0`` as ``--offset=-0.001,0,0,0``: argparse takes a value that begins with a
+    dash and is not a plain negative number for an option, and says the offset is missing."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        arg, value = argv[i], argv[i + 1] if i + 1 < len(argv) else ""
+        negative = len(value) > 1 and value[0] == "-" and (value[1].isdigit() or value[1] == ".")
+        if arg == "--offset" and negative:
+            out.append(f"--offset={value}")
+            i += 2
+        else:
+            out.append(arg)
+            i += 1
+    return out
 
 
 def _os_error(exc: OSError) -> str:

@@ -7,9 +7,9 @@ expected. A float field refuses NaN and the infinities (TOML writes them ``nan``
 range check has to remember them. Range checks live with the dataclass (its ``__post_init__`` raises
 ``ValueError`` naming the field); their message is prefixed with the file and table here.
 
-A field whose metadata holds ``relative_path=True`` is a file name that, when it is written as a path
-(it contains a ``/`` or a suffix), is resolved relative to the task file's folder; a bare name (such as
-``"paper"``) is left for the owner of the field to interpret.
+A field whose metadata holds ``relative_path=True`` is a file name, resolved relative to the task file's
+folder, unless it is one of the names in its metadata's ``names`` (such as ``"paper"``), which are left for
+the owner of the field to interpret.
 """
 
 from __future__ import annotations
@@ -23,6 +23,10 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from takeapart.errors import ConfigError
+
+MAX_SEED = 2**64 - 1
+"""Largest seed taken (the command's ``--seed``, a task's ``seed``, a scene's ``noise_seed``): enough entropy
+for numpy's ``SeedSequence``, and a number every file the run writes can hold and read back."""
 
 T = TypeVar("T")
 
@@ -145,8 +149,9 @@ def _build(cls: type[T], table: Mapping[str, Any], *, where: str, kind: str, fol
         except _NotFinite:
             finite = "finite numbers" if isinstance(value, list | tuple) else "a finite number"
             raise ConfigError(f"{where} {key} = {value!r}: expected {finite}") from None
-        is_path = isinstance(value, str) and ("/" in value or Path(value).suffix)
-        if folder is not None and fields[key].metadata.get("relative_path") and is_path:
+        meta = fields[key].metadata
+        is_path = isinstance(value, str) and value != "" and value not in meta.get("names", ())
+        if folder is not None and meta.get("relative_path") and is_path:
             value = str((folder / value).resolve())
         kwargs[key] = value
     try:

@@ -7,9 +7,9 @@ raises :class:`WriteError` (an ``OSError`` naming the destination, not the tempo
 
 A command's results are several files (a summary, its pictures, a skill) that belong together;
 :func:`write_files_atomic` writes them as one: every content is on disk in its temporary file before
-the first rename, so a failure while writing (a full disk, a refused NaN, a picture that cannot be
-drawn: all computed before anything is written) leaves every earlier file as it was, not a new summary
-beside an old skill.
+the first rename, and a rename that fails undoes the ones before it, so a failure while writing (a full
+disk, a refused NaN, a picture that cannot be drawn, a destination that cannot be replaced) leaves every
+earlier file as it was, not a new summary beside an old skill.
 
 A command checks its output folder with :func:`check_writable_dir` (or its output file with
 :func:`check_writable_file`) before it computes anything, so that a bad ``--out`` fails at once.
@@ -20,6 +20,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import shutil
 import tempfile
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -102,22 +103,58 @@ def write_atomic(path: str | os.PathLike[str], writer: Callable[[IO[bytes]], Non
 
 
 def write_files_atomic(files: Mapping[Path, bytes]) -> list[Path]:
-    """Write several files that belong together: all staged (on disk, in temporary files) first,
-    then renamed over their destinations in the given order.
+    """Write several files that belong together, all or none: every content is staged (on disk, in
+    temporary files) and every existing destination kept aside (a hard link, or a copy) before the
+    first rename; the renames then go in the given order, and if one fails the destinations already
+    renamed get their old content back (or are removed, if they are new).
 
-    A failure while staging leaves every destination as it was. Only a failing rename (after every
-    content is safely on disk) could leave the earlier ones renamed; each file is whole either way.
+    So a failure at any point (a full disk, a destination that refuses to be replaced) leaves every
+    destination as it was, not a new skill beside an old summary. Only a crash of the machine between
+    two renames could leave some renamed; each file is whole either way.
     """
     staged: list[tuple[Path, Path]] = []
+    kept: dict[Path, Path] = {}  # destination -> its old content, kept aside
+    renamed: list[Path] = []
     try:
         for dest, data in files.items():
             staged.append((_stage(dest, _bytes_writer(data)), dest))
-        for tmp, dest in staged:
-            _commit(tmp, dest)
+        for _, dest in staged:
+            if dest.exists():
+                kept[dest] = _keep_aside(dest)
+        try:
+            for tmp, dest in staged:
+                _commit(tmp, dest)
+                renamed.append(dest)
+        except BaseException:
+            for dest in renamed:  # undo, newest first does not matter: each is its own file
+                if dest in kept:
+                    os.replace(kept.pop(dest), dest)
+                else:
+                    dest.unlink(missing_ok=True)
+            raise
     finally:
         for tmp, _ in staged:
             tmp.unlink(missing_ok=True)
+        for old in kept.values():
+            old.unlink(missing_ok=True)
     return [dest for _, dest in staged]
+
+
+def _keep_aside(dest: Path) -> Path:
+    """A second name for ``dest``'s current content (a hard link; a copy where links are refused)."""
+    fd, name = tempfile.mkstemp(prefix=f".{dest.name}.", suffix=".old", dir=dest.parent)
+    os.close(fd)
+    old = Path(name)
+    try:
+        old.unlink()
+        try:
+            os.link(dest, old)
+        except OSError:
+            shutil.copy2(dest, old)
+    except OSError as exc:
+        old.unlink(missing_ok=True)
+        raise WriteError(exc.errno, exc.strerror or str(exc), str(dest)) from exc
+    return old
 
 
 def _bytes_writer(data: bytes) -> Callable[[IO[bytes]], None]:

@@ -179,9 +179,7 @@ class Skill:
             raise InputError("the Q table does not match the graph")
         _check_graph(graph, q, search)
         if greedy is not None:
-            for s, a in greedy:
-                if not (0 <= s < len(graph) and 0 <= a < len(graph.states[s].actions)):
-                    raise InputError(f"greedy_path: ({s}, {a}) is not an action of the graph")
+            _check_greedy_path(graph, greedy)
         return cls(
             task=task,
             scene=scene,
@@ -305,6 +303,28 @@ def _ilc(value: Any) -> dict[str, Any] | None:
     except InputError as exc:
         raise InputError(f"entry 'ilc': {exc}") from None
     return data
+
+
+def _check_greedy_path(graph: DisassemblyGraph[Any, Any, Any], path: tuple[tuple[int, int], ...]) -> None:
+    """A greedy path is a route of explored edges: from the start, each step leaving the state the one
+    before arrived at, the last arriving at a target."""
+    here = 0
+    for i, (s, a) in enumerate(path):
+        if not (0 <= s < len(graph) and 0 <= a < len(graph.states[s].actions)):
+            raise InputError(f"greedy_path: ({s}, {a}) is not an action of the graph")
+        if s != here:
+            raise InputError(
+                f"greedy_path: step {i} leaves state {s}, but the path is at state {here}; expected "
+                "a route from the start"
+            )
+        action = graph.states[s].actions[a]
+        if action.destination is None or action.edge is None:
+            raise InputError(f"greedy_path: step {i} ({s}, {a}) is not an explored edge")
+        here = action.destination
+    if path and graph.states[here].kind is not StateKind.TARGET:
+        raise InputError(
+            f"greedy_path: ends in state {here}, a {graph.states[here].kind.value}; expected a target"
+        )
 
 
 def _greedy_path(value: Any) -> tuple[tuple[int, int], ...] | None:

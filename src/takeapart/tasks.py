@@ -24,7 +24,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from takeapart.config import dataclass_from_table
+from takeapart.config import MAX_SEED, dataclass_from_table
 from takeapart.errors import ConfigError
 from takeapart.learning.hierarchical import LearningConfig
 
@@ -102,8 +102,8 @@ class RunSettings:
     def __post_init__(self) -> None:
         if not 1 <= self.episodes <= MAX_EPISODES:
             raise ValueError(f"episodes = {self.episodes}: expected from 1 to {MAX_EPISODES}")
-        if self.seed < 0:
-            raise ValueError(f"seed = {self.seed}: expected a non-negative integer")
+        if not 0 <= self.seed <= MAX_SEED:
+            raise ValueError(f"seed = {self.seed}: expected an integer from 0 to 2**64 - 1")
 
 
 @dataclass(frozen=True)
@@ -161,6 +161,8 @@ def load_task(name_or_path: str | Path) -> Task:
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
     except RecursionError:
         raise ConfigError(f"{path}: not a task file (nested too deeply); expected TOML tables") from None
+    except ValueError as exc:  # e.g. an integer of thousands of digits
+        raise ConfigError(f"{path}: not a task file ({exc}); expected TOML of ordinary numbers") from None
     return task_from_dict(raw, source=path)
 
 

@@ -146,7 +146,22 @@ def test_config_refuses_impossible_values(kwargs: dict[str, float]) -> None:
         (lambda d: {**d, "cycles": True}, "cycles = True: expected a non-negative integer"),
         (lambda d: {**d, "config": 5}, "config: must be a mapping, got int"),
         (lambda d: {**d, "config": {"gain": float("nan")}}, "config: gain = nan: expected a finite number"),
-        (lambda d: {**d, "position": "abc"}, "position: expected an (edges, samples, 3) array of numbers"),
+        (
+            lambda d: {**d, "position": "abc"},
+            "position: expected an (edges, samples, 3) array of real numbers",
+        ),
+        (
+            lambda d: {**d, "position": np.zeros((2, 50, 3), dtype=complex)},
+            "position: expected an (edges, samples, 3) array of real numbers",
+        ),
+        (  # beyond the saturation: it was not learned (a 1e300 m offset drove the part at 10 kN)
+            lambda d: {**d, "position": np.full((2, 50, 3), 1e300)},
+            "position: a correction of 1e+300; expected at most 0.003 m (config.max_offset)",
+        ),
+        (
+            lambda d: {**d, "rotation": np.full((2, 50, 3), 0.04)},  # each axis within, the norm not
+            "rotation: a correction of 0.0693; expected at most 0.0524 rad (config.max_rotation_deg)",
+        ),
         (
             lambda d: {**d, "rotation": np.zeros((2, 7, 3))},
             "rotation: shape [2, 7, 3], expected [edges, 50, 3]",

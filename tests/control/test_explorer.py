@@ -481,6 +481,25 @@ def test_a_bad_edge_entry_is_refused_naming_it(bulb_walk, key: str, value, expec
     assert "expected" in message
 
 
+@pytest.mark.parametrize(
+    ("changes", "expected"),
+    [
+        ({"tau": 1e-9}, "'dmp': tau = 1e-09 s; expected an explored edge's duration, 0.01 to 3600 s"),
+        ({"tau": 1e7}, "'dmp': tau = 1e+07 s; expected"),  # its execution would run for months
+        ({"alpha_z": 1e300}, "'dmp': alpha_z: expected at most 1000"),
+        ({"beta_z": 1e300}, "'dmp': beta_z: expected at most 1000"),
+        ({"alpha_x": 1e300}, "'dmp': alpha_x: expected at most 50"),
+    ],
+)
+def test_an_edge_whose_primitive_cannot_be_run_is_refused(bulb_walk, changes: dict, expected: str) -> None:
+    """Numbers no explored edge has: a primitive of a nanosecond (its reversal divided by zero), of
+    months, or gains its integration diverges with (the set point went NaN)."""
+    edge = bulb_walk[2].edge.to_dict()
+    with pytest.raises(InputError) as exc:
+        RecordedEdge.from_dict({**edge, "dmp": {**edge["dmp"], **changes}})
+    assert expected in str(exc.value)
+
+
 def test_an_edge_with_bad_samples_is_refused_naming_the_array(bulb_walk) -> None:
     edge = bulb_walk[2].edge
     times = np.linspace(0.0, 1.0, 5)
@@ -554,6 +573,15 @@ def test_config_refuses_impossible_values() -> None:
         ExplorerConfig(probe_count=2)
     with pytest.raises(ValueError, match="target_back_angle_deg"):
         ExplorerConfig(target_back_angle_deg=180.0)
+    # values that would stall a run on one probe (each took minutes for one roll-out before)
+    with pytest.raises(ValueError, match="probe_count = 100000000: expected from 3 to 200"):
+        ExplorerConfig(probe_count=100_000_000)
+    with pytest.raises(ValueError, match=r"probe_duration = 1000000000\.0: expected at most 10 s"):
+        ExplorerConfig(probe_duration=1e9)
+    with pytest.raises(ValueError, match=r"edge_time_limit = 10000000\.0: expected at most 3600"):
+        ExplorerConfig(edge_time_limit=1e7)
+    with pytest.raises(ValueError, match=r"probe_min_duration = 0\.5: expected at most probe_duration"):
+        ExplorerConfig(probe_min_duration=0.5, probe_duration=0.2)
     assert dataclasses.replace(ExplorerConfig(), keep_samples=True).keep_samples
 
 

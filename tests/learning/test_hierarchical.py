@@ -459,6 +459,9 @@ def test_reset_to_another_start_is_refused() -> None:
         ("max_actions", 0),
         ("max_actions", 2.5),
         ("max_failures", 0),
+        ("reward_penalty", -1.7e308),  # finite, but Q would overflow to -inf and the skill not be written
+        ("initial_q", 1e7),
+        ("initial_q_way_back", -1e7),
     ],
 )
 def test_config_names_the_bad_field(field: str, value: object) -> None:

@@ -66,6 +66,11 @@ def test_maze_layout_path_is_relative_to_the_task_file(tmp_path: Path) -> None:
     path = _task(tmp_path, "maze", 'layout = "tiny.txt"')
     task = load_task(path)
     assert Path(task.scene.layout) == (tmp_path / "tiny.txt").resolve()
+    (tmp_path / "tiny").write_text("###E#\n#...#\n#####\n")  # a bare name: beside the task too
+    task = load_task(_task(tmp_path, "maze", 'layout = "tiny"'))
+    assert Path(task.scene.layout) == (tmp_path / "tiny").resolve()
+    with pytest.raises(ConfigError, match=r"layout = '': expected 'paper' or a layout file"):
+        load_task(_task(tmp_path, "maze", 'layout = ""'))
 
 
 def _overlap(

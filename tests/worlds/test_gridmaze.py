@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,7 @@ from takeapart.learning.protocol import Observation, StateKind, Transition
 from takeapart.worlds.gridmaze import (
     EXIT_SIDES,
     GRID_CODEC,
+    MAX_LAYOUT_BYTES,
     STEPS,
     Cell,
     CellStepper,
@@ -105,6 +107,20 @@ def test_missing_file_is_an_input_error(tmp_path: Path) -> None:
         load_layout(tmp_path / "nope.txt")
     with pytest.raises(InputError, match="is a directory"):
         load_layout(tmp_path)
+
+
+def test_a_pipe_a_device_or_a_huge_file_is_refused_without_reading_it(tmp_path: Path) -> None:
+    """A named pipe would block the read for ever, /dev/zero fill the memory: neither is read."""
+    fifo = tmp_path / "maze.txt"
+    os.mkfifo(fifo)
+    with pytest.raises(InputError, match=r"maze\.txt: not a regular file .*expected a maze layout file"):
+        load_layout(fifo)
+    with pytest.raises(InputError, match="not a regular file"):
+        load_layout("/dev/zero")
+    big = tmp_path / "big.txt"
+    big.write_bytes(b"#" * (MAX_LAYOUT_BYTES + 1))
+    with pytest.raises(InputError, match=f"big.txt: {MAX_LAYOUT_BYTES + 1} bytes; expected a layout file"):
+        load_layout(big)
 
 
 def test_crlf_and_trailing_newlines_are_accepted() -> None:

@@ -270,17 +270,30 @@ class ForceILC:
         if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 0:
             raise InputError(f"cycles = {cycles!r}: expected a non-negative integer")
         arrays = []
+        limits = {
+            "position": (cfg.max_offset, "m (config.max_offset)"),
+            "rotation": (float(np.deg2rad(cfg.max_rotation_deg)), "rad (config.max_rotation_deg)"),
+        }
         for name in ("position", "rotation"):
             try:
-                a = np.asarray(data[name], dtype=float)
+                raw = np.asarray(data[name])
+                if raw.dtype.kind not in "iuf":
+                    raise TypeError
+                a = raw.astype(float)
             except (TypeError, ValueError):
-                raise InputError(f"{name}: expected an (edges, samples, 3) array of numbers") from None
+                raise InputError(f"{name}: expected an (edges, samples, 3) array of real numbers") from None
             if a.ndim != 3 or a.shape[2] != 3 or (a.shape[0] and a.shape[1] != cfg.samples):
                 raise InputError(
                     f"{name}: shape {list(a.shape)}, expected [edges, {cfg.samples}, 3] (config.samples)"
                 )
             if not np.isfinite(a).all():
                 raise InputError(f"{name}: expected finite numbers")
+            most, unit = limits[name]
+            largest = float(np.abs(a).max(initial=0.0))  # (a norm of 1e300s would overflow)
+            if largest <= most:
+                largest = float(np.linalg.norm(a, axis=-1).max(initial=0.0))
+            if largest > most * (1.0 + 1e-9):  # the update saturates there: a larger one was not learned
+                raise InputError(f"{name}: a correction of {largest:.3g}; expected at most {most:.3g} {unit}")
             arrays.append(a)
         pos, rot = arrays
         if pos.shape != rot.shape:

@@ -10,6 +10,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from pathlib import Path
 
+from takeapart.config import MAX_SEED as MAX_SEED  # also bounds a task file's seed
 from takeapart.tasks import MAX_EPISODES as MAX_EPISODES  # also bounds a task file's [learning] episodes
 
 MAX_TRIALS = 10_000

@@ -8,6 +8,7 @@ from typing import Any
 from takeapart.commands import (
     MAX_ILC_CYCLES,
     MAX_JOBS,
+    MAX_SEED,
     MAX_TRIALS,
     default_jobs,
     path_text,
@@ -81,6 +82,7 @@ def run(args: argparse.Namespace) -> int:
             "--trials": (args.trials, MAX_TRIALS),
             "--ilc-cycles": (args.ilc_cycles, MAX_ILC_CYCLES),
             "--jobs": (args.jobs, MAX_JOBS),
+            "--seed": (args.seed, MAX_SEED),
         }
     )
     offset = parse_offset(args.offset)

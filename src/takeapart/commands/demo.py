@@ -9,6 +9,7 @@ from takeapart.commands import (
     MAX_EPISODES,
     MAX_FRAMES,
     MAX_ILC_CYCLES,
+    MAX_SEED,
     MAX_TRIALS,
     default_jobs,
     path_text,
@@ -67,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
             "--trials": (args.trials, MAX_TRIALS),
             "--ilc-cycles": (args.ilc_cycles, MAX_ILC_CYCLES),
             "--frames": (args.frames, MAX_FRAMES),
+            "--seed": (args.seed, MAX_SEED),
         }
     )
     offset = None if args.offset is None else parse_offset(args.offset)

@@ -15,6 +15,7 @@ from typing import Any
 from takeapart.commands import (
     MAX_EPISODES,
     MAX_JOBS,
+    MAX_SEED,
     default_jobs,
     path_of,
     path_text,
@@ -80,6 +81,7 @@ def run(args: argparse.Namespace) -> int:
         {"--episodes": (episodes, MAX_EPISODES), "--runs": (args.runs, MAX_RUNS), "--jobs": (jobs, MAX_JOBS)}
     )
     require_at_least(0, {"--seed": seed})
+    require_at_most({"--seed": (seed, MAX_SEED)})
     check_writable_dir(args.out, files=OUT_FILES)
     runs_bar = Progress(args.runs, f"learn {task.name}", "run")
     episodes_bar = Progress(args.runs * episodes, f"learn {task.name}", "roll-out")

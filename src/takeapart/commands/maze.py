@@ -11,7 +11,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from takeapart.commands import MAX_EPISODES, path_of, path_text, require_at_least, require_at_most
+from takeapart.commands import MAX_EPISODES, MAX_SEED, path_of, path_text, require_at_least, require_at_most
 
 DEFAULT_OUT = Path("runs") / "maze"
 _REPORTED_EPISODES = (1, 2, 5, 10)
@@ -71,7 +71,13 @@ def run(args: argparse.Namespace) -> int:
     check_experiment_arguments(
         layout, runs=args.runs, episodes=args.episodes, seed=args.seed, start=args.start
     )
-    require_at_most({"--runs": (args.runs, MAX_RUNS), "--episodes": (args.episodes, MAX_EPISODES)})
+    require_at_most(
+        {
+            "--runs": (args.runs, MAX_RUNS),
+            "--episodes": (args.episodes, MAX_EPISODES),
+            "--seed": (args.seed, MAX_SEED),
+        }
+    )
     check_writable_dir(args.out, files=OUT_FILES)
     with Progress(args.runs, "maze", "run") as bar:
         result = run_maze_experiment(

@@ -164,6 +164,12 @@ class RecordedEdge:
 
 # -- validation of a stored edge (RecordedEdge.from_dict) -------------------------------------------
 
+MIN_EDGE_TIME = 0.01
+"""[s] the shortest an edge can last (ten control periods; explored ones last a second or more)."""
+MAX_EDGE_TIME = 3600.0
+"""[s] the longest an edge can last: the bound of the explorer's ``edge_time_limit``, and of a stored
+edge's primitives (executing one takes up to ``time_factor`` times as long)."""
+
 
 def _shown(value: Any) -> str:
     """A bad value for a message, cut short (a stored array may be long)."""
@@ -245,11 +251,17 @@ def _edge_count(value: Any, name: str) -> int:
 
 def _edge_dmp(value: Any, name: str) -> CartesianDMP:
     try:
-        return CartesianDMP.from_dict(value)
+        dmp = CartesianDMP.from_dict(value)
     except KeyError as exc:
         raise InputError(f"edge: entry {name!r}: missing key {exc.args[0]!r}") from None
     except (TypeError, ValueError, AttributeError, IndexError) as exc:  # PrimitiveInputError included
         raise InputError(f"edge: entry {name!r}: {exc}") from None
+    if not MIN_EDGE_TIME <= dmp.tau <= MAX_EDGE_TIME:
+        raise InputError(
+            f"edge: entry {name!r}: tau = {dmp.tau:g} s; expected an explored edge's duration, "
+            f"{MIN_EDGE_TIME:g} to {MAX_EDGE_TIME:g} s"
+        )
+    return dmp
 
 
 def _edge_signals(value: Any) -> dict[str, PhaseSignal]:

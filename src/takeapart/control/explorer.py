@@ -68,7 +68,7 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from takeapart.control.compliance import AXES, axis_stiffness, search_masks, subspace_frame
-from takeapart.control.edges import Direction, EdgeSamples, RecordedEdge
+from takeapart.control.edges import MAX_EDGE_TIME, Direction, EdgeSamples, RecordedEdge
 from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
 from takeapart.errors import InputError, TakeapartError
 from takeapart.geometry import Pose
@@ -270,12 +270,36 @@ class ExplorerConfig:
         ):
             if getattr(self, name) >= 180.0:
                 raise ValueError(f"{name} = {getattr(self, name)}: expected an angle below 180")
-        if self.probe_count < 3:
-            raise ValueError(f"probe_count = {self.probe_count}: expected at least 3")
+        if not 3 <= self.probe_count <= MAX_PROBES:
+            raise ValueError(f"probe_count = {self.probe_count}: expected from 3 to {MAX_PROBES}")
+        for name in _SHORT_TIMES:  # a typo here would stall a run on one probe or one stop
+            if getattr(self, name) > MAX_SHORT_TIME:
+                raise ValueError(f"{name} = {getattr(self, name)}: expected at most {MAX_SHORT_TIME:g} s")
+        if self.edge_time_limit > MAX_EDGE_TIME:
+            raise ValueError(f"edge_time_limit = {self.edge_time_limit}: expected at most {MAX_EDGE_TIME:g}")
+        if self.probe_min_duration > self.probe_duration:
+            raise ValueError(
+                f"probe_min_duration = {self.probe_min_duration}: expected at most probe_duration "
+                f"({self.probe_duration})"
+            )
 
 
 _MAY_BE_ZERO = frozenset({"wrench_filter_time"})
 """ExplorerConfig fields for which 0 means "off"; every other number must be positive."""
+
+_SHORT_TIMES = (
+    "probe_duration",
+    "probe_min_duration",
+    "return_duration",
+    "wrench_filter_time",
+    "stop_window",
+    "settle_time",
+)
+"""ExplorerConfig durations of one probe, stop or hold (tenths of a second by default)."""
+MAX_SHORT_TIME = 10.0
+"""[s] most any of :data:`_SHORT_TIMES` may be."""
+MAX_PROBES = 200
+"""Most probes of one search (the defaults: 8 in a plane, at least 14 in three DOFs)."""
 
 
 # -- pure functions ----------------------------------------------------------------------------------

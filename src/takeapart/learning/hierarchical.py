@@ -45,6 +45,11 @@ D = TypeVar("D")
 E = TypeVar("E")
 
 
+MAX_VALUE = 1e6
+"""Largest magnitude of a reward or an initial value: Q stays far from overflow over any episode (the
+defaults are ±10)."""
+
+
 @dataclass(frozen=True)
 class LearningConfig:
     """Parameters of the upper level (method.md §2; defaults are the paper's where it gives them)."""
@@ -95,6 +100,8 @@ class LearningConfig:
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
                 raise bad(name, "a finite number")
+            if abs(value) > MAX_VALUE:
+                raise bad(name, f"a number within ±{MAX_VALUE:g}")
         for name in ("max_actions", "max_failures"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
@@ -107,9 +114,12 @@ class LearningConfig:
             raise bad("epsilon", "a number in [0, 1]")
         back = self.initial_q_way_back
         if back is not None and (
-            isinstance(back, bool) or not isinstance(back, int | float) or not math.isfinite(back)
+            isinstance(back, bool)
+            or not isinstance(back, int | float)
+            or not math.isfinite(back)
+            or abs(back) > MAX_VALUE
         ):
-            raise bad("initial_q_way_back", "a finite number or none")
+            raise bad("initial_q_way_back", f"a number within ±{MAX_VALUE:g} or none")
 
     def to_dict(self) -> dict[str, Any]:
         """The fields as plain data (the ``[learning]`` table of a task file)."""

@@ -254,6 +254,20 @@ def _stored_quaternion(value: npt.ArrayLike, name: str) -> NDArray[np.float64]:
     return q
 
 
+MAX_ALPHA_Z = 1000.0
+"""Largest α_z (and β_z) taken: the usual are tens (the default 48); past this a DMP integrated at the
+control period diverges."""
+MAX_ALPHA_X = 50.0
+"""Largest α_x taken (the default 2): past this the phase is gone within a few percent of τ."""
+
+
+def _gain(value: float, name: str, most: float = MAX_ALPHA_Z) -> float:
+    v = _positive(value, name)
+    if v > most:
+        raise PrimitiveInputError(f"{name}: expected at most {most:g}, got {value!r}")
+    return v
+
+
 def _positive(value: float, name: str) -> float:
     v = float(value)
     if not (math.isfinite(v) and v > 0.0):
@@ -289,9 +303,9 @@ class CartesianDMP:
         alpha_x: float = DEFAULTS.alpha_x,
     ) -> None:
         self.tau = _positive(tau, "tau")
-        self.alpha_z = _positive(alpha_z, "alpha_z")
-        self.beta_z = self.alpha_z / 4.0 if beta_z is None else _positive(beta_z, "beta_z")
-        self.alpha_x = _positive(alpha_x, "alpha_x")
+        self.alpha_z = _gain(alpha_z, "alpha_z")
+        self.beta_z = self.alpha_z / 4.0 if beta_z is None else _gain(beta_z, "beta_z")
+        self.alpha_x = _gain(alpha_x, "alpha_x", MAX_ALPHA_X)
         self.start_position = _vector(start_position, "start_position", 3)
         self.goal_position = _vector(goal_position, "goal_position", 3)
         self.start_quaternion = _stored_quaternion(start_quaternion, "start_quaternion")
@@ -363,9 +377,9 @@ class CartesianDMP:
             _positive(filter_cutoff, "filter_cutoff")
         if not (math.isfinite(ridge) and ridge >= 0.0):
             raise PrimitiveInputError(f"ridge: expected a finite value ≥ 0, got {ridge!r}")
-        az = _positive(alpha_z, "alpha_z")
-        bz = az / 4.0 if beta_z is None else _positive(beta_z, "beta_z")
-        ax = _positive(alpha_x, "alpha_x")
+        az = _gain(alpha_z, "alpha_z")
+        bz = az / 4.0 if beta_z is None else _gain(beta_z, "beta_z")
+        ax = _gain(alpha_x, "alpha_x", MAX_ALPHA_X)
 
         grid, p_u, q_u = _resample_uniform(t, p, q)
         if len(grid) < n:

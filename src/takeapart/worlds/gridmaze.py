@@ -23,6 +23,7 @@ back included. The edge is a :class:`Corridor`, the cells passed.
 from __future__ import annotations
 
 import os
+import stat
 from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -293,6 +294,10 @@ def parse_layout(data: str | bytes, name: str = "<layout>") -> Layout:
     return layout
 
 
+MAX_LAYOUT_BYTES = 1_000_000
+"""Largest layout file read (a 200 × 200 grid, the largest accepted, is 40 kB)."""
+
+
 def load_layout(source: str | os.PathLike[str]) -> Layout:
     """Load a layout file, or ``"paper"``: the reconstruction of the paper's 6×9 maze shipped with the
     package (method.md §6)."""
@@ -300,6 +305,13 @@ def load_layout(source: str | os.PathLike[str]) -> Layout:
         return paper_layout()
     path = Path(source)
     try:
+        info = path.stat()
+        if stat.S_ISREG(info.st_mode) and info.st_size > MAX_LAYOUT_BYTES:
+            raise InputError(
+                f"{path}: {info.st_size} bytes; expected a layout file of at most {MAX_LAYOUT_BYTES} bytes"
+            )
+        if not stat.S_ISREG(info.st_mode) and not stat.S_ISDIR(info.st_mode):
+            raise InputError(f"{path}: not a regular file (a device or pipe); expected a maze layout file")
         data = path.read_bytes()
     except FileNotFoundError:
         raise InputError(f"{path}: no such file; expected a maze layout file or 'paper'") from None

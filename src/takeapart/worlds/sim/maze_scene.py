@@ -55,7 +55,7 @@ MAX_EXTENT = 0.40
 class MazeSceneParams:
     """Parameters of the maze scene: the ``[scene]`` table of a maze task (SI units, angles in degrees)."""
 
-    layout: str = field(default="paper", metadata={"relative_path": True})
+    layout: str = field(default="paper", metadata={"relative_path": True, "names": ("paper",)})
     """The maze: ``"paper"`` (the reconstruction of the paper's 6×9 maze) or a layout file (method.md §7),
     relative to the task file."""
     cell_size: float = 0.030
@@ -105,6 +105,8 @@ class MazeSceneParams:
         if not 0 <= self.friction <= 2:
             raise ValueError(f"friction = {self.friction}: expected a coefficient between 0 and 2")
         check_perturbations(self)
+        if not self.layout.strip():
+            raise ValueError(f"layout = {self.layout!r}: expected 'paper' or a layout file")
         try:
             layout = load_layout(self.layout)
         except ValueError as exc:

@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from takeapart.config import MAX_SEED
 from takeapart.geometry import Pose
 from takeapart.worlds.sim import MAX_FORCE_NOISE, MAX_TORQUE_NOISE
 
@@ -91,8 +92,8 @@ def check_perturbations(params: Any) -> None:
             "and 10°"
         )
     check_sensor_noise(params.force_noise, params.torque_noise)
-    if params.noise_seed < 0:
-        raise ValueError(f"noise_seed = {params.noise_seed}: expected a non-negative integer")
+    if not 0 <= params.noise_seed <= MAX_SEED:
+        raise ValueError(f"noise_seed = {params.noise_seed}: expected an integer from 0 to 2**64 - 1")
 
 
 def check_sensor_noise(force_noise: float, torque_noise: float) -> None:
