@@ -50,7 +50,7 @@ def test_unknown_key_names_file_table_and_choices() -> None:
     [
         ({"gain": "fast"}, r"gain = 'fast': expected a number"),
         ({"count": 2.5}, r"count = 2.5: expected an integer"),
-        ({"count": True}, r"count = True: expected an integer"),
+        ({"count": True}, r"count = true: expected an integer"),  # spelled as the file spells it
         ({"flag": 1}, r"flag = 1: expected true or false"),
         ({"axes": "x"}, r"axes = 'x': expected a list of strings"),
         ({"offset": [1.0]}, r"offset = \[1.0\]"),

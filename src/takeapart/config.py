@@ -35,6 +35,15 @@ class _NotFinite(Exception):
     """A float field was given NaN or an infinity (not a TypeError: a union must not try its next arm)."""
 
 
+def _as_written(value: Any) -> str:
+    """A value as a task file spells it: ``true``/``false``, not Python's ``True``/``False``."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_as_written(v) for v in value) + "]"
+    return repr(value)
+
+
 def _type_name(tp: Any) -> str:
     if tp is float:
         return "a number"
@@ -145,10 +154,10 @@ def _build(cls: type[T], table: Mapping[str, Any], *, where: str, kind: str, fol
         try:
             value = _coerce(value, tp)
         except TypeError:
-            raise ConfigError(f"{where} {key} = {value!r}: expected {_type_name(tp)}") from None
+            raise ConfigError(f"{where} {key} = {_as_written(value)}: expected {_type_name(tp)}") from None
         except _NotFinite:
             finite = "finite numbers" if isinstance(value, list | tuple) else "a finite number"
-            raise ConfigError(f"{where} {key} = {value!r}: expected {finite}") from None
+            raise ConfigError(f"{where} {key} = {_as_written(value)}: expected {finite}") from None
         meta = fields[key].metadata
         is_path = isinstance(value, str) and value != "" and value not in meta.get("names", ())
         if folder is not None and meta.get("relative_path") and is_path:
