@@ -18,6 +18,7 @@ from takeapart.control.explorer import (
     probe_directions,
     subspace_frame,
 )
+from takeapart.control.robot import ImpedanceCommand
 from takeapart.errors import InputError
 from takeapart.geometry import Pose
 from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
@@ -676,6 +677,36 @@ def test_retrace_to_start_runs_the_path_back_instead_of_resetting_the_robot() ->
     state = ex.robot.state()
     assert np.linalg.norm(state.position - np.asarray(start.position)) < 0.5e-3
     assert abs(_angle(Pose.of(state.position, state.quaternion)) - _angle(start)) < 1.0
+
+
+class _LastCommand(PointMassRobot):
+    """The point mass, remembering the last command it was given."""
+
+    def command(self, cmd: ImpedanceCommand) -> None:
+        self.last = cmd
+        super().command(cmd)
+
+
+def test_a_return_ends_holding_the_starts_own_pose() -> None:
+    """Each retraced edge ends within the place tolerance of its recorded end, not on it: the return then
+    holds the pose the reset held the part at, so that the edges explored from the start next begin
+    there."""
+    robot = _LastCommand(bulb_slot())
+    ex = CompliantExplorer(
+        robot,
+        ("z", "rz"),
+        dataclasses.replace(ExplorerConfig(), retrace_to_start=True),
+        np.random.default_rng(1),
+    )
+    start = ex.reset()
+    out = ex.explore(start.place, start.directions[0])
+    assert out.ok
+    assert ex.reset().place == start.place  # the same start, not probed again
+    assert (ex.resets, ex.retraced_returns) == (1, 1)
+    p, q = ex._pose_of(ex._start_s)  # the start's own pose (where the reset found the part)
+    np.testing.assert_allclose(robot.last.position, p, atol=1e-12)
+    np.testing.assert_allclose(robot.last.quaternion, q, atol=1e-12)
+    assert np.linalg.norm(robot.state().position - p) < 0.1e-3  # and the part is there
 
 
 def test_the_return_cuts_the_loops_of_the_path() -> None:
