@@ -88,6 +88,11 @@ def test_assemble_refuses_another_task_and_bad_arguments(demo: Path) -> None:
         (["assemble", learned, "--perturb", "wind=3"], "--perturb 'wind=3': expected NAME=VALUE"),
         (["assemble", learned, "--perturb", "friction=0.9:0.3"], "friction"),
         (["assemble", str(demo / "nothing")], "no such skill file"),
+        (  # the casing 9 mm aside: the part can neither be taken out nor placed above it
+            ["assemble", learned, "--offset", "0.009,0,0,0", "--trials", "0", "--ilc-cycles", "0"],
+            "skill.json, the fixed part at offset [0.009, 0.0, 0.0, 0.0]: ILC cycle 0: cannot start an "
+            "assembly: the disassembly replay failed",
+        ),
     ]
     for args, message in cases:
         proc = takeapart(*args, cwd=demo)

@@ -709,6 +709,9 @@ def run_assembly_from_skill(
             jobs=jobs,
             disturbance=sim_disturbance(perturb, seed),
         )
+    except InputError as exc:  # e.g. the part cannot be placed: say which skill and which casing
+        where = [round(a + b, 6) for a, b in zip(params.offset, offset, strict=True)]
+        raise InputError(f"{source}, the fixed part at offset {where}: {exc}") from None
     finally:
         bar.close()
     summary = {
