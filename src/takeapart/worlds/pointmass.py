@@ -357,7 +357,8 @@ class PointMassRobot:
     def _measure(self, contact: list[float]) -> RobotState:
         r = self.geometry.radius
         u, v = self._u, self._v
-        force = np.array(contact[:3]) + self._push_now
+        push = self._push_now
+        force = np.array([contact[0] + push[0], contact[1] + push[1], contact[2] + push[2]])
         torque = np.array([0.0, 0.0, r * contact[3]])
         noise = self.params.force_noise
         if noise > 0.0:
