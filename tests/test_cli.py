@@ -287,3 +287,12 @@ def test_an_unknown_option_names_the_command_it_was_given_to(capsys: pytest.Capt
         main(["maze", "--bogus", "1"])
     assert exc.value.code == 2
     assert capsys.readouterr().err == "takeapart maze: error: unrecognized arguments: --bogus 1\n"
+
+
+def test_a_negative_offset_is_taken_as_the_offsets_value_not_as_an_option() -> None:
+    from takeapart.cli import _joined_offsets
+
+    assert _joined_offsets(["demo", "--offset", "-0.5,0,0,0"]) == ["demo", "--offset=-0.5,0,0,0"]
+    assert _joined_offsets(["demo", "--offset", "-.5,0,0,0"]) == ["demo", "--offset=-.5,0,0,0"]
+    assert _joined_offsets(["demo", "--offset", "--out"]) == ["demo", "--offset", "--out"]  # argparse says
+    assert _joined_offsets(["assemble", "--", "--offset", "-1"]) == ["assemble", "--", "--offset", "-1"]

@@ -150,3 +150,55 @@ def test_a_rename_that_fails_undoes_the_renames_before_it(tmp_path: Path, monkey
     write_files_atomic({skill: b"new skill", summary: b"new summary"})  # and the next write works
     assert (skill.read_bytes(), summary.read_bytes()) == (b"new skill", b"new summary")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["skill.json", "summary.json"]
+
+
+def test_a_failed_sync_after_a_rename_undoes_that_rename_too(tmp_path: Path, monkeypatch) -> None:
+    import takeapart.io as io_module
+
+    a, b = tmp_path / "a.json", tmp_path / "b.json"
+    a.write_bytes(b"old a")
+    b.write_bytes(b"old b")
+    calls = []
+
+    def sync(folder: Path) -> None:
+        calls.append(folder)
+        if len(calls) == 2:  # b has been renamed into place when its folder fails to sync
+            raise OSError(5, "Input/output error")
+
+    monkeypatch.setattr(io_module, "_sync_folder", sync)
+    with pytest.raises(WriteError, match=r"b\.json: Input/output error"):
+        write_files_atomic({a: b"new a", b: b"new b"})
+    assert (a.read_bytes(), b.read_bytes()) == (b"old a", b"old b")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.json"]
+
+
+def test_an_undo_that_fails_keeps_the_old_content_aside_and_raises_the_first_error(
+    tmp_path: Path, monkeypatch
+) -> None:
+    """The third rename fails, and so does putting back the first file's old content: the second is put
+    back, the first keeps the new content but its old one stays beside it (never deleted)."""
+    a, b, c = tmp_path / "a.json", tmp_path / "b.json", tmp_path / "c.json"
+    for f in (a, b, c):
+        f.write_bytes(b"old " + f.stem.encode())
+    real = os.replace
+
+    def replace(src, dst) -> None:  # type: ignore[no-untyped-def]
+        if Path(dst) == c and str(src).endswith(".tmp"):
+            raise PermissionError(1, "Operation not permitted", str(dst))
+        if Path(dst) == a and str(src).endswith(".old"):
+            raise PermissionError(1, "Operation not permitted", str(dst))
+        real(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace)
+    with pytest.raises(WriteError, match=r"c\.json: Operation not permitted"):
+        write_files_atomic({a: b"new a", b: b"new b", c: b"new c"})
+    assert (b.read_bytes(), c.read_bytes()) == (b"old b", b"old c")
+    assert a.read_bytes() == b"new a"
+    (aside,) = tmp_path.glob(".a.json.*.old")
+    assert aside.read_bytes() == b"old a"
+    assert sorted(p.name for p in tmp_path.iterdir() if not p.name.startswith(".")) == [
+        "a.json",
+        "b.json",
+        "c.json",
+    ]
+    assert len(list(tmp_path.iterdir())) == 4  # nothing else left behind

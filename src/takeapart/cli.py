@@ -79,6 +79,9 @@ def _joined_offsets(argv: Sequence[str]) -> list[str]:
     i = 0
     while i < len(argv):
         arg, value = argv[i], argv[i + 1] if i + 1 < len(argv) else ""
+        if arg == "--":  # what follows is positional
+            out.extend(argv[i:])
+            break
         negative = len(value) > 1 and value[0] == "-" and (value[1].isdigit() or value[1] == ".")
         if arg == "--offset" and negative:
             out.append(f"--offset={value}")

@@ -106,15 +106,16 @@ def write_files_atomic(files: Mapping[Path, bytes]) -> list[Path]:
     """Write several files that belong together, all or none: every content is staged (on disk, in
     temporary files) and every existing destination kept aside (a hard link, or a copy) before the
     first rename; the renames then go in the given order, and if one fails the destinations already
-    renamed get their old content back (or are removed, if they are new).
+    renamed get their old content back (or are removed, if they are new) before the error is raised.
 
-    So a failure at any point (a full disk, a destination that refuses to be replaced) leaves every
-    destination as it was, not a new skill beside an old summary. Only a crash of the machine between
-    two renames could leave some renamed; each file is whole either way.
+    So a failure (a full disk, a destination that refuses to be replaced) leaves every destination as
+    it was, not a new skill beside an old summary. Only a crash of the machine between two renames, or an
+    undo that fails too, could leave some renamed; each file is whole either way, and an old content
+    that could not be put back stays beside it (``.NAME.*.old``), never deleted.
     """
     staged: list[tuple[Path, Path]] = []
     kept: dict[Path, Path] = {}  # destination -> its old content, kept aside
-    renamed: list[Path] = []
+    renamed: list[Path] = []  # destinations holding new content (until undone)
     try:
         for dest, data in files.items():
             staged.append((_stage(dest, _bytes_writer(data)), dest))
@@ -123,21 +124,37 @@ def write_files_atomic(files: Mapping[Path, bytes]) -> list[Path]:
                 kept[dest] = _keep_aside(dest)
         try:
             for tmp, dest in staged:
-                _commit(tmp, dest)
-                renamed.append(dest)
+                try:
+                    os.replace(tmp, dest)
+                    renamed.append(dest)  # before the sync: a failed sync still undoes this one
+                    _sync_folder(dest.parent)
+                except OSError as exc:
+                    raise WriteError(exc.errno, exc.strerror or str(exc), str(dest)) from exc
         except BaseException:
-            for dest in renamed:  # undo, newest first does not matter: each is its own file
-                if dest in kept:
-                    os.replace(kept.pop(dest), dest)
-                else:
-                    dest.unlink(missing_ok=True)
+            _undo(renamed, kept)
             raise
+        renamed.clear()  # all written: the old contents can go
     finally:
         for tmp, _ in staged:
             tmp.unlink(missing_ok=True)
-        for old in kept.values():
-            old.unlink(missing_ok=True)
+        for dest, old in kept.items():
+            if dest not in renamed:  # never the old content of a file left holding the new one
+                old.unlink(missing_ok=True)
     return [dest for _, dest in staged]
+
+
+def _undo(renamed: list[Path], kept: dict[Path, Path]) -> None:
+    """Put back the old content of every destination in ``renamed`` (remove the new ones), as far as it
+    goes; each one put back leaves ``renamed``, so that only the old contents of the others are kept."""
+    for dest in list(renamed):
+        try:
+            if dest in kept:
+                os.replace(kept.pop(dest), dest)
+            else:
+                dest.unlink(missing_ok=True)
+            renamed.remove(dest)
+        except OSError:
+            continue
 
 
 def _keep_aside(dest: Path) -> Path:

@@ -581,8 +581,9 @@ def test_config_refuses_impossible_values() -> None:
         ExplorerConfig(probe_duration=1e9)
     with pytest.raises(ValueError, match=r"edge_time_limit = 10000000\.0: expected at most 3600"):
         ExplorerConfig(edge_time_limit=1e7)
-    with pytest.raises(ValueError, match=r"probe_min_duration = 0\.5: expected at most probe_duration"):
-        ExplorerConfig(probe_min_duration=0.5, probe_duration=0.2)
+    # a pulse shorter than the stall check's delay is no error: it ends before the check (the default
+    # probe_min_duration of 0.1 s must not refuse a task that only shortens the pulses)
+    assert ExplorerConfig(probe_duration=0.08).probe_duration == 0.08
     assert dataclasses.replace(ExplorerConfig(), keep_samples=True).keep_samples
 
 

@@ -277,11 +277,6 @@ class ExplorerConfig:
                 raise ValueError(f"{name} = {getattr(self, name)}: expected at most {MAX_SHORT_TIME:g} s")
         if self.edge_time_limit > MAX_EDGE_TIME:
             raise ValueError(f"edge_time_limit = {self.edge_time_limit}: expected at most {MAX_EDGE_TIME:g}")
-        if self.probe_min_duration > self.probe_duration:
-            raise ValueError(
-                f"probe_min_duration = {self.probe_min_duration}: expected at most probe_duration "
-                f"({self.probe_duration})"
-            )
 
 
 _MAY_BE_ZERO = frozenset({"wrench_filter_time"})

@@ -40,6 +40,11 @@ that assembly, such as a push (:func:`sim_disturbance`), described for ``summary
 the start of the assembly). Like the factory, it must depend on the trial alone."""
 
 
+class StartError(InputError):
+    """The deterministic scene of the ILC cycles cannot even begin an assembly (the part can be neither
+    taken out nor placed at the disassembled pose)."""
+
+
 @dataclass(frozen=True)
 class TrialResult:
     """One trial: disassembly replay, then assembly."""
@@ -194,7 +199,7 @@ def run_experiment(
         robot = factory(-1)
         _, blocked = take_apart(robot, policy, exe)
         if blocked:
-            raise InputError(f"ILC cycle {cycle}: cannot start an assembly: {blocked}")
+            raise StartError(f"ILC cycle {cycle}: cannot start an assembly: {blocked}")
         result = assemble(robot, policy, exe, learner.edges)
         measured = path_profile(result, policy, n)
         error = reference - measured
@@ -709,7 +714,7 @@ def run_assembly_from_skill(
             jobs=jobs,
             disturbance=sim_disturbance(perturb, seed),
         )
-    except InputError as exc:  # e.g. the part cannot be placed: say which skill and which casing
+    except StartError as exc:  # the part cannot be placed: say which skill and which casing
         where = [round(a + b, 6) for a, b in zip(params.offset, offset, strict=True)]
         raise InputError(f"{source}, the fixed part at offset {where}: {exc}") from None
     finally:
