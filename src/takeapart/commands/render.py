@@ -30,7 +30,8 @@ def run(args: argparse.Namespace) -> int:
 
     from takeapart.errors import InputError
     from takeapart.io import check_writable_file
-    from takeapart.worlds.sim.render import MAX_SIZE, MIN_SIZE, render_task
+    from takeapart.tasks import load_task
+    from takeapart.worlds.sim.render import MAX_SIZE, MIN_SIZE, render_scene
 
     for option, value in (("--width", args.width), ("--height", args.height)):
         if not MIN_SIZE <= value <= MAX_SIZE:
@@ -38,6 +39,7 @@ def run(args: argparse.Namespace) -> int:
     check_writable_file(args.out)
     if Path(args.out).suffix.lower() != ".png":
         raise InputError(f"--out {args.out}: expected a .png file (the picture is a PNG)")
-    path = render_task(args.task, args.out, width=args.width, height=args.height)
+    task = load_task(args.task)
+    path = render_scene(task.task.scene, task.scene, args.out, width=args.width, height=args.height)
     print(path)
     return 0

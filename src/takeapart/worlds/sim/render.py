@@ -102,15 +102,14 @@ def scene_renderer(scene: Scene, width: int = 640, height: int = 480) -> Rendere
     return r
 
 
-def render_task(
-    task_name_or_path: str | Path, out_png: str | Path, width: int = 640, height: int = 480
+def render_scene(
+    scene_name: str, params: object, out_png: str | Path, width: int = 640, height: int = 480
 ) -> Path:
-    """Build a task's scene in its start state, draw it offscreen and write a PNG (atomically)."""
-    from takeapart.tasks import load_task
+    """Build the scene ``scene_name`` from ``params`` in its start state, draw it offscreen and write a
+    PNG (atomically)."""
     from takeapart.worlds.sim import build_scene
 
-    task = load_task(task_name_or_path)
-    scene = build_scene(task.task.scene, task.scene)
+    scene = build_scene(scene_name, params)
     data = mujoco.MjData(scene.model)
     data.qpos[:7] = scene.start_qpos
     mujoco.mj_forward(scene.model, data)

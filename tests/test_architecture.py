@@ -1,0 +1,80 @@
+"""The arrows of architecture.md point down only: no module imports a layer above its own (imports
+inside functions included), and nothing below the command line imports MuJoCo but the simulated worlds."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+import takeapart
+
+PACKAGE = Path(takeapart.__file__).parent
+LAYERS = ("primitives", "learning", "control", "assembly", "worlds", "experiments", "commands", "cli")
+"""Top-level parts of the package checked here; the rest (errors, geometry, config, io, progress, tasks,
+skill) are shared utilities and the configuration, which tasks and skill sit above worlds for."""
+
+FORBIDDEN: dict[str, frozenset[str]] = {
+    "primitives": frozenset(LAYERS) - {"primitives"} | {"tasks", "skill", "geometry", "mujoco"},
+    "learning": frozenset({"control", "assembly", "worlds", "experiments", "commands", "cli"})
+    | {"tasks", "skill", "mujoco"},
+    "control": frozenset(
+        {"assembly", "worlds", "experiments", "commands", "cli", "tasks", "skill", "mujoco"}
+    ),
+    "assembly": frozenset({"worlds", "experiments", "commands", "cli", "tasks", "skill", "mujoco"}),
+    "worlds": frozenset({"assembly", "experiments", "commands", "cli", "tasks", "skill"}),
+    "experiments": frozenset({"commands", "cli"}),
+}
+"""Per layer, what it must never import (architecture.md: primitives nothing of the project but itself;
+learning no physics; control no MuJoCo and no worlds; nothing imports cli or experiments from below)."""
+
+
+def _imports(path: Path) -> set[str]:
+    """The first part below ``takeapart`` of every project import in the file (or ``mujoco``)."""
+    found: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        names = []
+        if isinstance(node, ast.Import):
+            names = [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names = [node.module]
+        for name in names:
+            parts = name.split(".")
+            if parts[0] == "mujoco":
+                found.add("mujoco")
+            elif parts[0] == "takeapart" and len(parts) > 1:
+                found.add(parts[1])
+    return found
+
+
+def _modules(layer: str) -> list[Path]:
+    folder = PACKAGE / layer
+    return sorted(folder.rglob("*.py")) if folder.is_dir() else [PACKAGE / f"{layer}.py"]
+
+
+@pytest.mark.parametrize("layer", sorted(FORBIDDEN))
+def test_no_layer_imports_one_above_it(layer: str) -> None:
+    modules = _modules(layer)
+    assert modules, layer
+    wrong = {
+        str(path.relative_to(PACKAGE)): sorted(_imports(path) & FORBIDDEN[layer])
+        for path in modules
+        if _imports(path) & FORBIDDEN[layer]
+    }
+    assert not wrong, wrong
+
+
+def test_only_the_simulated_worlds_import_mujoco() -> None:
+    users = {
+        str(path.relative_to(PACKAGE))
+        for path in PACKAGE.rglob("*.py")
+        if "mujoco" in _imports(path) and "sim" not in path.relative_to(PACKAGE).parts
+    }
+    assert not users, users
+
+
+def test_the_check_sees_an_import_inside_a_function(tmp_path: Path) -> None:
+    module = tmp_path / "m.py"
+    module.write_text("def f():\n    from takeapart.worlds.sim import build_scene\n    import mujoco\n")
+    assert _imports(module) == {"worlds", "mujoco"}
