@@ -202,3 +202,22 @@ def test_an_undo_that_fails_keeps_the_old_content_aside_and_raises_the_first_err
         "c.json",
     ]
     assert len(list(tmp_path.iterdir())) == 4  # nothing else left behind
+
+
+def test_a_link_to_nowhere_or_a_name_too_long_is_refused_before_any_work(tmp_path: Path) -> None:
+    """A symlink loop passed the check and failed after the work ("File exists"); a 300-byte name
+    failed with a bare "File name too long", naming neither the option nor what was expected."""
+    (tmp_path / "loop1").symlink_to(tmp_path / "loop2")
+    (tmp_path / "loop2").symlink_to(tmp_path / "loop1")
+    for out in (tmp_path / "loop1", tmp_path / "loop1" / "sub"):
+        with pytest.raises(
+            InputError, match=r"loop1 is a symbolic link that leads nowhere; expected a folder"
+        ):
+            check_writable_dir(out)
+    with pytest.raises(
+        InputError, match=r"--out .*: a name of 300 bytes \(a{16}\.\.\.\), more than \d+; expected"
+    ):
+        check_writable_dir(tmp_path / ("a" * 300))
+    with pytest.raises(InputError, match=r"a name of 304 bytes .*; expected a file that can be written"):
+        check_writable_file(tmp_path / ("a" * 300 + ".png"))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["loop1", "loop2"]  # nothing made

@@ -208,12 +208,34 @@ def figure_bytes(fig: Any, fmt: str = "png", **savefig_kwargs: Any) -> bytes:
     return buf.getvalue()
 
 
+def _name_max(folder: Path) -> int:
+    """The longest file name [bytes] the file system of ``folder`` takes (255 where it cannot say)."""
+    try:
+        return int(os.pathconf(folder, "PC_NAME_MAX"))
+    except (AttributeError, OSError, ValueError):
+        return 255
+
+
+def _too_long(path: Path) -> str | None:
+    """What is wrong with a name in ``path`` that the file system cannot hold, or None."""
+    longest = _name_max(Path(path.anchor or "."))
+    part = next((p for p in path.parts if len(os.fsencode(p)) > longest), None)
+    if part is None:
+        return None
+    return f"a name of {len(os.fsencode(part))} bytes ({part[:16]}...), more than {longest}"
+
+
 def _unwritable(folder: Path) -> str | None:
     """Why no file can be written in ``folder`` (made first if need be), or None if one can."""
+    too_long = _too_long(folder)  # checked first: a longer name makes stat() fail
+    if too_long is not None:
+        return too_long
     if folder.exists() and not folder.is_dir():
         return f"{folder} exists and is not a folder"
     probe = folder
     while not probe.exists() and probe != probe.parent:
+        if probe.is_symlink():  # a loop, or a link to nothing: mkdir would fail with "File exists"
+            return f"{probe} is a symbolic link that leads nowhere"
         probe = probe.parent
     if not probe.is_dir():
         return f"{probe} is not a folder"
@@ -256,7 +278,7 @@ def check_writable_file(path: str | os.PathLike[str], *, option: str = "--out") 
     """Refuse, with an :class:`InputError` naming ``option`` and ``path``, an output file that cannot be
     written: an existing folder, or a file in a folder where none can be created. Creates nothing."""
     dest = Path(path)
-    problem = "it is a folder" if dest.is_dir() else _unwritable(dest.parent)
+    problem = _too_long(dest) or ("it is a folder" if dest.is_dir() else _unwritable(dest.parent))
     if problem is not None:
         raise InputError(f"{option} {dest}: {problem}; expected a file that can be written")
     return dest
