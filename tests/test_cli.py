@@ -296,3 +296,23 @@ def test_a_negative_offset_is_taken_as_the_offsets_value_not_as_an_option() -> N
     assert _joined_offsets(["demo", "--offset", "-.5,0,0,0"]) == ["demo", "--offset=-.5,0,0,0"]
     assert _joined_offsets(["demo", "--offset", "--out"]) == ["demo", "--offset", "--out"]  # argparse says
     assert _joined_offsets(["assemble", "--", "--offset", "-1"]) == ["assemble", "--", "--offset", "-1"]
+
+
+def test_a_list_option_before_the_positional_is_named_as_what_took_it(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """``assemble --perturb grasp=0.001 SKILL``: --perturb takes SKILL too, and the error says so."""
+
+    def usage_error(*argv: str) -> str:
+        with pytest.raises(SystemExit) as exc:
+            main(list(argv))
+        assert exc.value.code == 2
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1, lines
+        return lines[0]
+
+    assert usage_error("assemble", "--perturb", "grasp=0.001", "runs/bulb").endswith(
+        "the following arguments are required: SKILL (--perturb takes every word after it: give it after "
+        "the positional arguments)"
+    )
+    assert usage_error("assemble").endswith("required: SKILL")  # no --perturb, no hint

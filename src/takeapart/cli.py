@@ -24,7 +24,22 @@ EXIT_USAGE = 2
 class _Parser(argparse.ArgumentParser):
     """An argument parser whose usage errors are one line, exit status 2."""
 
+    given: Sequence[str] = ()
+    """The arguments being parsed (set by :func:`main`), to explain a missing positional."""
+
     def error(self, message: str) -> None:  # type: ignore[override]
+        if message.startswith("the following arguments are required:"):
+            # An option that takes a list (--perturb NAME=VALUE ...) takes the positional after it too.
+            greedy = next(
+                (
+                    a.option_strings[-1]
+                    for a in self._actions
+                    if a.nargs in ("*", "+") and any(o in self.given for o in a.option_strings)
+                ),
+                None,
+            )
+            if greedy is not None:
+                message += f" ({greedy} takes every word after it: give it after the positional arguments)"
         sys.stderr.write(f"{self.prog}: error: {message}\n")
         raise SystemExit(EXIT_USAGE)
 
@@ -51,7 +66,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
     parser = build_parser()
-    args, unknown = parser.parse_known_args(_joined_offsets(sys.argv[1:] if argv is None else argv))
+    given = _joined_offsets(sys.argv[1:] if argv is None else argv)
+    _Parser.given = given
+    args, unknown = parser.parse_known_args(given)
     if unknown:  # argparse would say "takeapart: error", not which command was given them
         args._commands[args.command].error(f"unrecognized arguments: {' '.join(unknown)}")
     try:
