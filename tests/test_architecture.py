@@ -16,7 +16,8 @@ LAYERS = ("primitives", "learning", "control", "assembly", "worlds", "experiment
 skill) are shared utilities and the configuration, which tasks and skill sit above worlds for."""
 
 FORBIDDEN: dict[str, frozenset[str]] = {
-    "primitives": frozenset(LAYERS) - {"primitives"} | {"tasks", "skill", "geometry", "mujoco"},
+    "primitives": frozenset(LAYERS) - {"primitives"}
+    | {"tasks", "skill", "geometry", "errors", "config", "io", "progress", "mujoco"},
     "learning": frozenset({"control", "assembly", "worlds", "experiments", "commands", "cli"})
     | {"tasks", "skill", "mujoco"},
     "control": frozenset(
@@ -30,15 +31,23 @@ FORBIDDEN: dict[str, frozenset[str]] = {
 learning no physics; control no MuJoCo and no worlds; nothing imports cli or experiments from below)."""
 
 
-def _imports(path: Path) -> set[str]:
-    """The first part below ``takeapart`` of every project import in the file (or ``mujoco``)."""
+def _imports(path: Path, root: Path = PACKAGE.parent) -> set[str]:
+    """The first part below ``takeapart`` of every project import in the file (or ``mujoco``): absolute
+    (``import takeapart.x``, ``from takeapart.x import y``, ``from takeapart import x``) and relative."""
+    package = list(path.relative_to(root).with_suffix("").parts[:-1])  # e.g. takeapart, worlds
     found: set[str] = set()
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-        names = []
+        names: list[str] = []
         if isinstance(node, ast.Import):
             names = [alias.name for alias in node.names]
-        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            names = [node.module]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module.split(".") if node.module else []
+            if node.level:  # relative: from the file's package up level - 1 folders
+                base = package[: len(package) - node.level + 1] + base
+            if base == ["takeapart"]:  # from takeapart import worlds, tasks
+                names = [f"takeapart.{alias.name}" for alias in node.names]
+            else:
+                names = [".".join(base)]
         for name in names:
             parts = name.split(".")
             if parts[0] == "mujoco":
@@ -74,7 +83,12 @@ def test_only_the_simulated_worlds_import_mujoco() -> None:
     assert not users, users
 
 
-def test_the_check_sees_an_import_inside_a_function(tmp_path: Path) -> None:
-    module = tmp_path / "m.py"
-    module.write_text("def f():\n    from takeapart.worlds.sim import build_scene\n    import mujoco\n")
-    assert _imports(module) == {"worlds", "mujoco"}
+def test_the_check_sees_every_form_of_import(tmp_path: Path) -> None:
+    """Inside a function, ``from takeapart import x``, and relative imports."""
+    module = tmp_path / "takeapart" / "control" / "m.py"
+    module.parent.mkdir(parents=True)
+    module.write_text(
+        "def f():\n    from takeapart.worlds.sim import build_scene\n    import mujoco\n"
+        "from takeapart import tasks, skill\nfrom ..assembly import executor\nfrom . import robot\n"
+    )
+    assert _imports(module, root=tmp_path) == {"worlds", "mujoco", "tasks", "skill", "assembly", "control"}

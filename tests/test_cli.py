@@ -312,7 +312,7 @@ def test_a_list_option_before_the_positional_is_named_as_what_took_it(
         return lines[0]
 
     assert usage_error("assemble", "--perturb", "grasp=0.001", "runs/bulb").endswith(
-        "the following arguments are required: SKILL (--perturb takes every word after it: give it after "
-        "the positional arguments)"
+        "the following arguments are required: SKILL (--perturb took 'runs/bulb': give it before --perturb)"
     )
     assert usage_error("assemble").endswith("required: SKILL")  # no --perturb, no hint
+    assert usage_error("assemble", "--perturb", "grasp=0.001").endswith("required: SKILL")  # nothing taken

@@ -214,10 +214,12 @@ def test_a_link_to_nowhere_or_a_name_too_long_is_refused_before_any_work(tmp_pat
             InputError, match=r"loop1 is a symbolic link that leads nowhere; expected a folder"
         ):
             check_writable_dir(out)
-    with pytest.raises(
-        InputError, match=r"--out .*: a name of 300 bytes \(a{16}\.\.\.\), more than \d+; expected"
-    ):
+    too_long = "a name in it, or the whole path, is longer than the file system takes"
+    with pytest.raises(InputError, match=rf"--out .*: {too_long}; expected a folder"):
         check_writable_dir(tmp_path / ("a" * 300))
-    with pytest.raises(InputError, match=r"a name of 304 bytes .*; expected a file that can be written"):
+    with pytest.raises(InputError, match=rf"--out .*: {too_long}; expected a folder"):
+        check_writable_dir(tmp_path.joinpath(*["b" * 250] * 18))  # each name fits, the path does not
+    with pytest.raises(InputError, match=rf"--out .*: {too_long}; expected a file that can be written"):
         check_writable_file(tmp_path / ("a" * 300 + ".png"))
+    check_writable_dir(tmp_path / ("é" * 120))  # 240 bytes: a long name the file system takes
     assert sorted(p.name for p in tmp_path.iterdir()) == ["loop1", "loop2"]  # nothing made

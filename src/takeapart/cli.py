@@ -29,19 +29,27 @@ class _Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # type: ignore[override]
         if message.startswith("the following arguments are required:"):
-            # An option that takes a list (--perturb NAME=VALUE ...) takes the positional after it too.
-            greedy = next(
-                (
-                    a.option_strings[-1]
-                    for a in self._actions
-                    if a.nargs in ("*", "+") and any(o in self.given for o in a.option_strings)
-                ),
-                None,
-            )
-            if greedy is not None:
-                message += f" ({greedy} takes every word after it: give it after the positional arguments)"
+            taken = self._taken_positional()
+            if taken is not None:
+                message += f" ({taken[0]} took {taken[1]!r}: give it before {taken[0]})"
         sys.stderr.write(f"{self.prog}: error: {message}\n")
         raise SystemExit(EXIT_USAGE)
+
+    def _taken_positional(self) -> tuple[str, str] | None:
+        """An option taking a list of NAME=VALUE words (``--perturb``) that was given a word without "="
+        (a positional argument it swallowed): the option and the word, or None."""
+        for action in self._actions:
+            if action.nargs not in ("*", "+"):
+                continue
+            for option in action.option_strings:
+                if option not in self.given:
+                    continue
+                i = list(self.given).index(option) + 1
+                while i < len(self.given) and not self.given[i].startswith("-"):
+                    if "=" not in self.given[i]:
+                        return option, self.given[i]
+                    i += 1
+        return None
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -17,6 +17,7 @@ A command checks its output folder with :func:`check_writable_dir` (or its outpu
 
 from __future__ import annotations
 
+import errno
 import io
 import json
 import os
@@ -208,28 +209,20 @@ def figure_bytes(fig: Any, fmt: str = "png", **savefig_kwargs: Any) -> bytes:
     return buf.getvalue()
 
 
-def _name_max(folder: Path) -> int:
-    """The longest file name [bytes] the file system of ``folder`` takes (255 where it cannot say)."""
-    try:
-        return int(os.pathconf(folder, "PC_NAME_MAX"))
-    except (AttributeError, OSError, ValueError):
-        return 255
-
-
-def _too_long(path: Path) -> str | None:
-    """What is wrong with a name in ``path`` that the file system cannot hold, or None."""
-    longest = _name_max(Path(path.anchor or "."))
-    part = next((p for p in path.parts if len(os.fsencode(p)) > longest), None)
-    if part is None:
-        return None
-    return f"a name of {len(os.fsencode(part))} bytes ({part[:16]}...), more than {longest}"
+_TOO_LONG = "a name in it, or the whole path, is longer than the file system takes"
 
 
 def _unwritable(folder: Path) -> str | None:
     """Why no file can be written in ``folder`` (made first if need be), or None if one can."""
-    too_long = _too_long(folder)  # checked first: a longer name makes stat() fail
-    if too_long is not None:
-        return too_long
+    try:
+        return _unwritable_here(folder)
+    except OSError as exc:  # stat() of a name longer than the file system takes
+        if exc.errno == errno.ENAMETOOLONG:
+            return _TOO_LONG
+        raise
+
+
+def _unwritable_here(folder: Path) -> str | None:
     if folder.exists() and not folder.is_dir():
         return f"{folder} exists and is not a folder"
     probe = folder
@@ -278,7 +271,12 @@ def check_writable_file(path: str | os.PathLike[str], *, option: str = "--out") 
     """Refuse, with an :class:`InputError` naming ``option`` and ``path``, an output file that cannot be
     written: an existing folder, or a file in a folder where none can be created. Creates nothing."""
     dest = Path(path)
-    problem = _too_long(dest) or ("it is a folder" if dest.is_dir() else _unwritable(dest.parent))
+    try:
+        problem = "it is a folder" if dest.is_dir() else _unwritable(dest.parent)
+    except OSError as exc:
+        if exc.errno != errno.ENAMETOOLONG:
+            raise
+        problem = _TOO_LONG
     if problem is not None:
         raise InputError(f"{option} {dest}: {problem}; expected a file that can be written")
     return dest
