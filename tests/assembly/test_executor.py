@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from takeapart.assembly.executor import ExecutionConfig, ExecutionResult, assemble, disassemble
-from takeapart.assembly.ilc import EdgeCorrection
+from takeapart.assembly.ilc import EdgeCorrection, progress_grid
 from takeapart.assembly.policy import AssemblyPolicy, assembly_policy
 from takeapart.control.edges import RecordedEdge
 from takeapart.control.explorer import CompliantExplorer, ExplorerConfig
@@ -68,17 +68,21 @@ def test_policy_reverses_the_path(
     assert [e.index for e in policy.edges] == list(range(len(edges)))[::-1]
     assert policy.goal == edges[0].origin
     assert policy.start == edges[-1].arrival
+    grid = progress_grid(policy.edges[0].samples)
+    largest = 0.0
     for a in policy.edges:
-        # reference = minus the recorded disassembly force at the same phase
-        x = np.exp(-a.forward.alpha_x * 0.5)
-        recorded = edges[a.index].signals["force"].signal(x)
-        assert np.allclose(a.reference[a.samples // 2, :3], -recorded, atol=0.05)
-    # the free-space approach is stiff in every direction, the rest keeps the recorded compliance
+        # reference = minus the recorded disassembly wrench at the same phase, on every grid point
+        x = np.exp(-a.forward.alpha_x * grid)
+        recorded = np.hstack([edges[a.index].signals[k].signal(x) for k in ("force", "torque")])
+        np.testing.assert_allclose(a.reference, -recorded, rtol=0, atol=1e-12)
+        largest = max(largest, float(np.abs(recorded).max()))
+    assert largest > 0.01  # the clearance fit's light contact, not zeros on both sides
+    # the free-space approach is held stiffly in every direction; before it, the recorded compliance
+    cfg = ExplorerConfig()
     last = policy.edges[0]
-    assert np.all(
-        last.stiffness[-1] >= min(ExplorerConfig().hold_stiffness, ExplorerConfig().hold_rot_stiffness)
-    )
-    assert last.stiffness[: last.samples // 2].min() < ExplorerConfig().hold_rot_stiffness
+    held = np.array([cfg.hold_stiffness] * 3 + [cfg.hold_rot_stiffness] * 3)
+    np.testing.assert_array_equal(last.stiffness[-1], held)
+    assert (last.stiffness[: last.samples // 2] < held).any(axis=1).all()  # compliant somewhere, everywhere
 
 
 def test_nominal_assembly_locks_the_part(policy: AssemblyPolicy) -> None:
