@@ -126,6 +126,20 @@ def test_a_group_that_cannot_all_be_written_leaves_every_file_as_it_was(tmp_path
     assert sorted(p.name for p in tmp_path.iterdir()) == ["graph.png", "skill.json", "summary.json"]
 
 
+def _refuse_replacing(monkeypatch, *refused: tuple[Path, str]):  # type: ignore[no-untyped-def]
+    """Make ``os.replace`` refuse (EPERM) to put a file whose name ends with SUFFIX over DEST, for each
+    ``(DEST, SUFFIX)``; return the real ``os.replace``."""
+    real = os.replace
+
+    def replace(src, dst) -> None:  # type: ignore[no-untyped-def]
+        if any(Path(dst) == dest and str(src).endswith(suffix) for dest, suffix in refused):
+            raise PermissionError(1, "Operation not permitted", str(dst))
+        real(src, dst)
+
+    monkeypatch.setattr(os, "replace", replace)
+    return real
+
+
 def test_a_rename_that_fails_undoes_the_renames_before_it(tmp_path: Path, monkeypatch) -> None:
     """Everything staged, then the third destination refuses to be replaced (an immutable file, a
     share that changed under the command): the two already renamed get their old content back, a new
@@ -133,14 +147,7 @@ def test_a_rename_that_fails_undoes_the_renames_before_it(tmp_path: Path, monkey
     skill, picture, summary = tmp_path / "skill.json", tmp_path / "new.png", tmp_path / "summary.json"
     skill.write_bytes(b"old skill")
     summary.write_bytes(b"old summary")
-    real = os.replace
-
-    def replace(src, dst) -> None:  # type: ignore[no-untyped-def]
-        if Path(dst) == summary and str(src).endswith(".tmp"):
-            raise PermissionError(1, "Operation not permitted", str(dst))
-        real(src, dst)
-
-    monkeypatch.setattr(os, "replace", replace)
+    real = _refuse_replacing(monkeypatch, (summary, ".tmp"))
     with pytest.raises(WriteError, match=r"summary\.json: Operation not permitted"):
         write_files_atomic({skill: b"new skill", picture: b"new picture", summary: b"new summary"})
     assert skill.read_bytes() == b"old skill"
@@ -180,16 +187,7 @@ def test_an_undo_that_fails_keeps_the_old_content_aside_and_raises_the_first_err
     a, b, c = tmp_path / "a.json", tmp_path / "b.json", tmp_path / "c.json"
     for f in (a, b, c):
         f.write_bytes(b"old " + f.stem.encode())
-    real = os.replace
-
-    def replace(src, dst) -> None:  # type: ignore[no-untyped-def]
-        if Path(dst) == c and str(src).endswith(".tmp"):
-            raise PermissionError(1, "Operation not permitted", str(dst))
-        if Path(dst) == a and str(src).endswith(".old"):
-            raise PermissionError(1, "Operation not permitted", str(dst))
-        real(src, dst)
-
-    monkeypatch.setattr(os, "replace", replace)
+    _refuse_replacing(monkeypatch, (c, ".tmp"), (a, ".old"))  # the new c, then the undo of a
     with pytest.raises(WriteError, match=r"c\.json: Operation not permitted"):
         write_files_atomic({a: b"new a", b: b"new b", c: b"new c"})
     assert (b.read_bytes(), c.read_bytes()) == (b"old b", b"old c")
