@@ -83,10 +83,13 @@ def _stage(dest: Path, writer: Callable[[IO[bytes]], None]) -> Path:
     return Path(tmp)
 
 
-def _commit(tmp: Path, dest: Path) -> None:
-    """Rename the staged ``tmp`` over ``dest`` (atomic) and flush the folder's entry."""
+def _commit(tmp: Path, dest: Path, renamed: list[Path] | None = None) -> None:
+    """Rename the staged ``tmp`` over ``dest`` (atomic) and flush the folder's entry; ``dest`` joins
+    ``renamed`` as soon as it holds the new content (a failed flush after it must still undo it)."""
     try:
         os.replace(tmp, dest)
+        if renamed is not None:
+            renamed.append(dest)
         _sync_folder(dest.parent)
     except OSError as exc:
         raise WriteError(exc.errno, exc.strerror or str(exc), str(dest)) from exc
@@ -125,12 +128,7 @@ def write_files_atomic(files: Mapping[Path, bytes]) -> list[Path]:
                 kept[dest] = _keep_aside(dest)
         try:
             for tmp, dest in staged:
-                try:
-                    os.replace(tmp, dest)
-                    renamed.append(dest)  # before the sync: a failed sync still undoes this one
-                    _sync_folder(dest.parent)
-                except OSError as exc:
-                    raise WriteError(exc.errno, exc.strerror or str(exc), str(dest)) from exc
+                _commit(tmp, dest, renamed)
         except BaseException:
             _undo(renamed, kept)
             raise
@@ -212,17 +210,18 @@ def figure_bytes(fig: Any, fmt: str = "png", **savefig_kwargs: Any) -> bytes:
 _TOO_LONG = "a name in it, or the whole path, is longer than the file system takes"
 
 
-def _unwritable(folder: Path) -> str | None:
-    """Why no file can be written in ``folder`` (made first if need be), or None if one can."""
+def _problem(check: Callable[[], str | None]) -> str | None:
+    """``check()``, or :data:`_TOO_LONG` where a stat() in it meets a name the file system cannot hold."""
     try:
-        return _unwritable_here(folder)
-    except OSError as exc:  # stat() of a name longer than the file system takes
+        return check()
+    except OSError as exc:
         if exc.errno == errno.ENAMETOOLONG:
             return _TOO_LONG
         raise
 
 
-def _unwritable_here(folder: Path) -> str | None:
+def _unwritable(folder: Path) -> str | None:
+    """Why no file can be written in ``folder`` (made first if need be), or None if one can."""
     if folder.exists() and not folder.is_dir():
         return f"{folder} exists and is not a folder"
     probe = folder
@@ -255,7 +254,7 @@ def check_writable_dir(
     write into) is not. Creates nothing: a temporary file tests the writability and is removed at once.
     """
     folder = Path(path)
-    problem = _unwritable(folder)
+    problem = _problem(lambda: _unwritable(folder))
     if problem is None:
         problem = next(
             (f"{folder / n} exists and is not a folder" for n in folders if (folder / n).is_file()), None
@@ -271,12 +270,7 @@ def check_writable_file(path: str | os.PathLike[str], *, option: str = "--out") 
     """Refuse, with an :class:`InputError` naming ``option`` and ``path``, an output file that cannot be
     written: an existing folder, or a file in a folder where none can be created. Creates nothing."""
     dest = Path(path)
-    try:
-        problem = "it is a folder" if dest.is_dir() else _unwritable(dest.parent)
-    except OSError as exc:
-        if exc.errno != errno.ENAMETOOLONG:
-            raise
-        problem = _TOO_LONG
+    problem = _problem(lambda: "it is a folder" if dest.is_dir() else _unwritable(dest.parent))
     if problem is not None:
         raise InputError(f"{option} {dest}: {problem}; expected a file that can be written")
     return dest
