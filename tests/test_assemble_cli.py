@@ -139,3 +139,47 @@ def test_a_skill_with_bad_contents_is_refused_naming_file_and_entry(
     line = one_line_error(capsys, "assemble", path, "--out", tmp_path / "out")
     assert line.startswith(f"takeapart assemble: error: {path}: ")
     assert message in line
+
+
+def test_a_config_on_another_ilc_grid_than_the_stored_correction_is_refused(
+    learned: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``--config``'s [ilc] replaces a stored correction's settings but must keep its phase grid; the
+    refusal names the config file, the table and key, and the skill (before anything runs)."""
+    from takeapart.assembly.ilc import ForceILC
+    from takeapart.skill import load_skill
+
+    skill = load_skill(learned / "skill.json")
+    stored = ForceILC.zeros(len(skill.greedy_edges()))
+    path = tmp_path / "corrected.json"
+    save_skill(skill.with_ilc(stored.to_dict()), path)
+    config = tmp_path / "tuned.toml"
+    config.write_text("[ilc]\nsamples = 100\n")
+    out = tmp_path / "out"
+    line = one_line_error(capsys, "assemble", path, "--config", config, "--out", out)
+    assert line == (
+        f"takeapart assemble: error: {config}: [ilc] samples = 100: the stored ILC correction has 200 "
+        "samples per edge; give that, or assemble from the skill learned without a correction "
+        f"(the skill {path})"
+    )
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("[ilc]\nmax_rotation_deg = 90", "[ilc] max_rotation_deg = 90.0: expected at most 45"),
+        ("[assembly]\ntorque_limit = 1.0", "[assembly] torque_limit: expected in [task]"),
+        ("[monitoring]\nx = 1", "unknown table [monitoring]; expected: task, scene, learning, explorer,"),
+    ],
+)
+def test_a_bad_config_is_refused_naming_file_table_and_key(
+    learned: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], content: str, message: str
+) -> None:
+    config = tmp_path / "tuned.toml"
+    config.write_text(content + "\n")
+    out = tmp_path / "out"
+    line = one_line_error(capsys, "assemble", learned, "--config", config, "--out", out)
+    assert line.startswith(f"takeapart assemble: error: {config}: "), line
+    assert message in line
+    assert not out.exists()

@@ -203,6 +203,44 @@ def test_a_previous_runs_frames_are_removed_and_nothing_else(tmp_path: Path) -> 
     ]
 
 
+def test_assemble_takes_its_monitoring_and_ilc_settings_from_a_config(demo: Path, tmp_path: Path) -> None:
+    """``assemble --config``: the [assembly] and [ilc] tables of a task file set the run. With the ILC's
+    saturation at zero nothing is learned on the casing the demo displaced, so cycle 1 repeats cycle 0
+    to the digit, where the demo's own run (the defaults, the same skill, offset and cycle) learned."""
+    from takeapart.assembly.ilc import ForceILC
+    from takeapart.skill import load_skill
+
+    config = tmp_path / "tuned.toml"
+    config.write_text("[assembly]\nsettle_time = 0.2\n\n[ilc]\nmax_offset = 0.0\nmax_rotation_deg = 0.0\n")
+    out = tmp_path / "tuned"
+    offset = "0.0005,0,0,1"
+    args = ["assemble", str(demo / "learn"), "--trials", "0", "--ilc-cycles", "1", "--offset", offset]
+    proc = takeapart(*args, "--config", str(config), "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    s = json.loads((out / "summary.json").read_text())
+    assert s["ilc_config"]["max_offset"] == 0.0
+    assert s["ilc_config"]["max_rotation_deg"] == 0.0
+    assert s["ilc_config"]["gain"] == 0.5  # keys not given keep their defaults
+    assert s["assembly_config"]["settle_time"] == 0.2
+    assert s["assembly_config"]["force_limit"] == s["force_limit_N"] == 40.0  # the skill's limits
+    rms = s["ilc_rms_force_error_N"]
+    assert len(rms) == 2
+    assert rms[0] > 0.2
+    assert rms[1] == rms[0]
+    stored = load_skill(out / "skill.json").ilc
+    assert stored is not None
+    learned = ForceILC.from_dict(stored)
+    assert learned.config.max_offset == 0.0
+    assert learned.cycles == 1
+    assert all(not e.position.any() and not e.rotation.any() for e in learned.edges)
+    default = json.loads((demo / "assemble" / "summary.json").read_text())
+    assert default["offset"] == [0.0005, 0.0, 0.0, 1.0]
+    assert default["ilc_config"]["max_offset"] == 0.003
+    assert default["assembly_config"]["settle_time"] == 0.3
+    assert default["ilc_rms_force_error_N"][0] == pytest.approx(rms[0], rel=0.05)
+    assert default["ilc_rms_force_error_N"][1] < 0.9 * default["ilc_rms_force_error_N"][0]
+
+
 def test_a_hard_push_during_the_assembly_is_met_by_a_back_off_and_a_retry_that_succeeds(
     demo: Path, tmp_path: Path
 ) -> None:

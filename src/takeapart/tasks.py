@@ -1,12 +1,19 @@
 """Task files: what to learn, in which scene, with which settings (TOML, validated on load).
 
-A task file has four tables; every key is optional and takes its documented default::
+A task file has up to six tables; every table and every key is optional and takes its documented
+default::
 
     [task]      scene = "bulb" | "maze";  search = the searched DOFs among x y z rx ry rz;
                 force_limit (N), torque_limit (N·m): the safety limits of the contact wrench
     [scene]     the scene's parameters (BulbSceneParams / MazeSceneParams)
     [learning]  alpha, gamma, epsilon, rewards (LearningConfig) and the run's episodes and seed
     [explorer]  the compliant explorer's tunable defaults (ExplorerConfig, method.md §4)
+    [assembly]  force monitoring and the exception strategy (ExecutionConfig, method.md §5), but for
+                the safety limits, which are [task]'s for learning and assembly alike
+    [ilc]       the force-profile ILC: gain, Q-filter, deadbands, saturation (ILCConfig, method.md §5)
+
+Learning reads the first four; the assembly (``takeapart demo``, ``takeapart assemble --config``) the
+last two.
 
 The bundled tasks ``bulb`` and ``maze`` (``takeapart/data/tasks/*.toml``) are found by name; any other
 argument is a path. Every error names the file, the table and the key (:class:`ConfigError`).
@@ -38,7 +45,11 @@ SCENES: dict[str, str] = {
 """Scene name → ``module:ParamsClass`` of its parameter dataclass (imported only when used)."""
 
 _EXPLORER = "takeapart.control.explorer:ExplorerConfig"
-_TABLES = ("task", "scene", "learning", "explorer")
+_EXECUTION = "takeapart.assembly.executor:ExecutionConfig"
+_ILC = "takeapart.assembly.ilc:ILCConfig"
+_TABLES = ("task", "scene", "learning", "explorer", "assembly", "ilc")
+_LIMITS = ("force_limit", "torque_limit")
+"""The safety limits: keys of [task], for learning and assembly alike, not of [assembly]."""
 
 
 def _import(spec: str) -> Any:
@@ -121,6 +132,12 @@ class Task:
     run: RunSettings
     explorer: Any
     """The explorer's configuration (``takeapart.control.explorer.ExplorerConfig``)."""
+    assembly: Any
+    """Force monitoring of the assembly (``takeapart.assembly.executor.ExecutionConfig``), with the
+    safety limits of ``task``."""
+    ilc: Any | None
+    """The ILC's configuration (``takeapart.assembly.ilc.ILCConfig``); None without an ``[ilc]`` table
+    (a skill's stored correction then keeps its own, a new one takes the defaults)."""
     raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
     """The parsed TOML, for provenance in results."""
 
@@ -191,5 +208,17 @@ def task_from_dict(raw: dict[str, Any], *, source: str | Path = "<task>") -> Tas
     explorer = dataclass_from_table(
         _import(_EXPLORER), raw.get("explorer", {}), source=source, section="explorer"
     )
+    assembly_raw = raw.get("assembly", {})
+    limits = sorted(set(_LIMITS) & set(assembly_raw)) if isinstance(assembly_raw, Mapping) else []
+    if limits:
+        raise ConfigError(
+            f"{source}: [assembly] {limits[0]}: expected in [task] (the safety limits hold for learning "
+            "and assembly alike)"
+        )
+    assembly = dataclass_from_table(_import(_EXECUTION), assembly_raw, source=source, section="assembly")
+    assembly = dataclasses.replace(assembly, force_limit=task.force_limit, torque_limit=task.torque_limit)
+    ilc = None
+    if "ilc" in raw:
+        ilc = dataclass_from_table(_import(_ILC), raw["ilc"], source=source, section="ilc")
     name = Path(source).stem
-    return Task(name, str(source), task, scene, learning, run, explorer, raw)
+    return Task(name, str(source), task, scene, learning, run, explorer, assembly, ilc, raw)

@@ -177,3 +177,42 @@ def test_from_dict_refuses_bad_data_naming_the_key(change, message: str) -> None
     with pytest.raises(InputError) as exc:
         ForceILC.from_dict(change(good))
     assert message in str(exc.value)
+
+
+def test_a_stored_correction_is_kept_under_new_settings_and_saturated_to_them() -> None:
+    """``with_config``: a user's new [ilc] settings for a skill's stored correction. Offsets within the
+    new saturation are kept as they are, longer ones are scaled back to it (norm per sample, as the
+    update saturates), and the cycles learned so far are kept."""
+    rng = np.random.default_rng(3)
+    old = ForceILC.zeros(2, ILCConfig(samples=50, max_offset=0.003, max_rotation_deg=3.0))
+    for e in old.edges:
+        e.position = rng.uniform(-0.0017, 0.0017, (50, 3))  # norms up to 2.9 mm
+        e.rotation = rng.uniform(-0.03, 0.03, (50, 3))  # up to 2.98°
+    old.cycles = 4
+    new = old.with_config(ILCConfig(samples=50, gain=0.3, max_offset=0.002, max_rotation_deg=8.0))
+    assert new.config.gain == 0.3
+    assert new.cycles == 4
+    assert old.config.max_offset == 0.003  # the original is not changed
+    for before, after in zip(old.edges, new.edges, strict=True):
+        norm = np.linalg.norm(before.position, axis=1)
+        inside = norm <= 0.002
+        assert inside.any()
+        assert not inside.all()
+        np.testing.assert_array_equal(after.position[inside], before.position[inside])
+        np.testing.assert_allclose(np.linalg.norm(after.position[~inside], axis=1), 0.002)
+        direction = before.position[~inside] / norm[~inside, None]
+        np.testing.assert_allclose(after.position[~inside], 0.002 * direction)
+        np.testing.assert_array_equal(after.rotation, before.rotation)  # within 8°: kept
+    # the new correction is a valid stored one under its settings
+    again = ForceILC.from_dict(new.to_dict())
+    np.testing.assert_array_equal(again.edges[1].position, new.edges[1].position)
+
+
+def test_new_settings_on_another_phase_grid_than_the_stored_correction_are_refused() -> None:
+    from takeapart.errors import InputError
+
+    old = ForceILC.zeros(2, ILCConfig(samples=50))
+    with pytest.raises(InputError, match=r"samples = 100: the stored ILC correction has 50 samples per edge"):
+        old.with_config(ILCConfig(samples=100))
+    # without a stored correction any grid will do
+    assert ForceILC.zeros(0, ILCConfig(samples=50)).with_config(ILCConfig(samples=100)).config.samples == 100

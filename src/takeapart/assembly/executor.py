@@ -36,6 +36,15 @@ from takeapart.primitives.dmp import CartesianDMP, DMPState
 FloatArray = NDArray[np.float64]
 
 
+MAX_RETRIES = 100
+"""Most back-offs an edge may be allowed (``ExecutionConfig.max_retries``)."""
+MAX_HOLD_TIME = 10.0
+"""[s] most any of the exception strategy's durations may be (the defaults: 0.03-0.5 s)."""
+MAX_TIME_FACTOR = 100.0
+"""Most ``time_factor`` may be: an edge may take at most this × its recorded duration."""
+_HOLD_TIMES = ("nu_time_constant", "rise_window", "backoff_time", "settle_time", "correction_blend_time")
+
+
 @dataclass(frozen=True)
 class ExecutionConfig:
     """Force monitoring and exception strategy (method.md §5). Defaults are the tuned values."""
@@ -81,10 +90,14 @@ class ExecutionConfig:
     def __post_init__(self) -> None:
         for name, value in self.__dict__.items():
             if name == "max_retries":
-                if value < 0:
-                    raise ValueError(f"max_retries = {value}: expected 0 or more")
+                if not 0 <= value <= MAX_RETRIES:
+                    raise ValueError(f"max_retries = {value}: expected from 0 to {MAX_RETRIES}")
             elif not math.isfinite(value) or value <= 0:
                 raise ValueError(f"{name} = {value}: expected a positive number")
+            elif name in _HOLD_TIMES and value > MAX_HOLD_TIME:  # a typo would stall every edge
+                raise ValueError(f"{name} = {value}: expected at most {MAX_HOLD_TIME:g} s")
+        if self.time_factor > MAX_TIME_FACTOR:
+            raise ValueError(f"time_factor = {self.time_factor}: expected at most {MAX_TIME_FACTOR:g}")
         if self.slowdown_nu > 1.0 or self.backoff_nu >= self.slowdown_nu:
             raise ValueError("expected 0 < backoff_nu < slowdown_nu ≤ 1")
         if self.retry_slowdown > 1.0:

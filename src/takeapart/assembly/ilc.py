@@ -31,6 +31,17 @@ from scipy.signal import butter, sosfiltfilt
 FloatArray = NDArray[np.float64]
 
 
+MAX_ORDER = 8
+"""Highest order of the Q-filter (a Butterworth filter of higher order is numerically fragile)."""
+MAX_SAMPLES = 10_000
+"""Most phase-grid samples per edge."""
+MAX_OFFSET = 0.02
+"""[m] the largest saturation ``max_offset`` may set: an offset is a correction of the path, not a new
+path (the bulb's channel is 12 mm deep)."""
+MAX_ROTATION_DEG = 45.0
+"""[deg] the largest saturation ``max_rotation_deg`` may set."""
+
+
 @dataclass(frozen=True)
 class ILCConfig:
     """Parameters of the force-profile ILC (method.md §5). Defaults are the documented starting point."""
@@ -58,13 +69,19 @@ class ILCConfig:
             raise ValueError(f"gain = {self.gain}: expected 0 < gain ≤ 1 (method.md: 0.3-0.8)")
         if not 0.0 < self.cutoff < 1.0:
             raise ValueError(f"cutoff = {self.cutoff}: expected 0 < cutoff < 1 (fraction of Nyquist)")
-        if self.order < 1:
-            raise ValueError(f"order = {self.order}: expected at least 1")
-        if self.samples < 8 * self.order + 2:
-            raise ValueError(f"samples = {self.samples}: expected at least {8 * self.order + 2}")
+        if not 1 <= self.order <= MAX_ORDER:
+            raise ValueError(f"order = {self.order}: expected from 1 to {MAX_ORDER}")
+        if not 8 * self.order + 2 <= self.samples <= MAX_SAMPLES:
+            raise ValueError(f"samples = {self.samples}: expected from {8 * self.order + 2} to {MAX_SAMPLES}")
         for name in ("force_deadband", "torque_deadband", "max_offset", "max_rotation_deg"):
-            if getattr(self, name) < 0:
+            if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} = {getattr(self, name)}: expected a non-negative number")
+        if self.max_offset > MAX_OFFSET:
+            raise ValueError(f"max_offset = {self.max_offset}: expected at most {MAX_OFFSET:g} m")
+        if self.max_rotation_deg > MAX_ROTATION_DEG:
+            raise ValueError(
+                f"max_rotation_deg = {self.max_rotation_deg}: expected at most {MAX_ROTATION_DEG:g}"
+            )
 
 
 def progress_grid(samples: int) -> FloatArray:
@@ -162,9 +179,16 @@ def ilc_update(
         (n, 3) the next offset δ_{j+1}.
     """
     step = compliance_times(frames, stiffness, deadband(error, deadband_width))
-    new = q_filter(np.asarray(offset, dtype=float) - gain * step, cutoff, order)
-    norm = np.linalg.norm(new, axis=1, keepdims=True)
-    return new * np.minimum(1.0, limit / np.maximum(norm, 1e-300))
+    return saturate(q_filter(np.asarray(offset, dtype=float) - gain * step, cutoff, order), limit)
+
+
+def saturate(offset: npt.ArrayLike, limit: float) -> FloatArray:
+    """Scale each row vector of ``offset`` (n, 3) whose norm passes ``limit`` back to it (the ILC's
+    saturation)."""
+    a = np.asarray(offset, dtype=float)
+    norm = np.linalg.norm(a, axis=1, keepdims=True)
+    out: FloatArray = a * np.minimum(1.0, limit / np.maximum(norm, 1e-300))
+    return out
 
 
 @dataclass
@@ -241,6 +265,28 @@ class ForceILC:
             order=cfg.order,
             limit=np.deg2rad(cfg.max_rotation_deg),
         )
+
+    def with_config(self, config: ILCConfig) -> ForceILC:
+        """The same correction learned on under ``config``: a user's new gain, filter or saturation for
+        a stored correction. An offset beyond the new saturation is scaled back to it, as the update
+        saturates it (norm per sample).
+
+        Raises:
+            InputError: ``config.samples`` is not the stored grid's (the correction cannot be kept).
+        """
+        from takeapart.errors import InputError
+
+        if self.edges and config.samples != self.config.samples:
+            raise InputError(
+                f"samples = {config.samples}: the stored ILC correction has {self.config.samples} "
+                "samples per edge; give that, or assemble from the skill learned without a correction"
+            )
+        rotation = float(np.deg2rad(config.max_rotation_deg))
+        edges = [
+            EdgeCorrection(saturate(e.position, config.max_offset), saturate(e.rotation, rotation))
+            for e in self.edges
+        ]
+        return ForceILC(config, edges, self.cycles)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data for the skill file (exact round trip with :meth:`from_dict`)."""

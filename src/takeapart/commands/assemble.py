@@ -60,6 +60,15 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument(
         "--task", type=path_text, default=None, help="refuse the skill unless it was learned on this task"
     )
+    p.add_argument(
+        "--config",
+        type=path_text,
+        default=None,
+        metavar="TASK",
+        help="a task file (or bundled name) whose [assembly] and [ilc] tables set the force monitoring "
+        "and the ILC; its other tables are not used: the scene, the compliance and the safety limits "
+        "are the skill's (default: the defaults, and a stored ILC correction's own settings)",
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the random perturbations (default 0)")
     p.add_argument(
         "--out", type=path_text, default="runs/assemble", help="results folder (default runs/assemble)"
@@ -88,6 +97,12 @@ def run(args: argparse.Namespace) -> int:
     offset = parse_offset(args.offset)
     perturbations = parse_perturbations(args.perturb)
     _check_displacement(args, offset, perturbations)
+    settings: dict[str, Any] = {}
+    if args.config is not None:
+        from takeapart.tasks import load_task
+
+        config = load_task(args.config)
+        settings = {"execution": config.assembly, "ilc_config": config.ilc, "config_source": config.source}
     result = run_assembly_from_skill(
         args.skill,
         out=args.out,
@@ -99,6 +114,7 @@ def run(args: argparse.Namespace) -> int:
         task=args.task,
         progress=True,
         jobs=default_jobs(args.trials) if args.jobs is None else args.jobs,
+        **settings,
     )
     print(result.table())
     return 0

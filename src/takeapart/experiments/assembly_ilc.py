@@ -651,12 +651,22 @@ def run_assembly_from_skill(
     seed: int = 0,
     task: str | None = None,
     execution: ExecutionConfig | None = None,
+    ilc_config: ILCConfig | None = None,
+    config_source: str = "<config>",
     progress: bool = False,
     jobs: int = 1,
 ) -> AssemblyRun:
     """Load a skill, run ILC cycles and trials in its MuJoCo scene, write the results into ``out``:
     ``summary.json``, ``forces.png`` and ``skill.json`` (the skill with its ILC correction). The trials
-    run in ``jobs`` processes; the results do not depend on it."""
+    run in ``jobs`` processes; the results do not depend on it.
+
+    Args:
+        execution: force monitoring and the exception strategy (default: :class:`ExecutionConfig`);
+            its safety limits are replaced by the skill's, those it was learned under.
+        ilc_config: the ILC's settings; None: those of the skill's stored correction, or the defaults.
+            A stored correction is kept under the new settings (:meth:`ForceILC.with_config`).
+        config_source: where ``execution`` and ``ilc_config`` came from, for messages.
+    """
     from pathlib import Path
 
     from takeapart.assembly.policy import assembly_policy
@@ -681,20 +691,27 @@ def run_assembly_from_skill(
                 f"{source}: the skill was learned on task {skill.task!r} (scene {skill.scene!r}), "
                 f"not on {wanted.name!r} (scene {wanted.task.scene!r})"
             )
+    ilc = ForceILC.from_dict(skill.ilc) if skill.ilc is not None else None
+    if ilc is not None and ilc_config is not None:
+        try:
+            ilc = ilc.with_config(ilc_config)
+        except InputError as exc:
+            raise InputError(f"{config_source}: [ilc] {exc} (the skill {source})") from None
+    cfg = ilc.config if ilc is not None else (ilc_config or ILCConfig())
     try:
-        policy = assembly_policy(skill.greedy_edges(), skill.explorer)
+        policy = assembly_policy(skill.greedy_edges(), skill.explorer, samples=cfg.samples)
     except InputError as exc:
         raise InputError(f"{source}: {exc}") from None
     params = scene_params_of(skill, source)
     perturb = perturbations or Perturbations()
-    ilc = ForceILC.from_dict(skill.ilc) if skill.ilc is not None else None
     if ilc is not None and len(ilc.edges) != policy.path_length:
         raise InputError(f"{source}: the stored ILC correction does not match the skill's path")
-    limits = {
-        "force_limit": float(skill.learning.get("force_limit", ExecutionConfig().force_limit)),
-        "torque_limit": float(skill.learning.get("torque_limit", ExecutionConfig().torque_limit)),
-    }
-    exe = execution or ExecutionConfig(**limits)  # type: ignore[arg-type]
+    base = ExecutionConfig()
+    exe = dataclasses.replace(
+        execution or base,
+        force_limit=float(skill.learning.get("force_limit", base.force_limit)),
+        torque_limit=float(skill.learning.get("torque_limit", base.torque_limit)),
+    )
     factory = sim_factory(skill.scene, params, offset=offset, perturbations=perturb, seed=seed)
     bar = Progress(ilc_cycles + 1 + trials, "assemble", "run", enabled=progress)
 
@@ -709,6 +726,7 @@ def run_assembly_from_skill(
             trials=trials,
             ilc_cycles=ilc_cycles,
             ilc=ilc,
+            ilc_config=cfg,
             execution=exe,
             progress=tick,
             jobs=jobs,
@@ -728,6 +746,8 @@ def run_assembly_from_skill(
         "perturbations": perturb.as_dict(),
         "force_limit_N": exe.force_limit,
         "torque_limit_Nm": exe.torque_limit,
+        "assembly_config": dataclasses.asdict(exe),
+        "ilc_config": dataclasses.asdict(cfg),
         "path_length": policy.path_length,
         **summary_of(experiment),
     }

@@ -243,10 +243,14 @@ def run_demo(
         ilc_cycles=ilc_cycles,
         offset=offset,
         seed=seed,
+        execution=task.assembly,
+        ilc_config=task.ilc,
+        config_source=task.source,
         progress=progress,
         jobs=jobs,
     )
-    policy = assembly_policy(skill.greedy_edges(), skill.explorer)
+    samples = assembly.experiment.ilc.config.samples
+    policy = assembly_policy(skill.greedy_edges(), skill.explorer, samples=samples)
     params = scene_params_of(skill, str(folder / "learn"))
     shifted = tuple(a + b for a, b in zip(params.offset, offset, strict=True))
     shots, shown = render_run(
