@@ -39,8 +39,8 @@ SEARCH_AXES = ("x", "y", "z", "rx", "ry", "rz")
 """Names of the six DOFs of the TCP in the object frame: translations, then rotations about the axes."""
 
 SCENES: dict[str, str] = {
-    "bulb": "takeapart.worlds.sim.bulb_scene:BulbSceneParams",
-    "maze": "takeapart.worlds.sim.maze_scene:MazeSceneParams",
+    "bulb": "takeapart.worlds.sim.params:BulbSceneParams",
+    "maze": "takeapart.worlds.sim.params:MazeSceneParams",
 }
 """Scene name → ``module:ParamsClass`` of its parameter dataclass (imported only when used)."""
 

@@ -41,18 +41,15 @@ from takeapart.worlds.sim._build import (
     quat_z,
     rot_z,
 )
-from takeapart.worlds.sim.scene import Scene, check_perturbations
+from takeapart.worlds.sim.params import (
+    GRASP_DEPTH,
+    MAX_SEGMENT_DEG,
+    BulbSceneParams,
+    SlotGeometry,
+)
+from takeapart.worlds.sim.scene import Scene
 
 FloatArray = NDArray[np.float64]
-
-MAX_SEGMENT_DEG = 30.0
-"""Largest arc [deg] one ring box spans (few segments keep collision cheap; the fillers define the slot)."""
-
-WRIST_RANGE_DEG = 150.0
-"""Largest |lock| + dead end [deg]: joint 7 turns ±166° and the start posture has it at 0."""
-
-MIN_DEAD_END_DEG = 10.0
-"""Smallest non-zero dead end [deg], so that the penalty state is apart from the junction."""
 
 BORE_SEGMENTS = 12
 """Faces of the bore polygon the bulb's body is guided by (sim-notes: 12–24 are enough)."""
@@ -61,153 +58,11 @@ BORE_BIT = 2
 """Collision bit pairing the bulb's body with the bore only (the pins use PART_CONTYPE with the slotted
 wall): the body's bounding box spans the whole casing, and this halves its narrow-phase tests."""
 
-GRASP_DEPTH = 0.030
-"""Fingertips to TCP [m] along the bulb axis (the gripper holds the top of the bulb)."""
-
-FINGER_CLEARANCE = 0.005
-"""Least gap [m] between the fingertips and the top of the casing in the locked state."""
-
 ABOVE_CASING = 0.020
 """Length [m] of the bulb's cylinder above the top of the casing in the locked state (held by the gripper)."""
 
 BELOW_PINS = 0.008
 """Length [m] of the bulb's cylinder below the pins' centre line (guided by the bore)."""
-
-
-@dataclass(frozen=True)
-class BulbSceneParams:
-    """Parameters of the bulb scene: the ``[scene]`` table of a bulb task (SI units, angles in degrees)."""
-
-    lock_angle_deg: float = 30.0
-    """Signed rotation about z from the locked start to the junction, where the exit channel opens."""
-    dead_end_angle_deg: float = 20.0
-    """Length of the groove past the junction (same sense as the lock angle); 0 removes the penalty."""
-    insert_depth: float = 0.012
-    """Axial length [m] of the exit channel, from the pins' centre line to the top of the casing."""
-    pins: int = 2
-    """Number of radial pins, equally spaced around the bulb (one slot each)."""
-    clearance: float = 0.0003
-    """Radial gap [m] between bulb and bore, and gap on each side of a pin in its slot (tight fit)."""
-    friction: float = 0.3
-    """Sliding friction coefficient of bulb and casing."""
-    bulb_radius: float = 0.010
-    """Radius [m] of the bulb's cylinder."""
-    pin_radius: float = 0.002
-    """Radius [m] of a pin."""
-    wall_thickness: float = 0.006
-    """Radial thickness [m] of the casing wall (the pins reach half-way into it)."""
-    offset: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
-    """Where the casing really is relative to its nominal pose (dx, dy, dz [m], rz [deg]); the robot is
-    not told (a deterministic perturbation for the assembly)."""
-    grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    """Where the bulb really sits in the gripper relative to the nominal grasp (x, y, z [m], TCP axes)."""
-    force_noise: float = 0.0
-    """Std [N] of Gaussian noise on each force axis of the wrist sensor."""
-    torque_noise: float = 0.0
-    """Std [N·m] of Gaussian noise on each torque axis of the wrist sensor."""
-    noise_seed: int = 0
-    """Seed of the sensor noise (the same seed gives the same noise)."""
-
-    def __post_init__(self) -> None:
-        _positive(self, "insert_depth", "bulb_radius", "pin_radius", "wall_thickness")
-        for name in ("lock_angle_deg", "dead_end_angle_deg", "clearance", "friction"):
-            if not math.isfinite(getattr(self, name)):
-                raise ValueError(f"{name} = {getattr(self, name)}: expected a finite number")
-        if not self.clearance > 0:
-            raise ValueError(f"clearance = {self.clearance}: expected a positive gap in metres (e.g. 0.0003)")
-        if self.clearance > self.pin_radius:
-            raise ValueError(
-                f"clearance = {self.clearance}: expected at most pin_radius = {self.pin_radius} "
-                "(a looser fit no longer holds the pins in the groove)"
-            )
-        if not 0 <= self.friction <= 2:
-            raise ValueError(f"friction = {self.friction}: expected a coefficient between 0 and 2")
-        if isinstance(self.pins, bool) or self.pins < 1:
-            raise ValueError(f"pins = {self.pins}: expected at least 1 pin")
-        if self.pin_radius * 2 >= self.wall_thickness or self.pin_radius >= self.bulb_radius / 2:
-            raise ValueError(
-                f"pin_radius = {self.pin_radius}: expected less than half the wall thickness "
-                f"({self.wall_thickness / 2}) and a quarter of the bulb's diameter"
-            )
-        if self.insert_depth < 2 * (self.pin_radius + self.clearance):
-            raise ValueError(
-                f"insert_depth = {self.insert_depth}: expected at least "
-                f"{2 * (self.pin_radius + self.clearance):.4f} m "
-                "(the exit channel must be longer than the groove is high)"
-            )
-        if self.insert_depth > GRASP_DEPTH - FINGER_CLEARANCE:
-            raise ValueError(
-                f"insert_depth = {self.insert_depth}: expected at most "
-                f"{GRASP_DEPTH - FINGER_CLEARANCE:.3f} m "
-                f"(the gripper's fingertips are {GRASP_DEPTH * 1e3:.0f} mm above the pins and would reach "
-                "into the casing)"
-            )
-        if self.dead_end_angle_deg < 0 or 0 < self.dead_end_angle_deg < MIN_DEAD_END_DEG:
-            raise ValueError(
-                f"dead_end_angle_deg = {self.dead_end_angle_deg}: expected 0 (no penalty state) or "
-                f"at least {MIN_DEAD_END_DEG}°"
-            )
-        geo = _SlotGeometry.of(self)
-        min_lock = math.degrees(geo.min_lock)
-        if abs(self.lock_angle_deg) < min_lock:
-            raise ValueError(
-                f"lock_angle_deg = {self.lock_angle_deg}: the exit channel would overlap the pin's start, "
-                f"so the start would not be locked; expected |lock_angle_deg| ≥ {min_lock:.1f}°"
-            )
-        reach = abs(self.lock_angle_deg) + self.dead_end_angle_deg
-        if reach > WRIST_RANGE_DEG:
-            raise ValueError(
-                f"lock_angle_deg = {self.lock_angle_deg} with dead_end_angle_deg = "
-                f"{self.dead_end_angle_deg}: "
-                f"the pins cannot reach {reach:.0f}° (the wrist turns at most {WRIST_RANGE_DEG:.0f}°)"
-            )
-        per_slot = reach + 2 * math.degrees(geo.wall_angle)
-        if per_slot * self.pins > 360.0 + 1e-9:
-            raise ValueError(
-                f"pins = {self.pins}: {self.pins} slots of {per_slot:.0f}° each (groove {reach:.0f}° "
-                f"plus its walls) do not fit around the casing; expected at most "
-                f"{int(360 // per_slot)} pins, or shorter grooves"
-            )
-        check_perturbations(self)
-
-
-def _positive(obj: object, *names: str) -> None:
-    for name in names:
-        value = getattr(obj, name)
-        if not (math.isfinite(value) and value > 0):
-            raise ValueError(f"{name} = {value}: expected a finite positive number")
-
-
-@dataclass(frozen=True)
-class _SlotGeometry:
-    """Derived dimensions of the casing (radii, slot half-width, margins), all in m and rad."""
-
-    r_bore: float
-    r_out: float
-    r_pin_tip: float
-    half_width: float
-    """t₀: half-width of a slot, the pin's radius plus the clearance."""
-    edge_inner: float
-    """Angle from a pin's centre line to its slot face at the bore radius."""
-    wall_angle: float
-    """Angular margin beyond a slot end before a plain ring segment may start."""
-    filler_length: float
-    """Tangential length of a filler box."""
-    min_lock: float
-    """Smallest |lock angle| at which the exit channel clears the pin's start."""
-
-    @classmethod
-    def of(cls, p: BulbSceneParams) -> _SlotGeometry:
-        r_bore = p.bulb_radius + p.clearance
-        r_out = r_bore + p.wall_thickness
-        t0 = p.pin_radius + p.clearance
-        half_seg = math.radians(MAX_SEGMENT_DEG) / 2
-        overreach = math.atan(r_out / r_bore * math.tan(half_seg)) - half_seg
-        edge_inner = math.atan(t0 / r_bore)
-        wall = edge_inner + overreach + math.radians(2.0)
-        filler = r_out * math.tan(wall + math.radians(3.0)) - t0
-        min_lock = (t0 + p.pin_radius) / r_bore + math.radians(3.0)
-        return cls(r_bore, r_out, r_bore + p.wall_thickness / 2, t0, edge_inner, wall, filler, min_lock)
 
 
 @dataclass(frozen=True)
@@ -245,7 +100,7 @@ def build_bulb_scene(params: BulbSceneParams | None = None) -> Scene:
         ``target`` and (with a dead end) ``penalty`` TCP poses in the object frame.
     """
     p = params if params is not None else BulbSceneParams()
-    geo = _SlotGeometry.of(p)
+    geo = SlotGeometry.of(p)
     spec, gripper = panda.panda_spec()
     flange_pos, flange_rot = home_gripper_frame()
     tcp_depth = panda.GRIPPER_LENGTH + GRASP_DEPTH
@@ -361,7 +216,7 @@ def build_bulb_scene(params: BulbSceneParams | None = None) -> Scene:
 
 def casing_boxes(p: BulbSceneParams, floor_z: float) -> list[tuple[FloatArray, FloatArray, FloatArray]]:
     """The casing's collision boxes (position, quaternion, half-sizes) in the casing frame."""
-    geo = _SlotGeometry.of(p)
+    geo = SlotGeometry.of(p)
     t0, lf, s = geo.half_width, geo.filler_length, geo.wall_angle
     z_top = p.insert_depth
     groove_lo, groove_hi = -t0, t0
@@ -406,7 +261,7 @@ def bore_boxes(p: BulbSceneParams, floor_z: float) -> list[tuple[FloatArray, Flo
 
 
 def _ring(
-    geo: _SlotGeometry, start: float, stop: float, z0: float, z1: float
+    geo: SlotGeometry, start: float, stop: float, z0: float, z1: float
 ) -> list[tuple[FloatArray, FloatArray, FloatArray]]:
     """Box segments tiling the arc [start, stop] [rad] of the tube between heights z0 and z1."""
     span = stop - start
@@ -425,7 +280,7 @@ def _ring(
 
 
 def _filler(
-    geo: _SlotGeometry, angle: float, t_lo: float, t_hi: float, z0: float, z1: float
+    geo: SlotGeometry, angle: float, t_lo: float, t_hi: float, z0: float, z1: float
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """A box turned to a pin at ``angle``, covering tangential offsets [t_lo, t_hi] from its centre line."""
     r_mid = (geo.r_bore + geo.r_out) / 2
@@ -437,7 +292,7 @@ def _filler(
     return pos, quat_z(angle), half
 
 
-def _slot(p: BulbSceneParams, geo: _SlotGeometry) -> BulbSlot:
+def _slot(p: BulbSceneParams, geo: SlotGeometry) -> BulbSlot:
     lock = p.lock_angle_deg
     sign = 1.0 if lock >= 0 else -1.0
     far = lock + sign * p.dead_end_angle_deg

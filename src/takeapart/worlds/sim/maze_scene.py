@@ -19,7 +19,7 @@ the object frame at the start.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -36,7 +36,8 @@ from takeapart.worlds.sim._build import (
     quat_z,
     rot_z,
 )
-from takeapart.worlds.sim.scene import Scene, check_perturbations
+from takeapart.worlds.sim.params import MazeSceneParams
+from takeapart.worlds.sim.scene import Scene
 
 FloatArray = NDArray[np.float64]
 
@@ -46,85 +47,6 @@ PIN_LIFT = 0.002
 MAZE_SHIFT_X = 0.04
 """The maze's centre lies this far [m] beyond the design posture's TCP (away from the base), which keeps
 every cell of the largest maze ≥ 0.5 rad inside the joint limits."""
-
-MAX_EXTENT = 0.40
-"""Largest side [m] of the maze with its surrounding wall that the Panda reaches from the start posture."""
-
-
-@dataclass(frozen=True)
-class MazeSceneParams:
-    """Parameters of the maze scene: the ``[scene]`` table of a maze task (SI units, angles in degrees)."""
-
-    layout: str = field(default="paper", metadata={"relative_path": True, "names": ("paper",)})
-    """The maze: ``"paper"`` (the reconstruction of the paper's 6×9 maze) or a layout file (method.md §7),
-    relative to the task file."""
-    cell_size: float = 0.030
-    """Side [m] of a grid cell: corridor width and wall block size."""
-    clearance: float = 0.0005
-    """Gap [m] between the pin and a corridor wall on each side (corridor width = 2 (pin_radius +
-    clearance), centred on the cells; the walls fill the rest of the cell pitch)."""
-    pin_radius: float = 0.005
-    """Radius [m] of the pin (a capsule whose straight part spans the upper walls)."""
-    friction: float = 0.3
-    """Sliding friction coefficient of pin and walls."""
-    wall_height: float = 0.015
-    """Height [m] of the walls above the plate."""
-    start_cell: tuple[int, int] | None = None
-    """(row, col) of the start, row 0 the file's first line; default the layout's ``S``, else the corridor
-    cell farthest from the exit."""
-    offset: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
-    """Where the plate really is relative to its nominal pose (dx, dy, dz [m], rz [deg]); the robot is not
-    told (a deterministic perturbation)."""
-    grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    """Where the pin really sits in the gripper relative to the nominal grasp (x, y, z [m], TCP axes)."""
-    force_noise: float = 0.0
-    """Std [N] of Gaussian noise on each force axis of the wrist sensor."""
-    torque_noise: float = 0.0
-    """Std [N·m] of Gaussian noise on each torque axis of the wrist sensor."""
-    noise_seed: int = 0
-    """Seed of the sensor noise (the same seed gives the same noise)."""
-
-    def __post_init__(self) -> None:
-        if not 0.004 <= self.wall_height <= 0.05:
-            raise ValueError(f"wall_height = {self.wall_height}: expected between 0.004 and 0.05 m")
-        if not 0.010 <= self.cell_size <= 0.060:
-            raise ValueError(f"cell_size = {self.cell_size}: expected between 0.010 and 0.060 m")
-        if not 0 < self.clearance <= 0.005:
-            raise ValueError(f"clearance = {self.clearance}: expected a positive gap of at most 0.005 m")
-        if not 0.002 <= self.pin_radius <= self.wall_height / 2:
-            raise ValueError(
-                f"pin_radius = {self.pin_radius}: expected between 0.002 m and half the wall height "
-                f"({self.wall_height / 2} m), so that the pin's straight side meets the walls"
-            )
-        if 2 * (self.pin_radius + self.clearance) > self.cell_size - 0.004:
-            raise ValueError(
-                f"pin_radius = {self.pin_radius}, clearance = {self.clearance}: a corridor "
-                f"{2 * (self.pin_radius + self.clearance) * 1e3:.1f} mm wide leaves walls under 4 mm in a "
-                f"{self.cell_size * 1e3:.0f} mm cell; expected a smaller pin or a larger cell_size"
-            )
-        if not 0 <= self.friction <= 2:
-            raise ValueError(f"friction = {self.friction}: expected a coefficient between 0 and 2")
-        check_perturbations(self)
-        if not self.layout.strip():
-            raise ValueError(f"layout = {self.layout!r}: expected 'paper' or a layout file")
-        try:
-            layout = load_layout(self.layout)
-        except ValueError as exc:
-            raise ValueError(f"layout = {self.layout!r}: {exc}") from None
-        rows, cols = layout.shape
-        extent = (max(rows, cols) + 2) * self.cell_size
-        if extent > MAX_EXTENT:
-            raise ValueError(
-                f"cell_size = {self.cell_size}: a {rows}×{cols} maze with its wall is {extent:.2f} m across; "
-                f"expected at most {MAX_EXTENT} m (the arm's reach)"
-            )
-        if self.start_cell is not None and (
-            not layout.is_open(self.start_cell) or self.start_cell in layout.exits
-        ):
-            raise ValueError(
-                f"start_cell = {list(self.start_cell)}: expected a corridor cell (not a wall or an "
-                f"exit) of the {rows}×{cols} layout"
-            )
 
 
 @dataclass(frozen=True)

@@ -10,15 +10,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from takeapart.config import MAX_SEED
 from takeapart.geometry import Pose
 from takeapart.worlds.sim import MAX_FORCE_NOISE, MAX_TORQUE_NOISE
+
+if TYPE_CHECKING:
+    import mujoco
 
 FloatArray = NDArray[np.float64]
 
