@@ -203,6 +203,30 @@ def test_a_previous_runs_frames_are_removed_and_nothing_else(tmp_path: Path) -> 
     ]
 
 
+def test_the_assembly_ends_are_measured_from_the_learned_and_the_true_assembled_pose(
+    demo: Path, tmp_path: Path
+) -> None:
+    """Where an assembly ended is reported from the pose the robot learned (its own check) and from the
+    truly assembled pose of the scene (its ground truth). With the casing turned 4° the part goes into
+    the turned lock: near the true pose, and the turn away from the learned one."""
+    s = json.loads((demo / "assemble" / "summary.json").read_text())
+    assert len(s["ilc_cycle_end_error"]) == len(s["ilc_cycle_true_error"]) == 2
+    assert len(s["end_error"]) == len(s["true_error"]) == 1
+    out = tmp_path / "turned"
+    args = ["assemble", str(demo / "learn"), "--trials", "0", "--ilc-cycles", "0", "--offset", "0,0,0,4"]
+    proc = takeapart(*args, "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    s = json.loads((out / "summary.json").read_text())
+    (own,), (true,) = s["ilc_cycle_end_error"], s["ilc_cycle_true_error"]
+    assert s["ilc_cycle_coverage"] == [1.0]
+    # The learned pose lies within the pins' play in the groove (≈ 1.3°) of the nominal lock, and the true
+    # one 4° from that: the two errors together span the turn, give or take the play.
+    assert true["angle_deg"] < 2.0
+    assert own["angle_deg"] + true["angle_deg"] == pytest.approx(4.0, abs=1.4)
+    assert true["position_mm"] < 0.5
+    assert "end from the true pose (last ILC cycle)" in proc.stdout
+
+
 def test_assemble_takes_its_monitoring_and_ilc_settings_from_a_config(demo: Path, tmp_path: Path) -> None:
     """``assemble --config``: the [assembly] and [ilc] tables of a task file set the run. With the ILC's
     saturation at zero nothing is learned on the casing the demo displaced, so cycle 1 repeats cycle 0

@@ -122,3 +122,27 @@ def test_a_push_leaves_the_scene_alone_and_the_others_keep_what_the_skill_had() 
         np.testing.assert_allclose(np.subtract(grasped.offset, plain.offset), given, atol=1e-15)
     noisy = sim_factory("bulb", stored, perturbations=Perturbations(sensor=1.0), seed=3)(0).scene.params
     assert noisy.force_noise == 1.0
+
+
+def test_the_true_end_error_is_measured_against_the_worlds_own_assembled_pose() -> None:
+    """``true_error``: where a simulated world knows the truly assembled pose (its scene's ground truth,
+    a turned casing turned), the end is measured against it; a world without one (a real arm) gives
+    None. The robot's own check is not involved."""
+    import math
+    from types import SimpleNamespace
+
+    from takeapart.assembly.executor import ExecutionResult
+    from takeapart.experiments.assembly_ilc import true_error
+    from takeapart.geometry import Pose
+
+    def turned(deg: float, x: float = 0.0) -> Pose:
+        a = math.radians(deg) / 2
+        return Pose((x, 0.0, 0.0), (math.cos(a), 0.0, 0.0, math.sin(a)))
+
+    result = ExecutionResult(False, "", (), (), 0.0, 0.0, 1.0, turned(4.25, x=0.0012), 0.0)
+    casing = SimpleNamespace(scene=SimpleNamespace(key_states={"start": turned(5.75, x=0.0002)}))
+    metres, degrees = true_error(casing, result)  # type: ignore[arg-type, misc]
+    assert metres == pytest.approx(0.001)
+    assert degrees == pytest.approx(1.5)
+    assert true_error(SimpleNamespace(), result) is None  # type: ignore[arg-type]
+    assert true_error(SimpleNamespace(scene=SimpleNamespace(key_states={})), result) is None  # type: ignore[arg-type]

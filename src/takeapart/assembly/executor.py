@@ -408,11 +408,6 @@ def _run_edge(
     return trace, reason
 
 
-def _angle_deg(a: Sequence[float], b: Sequence[float]) -> float:
-    dot = abs(sum(x * y for x, y in zip(a, b, strict=True)))
-    return math.degrees(2.0 * math.acos(min(1.0, dot)))
-
-
 def _execute(
     robot: Robot,
     policy: AssemblyPolicy,
@@ -436,8 +431,7 @@ def _execute(
     final = Pose.of(st.position, st.quaternion)
     goal = policy.goal if reverse else policy.start
     if not reason:
-        dp = math.dist(final.position, goal.position)
-        da = _angle_deg(final.quaternion, goal.quaternion)
+        dp, da = final.distance(goal)
         if dp > config.position_tolerance or da > config.angle_tolerance_deg:
             which = "assembled" if reverse else "disassembled"
             reason = (

@@ -26,6 +26,7 @@ from takeapart.assembly.ilc import EdgeCorrection, ForceILC, ILCConfig, bin_by_p
 from takeapart.assembly.policy import AssemblyPolicy
 from takeapart.control.robot import Placeable, Robot, RobotState
 from takeapart.errors import InputError
+from takeapart.geometry import Pose
 from takeapart.worlds.sim import MAX_FORCE_NOISE
 
 FloatArray = NDArray[np.float64]
@@ -63,6 +64,12 @@ class TrialResult:
     force_trace: FloatArray = dataclasses.field(default_factory=lambda: np.zeros((0, 2)))
     """(T, 2) [time since the assembly began [s], contact force [N]] of the assembly, the force the
     largest of each :data:`TRACE_PERIOD` (peak-preserving; see :class:`_ForceTrace`)."""
+    end_error: tuple[float, float] | None = None
+    """(m, deg) from where the assembly ended to the assembled pose the robot learned (what its own
+    check compares with the tolerances), or None without an assembly."""
+    truth: tuple[float, float] | None = None
+    """(m, deg) from where the assembly ended to the truly assembled pose, where the world knows it
+    (:func:`true_error`), or None."""
 
     @property
     def success(self) -> bool:
@@ -93,6 +100,23 @@ class AssemblyExperiment:
     """(E·n, 6) the reference wrench (minus the recorded disassembly wrench) on the path grid."""
     path_progress: FloatArray
     """(E·n,) position on the disassembly path: edge e covers [e, e+1), from the assembled state out."""
+    cycle_end_error: tuple[tuple[float, float], ...] = ()
+    """Per ILC cycle, (m, deg) from where its assembly ended to the assembled pose the robot learned."""
+    cycle_truth: tuple[tuple[float, float] | None, ...] = ()
+    """Per ILC cycle, :func:`true_error` of where its assembly ended."""
+
+
+def true_error(robot: Robot, result: ExecutionResult) -> tuple[float, float] | None:
+    """(m, deg) from the pose an execution ended at to the truly assembled pose of the robot's world,
+    where it knows one (a simulated scene's ground truth, ``scene.key_states["start"]``: the fixed part
+    where it really is, a turned casing turned); None for a world that does not (a real arm).
+
+    The robot's own check compares the end with the assembled pose it learned, all it can know; this is
+    for the report: it tells a part locked in a displaced casing from one that is not.
+    """
+    scene = getattr(robot, "scene", None)
+    goal = getattr(scene, "key_states", {}).get("start")
+    return result.final.distance(goal) if isinstance(goal, Pose) else None
 
 
 def path_profile(result: ExecutionResult, policy: AssemblyPolicy, samples: int) -> FloatArray:
@@ -194,6 +218,8 @@ def run_experiment(
     rms_m: list[float] = []
     coverage: list[float] = []
     cycles: list[ExecutionResult] = []
+    cycle_end: list[tuple[float, float]] = []
+    cycle_truth: list[tuple[float, float] | None] = []
     profiles: list[FloatArray] = []
     for cycle in range(ilc_cycles + 1):
         robot = factory(-1)
@@ -201,6 +227,8 @@ def run_experiment(
         if blocked:
             raise StartError(f"ILC cycle {cycle}: cannot start an assembly: {blocked}")
         result = assemble(robot, policy, exe, learner.edges)
+        cycle_end.append(result.final.distance(policy.goal))
+        cycle_truth.append(true_error(robot, result))
         measured = path_profile(result, policy, n)
         error = reference - measured
         rms_f.append(_rms(error[:, :3]))
@@ -242,6 +270,8 @@ def run_experiment(
         learner,
         reference,
         grid,
+        tuple(cycle_end),
+        tuple(cycle_truth),
     )
 
 
@@ -264,7 +294,16 @@ def _trial(
     trace = _ForceTrace(max(1, round(TRACE_PERIOD / robot.dt)))
     result = assemble(robot, policy, exe, corrections, observer=trace.observe)
     profile = path_profile(result, policy, samples)
-    return TrialResult(replay, result, replayed, profile, disturbance=disturbed, force_trace=trace.array())
+    return TrialResult(
+        replay,
+        result,
+        replayed,
+        profile,
+        disturbance=disturbed,
+        force_trace=trace.array(),
+        end_error=result.final.distance(policy.goal),
+        truth=true_error(robot, result),
+    )
 
 
 TRACE_PERIOD = 0.02
@@ -347,6 +386,8 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
             for a in assembled
         ],
         "assembly_time_s": [round(a.duration, 4) if a else None for a in assembled],
+        "end_error": [_error_entry(t.end_error) for t in trials],
+        "true_error": [_error_entry(t.truth) for t in trials],
         "disturbances": [t.disturbance for t in trials],
         "force_trace_period_s": TRACE_PERIOD,
         "force_traces": [
@@ -361,6 +402,8 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
         "ilc_cycle_backoffs": [c.count("backoff") for c in experiment.cycle_results],
         "ilc_cycle_coverage": [round(v, 4) for v in experiment.ilc_coverage],
         "ilc_prior_cycles": experiment.ilc_prior_cycles,
+        "ilc_cycle_end_error": [_error_entry(t) for t in experiment.cycle_end_error],
+        "ilc_cycle_true_error": [_error_entry(t) for t in experiment.cycle_truth],
         "path_progress": [round(float(v), 5) for v in experiment.path_progress],
         "wrench_columns": ["fx", "fy", "fz", "mx", "my", "mz"],
         "reference_wrench": mean_profile([experiment.reference]),
@@ -368,6 +411,13 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
         "assembly_force_mean_before_ilc": mean_profile([experiment.before_ilc_wrench]),
         "assembly_force_mean_after_ilc": mean_profile(ok_asm) or mean_profile([experiment.last_cycle_wrench]),
     }
+
+
+def _error_entry(error: tuple[float, float] | None) -> dict[str, float] | None:
+    """An end error (m, deg) for ``summary.json``: ``{"position_mm", "angle_deg"}``, or None."""
+    if error is None:
+        return None
+    return {"position_mm": round(error[0] * 1e3, 4), "angle_deg": round(error[1], 4)}
 
 
 # -- perturbations and the simulated robot ----------------------------------------------------------------
@@ -625,10 +675,31 @@ class AssemblyRun:
             ("peak contact force", f"{max(peaks):.1f} N ({limit})" if peaks else "-"),
             ("slow-downs / back-offs", f"{sum(s['slowdowns'])} / {sum(s['backoffs'])}"),
             (rms_label, " → ".join(f"{v:.2f}" for v in rms) + " N"),
+            *_end_rows(s),
             ("results", self.out),
         ]
         width = max(len(r[0]) for r in rows)
         return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+def _end_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
+    """The table's rows on where the assemblies ended: the worst of the trials (or the last ILC cycle,
+    without trials) from the assembled pose the robot learned, and from the true one where known."""
+    which = "trials" if s["trials"] else "last ILC cycle"
+    own = [e for e in (s["end_error"] if s["trials"] else s["ilc_cycle_end_error"][-1:]) if e]
+    true = [e for e in (s["true_error"] if s["trials"] else s["ilc_cycle_true_error"][-1:]) if e]
+
+    def worst(errors: list[dict[str, float]]) -> str:
+        mm = max(e["position_mm"] for e in errors)
+        deg = max(e["angle_deg"] for e in errors)
+        return f"{mm:.2f} mm, {deg:.2f}°"
+
+    rows = []
+    if own:
+        rows.append((f"end from the learned pose ({which})", worst(own)))
+    if true:
+        rows.append((f"end from the true pose ({which})", worst(true) + " (the scene's ground truth)"))
+    return rows
 
 
 def scene_params_of(skill: Any, source: str) -> Any:
