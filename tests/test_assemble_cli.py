@@ -171,6 +171,7 @@ def test_a_config_on_another_ilc_grid_than_the_stored_correction_is_refused(
         ("[ilc]\nmax_rotation_deg = 90", "[ilc] max_rotation_deg = 90.0: expected at most 45"),
         ("[assembly]\ntorque_limit = 1.0", "[assembly] torque_limit: expected in [task]"),
         ("[monitoring]\nx = 1", "unknown table [monitoring]; expected: task, scene, learning, explorer,"),
+        ('[task]\nscene = "maze"', "[task] scene = 'maze': expected the skill's, 'bulb' ("),
     ],
 )
 def test_a_bad_config_is_refused_naming_file_table_and_key(

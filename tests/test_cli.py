@@ -86,6 +86,13 @@ def test_unknown_command_is_one_line_exit_2() -> None:
         ("[ilc]\nmax_offset = 1.0", "[ilc] max_offset = 1.0: expected at most 0.02 m"),
         ("[ilc]\nmax_rotation_deg = 90", "[ilc] max_rotation_deg = 90.0: expected at most 45"),
         ("[ilc]\nforce_deadband = nan", "[ilc] force_deadband = nan: expected a finite number"),
+        ("[ilc]\ncutoff = 1e-10", "[ilc] cutoff = 1e-10: expected 0.001 ≤ cutoff < 1"),
+        (
+            "[assembly]\ntorque_tolerance = 1e-300",
+            "[assembly] torque_tolerance = 1e-300: expected at least 0.001",
+        ),
+        ("[assembly]\nslowdown_gain = 1e9", "[assembly] slowdown_gain = 1000000000.0: expected at most 100"),
+        ("[assembly]\nretry_slowdown = 0.01", "[assembly] retry_slowdown = 0.01: expected at least 0.1"),
         ("ilc = 3", "[ilc] must be a table, got int"),
     ],
     ids=lambda v: v.split("\n")[-1] if "\n" in v or "=" in v else None,

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import subprocess
@@ -219,7 +220,7 @@ def test_the_assembly_ends_are_measured_from_the_learned_and_the_true_assembled_
     s = json.loads((out / "summary.json").read_text())
     (own,), (true,) = s["ilc_cycle_end_error"], s["ilc_cycle_true_error"]
     assert s["ilc_cycle_coverage"] == [1.0]
-    # The learned pose lies within the pins' play in the groove (≈ 1.3°) of the nominal lock, and the true
+    # The learned pose lies within the pins' play in the groove (±1.52°) of the nominal lock, and the true
     # one 4° from that: the two errors together span the turn, give or take the play.
     assert true["angle_deg"] < 2.0
     assert own["angle_deg"] + true["angle_deg"] == pytest.approx(4.0, abs=1.4)
@@ -228,14 +229,18 @@ def test_the_assembly_ends_are_measured_from_the_learned_and_the_true_assembled_
 
 
 def test_assemble_takes_its_monitoring_and_ilc_settings_from_a_config(demo: Path, tmp_path: Path) -> None:
-    """``assemble --config``: the [assembly] and [ilc] tables of a task file set the run. With the ILC's
-    saturation at zero nothing is learned on the casing the demo displaced, so cycle 1 repeats cycle 0
-    to the digit, where the demo's own run (the defaults, the same skill, offset and cycle) learned."""
+    """``assemble --config``: the [assembly], [ilc] and [task] limit keys of a task file set the run. With
+    the ILC's saturation at zero nothing is learned on the casing the demo displaced, so cycle 1 repeats
+    cycle 0 to the digit, where the demo's own run (the defaults, the same skill, offset and cycle)
+    learned; with an angle tolerance of 0.01° the robot's own check fails every cycle."""
     from takeapart.assembly.ilc import ForceILC
     from takeapart.skill import load_skill
 
     config = tmp_path / "tuned.toml"
-    config.write_text("[assembly]\nsettle_time = 0.2\n\n[ilc]\nmax_offset = 0.0\nmax_rotation_deg = 0.0\n")
+    config.write_text(
+        "[task]\nforce_limit = 35.0\n\n[assembly]\nangle_tolerance_deg = 0.01\n\n"
+        "[ilc]\nmax_offset = 0.0\nmax_rotation_deg = 0.0\n"
+    )
     out = tmp_path / "tuned"
     offset = "0.0005,0,0,1"
     args = ["assemble", str(demo / "learn"), "--trials", "0", "--ilc-cycles", "1", "--offset", offset]
@@ -244,9 +249,11 @@ def test_assemble_takes_its_monitoring_and_ilc_settings_from_a_config(demo: Path
     s = json.loads((out / "summary.json").read_text())
     assert s["ilc_config"]["max_offset"] == 0.0
     assert s["ilc_config"]["max_rotation_deg"] == 0.0
-    assert s["ilc_config"]["gain"] == 0.5  # keys not given keep their defaults
-    assert s["assembly_config"]["settle_time"] == 0.2
-    assert s["assembly_config"]["force_limit"] == s["force_limit_N"] == 40.0  # the skill's limits
+    assert s["ilc_config"]["gain"] == 0.5  # keys not given keep their defaults (no stored correction)
+    assert s["assembly_config"]["angle_tolerance_deg"] == 0.01
+    assert s["force_limit_N"] == s["assembly_config"]["force_limit"] == 35.0  # the config's [task] limit
+    assert s["torque_limit_Nm"] == 5.0  # the skill's (the bulb task's), not ExecutionConfig's 3.0
+    assert all("tolerance 1.50 mm, 0.01°" in reason for reason in s["ilc_cycle_reasons"])
     rms = s["ilc_rms_force_error_N"]
     assert len(rms) == 2
     assert rms[0] > 0.2
@@ -260,9 +267,46 @@ def test_assemble_takes_its_monitoring_and_ilc_settings_from_a_config(demo: Path
     default = json.loads((demo / "assemble" / "summary.json").read_text())
     assert default["offset"] == [0.0005, 0.0, 0.0, 1.0]
     assert default["ilc_config"]["max_offset"] == 0.003
-    assert default["assembly_config"]["settle_time"] == 0.3
+    assert default["assembly_config"]["angle_tolerance_deg"] == 3.0
     assert default["ilc_rms_force_error_N"][0] == pytest.approx(rms[0], rel=0.05)
     assert default["ilc_rms_force_error_N"][1] < 0.9 * default["ilc_rms_force_error_N"][0]
+
+
+def test_a_config_changes_only_the_keys_it_gives_of_a_stored_correction(demo: Path, tmp_path: Path) -> None:
+    """A stored correction learned under its own [ilc] settings (12° saturation, 100 samples, turns of
+    8°): a config that gives only the gain keeps the rest, and the correction with them."""
+    import numpy as np
+
+    from takeapart.assembly.ilc import ForceILC, ILCConfig
+    from takeapart.skill import load_skill, save_skill
+
+    skill = load_skill(demo / "learn" / "skill.json")
+    stored = ForceILC.zeros(len(skill.greedy_edges()), ILCConfig(samples=100, max_rotation_deg=12.0))
+    turn = np.deg2rad(8.0)
+    for e in stored.edges:
+        e.rotation[:, 2] = turn
+    stored.cycles = 3
+    path = tmp_path / "corrected.json"
+    save_skill(skill.with_ilc(stored.to_dict()), path)
+    config = tmp_path / "gain.toml"
+    config.write_text("[ilc]\ngain = 0.3\n")
+    out = tmp_path / "out"
+    args = ["assemble", str(path), "--trials", "0", "--ilc-cycles", "0", "--config", str(config)]
+    proc = takeapart(*args, "--out", str(out), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    s = json.loads((out / "summary.json").read_text())
+    assert s["ilc_config"] == {
+        **dataclasses.asdict(ILCConfig(samples=100, max_rotation_deg=12.0)),
+        "gain": 0.3,
+    }
+    assert s["ilc_prior_cycles"] == 3
+    kept = load_skill(out / "skill.json").ilc
+    assert kept is not None
+    again = ForceILC.from_dict(kept)
+    assert again.config.max_rotation_deg == 12.0
+    assert again.config.samples == 100
+    for e in again.edges:
+        np.testing.assert_allclose(e.rotation[:, 2], turn)  # not cut back to the default 3°
 
 
 def test_a_hard_push_during_the_assembly_is_met_by_a_back_off_and_a_retry_that_succeeds(

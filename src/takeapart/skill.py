@@ -38,7 +38,7 @@ from takeapart.learning.protocol import StateKind
 from takeapart.learning.sarsa import QTable
 from takeapart.primitives import PrimitiveInputError
 from takeapart.primitives.quaternion import rotation_error
-from takeapart.tasks import SCENES, SEARCH_AXES
+from takeapart.tasks import SAFETY_LIMITS, SCENES, SEARCH_AXES
 
 FORMAT = "takeapart-skill"
 """The ``format`` field of every skill file."""
@@ -275,14 +275,10 @@ def _search(value: Any) -> tuple[str, ...]:
     return tuple(value)
 
 
-LIMITS = ("force_limit", "torque_limit")
-"""The safety limits kept in a skill's ``learning`` entry (the task's, replayed in assembly)."""
-
-
 def _learning(value: Any) -> dict[str, Any]:
     if not isinstance(value, Mapping):
         raise InputError(f"entry 'learning': expected a mapping, got {type(value).__name__}")
-    for name in LIMITS:
+    for name in SAFETY_LIMITS:  # the task's, kept in the skill's ``learning`` entry
         if name not in value:
             continue
         limit = value[name]

@@ -13,7 +13,8 @@ default::
     [ilc]       the force-profile ILC: gain, Q-filter, deadbands, saturation (ILCConfig, method.md §5)
 
 Learning reads the first four; the assembly (``takeapart demo``, ``takeapart assemble --config``) the
-last two.
+last two, and the safety limits where ``[task]`` gives them. These two are kept as the keys given
+(validated): an assembly changes only those from its defaults, or from a stored ILC correction's own.
 
 The bundled tasks ``bulb`` and ``maze`` (``takeapart/data/tasks/*.toml``) are found by name; any other
 argument is a path. Every error names the file, the table and the key (:class:`ConfigError`).
@@ -45,11 +46,10 @@ SCENES: dict[str, str] = {
 """Scene name → ``module:ParamsClass`` of its parameter dataclass (imported only when used)."""
 
 _EXPLORER = "takeapart.control.explorer:ExplorerConfig"
-_EXECUTION = "takeapart.assembly.executor:ExecutionConfig"
-_ILC = "takeapart.assembly.ilc:ILCConfig"
 _TABLES = ("task", "scene", "learning", "explorer", "assembly", "ilc")
-_LIMITS = ("force_limit", "torque_limit")
-"""The safety limits: keys of [task], for learning and assembly alike, not of [assembly]."""
+SAFETY_LIMITS = ("force_limit", "torque_limit")
+"""The safety limits: keys of [task], for learning and assembly alike (a skill keeps them), not of
+[assembly]."""
 
 
 def _import(spec: str) -> Any:
@@ -132,14 +132,20 @@ class Task:
     run: RunSettings
     explorer: Any
     """The explorer's configuration (``takeapart.control.explorer.ExplorerConfig``)."""
-    assembly: Any
-    """Force monitoring of the assembly (``takeapart.assembly.executor.ExecutionConfig``), with the
-    safety limits of ``task``."""
-    ilc: Any | None
-    """The ILC's configuration (``takeapart.assembly.ilc.ILCConfig``); None without an ``[ilc]`` table
-    (a skill's stored correction then keeps its own, a new one takes the defaults)."""
+    assembly: dict[str, Any] = field(default_factory=dict)
+    """The ``[assembly]`` keys given (``takeapart.assembly.executor.ExecutionConfig``), and the safety
+    limits where ``[task]`` gives them: what an assembly changes from its defaults and the skill's
+    limits."""
+    ilc: dict[str, Any] = field(default_factory=dict)
+    """The ``[ilc]`` keys given (``takeapart.assembly.ilc.ILCConfig``): what an assembly changes from a
+    stored correction's settings, or from the defaults."""
     raw: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
     """The parsed TOML, for provenance in results."""
+
+    @classmethod
+    def defaults(cls) -> Task:
+        """A task file with no tables: every setting its default."""
+        return task_from_dict({}, source="<defaults>")
 
 
 def bundled_tasks() -> list[str]:
@@ -208,17 +214,36 @@ def task_from_dict(raw: dict[str, Any], *, source: str | Path = "<task>") -> Tas
     explorer = dataclass_from_table(
         _import(_EXPLORER), raw.get("explorer", {}), source=source, section="explorer"
     )
-    assembly_raw = raw.get("assembly", {})
-    limits = sorted(set(_LIMITS) & set(assembly_raw)) if isinstance(assembly_raw, Mapping) else []
+    assembly, ilc = _assembly_tables(raw, source)
+    limits = {k: getattr(task, k) for k in SAFETY_LIMITS if k in raw.get("task", {})}
+    name = Path(source).stem
+    return Task(name, str(source), task, scene, learning, run, explorer, {**assembly, **limits}, ilc, raw)
+
+
+def _assembly_tables(raw: dict[str, Any], source: str | Path) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The keys given in ``[assembly]`` and ``[ilc]``, validated (with the defaults of the others)."""
+
+    def given(cls: Any, section: str) -> dict[str, Any]:
+        if section not in raw:
+            return {}
+        table = raw[section]
+        config = dataclass_from_table(cls, table, source=source, section=section)
+        return {key: getattr(config, key) for key in table}
+
+    table = raw.get("assembly")
+    limits = sorted(set(SAFETY_LIMITS) & set(table)) if isinstance(table, Mapping) else []
     if limits:
         raise ConfigError(
             f"{source}: [assembly] {limits[0]}: expected in [task] (the safety limits hold for learning "
             "and assembly alike)"
         )
-    assembly = dataclass_from_table(_import(_EXECUTION), assembly_raw, source=source, section="assembly")
-    assembly = dataclasses.replace(assembly, force_limit=task.force_limit, torque_limit=task.torque_limit)
-    ilc = None
+    assembly = ilc = {}
+    if "assembly" in raw:
+        from takeapart.assembly.executor import ExecutionConfig
+
+        assembly = given(ExecutionConfig, "assembly")
     if "ilc" in raw:
-        ilc = dataclass_from_table(_import(_ILC), raw["ilc"], source=source, section="ilc")
-    name = Path(source).stem
-    return Task(name, str(source), task, scene, learning, run, explorer, assembly, ilc, raw)
+        from takeapart.assembly.ilc import ILCConfig
+
+        ilc = given(ILCConfig, "ilc")
+    return assembly, ilc

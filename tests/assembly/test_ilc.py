@@ -206,6 +206,15 @@ def test_a_stored_correction_is_kept_under_new_settings_and_saturated_to_them() 
     # the new correction is a valid stored one under its settings
     again = ForceILC.from_dict(new.to_dict())
     np.testing.assert_array_equal(again.edges[1].position, new.edges[1].position)
+    # a smaller rotation saturation, in degrees, cuts the turns (radians) to it
+    cut = old.with_config(ILCConfig(samples=50, max_rotation_deg=1.0))
+    for before, after in zip(old.edges, cut.edges, strict=True):
+        norm = np.linalg.norm(before.rotation, axis=1)
+        inside = norm <= np.deg2rad(1.0)
+        assert inside.any()
+        assert not inside.all()
+        np.testing.assert_array_equal(after.rotation[inside], before.rotation[inside])
+        np.testing.assert_allclose(np.linalg.norm(after.rotation[~inside], axis=1), np.deg2rad(1.0))
 
 
 def test_new_settings_on_another_phase_grid_than_the_stored_correction_are_refused() -> None:

@@ -144,5 +144,9 @@ def test_the_true_end_error_is_measured_against_the_worlds_own_assembled_pose() 
     metres, degrees = true_error(casing, result)  # type: ignore[arg-type, misc]
     assert metres == pytest.approx(0.001)
     assert degrees == pytest.approx(1.5)
+    # a part that is not turned (the maze's round pin, searching x and y): no orientation to assemble
+    metres, angle = true_error(casing, result, ("x", "y"))  # type: ignore[arg-type, misc]
+    assert metres == pytest.approx(0.001)
+    assert angle is None
     assert true_error(SimpleNamespace(), result) is None  # type: ignore[arg-type]
     assert true_error(SimpleNamespace(scene=SimpleNamespace(key_states={})), result) is None  # type: ignore[arg-type]

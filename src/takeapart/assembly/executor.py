@@ -43,6 +43,10 @@ MAX_HOLD_TIME = 10.0
 MAX_TIME_FACTOR = 100.0
 """Most ``time_factor`` may be: an edge may take at most this × its recorded duration."""
 _HOLD_TIMES = ("nu_time_constant", "rise_window", "backoff_time", "settle_time", "correction_blend_time")
+_LEAST = {"force_tolerance": 0.01, "torque_tolerance": 0.001, "retry_slowdown": 0.1}
+"""The smallest tolerances [N, N·m] and retry speed factor a config may set."""
+MAX_SLOWDOWN_GAIN = 100.0
+"""[1/N] the largest α_F (the default 0.2: ν halves 5 N past the tolerance)."""
 
 
 @dataclass(frozen=True)
@@ -98,6 +102,13 @@ class ExecutionConfig:
                 raise ValueError(f"{name} = {value}: expected at most {MAX_HOLD_TIME:g} s")
         if self.time_factor > MAX_TIME_FACTOR:
             raise ValueError(f"time_factor = {self.time_factor}: expected at most {MAX_TIME_FACTOR:g}")
+        for name, least in _LEAST.items():  # below these the monitoring reads every contact as a jam
+            if getattr(self, name) < least:
+                raise ValueError(f"{name} = {getattr(self, name)}: expected at least {least:g}")
+        if self.slowdown_gain > MAX_SLOWDOWN_GAIN:
+            raise ValueError(
+                f"slowdown_gain = {self.slowdown_gain}: expected at most {MAX_SLOWDOWN_GAIN:g} 1/N"
+            )
         if self.slowdown_nu > 1.0 or self.backoff_nu >= self.slowdown_nu:
             raise ValueError("expected 0 < backoff_nu < slowdown_nu ≤ 1")
         if self.retry_slowdown > 1.0:
@@ -148,6 +159,9 @@ class ExecutionResult:
     final: Pose
     final_force: float
     """[N] contact force magnitude when the execution ended."""
+    goal_error: tuple[float, float] = (0.0, 0.0)
+    """(m, deg) from ``final`` to the pose the execution was to end at (the assembled pose the robot
+    learned, or the disassembled one): what the success check compares with the tolerances."""
 
     def count(self, kind: str) -> int:
         """Number of events of ``kind``."""
@@ -430,14 +444,13 @@ def _execute(
     st = robot.state()
     final = Pose.of(st.position, st.quaternion)
     goal = policy.goal if reverse else policy.start
-    if not reason:
-        dp, da = final.distance(goal)
-        if dp > config.position_tolerance or da > config.angle_tolerance_deg:
-            which = "assembled" if reverse else "disassembled"
-            reason = (
-                f"ended {dp * 1e3:.2f} mm and {da:.2f}° from the {which} "
-                f"pose (tolerance {config.position_tolerance * 1e3:.2f} mm, {config.angle_tolerance_deg:g}°)"
-            )
+    dp, da = final.distance(goal)
+    if not reason and (dp > config.position_tolerance or da > config.angle_tolerance_deg):
+        which = "assembled" if reverse else "disassembled"
+        reason = (
+            f"ended {dp * 1e3:.2f} mm and {da:.2f}° from the {which} "
+            f"pose (tolerance {config.position_tolerance * 1e3:.2f} mm, {config.angle_tolerance_deg:g}°)"
+        )
     return ExecutionResult(
         success=not reason,
         reason=reason,
@@ -448,6 +461,7 @@ def _execute(
         duration=run.time,
         final=final,
         final_force=float(np.linalg.norm(st.force)),
+        goal_error=(dp, da),
     )
 
 

@@ -31,6 +31,9 @@ from scipy.signal import butter, sosfiltfilt
 FloatArray = NDArray[np.float64]
 
 
+MIN_CUTOFF = 1e-3
+"""The lowest Q-filter cut-off (a fraction of Nyquist): below about 1e-9 the Butterworth filter's initial
+state cannot be solved for, and far above that a filter this low passes nothing a grid resolves."""
 MAX_ORDER = 8
 """Highest order of the Q-filter (a Butterworth filter of higher order is numerically fragile)."""
 MAX_SAMPLES = 10_000
@@ -67,8 +70,10 @@ class ILCConfig:
     def __post_init__(self) -> None:
         if not 0.0 < self.gain <= 1.0:
             raise ValueError(f"gain = {self.gain}: expected 0 < gain ≤ 1 (method.md: 0.3-0.8)")
-        if not 0.0 < self.cutoff < 1.0:
-            raise ValueError(f"cutoff = {self.cutoff}: expected 0 < cutoff < 1 (fraction of Nyquist)")
+        if not MIN_CUTOFF <= self.cutoff < 1.0:  # below, the filter's initial state is singular
+            raise ValueError(
+                f"cutoff = {self.cutoff}: expected {MIN_CUTOFF:g} ≤ cutoff < 1 (fraction of Nyquist)"
+            )
         if not 1 <= self.order <= MAX_ORDER:
             raise ValueError(f"order = {self.order}: expected from 1 to {MAX_ORDER}")
         if not 8 * self.order + 2 <= self.samples <= MAX_SAMPLES:

@@ -65,9 +65,10 @@ def add_parser(subparsers: Any) -> None:
         type=path_text,
         default=None,
         metavar="TASK",
-        help="a task file (or bundled name) whose [assembly] and [ilc] tables set the force monitoring "
-        "and the ILC; its other tables are not used: the scene, the compliance and the safety limits "
-        "are the skill's (default: the defaults, and a stored ILC correction's own settings)",
+        help="a task file (or bundled name) whose [assembly] and [ilc] keys change the force monitoring "
+        "and the ILC from their defaults (a stored ILC correction: from its own settings), and whose "
+        "[task] force_limit, torque_limit replace the skill's; the scene and the compliance stay the "
+        "skill's",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the random perturbations (default 0)")
     p.add_argument(
@@ -97,12 +98,11 @@ def run(args: argparse.Namespace) -> int:
     offset = parse_offset(args.offset)
     perturbations = parse_perturbations(args.perturb)
     _check_displacement(args, offset, perturbations)
-    settings: dict[str, Any] = {}
+    config = None
     if args.config is not None:
         from takeapart.tasks import load_task
 
         config = load_task(args.config)
-        settings = {"execution": config.assembly, "ilc_config": config.ilc, "config_source": config.source}
     result = run_assembly_from_skill(
         args.skill,
         out=args.out,
@@ -114,7 +114,7 @@ def run(args: argparse.Namespace) -> int:
         task=args.task,
         progress=True,
         jobs=default_jobs(args.trials) if args.jobs is None else args.jobs,
-        **settings,
+        config=config,
     )
     print(result.table())
     return 0

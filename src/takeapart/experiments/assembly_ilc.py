@@ -27,6 +27,7 @@ from takeapart.assembly.policy import AssemblyPolicy
 from takeapart.control.robot import Placeable, Robot, RobotState
 from takeapart.errors import InputError
 from takeapart.geometry import Pose
+from takeapart.tasks import SAFETY_LIMITS, Task, TaskSection
 from takeapart.worlds.sim import MAX_FORCE_NOISE
 
 FloatArray = NDArray[np.float64]
@@ -67,7 +68,7 @@ class TrialResult:
     end_error: tuple[float, float] | None = None
     """(m, deg) from where the assembly ended to the assembled pose the robot learned (what its own
     check compares with the tolerances), or None without an assembly."""
-    truth: tuple[float, float] | None = None
+    truth: tuple[float, float | None] | None = None
     """(m, deg) from where the assembly ended to the truly assembled pose, where the world knows it
     (:func:`true_error`), or None."""
 
@@ -102,21 +103,30 @@ class AssemblyExperiment:
     """(E·n,) position on the disassembly path: edge e covers [e, e+1), from the assembled state out."""
     cycle_end_error: tuple[tuple[float, float], ...] = ()
     """Per ILC cycle, (m, deg) from where its assembly ended to the assembled pose the robot learned."""
-    cycle_truth: tuple[tuple[float, float] | None, ...] = ()
+    cycle_truth: tuple[tuple[float, float | None] | None, ...] = ()
     """Per ILC cycle, :func:`true_error` of where its assembly ended."""
 
 
-def true_error(robot: Robot, result: ExecutionResult) -> tuple[float, float] | None:
+def true_error(
+    robot: Robot, result: ExecutionResult, search: Sequence[str] = ("rz",)
+) -> tuple[float, float | None] | None:
     """(m, deg) from the pose an execution ended at to the truly assembled pose of the robot's world,
     where it knows one (a simulated scene's ground truth, ``scene.key_states["start"]``: the fixed part
     where it really is, a turned casing turned); None for a world that does not (a real arm).
+
+    The angle is None when ``search`` has no rotation: a part that is not turned (the maze's round pin)
+    has no orientation to assemble, and the truth's would only be the fixed part's. For the bulb the
+    truth is the lock's centre, with the pins' play (±1.52° in the default casing) around it.
 
     The robot's own check compares the end with the assembled pose it learned, all it can know; this is
     for the report: it tells a part locked in a displaced casing from one that is not.
     """
     scene = getattr(robot, "scene", None)
     goal = getattr(scene, "key_states", {}).get("start")
-    return result.final.distance(goal) if isinstance(goal, Pose) else None
+    if not isinstance(goal, Pose):
+        return None
+    metres, degrees = result.final.distance(goal)
+    return metres, (degrees if any(axis.startswith("r") for axis in search) else None)
 
 
 def path_profile(result: ExecutionResult, policy: AssemblyPolicy, samples: int) -> FloatArray:
@@ -206,7 +216,9 @@ def run_experiment(
     """
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InputError(f"jobs = {jobs!r}: expected an integer >= 1")
-    cfg = ilc_config or (ilc.config if ilc is not None else ILCConfig())
+    if ilc is not None and ilc_config is not None:
+        ilc = ilc.with_config(ilc_config)  # the correction kept, learned on under the new settings
+    cfg = ilc.config if ilc is not None else (ilc_config or ILCConfig())
     if any(e.samples != cfg.samples for e in policy.edges):
         raise ValueError(f"policy grids have {policy.edges[0].samples} samples, the ILC {cfg.samples}")
     learner = ilc if ilc is not None else ForceILC.zeros(policy.path_length, cfg)
@@ -219,7 +231,7 @@ def run_experiment(
     coverage: list[float] = []
     cycles: list[ExecutionResult] = []
     cycle_end: list[tuple[float, float]] = []
-    cycle_truth: list[tuple[float, float] | None] = []
+    cycle_truth: list[tuple[float, float | None] | None] = []
     profiles: list[FloatArray] = []
     for cycle in range(ilc_cycles + 1):
         robot = factory(-1)
@@ -227,8 +239,8 @@ def run_experiment(
         if blocked:
             raise StartError(f"ILC cycle {cycle}: cannot start an assembly: {blocked}")
         result = assemble(robot, policy, exe, learner.edges)
-        cycle_end.append(result.final.distance(policy.goal))
-        cycle_truth.append(true_error(robot, result))
+        cycle_end.append(result.goal_error)
+        cycle_truth.append(true_error(robot, result, policy.search))
         measured = path_profile(result, policy, n)
         error = reference - measured
         rms_f.append(_rms(error[:, :3]))
@@ -301,8 +313,8 @@ def _trial(
         profile,
         disturbance=disturbed,
         force_trace=trace.array(),
-        end_error=result.final.distance(policy.goal),
-        truth=true_error(robot, result),
+        end_error=result.goal_error,
+        truth=true_error(robot, result, policy.search),
     )
 
 
@@ -413,11 +425,13 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
     }
 
 
-def _error_entry(error: tuple[float, float] | None) -> dict[str, float] | None:
+def _error_entry(error: tuple[float, float | None] | None) -> dict[str, float | None] | None:
     """An end error (m, deg) for ``summary.json``: ``{"position_mm", "angle_deg"}``, or None."""
     if error is None:
         return None
-    return {"position_mm": round(error[0] * 1e3, 4), "angle_deg": round(error[1], 4)}
+    metres, degrees = error
+    angle = None if degrees is None else round(degrees, 4)
+    return {"position_mm": round(metres * 1e3, 4), "angle_deg": angle}
 
 
 # -- perturbations and the simulated robot ----------------------------------------------------------------
@@ -673,7 +687,8 @@ class AssemblyRun:
         rows = [
             ("trials assembled", f"{ok} / {s['trials']}"),
             ("peak contact force", f"{max(peaks):.1f} N ({limit})" if peaks else "-"),
-            ("slow-downs / back-offs", f"{sum(s['slowdowns'])} / {sum(s['backoffs'])}"),
+            ("slow-downs / back-offs (trials)", f"{sum(s['slowdowns'])} / {sum(s['backoffs'])}"),
+            (f"back-offs, cycles 0 → {cycles}", " ".join(str(n) for n in s["ilc_cycle_backoffs"])),
             (rms_label, " → ".join(f"{v:.2f}" for v in rms) + " N"),
             *_end_rows(s),
             ("results", self.out),
@@ -683,22 +698,23 @@ class AssemblyRun:
 
 
 def _end_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
-    """The table's rows on where the assemblies ended: the worst of the trials (or the last ILC cycle,
-    without trials) from the assembled pose the robot learned, and from the true one where known."""
+    """The table's rows on where the assemblies ended (the trials, or the last ILC cycle without trials):
+    the largest distance and the largest angle from the assembled pose the robot learned, and from the
+    true one where the world knows it."""
     which = "trials" if s["trials"] else "last ILC cycle"
     own = [e for e in (s["end_error"] if s["trials"] else s["ilc_cycle_end_error"][-1:]) if e]
     true = [e for e in (s["true_error"] if s["trials"] else s["ilc_cycle_true_error"][-1:]) if e]
 
-    def worst(errors: list[dict[str, float]]) -> str:
-        mm = max(e["position_mm"] for e in errors)
-        deg = max(e["angle_deg"] for e in errors)
-        return f"{mm:.2f} mm, {deg:.2f}°"
+    def largest(errors: list[dict[str, float | None]]) -> str:
+        mm = max(float(e["position_mm"] or 0.0) for e in errors)
+        angles = [float(e["angle_deg"]) for e in errors if e["angle_deg"] is not None]
+        return f"{mm:.2f} mm" + (f", {max(angles):.2f}°" if angles else "")
 
     rows = []
     if own:
-        rows.append((f"end from the learned pose ({which})", worst(own)))
+        rows.append((f"end from the learned pose ({which})", largest(own)))
     if true:
-        rows.append((f"end from the true pose ({which})", worst(true) + " (the scene's ground truth)"))
+        rows.append((f"end from the true pose ({which})", largest(true) + " (the scene's ground truth)"))
     return rows
 
 
@@ -721,9 +737,7 @@ def run_assembly_from_skill(
     perturbations: Perturbations | None = None,
     seed: int = 0,
     task: str | None = None,
-    execution: ExecutionConfig | None = None,
-    ilc_config: ILCConfig | None = None,
-    config_source: str = "<config>",
+    config: Task | None = None,
     progress: bool = False,
     jobs: int = 1,
 ) -> AssemblyRun:
@@ -732,11 +746,11 @@ def run_assembly_from_skill(
     run in ``jobs`` processes; the results do not depend on it.
 
     Args:
-        execution: force monitoring and the exception strategy (default: :class:`ExecutionConfig`);
-            its safety limits are replaced by the skill's, those it was learned under.
-        ilc_config: the ILC's settings; None: those of the skill's stored correction, or the defaults.
-            A stored correction is kept under the new settings (:meth:`ForceILC.with_config`).
-        config_source: where ``execution`` and ``ilc_config`` came from, for messages.
+        config: a task whose ``[assembly]`` and ``[ilc]`` keys (and ``[task]`` safety limits, where it
+            gives them) change the defaults: force monitoring from :class:`ExecutionConfig`'s with the
+            skill's safety limits, the ILC from a stored correction's settings (which it keeps,
+            :meth:`ForceILC.with_config`) or :class:`ILCConfig`'s. A ``[task] scene`` it names must be
+            the skill's.
     """
     from pathlib import Path
 
@@ -762,13 +776,22 @@ def run_assembly_from_skill(
                 f"{source}: the skill was learned on task {skill.task!r} (scene {skill.scene!r}), "
                 f"not on {wanted.name!r} (scene {wanted.task.scene!r})"
             )
+    given = config or Task.defaults()
+    scene = given.raw.get("task", {}).get("scene", skill.scene)
+    if scene != skill.scene:
+        raise InputError(
+            f"{given.source}: [task] scene = {scene!r}: expected the skill's, {skill.scene!r} ({source})"
+        )
     ilc = ForceILC.from_dict(skill.ilc) if skill.ilc is not None else None
-    if ilc is not None and ilc_config is not None:
+    try:
+        cfg = dataclasses.replace(ilc.config if ilc is not None else ILCConfig(), **given.ilc)
+    except ValueError as exc:  # a key given with the stored ones, as with the defaults on load
+        raise InputError(f"{given.source}: [ilc] {exc}") from None
+    if ilc is not None:
         try:
-            ilc = ilc.with_config(ilc_config)
+            ilc = ilc.with_config(cfg)
         except InputError as exc:
-            raise InputError(f"{config_source}: [ilc] {exc} (the skill {source})") from None
-    cfg = ilc.config if ilc is not None else (ilc_config or ILCConfig())
+            raise InputError(f"{given.source}: [ilc] {exc} (the skill {source})") from None
     try:
         policy = assembly_policy(skill.greedy_edges(), skill.explorer, samples=cfg.samples)
     except InputError as exc:
@@ -777,12 +800,9 @@ def run_assembly_from_skill(
     perturb = perturbations or Perturbations()
     if ilc is not None and len(ilc.edges) != policy.path_length:
         raise InputError(f"{source}: the stored ILC correction does not match the skill's path")
-    base = ExecutionConfig()
-    exe = dataclasses.replace(
-        execution or base,
-        force_limit=float(skill.learning.get("force_limit", base.force_limit)),
-        torque_limit=float(skill.learning.get("torque_limit", base.torque_limit)),
-    )
+    # the skill's safety limits (the task's it was learned under), unless the config gives its own
+    limits = {k: float(skill.learning.get(k, getattr(TaskSection(), k))) for k in SAFETY_LIMITS}
+    exe = ExecutionConfig(**{**limits, **given.assembly})
     factory = sim_factory(skill.scene, params, offset=offset, perturbations=perturb, seed=seed)
     bar = Progress(ilc_cycles + 1 + trials, "assemble", "run", enabled=progress)
 

@@ -243,9 +243,7 @@ def run_demo(
         ilc_cycles=ilc_cycles,
         offset=offset,
         seed=seed,
-        execution=task.assembly,
-        ilc_config=task.ilc,
-        config_source=task.source,
+        config=task,
         progress=progress,
         jobs=jobs,
     )

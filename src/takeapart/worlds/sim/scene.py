@@ -68,8 +68,8 @@ class Scene:
     """Description of the free space for pictures (:class:`~.bulb_scene.BulbSlot` or
     :class:`~.maze_scene.MazeMap`)."""
     key_states: dict[str, Pose]
-    """Ground-truth key states by name (object frame). For tests and pictures only: the learner must
-    never read them."""
+    """Ground-truth key states by name (object frame). For tests, pictures and the reports' ground truth
+    (``true_error`` of an assembly) only: the learner and the robot never read them."""
     camera: tuple[float, float, float, float]
     """A good fixed camera: (azimuth [deg], elevation [deg], distance [m], vertical look-at offset [m]),
     looking at the object origin."""
