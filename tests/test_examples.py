@@ -40,3 +40,11 @@ def test_loop_diagnosis_sorts_every_run_into_one_class() -> None:
     for counts in figures["shapes"].values():
         assert sum(counts.values()) == 3 * 8  # runs x maze seeds, each run in exactly one class
     assert sum(figures["total"].values()) == 4 * 3 * 8
+
+
+def test_the_turned_casing_config_changes_only_the_keys_it_gives() -> None:
+    from takeapart.tasks import load_task
+
+    config = load_task(EXAMPLES / "turned_casing.toml")
+    assert config.ilc == {"max_rotation_deg": 8.0}
+    assert config.assembly == {"angle_tolerance_deg": 6.0}

@@ -63,3 +63,29 @@ def test_show_refuses_a_bad_skill_in_one_line(tmp_path: Path, capsys: pytest.Cap
         f"takeapart show: error: {bad}: corrupt: the number NaN is not finite or out of range; "
         "a skill holds finite numbers"
     )
+
+
+def test_show_tells_what_a_stored_ilc_correction_holds(
+    skill_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A stored correction in brief: its cycles, the largest offset and turn it learned, its settings."""
+    import numpy as np
+
+    from takeapart.assembly.ilc import ForceILC, ILCConfig
+
+    skill = load_skill(skill_file)
+    ilc = ForceILC.zeros(len(skill.greedy_edges()), ILCConfig(gain=0.3, max_rotation_deg=12.0))
+    ilc.edges[0].position[10] = (0.0012, 0.0, 0.0009)  # 1.5 mm
+    ilc.edges[-1].rotation[20, 2] = np.deg2rad(7.5)
+    ilc.cycles = 4
+    path = save_skill(skill.with_ilc(ilc.to_dict()), tmp_path / "corrected.json")
+    assert main(["show", str(path)]) == 0
+    line = capsys.readouterr().out.splitlines()[1]
+    assert line.endswith(
+        "ILC correction: 4 cycles, largest 1.50 mm and 7.50° (gain 0.3, saturation 3 mm and 12°)"
+    )
+    assert main(["show", str(path), "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out)["ilc"]
+    assert printed["largest_offset_mm"] == pytest.approx(1.5)
+    assert printed["largest_rotation_deg"] == pytest.approx(7.5)
+    assert printed["config"]["max_rotation_deg"] == 12.0

@@ -499,6 +499,21 @@ def skill_overview(skill: Skill) -> dict[str, Any]:
         "greedy_path": path,
         "greedy_duration_s": round(sum(e.duration for e in skill.greedy_edges()), 3) if path else None,
         "ilc_cycles": None if skill.ilc is None else int(skill.ilc.get("cycles", 0)),
+        "ilc": None if skill.ilc is None else _ilc_overview(skill.ilc),
+    }
+
+
+def _ilc_overview(stored: dict[str, Any]) -> dict[str, Any]:
+    """A stored ILC correction in brief: its settings and the largest offsets it learned."""
+    from takeapart.assembly.ilc import ForceILC
+
+    ilc = ForceILC.from_dict(stored)
+    position = max((float(np.linalg.norm(e.position, axis=1).max()) for e in ilc.edges), default=0.0)
+    rotation = max((float(np.linalg.norm(e.rotation, axis=1).max()) for e in ilc.edges), default=0.0)
+    return {
+        "config": dataclasses.asdict(ilc.config),
+        "largest_offset_mm": round(position * 1e3, 4),
+        "largest_rotation_deg": round(math.degrees(rotation), 4),
     }
 
 

@@ -237,7 +237,8 @@ def _assembly_tables(raw: dict[str, Any], source: str | Path) -> tuple[dict[str,
             f"{source}: [assembly] {limits[0]}: expected in [task] (the safety limits hold for learning "
             "and assembly alike)"
         )
-    assembly = ilc = {}
+    assembly: dict[str, Any] = {}
+    ilc: dict[str, Any] = {}
     if "assembly" in raw:
         from takeapart.assembly.executor import ExecutionConfig
 

@@ -32,8 +32,9 @@ FloatArray = NDArray[np.float64]
 
 
 MIN_CUTOFF = 1e-3
-"""The lowest Q-filter cut-off (a fraction of Nyquist): below about 1e-9 the Butterworth filter's initial
-state cannot be solved for, and far above that a filter this low passes nothing a grid resolves."""
+"""The lowest Q-filter cut-off, a fraction of Nyquist. Near 1e-9 the Butterworth filter's initial state
+cannot be solved for; at 1e-3 it passes less than one cycle over a grid of up to 2000 samples (hardly more
+than the mean), so nothing useful is lost below."""
 MAX_ORDER = 8
 """Highest order of the Q-filter (a Butterworth filter of higher order is numerically fragile)."""
 MAX_SAMPLES = 10_000

@@ -46,7 +46,14 @@ def overview_lines(o: dict[str, Any]) -> list[str]:
     for state in o["states"]:
         kinds[state["kind"]] = kinds.get(state["kind"], 0) + 1
     learning = ", ".join(f"{k} {v}" for k, v in o["learning"].items())
-    ilc = "none" if o["ilc_cycles"] is None else f"{o['ilc_cycles']} cycles"
+    ilc = "none"
+    if o["ilc"] is not None:
+        c = o["ilc"]["config"]
+        ilc = (
+            f"{o['ilc_cycles']} cycles, largest {o['ilc']['largest_offset_mm']:.2f} mm and "
+            f"{o['ilc']['largest_rotation_deg']:.2f}° (gain {c['gain']:g}, saturation "
+            f"{c['max_offset'] * 1e3:g} mm and {c['max_rotation_deg']:g}°)"
+        )
     counts = ", ".join(f"{k} {n}" for k, n in kinds.items())
     header = f"{'state':>5}  {'kind':9} {'place':24} {'action':>8}  {'to':>3} {'Q':>8}  {'edge s':>6}  peak N"
     lines = [
