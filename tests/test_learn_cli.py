@@ -74,6 +74,22 @@ def test_learn_with_returns_along_the_path_resets_the_robot_once(tmp_path: Path)
     assert "returns to the start along the path: 2; robot resets: 1 (1 to begin the runs)" in proc.stdout
 
 
+def test_learn_says_where_a_tasks_assembly_tables_take_effect(tmp_path: Path) -> None:
+    """A task's [assembly] and [ilc] are the assembly's: learn validates them, keeps them out of the
+    skill, and says so, naming the command that uses them (not a silent drop)."""
+    task = tmp_path / "tuned.toml"
+    task.write_text("[ilc]\nmax_rotation_deg = 8.0\n[assembly]\nangle_tolerance_deg = 6.0\n")
+    out = tmp_path / "out"
+    proc = _learn(str(task), "--world", "pointmass", "--episodes", "1", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip().splitlines()[-1] == (
+        f"note: [assembly] and [ilc] of {task} are the assembly's, not kept in the skill: give the task to "
+        f"'takeapart assemble {out} --config {task}'"
+    )
+    plain = _learn("bulb", "--world", "pointmass", "--episodes", "1", "--out", str(tmp_path / "plain"))
+    assert "note:" not in plain.stdout
+
+
 def test_learn_bulb_on_the_simulated_panda(tmp_path: Path) -> None:
     """The paper's bulb (Fig. 5) on the MuJoCo Panda, one run of two roll-outs (about 10 s)."""
     pytest.importorskip("mujoco")
