@@ -139,14 +139,14 @@ def test_the_true_end_error_is_measured_against_the_worlds_own_assembled_pose() 
         a = math.radians(deg) / 2
         return Pose((x, 0.0, 0.0), (math.cos(a), 0.0, 0.0, math.sin(a)))
 
-    result = ExecutionResult(False, "", (), (), 0.0, 0.0, 1.0, turned(4.25, x=0.0012), 0.0)
+    result = ExecutionResult(False, "", (), (), 0.0, 0.0, 1.0, turned(4.25, x=0.0012), 0.0, (0.0, 0.0))
     casing = SimpleNamespace(scene=SimpleNamespace(key_states={"start": turned(5.75, x=0.0002)}))
-    metres, degrees = true_error(casing, result)  # type: ignore[arg-type, misc]
+    metres, degrees = true_error(casing, result, ("z", "rz"))  # type: ignore[arg-type, misc]
     assert metres == pytest.approx(0.001)
     assert degrees == pytest.approx(1.5)
     # a part that is not turned (the maze's round pin, searching x and y): no orientation to assemble
     metres, angle = true_error(casing, result, ("x", "y"))  # type: ignore[arg-type, misc]
     assert metres == pytest.approx(0.001)
     assert angle is None
-    assert true_error(SimpleNamespace(), result) is None  # type: ignore[arg-type]
-    assert true_error(SimpleNamespace(scene=SimpleNamespace(key_states={})), result) is None  # type: ignore[arg-type]
+    assert true_error(SimpleNamespace(), result, ("z", "rz")) is None  # type: ignore[arg-type]
+    assert true_error(SimpleNamespace(scene=SimpleNamespace(key_states={})), result, ("z", "rz")) is None  # type: ignore[arg-type]

@@ -159,7 +159,7 @@ class ExecutionResult:
     final: Pose
     final_force: float
     """[N] contact force magnitude when the execution ended."""
-    goal_error: tuple[float, float] = (0.0, 0.0)
+    goal_error: tuple[float, float]
     """(m, deg) from ``final`` to the pose the execution was to end at (the assembled pose the robot
     learned, or the disassembled one): what the success check compares with the tolerances."""
 

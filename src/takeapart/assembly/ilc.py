@@ -20,6 +20,7 @@ a slowed-down or stopped trial (force monitoring) still lines up sample for samp
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -67,6 +68,11 @@ class ILCConfig:
     """[m] saturation of the learned position offset (a safety bound, well above the clearances)."""
     max_rotation_deg: float = 3.0
     """[deg] saturation of the learned orientation offset."""
+
+    @property
+    def max_rotation(self) -> float:
+        """[rad] ``max_rotation_deg``: the saturation of the orientation offset, a rotation vector."""
+        return math.radians(self.max_rotation_deg)
 
     def __post_init__(self) -> None:
         if not 0.0 < self.gain <= 1.0:
@@ -269,7 +275,7 @@ class ForceILC:
             deadband_width=cfg.torque_deadband,
             cutoff=cfg.cutoff,
             order=cfg.order,
-            limit=np.deg2rad(cfg.max_rotation_deg),
+            limit=cfg.max_rotation,
         )
 
     def with_config(self, config: ILCConfig) -> ForceILC:
@@ -287,9 +293,8 @@ class ForceILC:
                 f"samples = {config.samples}: the stored ILC correction has {self.config.samples} "
                 "samples per edge; give that, or assemble from the skill learned without a correction"
             )
-        rotation = float(np.deg2rad(config.max_rotation_deg))
         edges = [
-            EdgeCorrection(saturate(e.position, config.max_offset), saturate(e.rotation, rotation))
+            EdgeCorrection(saturate(e.position, config.max_offset), saturate(e.rotation, config.max_rotation))
             for e in self.edges
         ]
         return ForceILC(config, edges, self.cycles)
@@ -324,7 +329,7 @@ class ForceILC:
         arrays = []
         limits = {
             "position": (cfg.max_offset, "m (config.max_offset)"),
-            "rotation": (float(np.deg2rad(cfg.max_rotation_deg)), "rad (config.max_rotation_deg)"),
+            "rotation": (cfg.max_rotation, "rad (config.max_rotation_deg)"),
         }
         for name in ("position", "rotation"):
             try:

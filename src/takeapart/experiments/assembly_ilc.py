@@ -108,7 +108,7 @@ class AssemblyExperiment:
 
 
 def true_error(
-    robot: Robot, result: ExecutionResult, search: Sequence[str] = ("rz",)
+    robot: Robot, result: ExecutionResult, search: Sequence[str]
 ) -> tuple[float, float | None] | None:
     """(m, deg) from the pose an execution ended at to the truly assembled pose of the robot's world,
     where it knows one (a simulated scene's ground truth, ``scene.key_states["start"]``: the fixed part
@@ -216,7 +216,7 @@ def run_experiment(
     """
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InputError(f"jobs = {jobs!r}: expected an integer >= 1")
-    if ilc is not None and ilc_config is not None:
+    if ilc is not None and ilc_config is not None and ilc_config != ilc.config:
         ilc = ilc.with_config(ilc_config)  # the correction kept, learned on under the new settings
     cfg = ilc.config if ilc is not None else (ilc_config or ILCConfig())
     if any(e.samples != cfg.samples for e in policy.edges):
