@@ -309,6 +309,45 @@ def test_a_config_changes_only_the_keys_it_gives_of_a_stored_correction(demo: Pa
         np.testing.assert_allclose(e.rotation[:, 2], turn)  # not cut back to the default 3°
 
 
+def test_assemble_uses_the_settings_the_skill_keeps_from_its_task_file(demo: Path, tmp_path: Path) -> None:
+    """A skill learned on a task file with [assembly] and [ilc] assembles under them without --config
+    (an angle tolerance of 0.01° fails the robot's own check; the ILC on 100 samples with gain 0.3), and
+    a --config changes only the keys it gives over them."""
+    from takeapart.assembly.ilc import ForceILC
+    from takeapart.skill import load_skill, save_skill
+
+    skill = load_skill(demo / "learn" / "skill.json")
+    assert (skill.assembly_config, skill.ilc_config) == ({}, {})  # the bundled bulb task gives none
+    tuned = dataclasses.replace(
+        skill, assembly_config={"angle_tolerance_deg": 0.01}, ilc_config={"gain": 0.3, "samples": 100}
+    )
+    path = save_skill(tuned, tmp_path / "tuned.json")
+    args = ["assemble", str(path), "--trials", "0", "--ilc-cycles", "1", "--offset", "0,0,0,1"]
+    proc = takeapart(*args, "--out", str(tmp_path / "kept"), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    s = json.loads((tmp_path / "kept" / "summary.json").read_text())
+    assert s["assembly_config"]["angle_tolerance_deg"] == 0.01
+    assert s["assembly_config"]["max_retries"] == 3  # the default: a key the skill does not keep
+    assert (s["ilc_config"]["gain"], s["ilc_config"]["samples"]) == (0.3, 100)
+    assert all("tolerance 1.50 mm, 0.01°" in reason for reason in s["ilc_cycle_reasons"])
+    assert s["force_limit_N"] == 40.0  # the skill's limits stay where they were
+    learned = load_skill(tmp_path / "kept" / "skill.json")
+    assert learned.assembly_config == {"angle_tolerance_deg": 0.01}  # kept for the next assembly
+    assert learned.ilc is not None
+    correction = ForceILC.from_dict(learned.ilc)
+    assert (correction.config.gain, correction.config.samples, correction.cycles) == (0.3, 100, 1)
+
+    config = tmp_path / "wide.toml"
+    config.write_text("[assembly]\nangle_tolerance_deg = 6.0\n")
+    args = ["assemble", str(path), "--trials", "0", "--ilc-cycles", "0", "--offset", "0,0,0,1"]
+    proc = takeapart(*args, "--config", str(config), "--out", str(tmp_path / "wide"), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    s = json.loads((tmp_path / "wide" / "summary.json").read_text())
+    assert s["assembly_config"]["angle_tolerance_deg"] == 6.0  # the config's, over the skill's
+    assert (s["ilc_config"]["gain"], s["ilc_config"]["samples"]) == (0.3, 100)  # the skill's
+    assert s["ilc_cycle_success"] == [True]
+
+
 def test_a_hard_push_during_the_assembly_is_met_by_a_back_off_and_a_retry_that_succeeds(
     demo: Path, tmp_path: Path
 ) -> None:

@@ -74,20 +74,32 @@ def test_learn_with_returns_along_the_path_resets_the_robot_once(tmp_path: Path)
     assert "returns to the start along the path: 2; robot resets: 1 (1 to begin the runs)" in proc.stdout
 
 
-def test_learn_says_where_a_tasks_assembly_tables_take_effect(tmp_path: Path) -> None:
-    """A task's [assembly] and [ilc] are the assembly's: learn validates them, keeps them out of the
-    skill, and says so, naming the command that uses them (not a silent drop)."""
+def test_learn_keeps_a_tasks_assembly_tables_in_the_skill(tmp_path: Path) -> None:
+    """A task's [assembly] and [ilc] are the assembly's: learn validates them, keeps the keys given in
+    the skill (not the defaults of the others), and says where they take effect (not a silent drop)."""
+    from takeapart.skill import load_skill
+
     task = tmp_path / "tuned.toml"
-    task.write_text("[ilc]\nmax_rotation_deg = 8.0\n[assembly]\nangle_tolerance_deg = 6.0\n")
+    task.write_text(
+        "[task]\nforce_limit = 30.0\n[ilc]\nmax_rotation_deg = 8.0\n[assembly]\nangle_tolerance_deg = 6.0\n"
+    )
     out = tmp_path / "out"
     proc = _learn(str(task), "--world", "pointmass", "--episodes", "1", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip().splitlines()[-1] == (
-        f"note: [assembly] and [ilc] of {task} are the assembly's, not kept in the skill: give the task to "
-        f"'takeapart assemble {out} --config {task}'"
+        f"note: [assembly] and [ilc] of {task} are the assembly's; the skill keeps them for "
+        f"'takeapart assemble {out}'"
     )
+    skill = load_skill(out)
+    assert skill.assembly_config == {"angle_tolerance_deg": 6.0}  # the limit stays in learning
+    assert skill.ilc_config == {"max_rotation_deg": 8.0}
+    assert skill.learning["force_limit"] == 30.0
     plain = _learn("bulb", "--world", "pointmass", "--episodes", "1", "--out", str(tmp_path / "plain"))
     assert "note:" not in plain.stdout
+    assert (load_skill(tmp_path / "plain").assembly_config, load_skill(tmp_path / "plain").ilc_config) == (
+        {},
+        {},
+    )
 
 
 def test_learn_bulb_on_the_simulated_panda(tmp_path: Path) -> None:

@@ -89,3 +89,28 @@ def test_show_tells_what_a_stored_ilc_correction_holds(
     assert printed["largest_offset_mm"] == pytest.approx(1.5)
     assert printed["largest_rotation_deg"] == pytest.approx(7.5)
     assert printed["config"]["max_rotation_deg"] == 12.0
+
+
+def test_show_tells_the_assembly_settings_kept_from_the_task_file(
+    skill_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """The [assembly] and [ilc] keys the skill keeps for 'assemble' are printed (none: no line)."""
+    import dataclasses
+
+    skill = load_skill(skill_file)
+    tuned = dataclasses.replace(
+        skill, assembly_config={"max_retries": 5, "angle_tolerance_deg": 6.0}, ilc_config={"gain": 0.3}
+    )
+    path = save_skill(tuned, tmp_path / "tuned.json")
+    assert main(["show", str(path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[-2:] == [
+        "[assembly] of its task file, for 'assemble': angle_tolerance_deg = 6.0, max_retries = 5",
+        "[ilc] of its task file, for 'assemble': gain = 0.3",
+    ]
+    assert main(["show", str(path), "--json"]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed["assembly_config"] == {"max_retries": 5, "angle_tolerance_deg": 6.0}
+    assert printed["ilc_config"] == {"gain": 0.3}
+    assert main(["show", str(skill_file)]) == 0
+    assert "of its task file" not in capsys.readouterr().out

@@ -10,7 +10,7 @@ import pytest
 
 from pointmass_skill import pointmass_bulb_skill
 from takeapart.errors import InputError, SkillFileError
-from takeapart.skill import Skill, load_skill, save_skill
+from takeapart.skill import EDGE_CODEC, Skill, load_skill, save_skill
 
 
 @pytest.fixture(scope="module")
@@ -49,6 +49,33 @@ def test_ilc_correction_is_kept(skill: Skill, tmp_path: Path) -> None:
     back = ForceILC.from_dict(loaded.ilc)
     assert back.cycles == 5
     assert np.array_equal(back.edges[0].position, ilc.edges[0].position)
+
+
+def test_assembly_settings_are_kept(skill: Skill, tmp_path: Path) -> None:
+    """The [assembly] and [ilc] keys of the skill's task file come back as given (only those), and a
+    version-1 file, written before the skill kept them, is read with none."""
+    import dataclasses
+
+    from takeapart.skill import VERSION, _checksum
+
+    tuned = dataclasses.replace(
+        skill, assembly_config={"angle_tolerance_deg": 6.0, "max_retries": 5}, ilc_config={"gain": 0.3}
+    )
+    path = save_skill(tuned, tmp_path / "tuned.json")
+    back = load_skill(path)
+    assert back.assembly_config == {"angle_tolerance_deg": 6.0, "max_retries": 5}
+    assert back.ilc_config == {"gain": 0.3}
+    assert isinstance(back.assembly_config["max_retries"], int)
+    document = json.loads(path.read_text())
+    assert document["version"] == VERSION == 2
+    del document["skill"]["assembly_config"], document["skill"]["ilc_config"]
+    document["version"] = 1
+    document["sha256"] = _checksum(document["skill"])
+    old = tmp_path / "version1.json"
+    old.write_text(json.dumps(document))
+    first = load_skill(old)
+    assert (first.assembly_config, first.ilc_config) == ({}, {})
+    assert first.graph.to_dict(EDGE_CODEC) == skill.graph.to_dict(EDGE_CODEC)
 
 
 def test_damaged_files_are_refused(skill: Skill, tmp_path: Path) -> None:
@@ -124,6 +151,17 @@ BAD_CONTENTS = [
         {"foo": 1},
         "entry 'ilc': unknown key 'foo'; expected the keys config, cycles, position, rotation",
     ),
+    ("assembly_config", 5, "entry 'assembly_config': expected a mapping, got int"),
+    ("assembly_config", {"settle": 1.0}, "entry 'assembly_config': unknown key 'settle'; expected one of:"),
+    ("assembly_config", {"max_retries": 10**6}, "entry 'assembly_config': max_retries = 1000000: expected"),
+    (
+        "assembly_config",
+        {"force_limit": 10.0},
+        "entry 'assembly_config': force_limit is not an assembly setting (the skill's safety limits are in",
+    ),
+    ("ilc_config", [], "entry 'ilc_config': expected a mapping, got list"),
+    ("ilc_config", {"gain": "high"}, "entry 'ilc_config': gain = 'high': expected a number"),
+    ("ilc_config", {"cutoff": 1e-9}, "entry 'ilc_config': cutoff = 1e-09"),
     ("greedy_path", 5, "entry 'greedy_path': expected null or a list of [state, action] pairs"),
     ("greedy_path", [[0, "a"]], "entry 'greedy_path': expected null or a list of [state, action] pairs"),
     ("greedy_path", [[0, 0], [0, 0]], "greedy_path: step 1 leaves state 0, but the path is at state "),

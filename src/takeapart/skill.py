@@ -2,11 +2,12 @@
 
 A skill is what disassembly learning leaves behind and assembly starts from (architecture.md, "The
 seams"). It is one JSON file, human-inspectable: the task it was learned on (name, scene parameters,
-searched DOFs, explorer and learning settings), the graph of key states with each explored edge's
-DMPs and phase signals, the Q table, the greedy disassembly path, and the assembly's ILC correction
-once learned. Arrays are stored as ``{"__ndarray__": shape, "data": [...]}``; JSON writes every float
-with ``repr``, which Python reads back to the same double, so a save and a load give bit-identical
-arrays. A SHA-256 of the content guards against corruption; files are written atomically.
+searched DOFs, explorer and learning settings, and the assembly settings its task file gave), the graph of
+key states with each explored edge's DMPs and phase signals, the Q table, the greedy disassembly path, and
+the assembly's ILC correction once learned. Arrays are stored as ``{"__ndarray__": shape, "data":
+[...]}``; JSON writes every float with ``repr``, which Python reads back to the same double, so a save and
+a load give bit-identical arrays. A SHA-256 of the content guards against corruption; files are written
+atomically.
 
 Refused with :class:`~takeapart.errors.SkillFileError`, naming the file: a missing file, a file that is
 not a skill (another JSON, binary), a truncated or corrupt one (checksum), one written by a newer
@@ -42,8 +43,9 @@ from takeapart.tasks import SAFETY_LIMITS, SCENES, SEARCH_AXES
 
 FORMAT = "takeapart-skill"
 """The ``format`` field of every skill file."""
-VERSION = 1
-"""The newest format version this code writes and reads."""
+VERSION = 2
+"""The newest format version this code writes and reads. Version 2 added the assembly settings of the
+task (``assembly_config``, ``ilc_config``); a version-1 file is read with none."""
 SKILL_FILE = "skill.json"
 """The skill's file name inside a results folder (``takeapart learn --out DIR``)."""
 
@@ -106,6 +108,12 @@ class Skill:
     """The learning settings and run facts (seed, episodes), for provenance."""
     ilc: dict[str, Any] | None = None
     """The assembly's learned ILC correction (:meth:`~takeapart.assembly.ilc.ForceILC.to_dict`)."""
+    assembly_config: dict[str, Any] = field(default_factory=dict)
+    """The ``[assembly]`` keys of the task file it was learned on (``ExecutionConfig``; the safety
+    limits are in ``learning``): what its assemblies change from the defaults."""
+    ilc_config: dict[str, Any] = field(default_factory=dict)
+    """The ``[ilc]`` keys of that task file (``ILCConfig``): the settings of its first ILC correction,
+    changed from the defaults (a stored correction keeps its own)."""
 
     def greedy_edges(self) -> list[RecordedEdge]:
         """The edges of the greedy disassembly path, start → target.
@@ -143,6 +151,8 @@ class Skill:
             "q": self.q.to_dict(),
             "greedy_path": None if self.greedy_path is None else [list(p) for p in self.greedy_path],
             "ilc": None if self.ilc is None else _encode_arrays(self.ilc),
+            "assembly_config": dict(self.assembly_config),
+            "ilc_config": dict(self.ilc_config),
             "states": {kind.value: sum(s.kind is kind for s in self.graph.states) for kind in StateKind},
         }
 
@@ -165,6 +175,7 @@ class Skill:
         explorer = dataclass_from_mapping(ExplorerConfig, _entry(body, "explorer"), where="entry 'explorer':")
         learning = _learning(_decoded(body.get("learning", {}), "learning"))
         ilc = _ilc(body.get("ilc"))
+        assembly_config, ilc_config = _assembly_settings(body)
         try:
             graph: SkillGraph = DisassemblyGraph.from_dict(_entry(body, "graph"), EDGE_CODEC)
         except InputError:
@@ -191,6 +202,8 @@ class Skill:
             greedy_path=greedy,
             learning=learning,
             ilc=ilc,
+            assembly_config=assembly_config,
+            ilc_config=ilc_config,
         )
 
 
@@ -299,6 +312,28 @@ def _ilc(value: Any) -> dict[str, Any] | None:
     except InputError as exc:
         raise InputError(f"entry 'ilc': {exc}") from None
     return data
+
+
+def _assembly_settings(body: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The entries ``assembly_config`` and ``ilc_config`` (absent before version 2: none), validated as
+    a task file's ``[assembly]`` and ``[ilc]`` are; the keys given are kept."""
+    from takeapart.assembly.executor import ExecutionConfig
+    from takeapart.assembly.ilc import ILCConfig
+
+    out: list[dict[str, Any]] = []
+    for name, cls in (("assembly_config", ExecutionConfig), ("ilc_config", ILCConfig)):
+        value = body.get(name, {})
+        if not isinstance(value, Mapping):
+            raise InputError(f"entry {name!r}: expected a mapping, got {type(value).__name__}")
+        limits = sorted(set(SAFETY_LIMITS) & set(value)) if name == "assembly_config" else []
+        if limits:
+            raise InputError(
+                f"entry {name!r}: {limits[0]} is not an assembly setting (the skill's safety "
+                "limits are in 'learning')"
+            )
+        config = dataclass_from_mapping(cls, value, where=f"entry {name!r}:")
+        out.append({key: getattr(config, key) for key in value})
+    return out[0], out[1]
 
 
 def _check_greedy_path(graph: DisassemblyGraph[Any, Any, Any], path: tuple[tuple[int, int], ...]) -> None:
@@ -450,7 +485,8 @@ def load_skill(path: str | Path) -> Skill:
 def skill_overview(skill: Skill) -> dict[str, Any]:
     """What a skill holds, as plain data (``takeapart show``): its states with their places in the
     searched DOFs, their actions (direction, where they lead, Q, and the recorded edge's duration and
-    peak wrench), the greedy disassembly and whether an ILC correction is stored.
+    peak wrench), the greedy disassembly, whether an ILC correction is stored, and the assembly
+    settings kept from the task file.
 
     Places are in the object frame: positions in mm, rotations as the rotation vector's components in
     degrees (the bulb's assembled start is the origin, turned by 0°).
@@ -500,6 +536,8 @@ def skill_overview(skill: Skill) -> dict[str, Any]:
         "greedy_duration_s": round(sum(e.duration for e in skill.greedy_edges()), 3) if path else None,
         "ilc_cycles": None if skill.ilc is None else int(skill.ilc.get("cycles", 0)),
         "ilc": None if skill.ilc is None else _ilc_overview(skill.ilc),
+        "assembly_config": dict(skill.assembly_config),
+        "ilc_config": dict(skill.ilc_config),
     }
 
 
@@ -541,4 +579,6 @@ def skill_from_learner(
         q=learner.q,
         greedy_path=None if path is None else tuple((int(s), int(a)) for s, a in path),
         learning=learning,
+        assembly_config={k: v for k, v in task.assembly.items() if k not in SAFETY_LIMITS},
+        ilc_config=dict(task.ilc),
     )

@@ -12,9 +12,10 @@ default::
                 the safety limits, which are [task]'s for learning and assembly alike
     [ilc]       the force-profile ILC: gain, Q-filter, deadbands, saturation (ILCConfig, method.md §5)
 
-Learning reads the first four; the assembly (``takeapart demo``, ``takeapart assemble --config``) the
-last two, and the safety limits where ``[task]`` gives them. These two are kept as the keys given
-(validated): an assembly changes only those from its defaults, or from a stored ILC correction's own.
+Learning reads the first four and keeps the last two in the skill, for the assembly (``takeapart
+demo``, ``takeapart assemble``, which also takes them from ``--config``), with the safety limits. These
+two are kept as the keys given (validated): an assembly changes only those from its defaults, or from
+a stored ILC correction's own.
 
 The bundled tasks ``bulb`` and ``maze`` (``takeapart/data/tasks/*.toml``) are found by name; any other
 argument is a path. Every error names the file, the table and the key (:class:`ConfigError`).

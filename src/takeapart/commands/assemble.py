@@ -66,9 +66,9 @@ def add_parser(subparsers: Any) -> None:
         default=None,
         metavar="TASK",
         help="a task file (or bundled name) whose [assembly] and [ilc] keys change the force monitoring "
-        "and the ILC from their defaults (a stored ILC correction: from its own settings), and whose "
-        "[task] force_limit, torque_limit replace the skill's; the scene and the compliance stay the "
-        "skill's",
+        "and the ILC from the skill's settings (those its task file gave, over the defaults; a stored "
+        "ILC correction: its own), and whose [task] force_limit, torque_limit replace the skill's; the "
+        "scene and the compliance stay the skill's",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the random perturbations (default 0)")
     p.add_argument(

@@ -109,10 +109,10 @@ def run(args: argparse.Namespace) -> int:
     write_files_atomic(files)  # all or nothing: never a new skill beside an old summary
     _print_table(summary, out)
     tables = [f"[{name}]" for name in ("assembly", "ilc") if name in task.raw]
-    if tables:  # the skill does not keep them: say where they take effect rather than drop them quietly
+    if tables and first.skill is not None:  # they change nothing here: say where they take effect
         print(
-            f"note: {' and '.join(tables)} of {task.source} are the assembly's, not kept in the skill: "
-            f"give the task to 'takeapart assemble {out} --config {task.source}'"
+            f"note: {' and '.join(tables)} of {task.source} are the assembly's; the skill keeps them "
+            f"for 'takeapart assemble {out}'"
         )
     return 0
 

@@ -92,6 +92,11 @@ def overview_lines(o: dict[str, Any]) -> list[str]:
         )
     else:
         lines.append("greedy disassembly: none (the greedy policy does not reach the target)")
+    for table in ("assembly", "ilc"):
+        given = o[f"{table}_config"]
+        if given:
+            keys = ", ".join(f"{k} = {v!r}" for k, v in sorted(given.items()))
+            lines.append(f"[{table}] of its task file, for 'assemble': {keys}")
     return lines
 
 

@@ -747,10 +747,11 @@ def run_assembly_from_skill(
 
     Args:
         config: a task whose ``[assembly]`` and ``[ilc]`` keys (and ``[task]`` safety limits, where it
-            gives them) change the defaults: force monitoring from :class:`ExecutionConfig`'s with the
-            skill's safety limits, the ILC from a stored correction's settings (which it keeps,
-            :meth:`ForceILC.with_config`) or :class:`ILCConfig`'s. A ``[task] scene`` it names must be
-            the skill's.
+            gives them) change the skill's settings: force monitoring from :class:`ExecutionConfig`'s
+            defaults with the skill's safety limits and ``[assembly]`` keys, the ILC from a stored
+            correction's settings (which it keeps, :meth:`ForceILC.with_config`) or else from
+            :class:`ILCConfig`'s defaults with the skill's ``[ilc]`` keys. A ``[task] scene`` it names
+            must be the skill's.
     """
     from pathlib import Path
 
@@ -783,8 +784,11 @@ def run_assembly_from_skill(
             f"{given.source}: [task] scene = {scene!r}: expected the skill's, {skill.scene!r} ({source})"
         )
     ilc = ForceILC.from_dict(skill.ilc) if skill.ilc is not None else None
+    # settings, each layer over the one before: the defaults, the skill's task file (its first ILC
+    # correction's, where none is stored yet: a stored one keeps its own), then the config
+    base = ilc.config if ilc is not None else dataclasses.replace(ILCConfig(), **skill.ilc_config)
     try:
-        cfg = dataclasses.replace(ilc.config if ilc is not None else ILCConfig(), **given.ilc)
+        cfg = dataclasses.replace(base, **given.ilc)
     except ValueError as exc:  # a key given with the stored ones, as with the defaults on load
         raise InputError(f"{given.source}: [ilc] {exc}") from None
     if ilc is not None:
@@ -800,9 +804,9 @@ def run_assembly_from_skill(
     perturb = perturbations or Perturbations()
     if ilc is not None and len(ilc.edges) != policy.path_length:
         raise InputError(f"{source}: the stored ILC correction does not match the skill's path")
-    # the skill's safety limits (the task's it was learned under), unless the config gives its own
+    # the skill's safety limits and [assembly] keys (its task file's), unless the config gives its own
     limits = {k: float(skill.learning.get(k, getattr(TaskSection(), k))) for k in SAFETY_LIMITS}
-    exe = ExecutionConfig(**{**limits, **given.assembly})
+    exe = ExecutionConfig(**{**limits, **skill.assembly_config, **given.assembly})
     factory = sim_factory(skill.scene, params, offset=offset, perturbations=perturb, seed=seed)
     bar = Progress(ilc_cycles + 1 + trials, "assemble", "run", enabled=progress)
 
