@@ -119,3 +119,17 @@ def test_plain_data_gets_the_same_checks_under_its_own_name() -> None:
         dataclass_from_mapping(_Example, {"gain": -1}, where=where)
     # relative paths are left alone: there is no task file to resolve them against
     assert dataclass_from_mapping(_Example, {"layout": "mazes/a.txt"}, where=where).layout == "mazes/a.txt"
+
+
+def test_the_safety_limits_have_one_default_for_learning_and_assembly() -> None:
+    """A task's [task] limits, the explorer's and the exception strategy's defaults are the same, so
+    that a library user who builds them directly gets the limits a task file would give."""
+    import inspect
+
+    from takeapart.assembly.executor import ExecutionConfig
+    from takeapart.control.explorer import CompliantExplorer
+    from takeapart.tasks import TaskSection
+
+    explorer = inspect.signature(CompliantExplorer).parameters
+    for name in ("force_limit", "torque_limit"):
+        assert getattr(TaskSection(), name) == getattr(ExecutionConfig(), name) == explorer[name].default

@@ -234,16 +234,20 @@ def test_assemble_takes_its_monitoring_and_ilc_settings_from_a_config(demo: Path
     cycle 0 to the digit, where the demo's own run (the defaults, the same skill, offset and cycle)
     learned; with an angle tolerance of 0.01° the robot's own check fails every cycle."""
     from takeapart.assembly.ilc import ForceILC
-    from takeapart.skill import load_skill
+    from takeapart.skill import load_skill, save_skill
 
     config = tmp_path / "tuned.toml"
     config.write_text(
         "[task]\nforce_limit = 35.0\n\n[assembly]\nangle_tolerance_deg = 0.01\n\n"
         "[ilc]\nmax_offset = 0.0\nmax_rotation_deg = 0.0\n"
     )
+    skill = load_skill(demo / "learn" / "skill.json")
+    limited = save_skill(  # learned under a torque limit of 4.5 N·m (the bulb task's is 5)
+        dataclasses.replace(skill, learning={**skill.learning, "torque_limit": 4.5}), tmp_path / "limited"
+    )
     out = tmp_path / "tuned"
     offset = "0.0005,0,0,1"
-    args = ["assemble", str(demo / "learn"), "--trials", "0", "--ilc-cycles", "1", "--offset", offset]
+    args = ["assemble", str(limited), "--trials", "0", "--ilc-cycles", "1", "--offset", offset]
     proc = takeapart(*args, "--config", str(config), "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-2000:]
     s = json.loads((out / "summary.json").read_text())
@@ -252,7 +256,7 @@ def test_assemble_takes_its_monitoring_and_ilc_settings_from_a_config(demo: Path
     assert s["ilc_config"]["gain"] == 0.5  # keys not given keep their defaults (no stored correction)
     assert s["assembly_config"]["angle_tolerance_deg"] == 0.01
     assert s["force_limit_N"] == s["assembly_config"]["force_limit"] == 35.0  # the config's [task] limit
-    assert s["torque_limit_Nm"] == 5.0  # the skill's (the bulb task's), not ExecutionConfig's 3.0
+    assert s["torque_limit_Nm"] == 4.5  # the skill's, not ExecutionConfig's default
     assert all("tolerance 1.50 mm, 0.01°" in reason for reason in s["ilc_cycle_reasons"])
     rms = s["ilc_rms_force_error_N"]
     assert len(rms) == 2

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from toyworld import ToyEdge, ToyWorld, fork_world
 
-from takeapart.errors import InputError
+from takeapart.errors import InputError, TakeapartError
 from takeapart.experiments.disassembly_learning import greedy_length
 from takeapart.learning.graph import Codec, DisassemblyGraph
 from takeapart.learning.hierarchical import EpisodeStats, HierarchicalLearner, LearningConfig
@@ -528,10 +528,14 @@ class _BayonetWithWayBack(ToyWorld):
         return dataclasses.replace(obs, way_back="down") if place == "D" else obs
 
 
-def _bayonet() -> _BayonetWithWayBack:
+def _bayonet_graph() -> tuple[dict[str, dict[str, tuple[str, int]]], dict[str, StateKind]]:
     links = {"S": {"up": ("D", 3)}, "D": {"left": ("P", 2), "right": ("T", 4), "down": ("S", 3)}}
     kinds = {"S": StateKind.START, "D": StateKind.DECISION, "P": StateKind.PENALTY, "T": StateKind.TARGET}
-    return _BayonetWithWayBack("S", links, kinds)
+    return links, kinds
+
+
+def _bayonet() -> _BayonetWithWayBack:
+    return _BayonetWithWayBack("S", *_bayonet_graph())
 
 
 @pytest.mark.parametrize("way_back_q", [None, 0.0])
@@ -558,3 +562,33 @@ def test_optimism_need_not_try_a_way_back_whose_outcome_is_known(way_back_q: flo
         assert learner.q.row(d.id)[back] == 0.0
         first = lengths.index(2)
         assert all(n == 2 for n in lengths[first:]), lengths  # once two steps, always two steps
+
+
+class _CoarseBayonet(_BayonetWithWayBack):
+    """The bayonet whose directions all count as one for ``same_direction`` (a coarse tolerance): the
+    way back must still be told from the ways on by which direction the lower level names."""
+
+    def same_direction(self, a: str, b: str) -> bool:
+        return True
+
+
+def test_the_known_way_back_is_the_direction_reported_not_the_nearest_one() -> None:
+    cfg = LearningConfig(epsilon=0.0, initial_q=11.0, initial_q_way_back=0.0)
+    learner = HierarchicalLearner(_CoarseBayonet("S", *_bayonet_graph()), cfg, np.random.default_rng(0))
+    learner.run_episode()
+    d = next(s for s in learner.graph.states if s.place == "D")
+    values = {a.direction: learner.q.get(d.id, i) for i, a in enumerate(d.actions)}
+    assert values["down"] == 0.0  # the way back, at its own Q0
+    assert values["left"] != 0.0 or values["right"] != 0.0  # the ways on started at 11, not 0
+
+
+def test_a_way_back_that_is_not_one_of_the_directions_is_refused() -> None:
+    class Stray(ToyWorld):
+        def observe(self, place: str):  # type: ignore[no-untyped-def]
+            obs = super().observe(place)
+            return dataclasses.replace(obs, way_back="sideways") if place == "D" else obs
+
+    cfg = LearningConfig(epsilon=0.0, initial_q=11.0, initial_q_way_back=0.0)
+    learner = HierarchicalLearner(Stray("S", *_bayonet_graph()), cfg, np.random.default_rng(0))
+    with pytest.raises(TakeapartError, match=r"the way back 'sideways', which is not one of its directions"):
+        learner.run_episode()

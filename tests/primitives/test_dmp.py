@@ -181,6 +181,21 @@ def test_phase_stopping_slows_on_tracking_error_and_keeps_the_path(dmp: Cartesia
     dmp.step(s3, dt)
     # quat_exp([0.1, 0, 0]) turns by 0.2 rad; the default α_pq = 100 rad⁻²
     assert math.log(s2.x) == pytest.approx(math.log(s3.x) / (1.0 + 100.0 * 0.2**2), rel=1e-9)
+    # both errors add up in one divisor, 1 + α_px ‖p̃ − p‖² + α_pq ‖e_ω‖²; 5 mm alone halves the speed
+    s4 = dmp.start_state()
+    off = dmp.start_position + np.array([0.005, 0.0, 0.0])
+    dmp.step(
+        s4,
+        dt,
+        actual_position=off,
+        actual_quaternion=quat_mul(quat_exp([0.1, 0.0, 0.0]), dmp.start_quaternion),
+    )
+    assert math.log(s4.x) == pytest.approx(
+        math.log(s3.x) / (1.0 + 4.0e4 * 0.005**2 + 100.0 * 0.2**2), rel=1e-9
+    )
+    s5 = dmp.start_state()
+    dmp.step(s5, dt, actual_position=off)
+    assert math.log(s5.x) == pytest.approx(math.log(s3.x) / 2.0, rel=1e-9)
 
 
 def test_step_refuses_bad_arguments(dmp: CartesianDMP) -> None:

@@ -76,8 +76,8 @@ class ExecutionConfig:
     """Back-offs allowed per edge; one more gives up (0: give up at the first)."""
     force_limit: float = 40.0
     """[N] safety limit: an immediate back-off (and, after the retries, the give-up)."""
-    torque_limit: float = 3.0
-    """[N·m] safety limit."""
+    torque_limit: float = 5.0
+    """[N·m] safety limit (the default of a task's ``[task] torque_limit``, which says why)."""
     settle_time: float = 0.3
     """[s] held at the end of each edge."""
     time_factor: float = 8.0

@@ -11,8 +11,8 @@ coordinates relative to the start pose, ``s = (p − p₀, 2 log(q ∗ q̄₀))`
 by their thresholds (δ for translations, δ_r for rotations), so that one unit means "a detectable motion"
 in every searched DOF. In these *scaled coordinates* a direction is a unit vector (the
 :class:`Observation`'s directions), the spatial filter of Eqs. 5 and 8 runs on the increments, and a
-rotational search is exactly a translational one (method.md §4: "rotational search mirrors
-translational search"). The DOFs that are not searched are held stiffly at the start pose.
+rotational search is exactly a translational one (paper Sec. III: "a similar search procedure has to be
+performed also for the rotations"). The DOFs that are not searched are held stiffly at the start pose.
 
 **Frames.** Eqs. 4-9 with the paper's own simplification (only the tangent matters, the robot being
 equally compliant across it): the translational part of the scaled tangent gives t_p, the rotational part
@@ -157,8 +157,9 @@ class ExplorerConfig:
     limits always see the raw wrench."""
     target_probe_angle_deg: float = 45.0
     """For the target a probe counts as free only if the part moved within this angle of the push (the
-    default is that of ``probe_angle_deg``). In free space nothing deflects it; at a T junction met from
-    its stem the diagonal probes slide along the arms, ~45° off."""
+    default is that of ``probe_angle_deg``, and it may not be wider: a free probe is one that counts). In
+    free space nothing deflects it; at a T junction met from its stem the diagonal probes slide along the
+    arms, ~45° off."""
     target_back_angle_deg: float = 50.0
     """Probes within this angle of the way back need not be free for the target (the default is that of
     ``back_angle_deg``). Just out of an opening into free space the wall the part came through is still
@@ -181,7 +182,8 @@ class ExplorerConfig:
     lateral_rot_stiffness: float = 1.0
     """[N·m/rad] across the rotational tangent."""
     damping_ratio: float = 1.0
-    """ζ of D = 2ζ√K (critically damped, Sec. III)."""
+    """ζ of the commands' damping (critically damped, Sec. III): D_i = 2ζ√(k_i λ_i) on the simulated Panda,
+    with its inertia λ_i along each axis (``ImpedanceCommand.damping_ratio``)."""
 
     # -- following ------------------------------------------------------------------------------------
     follow_speed: float = 0.02
@@ -197,7 +199,10 @@ class ExplorerConfig:
     stop_window: float = 0.3
     """The motion has stopped when it moved less than a quarter of δ over this window [s]."""
     test_spacing: float = 0.004
-    """Distance between test positions [m] along a translation (≤ a third of the narrowest opening)."""
+    """Distance between test positions [m] along a translation. method.md §4 asks for at most a third of
+    the narrowest opening a path may pass: 4 mm for openings of 12 mm or more. A task with narrower ones
+    sets its own (the maze task: 1.5 mm in its 11 mm corridors); the bulb meets its 4.6 mm groove only
+    while turning, at ``test_spacing_deg``."""
     test_spacing_deg: float = 0.9
     """Distance between test positions [deg] along a rotation."""
     test_both_signs: bool = True
@@ -225,7 +230,10 @@ class ExplorerConfig:
 
     # -- matching (method.md §2) ----------------------------------------------------------------------
     place_tolerance: float = 0.0105
-    """Two key states are the same when their positions are closer than this [m] ..."""
+    """Two key states are the same when their positions are closer than this [m] ... method.md §2's rule
+    is 0.75 × the narrowest opening; the default, 1.5 × ``approach_distance``, is that rule for openings
+    of 14 mm. A task whose key states lie closer sets its own (the maze task: 10 mm, its cells 30 mm
+    apart). The bulb searches z alone in translation, where only the target lies at another height."""
     place_tolerance_deg: float = 10.0
     """... and their orientations closer than this [deg]."""
     direction_tolerance_deg: float = 45.0
@@ -270,6 +278,11 @@ class ExplorerConfig:
         ):
             if getattr(self, name) >= 180.0:
                 raise ValueError(f"{name} = {getattr(self, name)}: expected an angle below 180")
+        if self.target_probe_angle_deg > self.probe_angle_deg:
+            raise ValueError(
+                f"target_probe_angle_deg = {self.target_probe_angle_deg}: expected at most probe_angle_deg "
+                f"({self.probe_angle_deg}): only a probe that counts can be free"
+            )
         if not 3 <= self.probe_count <= MAX_PROBES:
             raise ValueError(f"probe_count = {self.probe_count}: expected from 3 to {MAX_PROBES}")
         for name in _SHORT_TIMES:  # a typo here would stall a run on one probe or one stop
@@ -523,7 +536,7 @@ class CompliantExplorer:
         config: the tunable defaults.
         rng: randomness of the probes (seeded: the same seed gives the same run).
         force_limit, torque_limit: safety limits of the contact wrench [N, N·m]; an edge that exceeds
-            them stops and fails.
+            them stops and fails. The defaults are a task's (``takeapart.tasks.TaskSection``).
 
     Attributes ``peak_force``, ``peak_torque`` (largest contact wrench ever measured) and ``sim_time``
     (total simulated time stepped) accumulate over the explorer's life.
@@ -537,7 +550,7 @@ class CompliantExplorer:
         rng: np.random.Generator | None = None,
         *,
         force_limit: float = 40.0,
-        torque_limit: float = 3.0,
+        torque_limit: float = 5.0,
     ) -> None:
         search = tuple(search)
         if not search or len(set(search)) != len(search) or any(a not in AXES for a in search):
@@ -1338,6 +1351,9 @@ class CompliantExplorer:
             since_test += max(progress, 0.0)
             carrot = min(carrot + speed * dt - progress, lead_max)
             carrot = max(carrot, 0.0)
+            # Eq. 5 weighs each increment by its length, so one at the noise level turns t by only
+            # λ‖Δs‖; t is not frozen below a noise floor, and this bound only spares the filter a
+            # direction of a zero-length increment
             if float(ds @ ds) > 1e-8:
                 t = filter_tangent(t, ds, gain)
             t_p, t_o = self._split(t)

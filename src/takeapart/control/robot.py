@@ -73,7 +73,8 @@ class ImpedanceCommand:
     wrench: FloatArray = field(default_factory=_zeros6)
     """(6,) feed-forward wrench f_c = [force, torque] in the object frame, applied by the robot."""
     damping_ratio: float = 1.0
-    """ζ in D = 2ζ√K (per axis)."""
+    """ζ of the damping along each stiffness axis: D_i = 2ζ√(k_i λ_i) with the arm's inertia λ_i along
+    it, where the robot scales the damping so (the simulated Panda does), else the paper's 2ζ√k_i."""
 
 
 class Robot(Protocol):

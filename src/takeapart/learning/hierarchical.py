@@ -329,11 +329,18 @@ class HierarchicalLearner(Generic[P, D, E]):
         if found is None:
             found = self.graph.add_state(obs.kind, obs.place, obs.directions)
             self.q.add_state(len(self.graph.states[found].actions))
-            if obs.way_back is not None and self.config.initial_q_way_back is not None:
-                for i, act in enumerate(self.graph.states[found].actions):
-                    if act.direction is not None and self.lower.same_direction(act.direction, obs.way_back):
-                        self.q.set(found, i, self.config.initial_q_way_back)
-                        break
+            back = obs.way_back
+            ways = obs.kind not in (StateKind.PENALTY, StateKind.TARGET)  # else: back only, or no action
+            if back is not None and self.config.initial_q_way_back is not None and ways:
+                # the way back is one of the directions, and the actions are those in order: found by
+                # its index, not by nearness (a way on may lie within the tolerance of it)
+                index = next((i for i, d in enumerate(obs.directions) if d == back), None)
+                if index is None:
+                    raise TakeapartError(
+                        f"state {found}: the lower level reported the way back {back!r}, which is not "
+                        f"one of its directions {obs.directions!r}"
+                    )
+                self.q.set(found, index, self.config.initial_q_way_back)
         action = self.graph.states[s].actions[a]
         action.edge = tr.edge
         action.destination = found

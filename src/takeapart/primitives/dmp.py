@@ -103,7 +103,7 @@ class DMPDefaults:
     ridge: float = 0.0
     """Tikhonov regularisation of the weight regression (0: plain least squares)."""
     alpha_px: float = 4.0e4
-    """Phase-stopping gain on the position tracking error (m⁻²): 1 cm of error halves the speed."""
+    """Phase-stopping gain on the position tracking error (m⁻²): 5 mm of error halves the speed."""
     alpha_pq: float = 100.0
     """Phase-stopping gain on the orientation tracking error (rad⁻²): 0.1 rad of error halves the speed."""
     refit_dt: float = 1.0e-3
@@ -460,8 +460,8 @@ class CartesianDMP:
                 integrated with the step ``ν dt`` (module docstring).
             actual_position: measured position ``p̃``, shape ``(3,)``; if given, phase stopping divides the
                 step by ``1 + alpha_px ‖p̃ − p‖²``.
-            actual_quaternion: measured orientation ``q̃`` (wxyz); if given, divides it by
-                ``1 + alpha_pq ‖2 log(q̃ ∗ q̄)‖²``.
+            actual_quaternion: measured orientation ``q̃`` (wxyz); if given, adds
+                ``alpha_pq ‖2 log(q̃ ∗ q̄)‖²`` to that divisor (one divisor for both errors).
             alpha_px, alpha_pq: phase-stopping gains (m⁻², rad⁻²); see :class:`DMPDefaults`.
 
         Raises:
@@ -473,9 +473,10 @@ class CartesianDMP:
         h = nu * dt
         buf = state._buf
         px, py, pz, qw, qx, qy, qz, zx, zy, zz, ex, ey, ez = buf.tolist()
+        lag = 1.0  # the phase-stopping divisor 1 + α_px ‖p̃ − p‖² + α_pq ‖2 log(q̃ ∗ q̄)‖²
         if actual_position is not None:
             ax_, ay_, az_ = np.asarray(actual_position, dtype=np.float64).tolist()
-            h /= 1.0 + alpha_px * ((ax_ - px) ** 2 + (ay_ - py) ** 2 + (az_ - pz) ** 2)
+            lag += alpha_px * ((ax_ - px) ** 2 + (ay_ - py) ** 2 + (az_ - pz) ** 2)
         if actual_quaternion is not None:
             aw, ax_, ay_, az_ = np.asarray(actual_quaternion, dtype=np.float64).tolist()
             # r = q̃ ∗ q̄: its angle is 2 atan2(‖r_vec‖, |r_w|) (hemisphere-flipped)
@@ -484,7 +485,9 @@ class CartesianDMP:
             ry = -aw * qy + ax_ * qz + ay_ * qw - az_ * qx
             rz = -aw * qz - ax_ * qy + ay_ * qx + az_ * qw
             angle = 2.0 * math.atan2(math.sqrt(rx * rx + ry * ry + rz * rz), abs(rw))
-            h /= 1.0 + alpha_pq * angle * angle
+            lag += alpha_pq * angle * angle
+        if lag != 1.0:
+            h /= lag
         if not 0.0 <= h <= nu * dt:
             raise PrimitiveInputError(
                 "actual_position, actual_quaternion, alpha_px, alpha_pq: expected finite measurements "
