@@ -574,6 +574,10 @@ def test_config_refuses_impossible_values() -> None:
         ExplorerConfig(probe_count=2)
     with pytest.raises(ValueError, match="target_back_angle_deg"):
         ExplorerConfig(target_back_angle_deg=180.0)
+    # only a probe that counts (within probe_angle_deg) can be free: a wider free cone would be ignored
+    with pytest.raises(ValueError, match=r"target_probe_angle_deg = 60\.0: expected at most probe_angle_deg"):
+        ExplorerConfig(target_probe_angle_deg=60.0)
+    assert ExplorerConfig(probe_angle_deg=60.0, target_probe_angle_deg=60.0).target_probe_angle_deg == 60.0
     # values that would stall a run on one probe (each took minutes for one roll-out before)
     with pytest.raises(ValueError, match="probe_count = 100000000: expected from 3 to 200"):
         ExplorerConfig(probe_count=100_000_000)
