@@ -44,7 +44,6 @@ from pathlib import Path
 
 import numpy as np
 
-from takeapart.assembly.policy import assembly_policy
 from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
 from takeapart.experiments.assembly_ilc import run_experiment
 from takeapart.experiments.disassembly_learning import build_explorer, build_robot
@@ -116,7 +115,7 @@ def main() -> None:
         skill = load_skill(folder / "skill.json")
 
     # Assemble: the greedy path reversed, force monitoring, ILC on the same arm.
-    policy = assembly_policy(skill.greedy_edges(), skill.explorer)
+    policy = skill.assembly_policy()
     experiment = run_experiment(policy, lambda trial: robot, trials=1, ilc_cycles=args.ilc_cycles)
 
     figures = {

@@ -228,6 +228,35 @@ def test_the_assembly_ends_are_measured_from_the_learned_and_the_true_assembled_
     assert "end from the true pose (last ILC cycle)" in proc.stdout
 
 
+def test_a_part_home_in_a_casing_turned_beyond_the_tolerance_is_recognised_by_probing(
+    demo: Path, tmp_path: Path
+) -> None:
+    """The casing turned 5.75°: the pins lock home against the turned lock's end wall, more than the
+    robot's 3° from the pose it learned; probed there, the bulb allows only the turn out, as the
+    assembled state did, and the assembly counts (the ground truth agrees: within the pins' play of
+    the true pose). Without the probe the pose check fails it."""
+    args = ["assemble", str(demo / "learn"), "--trials", "0", "--ilc-cycles", "0", "--offset", "0,0,0,5.75"]
+    proc = takeapart(*args, "--out", str(tmp_path / "probed"), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    s = json.loads((tmp_path / "probed" / "summary.json").read_text())
+    ((own,), (true,)) = s["ilc_cycle_end_error"], s["ilc_cycle_true_error"]
+    assert own["angle_deg"] > 3.0
+    assert true["angle_deg"] < 2.0
+    assert s["ilc_cycle_success"] == [True]
+    assert s["ilc_cycle_recognised_home"] == [
+        "recognised home by probing: it allows +rz, as the assembled state"
+    ]
+    row = next(line for line in proc.stdout.splitlines() if line.startswith("recognised home by probing"))
+    assert row.split() == ["recognised", "home", "by", "probing", "ILC", "cycles", "0"]
+    config = tmp_path / "unprobed.toml"
+    config.write_text("[assembly]\nrecognise_home = false\n")
+    proc = takeapart(*args, "--config", str(config), "--out", str(tmp_path / "unprobed"), cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    s = json.loads((tmp_path / "unprobed" / "summary.json").read_text())
+    assert s["ilc_cycle_success"] == [False]
+    assert s["ilc_cycle_recognised_home"] == [""]
+
+
 def test_assemble_takes_its_monitoring_and_ilc_settings_from_a_config(demo: Path, tmp_path: Path) -> None:
     """``assemble --config``: the [assembly], [ilc] and [task] limit keys of a task file set the run. With
     the ILC's saturation at zero nothing is learned on the casing the demo displaced, so cycle 1 repeats

@@ -23,7 +23,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -40,6 +40,9 @@ from takeapart.learning.sarsa import QTable
 from takeapart.primitives import PrimitiveInputError
 from takeapart.primitives.quaternion import rotation_error
 from takeapart.tasks import SAFETY_LIMITS, SCENES, SEARCH_AXES
+
+if TYPE_CHECKING:
+    from takeapart.assembly.policy import AssemblyPolicy
 
 FORMAT = "takeapart-skill"
 """The ``format`` field of every skill file."""
@@ -133,6 +136,20 @@ class Skill:
                 raise InputError(f"skill of task {self.task!r}: state {s} action {a} has no recorded edge")
             edges.append(edge)
         return edges
+
+    def home_directions(self) -> tuple[Direction, ...]:
+        """The admissible directions of the start state, the assembled one, as the explorer found them
+        (dropped ones too: a probe finds them, even if their motion failed)."""
+        return tuple(a.direction for a in self.graph.states[0].actions if a.direction is not None)
+
+    def assembly_policy(self, samples: int = 200) -> AssemblyPolicy:
+        """The greedy disassembly reversed (:func:`~takeapart.assembly.policy.assembly_policy`), with the
+        assembled state's directions for recognising it; raises :class:`InputError` as ``greedy_edges``."""
+        from takeapart.assembly.policy import assembly_policy
+
+        return assembly_policy(
+            self.greedy_edges(), self.explorer, samples=samples, home=self.home_directions()
+        )
 
     def with_ilc(self, ilc: dict[str, Any]) -> Skill:
         """A copy holding the ILC correction ``ilc``."""

@@ -10,11 +10,17 @@ import math
 import numpy as np
 import pytest
 
-from takeapart.assembly.executor import ExecutionConfig, ExecutionResult, assemble, disassemble
+from takeapart.assembly.executor import (
+    ExecutionConfig,
+    ExecutionResult,
+    assemble,
+    disassemble,
+    recognise_home,
+)
 from takeapart.assembly.ilc import EdgeCorrection, progress_grid
 from takeapart.assembly.policy import AssemblyPolicy, assembly_policy
 from takeapart.control.edges import RecordedEdge
-from takeapart.control.explorer import CompliantExplorer, ExplorerConfig
+from takeapart.control.explorer import CompliantExplorer, ExplorerConfig, describe_direction
 from takeapart.errors import InputError
 from takeapart.experiments.assembly_ilc import TRACE_PERIOD, run_experiment, summary_of
 from takeapart.experiments.assembly_plots import plot_exceptions
@@ -45,14 +51,19 @@ def shifted(geometry: ConstraintGeometry, dx: float = 0.0, drz_deg: float = 0.0)
 
 
 @pytest.fixture(scope="module")
-def learned() -> tuple[list[RecordedEdge], ExplorerConfig]:
+def learner() -> HierarchicalLearner:  # type: ignore[type-arg]
     config = ExplorerConfig()
     explorer = CompliantExplorer(PointMassRobot(GEOMETRY), ("z", "rz"), config, np.random.default_rng(0))
     learner = HierarchicalLearner(explorer, LearningConfig(), np.random.default_rng(1))
     learner.learn(4)
+    return learner
+
+
+@pytest.fixture(scope="module")
+def learned(learner: HierarchicalLearner) -> tuple[list[RecordedEdge], ExplorerConfig]:  # type: ignore[type-arg]
     path = learner.greedy_path()
     assert path is not None
-    return [learner.graph.states[s].actions[a].edge for s, a in path], config
+    return [learner.graph.states[s].actions[a].edge for s, a in path], learner.lower.config
 
 
 @pytest.fixture(scope="module")
@@ -516,3 +527,56 @@ def test_each_trial_keeps_its_force_trace_and_the_disturbance_it_met(policy: Ass
         f"trial {i}: assembled" if ok else f"trial {i}: FAILED"
         for i, ok in enumerate(summary["success"])  # type: ignore[arg-type]
     ]
+
+
+@pytest.fixture(scope="module")
+def home_policy(learner: HierarchicalLearner) -> AssemblyPolicy:  # type: ignore[type-arg]
+    """The policy with the start state's directions, as a skill gives it (:meth:`Skill.assembly_policy`)."""
+    path = learner.greedy_path()
+    assert path is not None
+    edges = [learner.graph.states[s].actions[a].edge for s, a in path]
+    home = [a.direction for a in learner.graph.states[0].actions if a.direction is not None]
+    return assembly_policy(edges, learner.lower.config, home=home)
+
+
+def test_a_part_home_in_a_turned_casing_is_recognised_by_probing(home_policy: AssemblyPolicy) -> None:
+    """A casing turned 3° (as far as the point mass's narrow channel lets the part in): the part locks
+    home against the turned end stop, 1.25° beyond the pose learned (the rest is the slot's play), so a
+    pose check of 0.5° fails; probed there it allows what the assembled state allowed, and the assembly
+    succeeds. Without the probe (or without the directions) the pose check decides."""
+    (only,) = home_policy.home  # the bayonet's start: only the turn towards the junction
+    assert describe_direction(only, home_policy.search) == "+rz"
+    turned = shifted(GEOMETRY, drz_deg=3.0)
+    tight = ExecutionConfig(angle_tolerance_deg=0.5)
+    result = assemble(PointMassRobot(turned), home_policy, tight)
+    assert result.goal_error[1] > 1.0
+    assert result.success, result.reason
+    assert result.recognised == "recognised home by probing: it allows +rz, as the assembled state"
+    unchecked = dataclasses.replace(tight, recognise_home=False)
+    for policy, config in ((home_policy, unchecked), (dataclasses.replace(home_policy, home=()), tight)):
+        judged = assemble(PointMassRobot(turned), policy, config)
+        assert not judged.success
+        assert judged.reason.startswith("ended ")
+        assert judged.recognised == ""
+    nominal = assemble(PointMassRobot(GEOMETRY), home_policy, tight)
+    assert nominal.success
+    assert nominal.recognised == ""  # the pose check passed: nothing probed
+
+
+def test_a_part_that_is_not_home_is_not_recognised(home_policy: AssemblyPolicy) -> None:
+    """Turned 8° into the lock's groove the part can turn both ways: not the assembled state, though
+    within its place tolerance (10°). At the junction, 30° on, it is not probed at all."""
+    config = ExecutionConfig()
+    mid = PointMassRobot(dataclasses.replace(GEOMETRY, start_angle=math.radians(8.0)))
+    home, note = recognise_home(mid, home_policy, config)
+    assert not home
+    found, allowed = note.removeprefix("probing found ").split(" where the assembled state allows ")
+    assert (sorted(found.split(", ")), allowed) == (["+rz", "-rz"], "+rz")
+    far = PointMassRobot(dataclasses.replace(GEOMETRY, start_angle=math.radians(30.0)))
+    home, note = recognise_home(far, home_policy, config)
+    assert not home
+    assert note.startswith(
+        "not probed: 0.2 mm and 30.1° from the assembled state (place tolerance 10.5 mm, 10°)"
+    )
+    home, note = recognise_home(PointMassRobot(GEOMETRY), home_policy, config)
+    assert home, note

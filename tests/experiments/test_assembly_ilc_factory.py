@@ -139,7 +139,7 @@ def test_the_true_end_error_is_measured_against_the_worlds_own_assembled_pose() 
         a = math.radians(deg) / 2
         return Pose((x, 0.0, 0.0), (math.cos(a), 0.0, 0.0, math.sin(a)))
 
-    result = ExecutionResult(False, "", (), (), 0.0, 0.0, 1.0, turned(4.25, x=0.0012), 0.0, (0.0, 0.0))
+    result = ExecutionResult(False, "", (), (), 0.0, 0.0, 1.0, turned(4.25, x=0.0012), 0.0, (0.0, 0.0), "")
     casing = SimpleNamespace(scene=SimpleNamespace(key_states={"start": turned(5.75, x=0.0002)}))
     metres, degrees = true_error(casing, result, ("z", "rz"))  # type: ignore[arg-type, misc]
     assert metres == pytest.approx(0.001)

@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 from takeapart.assembly.ilc import EdgeCorrection
 from takeapart.assembly.policy import AssemblyEdge, AssemblyPolicy
+from takeapart.control.explorer import CompliantExplorer, describe_direction
 from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
 from takeapart.geometry import Pose
 from takeapart.primitives.dmp import CartesianDMP, DMPState
@@ -90,9 +91,17 @@ class ExecutionConfig:
     """[s] at the start of an edge, the ILC offset still applied at the key state (the previous edge's
     last one, or none) fades into the new edge's own over this time: each edge's correction is learned
     and filtered on its own, and a step of millimetres in the set point would hit the part."""
+    recognise_home: bool = True
+    """An assembly that ends outside the tolerances (or gives up) within the place tolerance of the
+    assembled pose is probed there, as the explorer probes a state (:func:`recognise_home`): if the part
+    allows exactly the directions the assembled state allowed, it is home, and the assembly succeeded.
+    A casing turned a few degrees puts home a few degrees from the pose learned; its end stop, not the
+    pose, says the part is there."""
 
     def __post_init__(self) -> None:
         for name, value in self.__dict__.items():
+            if isinstance(value, bool):
+                continue
             if name == "max_retries":
                 if not 0 <= value <= MAX_RETRIES:
                     raise ValueError(f"max_retries = {value}: expected from 0 to {MAX_RETRIES}")
@@ -162,6 +171,9 @@ class ExecutionResult:
     goal_error: tuple[float, float]
     """(m, deg) from ``final`` to the pose the execution was to end at (the assembled pose the robot
     learned, or the disassembled one): what the success check compares with the tolerances."""
+    recognised: str
+    """Where the pose check failed and probing recognised the assembled state (``recognise_home``):
+    what the probes found; empty otherwise."""
 
     def count(self, kind: str) -> int:
         """Number of events of ``kind``."""
@@ -443,6 +455,7 @@ def _execute(
             break
     st = robot.state()
     final = Pose.of(st.position, st.quaternion)
+    final_force = float(np.linalg.norm(st.force))
     goal = policy.goal if reverse else policy.start
     dp, da = final.distance(goal)
     if not reason and (dp > config.position_tolerance or da > config.angle_tolerance_deg):
@@ -451,6 +464,13 @@ def _execute(
             f"ended {dp * 1e3:.2f} mm and {da:.2f}° from the {which} "
             f"pose (tolerance {config.position_tolerance * 1e3:.2f} mm, {config.angle_tolerance_deg:g}°)"
         )
+    recognised = ""
+    if reason and reverse and config.recognise_home and policy.home:
+        home, note = recognise_home(robot, policy, config)
+        if home:
+            reason, recognised = "", note
+        else:
+            reason = f"{reason}; {note}"
     return ExecutionResult(
         success=not reason,
         reason=reason,
@@ -460,9 +480,56 @@ def _execute(
         peak_torque=run.peak_torque,
         duration=run.time,
         final=final,
-        final_force=float(np.linalg.norm(st.force)),
+        final_force=final_force,
         goal_error=(dp, da),
+        recognised=recognised,
     )
+
+
+def recognise_home(robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig) -> tuple[bool, str]:
+    """Whether the part is in the assembled state, told by what it allows rather than by its pose.
+
+    The state is what Table I makes it: the set of admissible directions. Within the explorer's place
+    tolerance of the assembled pose learned, the explorer's probe runs where the part is (every way,
+    the DOFs not searched held where they are); the part is home when the probes find exactly the
+    directions the start state had when it was learned (each within the direction tolerance of one).
+    Not in the paper: its robot's assembly is checked by eye.
+
+    Returns:
+        ``(home, note)``: the note says what was found (for the reason of a failure, or the record).
+    """
+    cfg = policy.explorer
+    if cfg is None:
+        return False, "no explorer settings to probe with"
+    st = robot.state()
+    dp, da = Pose.of(st.position, st.quaternion).distance(policy.goal)
+    if dp > cfg.place_tolerance or da > cfg.place_tolerance_deg:
+        return False, (
+            f"not probed: {dp * 1e3:.1f} mm and {da:.1f}° from the assembled state (place tolerance "
+            f"{cfg.place_tolerance * 1e3:g} mm, {cfg.place_tolerance_deg:g}°)"
+        )
+    explorer = CompliantExplorer(
+        robot,
+        policy.search,
+        cfg,
+        np.random.default_rng(0),
+        force_limit=config.force_limit,
+        torque_limit=config.torque_limit,
+    )
+    found = explorer.probe_here()
+    if found is None:
+        return False, "probing there exceeded the safety limits"
+
+    def names(directions: Sequence[tuple[float, ...]]) -> str:
+        return ", ".join(describe_direction(d, policy.search) for d in directions) or "no way"
+
+    same = explorer.same_direction
+    match = all(any(same(f, h) for h in policy.home) for f in found) and all(
+        any(same(f, h) for f in found) for h in policy.home
+    )
+    if match and len(found) == len(policy.home):
+        return True, f"recognised home by probing: it allows {names(found)}, as the assembled state"
+    return False, f"probing found {names(found)} where the assembled state allows {names(policy.home)}"
 
 
 def assemble(

@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from takeapart.assembly.ilc import progress_grid
 from takeapart.control.compliance import edge_compliance
-from takeapart.control.edges import RecordedEdge
+from takeapart.control.edges import Direction, RecordedEdge
 from takeapart.control.explorer import ExplorerConfig
 from takeapart.errors import InputError
 from takeapart.geometry import Pose
@@ -79,6 +79,12 @@ class AssemblyPolicy:
     search: tuple[str, ...]
     damping_ratio: float = 1.0
     """ζ of the impedance law the edges were recorded with (the explorer's), replayed with their stiffness."""
+    explorer: ExplorerConfig | None = None
+    """The explorer settings the edges were recorded with: what recognising the assembled state by
+    probing (:func:`~takeapart.assembly.executor.recognise_home`) probes with."""
+    home: tuple[Direction, ...] = ()
+    """The admissible directions of the assembled state (the start state of disassembly), as the explorer
+    found them there; none known: an assembly is judged by its pose alone."""
 
     @property
     def path_length(self) -> int:
@@ -120,6 +126,7 @@ def assembly_policy(
     samples: int = 200,
     free_length: float | None = None,
     free_angle_deg: float = 2.0,
+    home: Sequence[Direction] = (),
 ) -> AssemblyPolicy:
     """Reverse a disassembly path (edges in disassembly order, start → target) into an assembly policy.
 
@@ -130,6 +137,7 @@ def assembly_policy(
         free_length: [m] final stretch of the last edge that is free space (default: 0.8 × the
             explorer's ``approach_distance``, see :func:`free_space_mask`), tracked stiffly.
         free_angle_deg: the rotational counterpart of ``free_length``.
+        home: the admissible directions of the start state (:attr:`AssemblyPolicy.home`).
 
     Raises:
         InputError: an empty path, a path that does not end at the target, or edges that do not chain.
@@ -186,4 +194,6 @@ def assembly_policy(
         path[0].origin,
         tuple(path[0].search),
         config.damping_ratio,
+        config,
+        tuple(tuple(float(x) for x in d) for d in home),
     )

@@ -724,6 +724,24 @@ class CompliantExplorer:
             return False
         return self.same_place(self._place(), self._start.place)
 
+    def probe_here(self) -> tuple[Direction, ...] | None:
+        """Probe the admissible directions where the part is now, every way (no way back is dropped),
+        holding the DOFs that are not searched where they are: the state the part is in, as Table I
+        defines a state, by what it allows. For recognising a state without being told its pose (an
+        assembly that ended home but away from the pose learned, :func:`takeapart.assembly.executor.
+        recognise_home`). None when the contact wrench exceeds the safety limits while merely holding.
+        """
+        st = self.robot.state()
+        self._ref_p = np.array(st.position, dtype=np.float64)
+        q = st.quaternion
+        self._ref_q = (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
+        try:
+            self._settle(np.zeros(len(self.search)), self.config.settle_time)
+        except _Abort:
+            return None
+        dirs, _, _ = self._probe(None)
+        return dirs
+
     def same_place(self, a: Pose, b: Pose) -> bool:
         """Whether two poses are one key state (method.md §2: within the place tolerances)."""
         dp, angle = a.distance(b)

@@ -382,6 +382,7 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
         "slowdowns": [a.count("slowdown") if a else 0 for a in assembled],
         "backoffs": [a.count("backoff") if a else 0 for a in assembled],
         "retries": [a.count("retry") if a else 0 for a in assembled],
+        "recognised_home": [a.recognised if a else "" for a in assembled],
         "events": [
             [
                 {
@@ -411,6 +412,7 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
         "ilc_rms_torque_error_Nm": [round(v, 6) for v in experiment.ilc_rms_torque_error],
         "ilc_cycle_success": [c.success for c in experiment.cycle_results],
         "ilc_cycle_reasons": [c.reason for c in experiment.cycle_results],
+        "ilc_cycle_recognised_home": [c.recognised for c in experiment.cycle_results],
         "ilc_cycle_backoffs": [c.count("backoff") for c in experiment.cycle_results],
         "ilc_cycle_coverage": [round(v, 4) for v in experiment.ilc_coverage],
         "ilc_prior_cycles": experiment.ilc_prior_cycles,
@@ -689,12 +691,25 @@ class AssemblyRun:
             ("peak contact force", f"{max(peaks):.1f} N ({limit})" if peaks else "-"),
             ("slow-downs / back-offs (trials)", f"{sum(s['slowdowns'])} / {sum(s['backoffs'])}"),
             (f"back-offs, cycles 0 → {cycles}", " ".join(str(n) for n in s["ilc_cycle_backoffs"])),
+            *_recognised_rows(s),
             (rms_label, " → ".join(f"{v:.2f}" for v in rms) + " N"),
             *_end_rows(s),
             ("results", self.out),
         ]
         width = max(len(r[0]) for r in rows)
         return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
+
+
+def _recognised_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
+    """A row for the assemblies told home by probing, the pose check having failed (none: no row)."""
+    trials = sum(bool(r) for r in s["recognised_home"])
+    cycles = [str(i) for i, r in enumerate(s["ilc_cycle_recognised_home"]) if r]
+    if not trials and not cycles:
+        return []
+    where = [f"{trials} of {s['trials']} trials"] if s["trials"] else []
+    if cycles:
+        where.append(f"ILC cycles {' '.join(cycles)}")
+    return [("recognised home by probing", "; ".join(where))]
 
 
 def _end_rows(s: dict[str, Any]) -> list[tuple[str, str]]:
@@ -755,7 +770,6 @@ def run_assembly_from_skill(
     """
     from pathlib import Path
 
-    from takeapart.assembly.policy import assembly_policy
     from takeapart.experiments.assembly_plots import plot_assembly_forces, plot_exceptions
     from takeapart.io import check_writable_dir, figure_bytes, json_bytes, write_files_atomic
     from takeapart.progress import Progress
@@ -797,7 +811,7 @@ def run_assembly_from_skill(
         except InputError as exc:
             raise InputError(f"{given.source}: [ilc] {exc} (the skill {source})") from None
     try:
-        policy = assembly_policy(skill.greedy_edges(), skill.explorer, samples=cfg.samples)
+        policy = skill.assembly_policy(samples=cfg.samples)
     except InputError as exc:
         raise InputError(f"{source}: {exc}") from None
     params = scene_params_of(skill, source)

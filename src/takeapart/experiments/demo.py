@@ -180,7 +180,6 @@ def run_demo(
     """
     import time
 
-    from takeapart.assembly.policy import assembly_policy
     from takeapart.errors import InputError
     from takeapart.experiments.assembly_ilc import run_assembly_from_skill, scene_params_of
     from takeapart.experiments.disassembly_learning import learn_task, summary_from_results
@@ -248,7 +247,7 @@ def run_demo(
         jobs=jobs,
     )
     samples = assembly.experiment.ilc.config.samples
-    policy = assembly_policy(skill.greedy_edges(), skill.explorer, samples=samples)
+    policy = skill.assembly_policy(samples=samples)
     params = scene_params_of(skill, str(folder / "learn"))
     shifted = tuple(a + b for a, b in zip(params.offset, offset, strict=True))
     shots, shown = render_run(
