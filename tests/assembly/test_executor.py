@@ -580,3 +580,6 @@ def test_a_part_that_is_not_home_is_not_recognised(home_policy: AssemblyPolicy) 
     )
     home, note = recognise_home(PointMassRobot(GEOMETRY), home_policy, config)
     assert home, note
+    corridor = dataclasses.replace(home_policy, home=((0.0, 1.0), (0.0, -1.0)))
+    home, note = recognise_home(mid, corridor, config)  # it allows both ways: it would "match"
+    assert (home, note) == (False, "not probed: the assembled state has two ways, as any point of a corridor")

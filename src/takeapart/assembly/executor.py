@@ -493,7 +493,9 @@ def recognise_home(robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig
     tolerance of the assembled pose learned, the explorer's probe runs where the part is (every way,
     the DOFs not searched held where they are); the part is home when the probes find exactly the
     directions the start state had when it was learned (each within the direction tolerance of one).
-    Not in the paper: its robot's assembly is checked by eye.
+    A start with two ways, as every point of a corridor has (a mid-corridor start of the maze: the
+    explorer knew it only by where it began), is not told by probing, and is not recognised. Not in
+    the paper: its robot's assembly is checked by eye.
 
     Returns:
         ``(home, note)``: the note says what was found (for the reason of a failure, or the record).
@@ -501,6 +503,8 @@ def recognise_home(robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig
     cfg = policy.explorer
     if cfg is None:
         return False, "no explorer settings to probe with"
+    if len(policy.home) == 2:
+        return False, "not probed: the assembled state has two ways, as any point of a corridor"
     st = robot.state()
     dp, da = Pose.of(st.position, st.quaternion).distance(policy.goal)
     if dp > cfg.place_tolerance or da > cfg.place_tolerance_deg:
