@@ -47,4 +47,4 @@ def test_the_turned_casing_config_changes_only_the_keys_it_gives() -> None:
 
     config = load_task(EXAMPLES / "turned_casing.toml")
     assert config.ilc == {"max_rotation_deg": 8.0}
-    assert config.assembly == {"angle_tolerance_deg": 6.0}
+    assert config.assembly == {}
