@@ -261,13 +261,14 @@ def test_assemble_takes_its_monitoring_and_ilc_settings_from_a_config(demo: Path
     """``assemble --config``: the [assembly], [ilc] and [task] limit keys of a task file set the run. With
     the ILC's saturation at zero nothing is learned on the casing the demo displaced, so cycle 1 repeats
     cycle 0 to the digit, where the demo's own run (the defaults, the same skill, offset and cycle)
-    learned; with an angle tolerance of 0.01° the robot's own check fails every cycle."""
+    learned; with an angle tolerance of 0.01° (and no probing for home) the robot's own check fails
+    every cycle."""
     from takeapart.assembly.ilc import ForceILC
     from takeapart.skill import load_skill, save_skill
 
     config = tmp_path / "tuned.toml"
     config.write_text(
-        "[task]\nforce_limit = 35.0\n\n[assembly]\nangle_tolerance_deg = 0.01\n\n"
+        "[task]\nforce_limit = 35.0\n\n[assembly]\nangle_tolerance_deg = 0.01\nrecognise_home = false\n\n"
         "[ilc]\nmax_offset = 0.0\nmax_rotation_deg = 0.0\n"
     )
     skill = load_skill(demo / "learn" / "skill.json")
@@ -352,7 +353,9 @@ def test_assemble_uses_the_settings_the_skill_keeps_from_its_task_file(demo: Pat
     skill = load_skill(demo / "learn" / "skill.json")
     assert (skill.assembly_config, skill.ilc_config) == ({}, {})  # the bundled bulb task gives none
     tuned = dataclasses.replace(
-        skill, assembly_config={"angle_tolerance_deg": 0.01}, ilc_config={"gain": 0.3, "samples": 100}
+        skill,
+        assembly_config={"angle_tolerance_deg": 0.01, "recognise_home": False},  # the pose check alone
+        ilc_config={"gain": 0.3, "samples": 100},
     )
     path = save_skill(tuned, tmp_path / "tuned.json")
     args = ["assemble", str(path), "--trials", "0", "--ilc-cycles", "1", "--offset", "0,0,0,1"]
@@ -365,7 +368,7 @@ def test_assemble_uses_the_settings_the_skill_keeps_from_its_task_file(demo: Pat
     assert all("tolerance 1.50 mm, 0.01°" in reason for reason in s["ilc_cycle_reasons"])
     assert s["force_limit_N"] == 40.0  # the skill's limits stay where they were
     learned = load_skill(tmp_path / "kept" / "skill.json")
-    assert learned.assembly_config == {"angle_tolerance_deg": 0.01}  # kept for the next assembly
+    assert learned.assembly_config == {"angle_tolerance_deg": 0.01, "recognise_home": False}  # kept
     assert learned.ilc is not None
     correction = ForceILC.from_dict(learned.ilc)
     assert (correction.config.gain, correction.config.samples, correction.cycles) == (0.3, 100, 1)
