@@ -52,6 +52,18 @@ def test_unknown_command_is_one_line_exit_2() -> None:
         ("[task]\ntorque_limit = -1.0", "[task] torque_limit = -1.0: expected a finite positive number"),
         ("[scene]\nlock_angle_deg = nan", "[scene] lock_angle_deg = nan: expected a finite number"),
         ("[scene]\nbulb_radius = inf", "[scene] bulb_radius = inf: expected a finite number"),
+        (
+            "[scene]\nbulb_radius = 0.5",
+            "[scene] bulb_radius = 0.5: expected at most 0.035 m (the Panda's hand",
+        ),
+        (
+            "[scene]\nwall_thickness = 1e300\npins = 1",
+            "[scene] wall_thickness = 1e+300: expected at most 0.02 m",
+        ),
+        (
+            '[task]\nscene = "maze"\n[scene]\nlayout = "a\\u0000b"',
+            "[scene] layout = 'a\\x00b': expected text without a NUL character",
+        ),
         ("[scene]\ninsert_depth = inf", "[scene] insert_depth = inf: expected a finite number"),
         ("[scene]\ndead_end_angle_deg = nan", "[scene] dead_end_angle_deg = nan: expected a finite number"),
         ("[scene]\nforce_noise = nan", "[scene] force_noise = nan: expected a finite number"),

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -277,6 +278,48 @@ def test_entries_that_do_not_fit_together_are_refused(skill: Skill, tmp_path: Pa
         ),
         (goal_far, r"dmp.goal_position = \[1e\+308, -1e\+308, 1e\+308\] m: expected within 2.0 m"),
         (huge_weights, r"reverse_dmp.weights reach 1e\+300; expected at most 1e\+09"),
+    ]
+
+    def edge_set(*keys: str, value: object) -> object:
+        def edit(body: dict[str, object]) -> None:
+            entry: Any = _first_edge(body)["edge"]
+            for key in keys[:-1]:
+                entry = entry[key]
+            entry[keys[-1]] = value
+
+        return edit
+
+    def signal_data(name: str, value: float) -> object:
+        def edit(body: dict[str, object]) -> None:
+            array = _first_edge(body)["edge"]["signals"]["force"][name]  # type: ignore[index]
+            array["data"] = [value] * len(array["data"])
+
+        return edit
+
+    def many_kernels(body: dict[str, object]) -> None:
+        dmp = _first_edge(body)["edge"]["dmp"]  # type: ignore[index]
+        n = 1000
+        dmp["n_kernels"] = n
+        dmp["weights"] = {"__ndarray__": [n, 6], "dtype": "float64", "data": [0.0] * (6 * n)}
+
+    def no_states(body: dict[str, object]) -> None:
+        body["graph"]["states"] = []  # type: ignore[index]
+        body["q"]["values"] = []  # type: ignore[index]
+        body["greedy_path"] = None
+
+    def huge_q(body: dict[str, object]) -> None:
+        body["q"]["values"][0][0] = 1e300  # type: ignore[index]
+
+    cases += [  # corrupt in ways a checksum made to fit does not catch (each crashed or hung before)
+        (edge_set("dmp", "weights", "dtype", value="int8"), r"an array of dtype 'int8'; expected one of"),
+        (signal_data("weights", 1e300), r"'signals'\['force'\]: weights reach 1e\+300; expected at most"),
+        (signal_data("centers", 1e200), r"'signals'\['force'\]: centers, widths: the kernels' exponents"),
+        (edge_set("dmp", "alpha_x", value=1e-20), r"entry 'dmp': alpha_x: expected at least 0.01"),
+        (edge_set("dmp", "tau", value="6"), r"entry 'dmp': tau: expected a number, got '6'"),
+        (many_kernels, r"entry 'dmp': 1000 kernels for [\d.]+ s; expected at most \d+"),
+        (edge_set("duration", value=1e300), r"entry 'duration' = 1e\+300 s: expected at most 3600 s"),
+        (no_states, r"entry 'graph': no states"),
+        (huge_q, r"Q table: state 0: a value of 1e\+300; expected within"),
     ]
     for edit, message in cases:
         path = _graph_edited(skill, tmp_path, edit)

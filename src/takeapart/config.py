@@ -159,6 +159,8 @@ def _build(cls: type[T], table: Mapping[str, Any], *, where: str, kind: str, fol
             finite = "finite numbers" if isinstance(value, list | tuple) else "a finite number"
             raise ConfigError(f"{where} {key} = {_as_written(value)}: expected {finite}") from None
         meta = fields[key].metadata
+        if isinstance(value, str) and "\x00" in value:
+            raise ConfigError(f"{where} {key} = {value!r}: expected text without a NUL character")
         is_path = isinstance(value, str) and value != "" and value not in meta.get("names", ())
         if folder is not None and meta.get("relative_path") and is_path:
             value = str((folder / value).resolve())

@@ -67,10 +67,17 @@ def _encode_arrays(obj: Any) -> Any:
     return obj
 
 
+_DTYPES = ("float64", "int64", "bool")
+"""The array types a skill file holds (this code writes float64; the others only for plain data)."""
+
+
 def _decode_arrays(obj: Any) -> Any:
     if isinstance(obj, dict):
         if "__ndarray__" in obj:
-            return np.asarray(obj["data"], dtype=obj.get("dtype", "float64")).reshape(obj["__ndarray__"])
+            dtype = obj.get("dtype", "float64")
+            if dtype not in _DTYPES:
+                raise ValueError(f"an array of dtype {dtype!r}; expected one of {', '.join(_DTYPES)}")
+            return np.asarray(obj["data"], dtype=dtype).reshape(obj["__ndarray__"])
         return {k: _decode_arrays(v) for k, v in obj.items()}
     if isinstance(obj, list):
         return [_decode_arrays(v) for v in obj]
@@ -229,15 +236,24 @@ REACH = 2.0
 MAX_FORCING_WEIGHT = 1e9
 """A DMP forcing weight larger than this in magnitude is corrupt: a recorded edge's are below ~1e4
 (τ² p̈ of an edge up to a minute long); near a float's range they would overflow in a roll-out."""
+MAX_Q = 1e9
+"""A Q value larger than this in magnitude is corrupt: the rewards are at most 1e6 in magnitude."""
 
 
 def _check_graph(graph: SkillGraph, q: QTable, search: tuple[str, ...]) -> None:
     """Refuse a graph whose Q rows, directions or primitives cannot be the skill's own (InputError)."""
+    if not graph.states:
+        raise InputError("entry 'graph': no states (a skill knows at least its start)")
     for s, state in enumerate(graph.states):
         if q.n_actions(s) != len(state.actions):
             raise InputError(
                 f"the Q table does not match the graph: state {s} has {len(state.actions)} actions, "
                 f"its Q row {q.n_actions(s)} values"
+            )
+        values = q.row(s)
+        if values and max(abs(v) for v in values) > MAX_Q:
+            raise InputError(
+                f"Q table: state {s}: a value of {max(values, key=abs):.3g}; expected within ±{MAX_Q:.0e}"
             )
         _check_pose(state.place, f"graph: state {s}")
         for a, action in enumerate(state.actions):

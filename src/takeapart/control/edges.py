@@ -22,7 +22,7 @@ from takeapart.control.compliance import AXES
 from takeapart.errors import InputError
 from takeapart.geometry import Pose
 from takeapart.learning.protocol import StateKind
-from takeapart.primitives.dmp import CartesianDMP
+from takeapart.primitives.dmp import CartesianDMP, default_n_kernels
 from takeapart.primitives.rbf import PhaseSignal
 
 __all__ = ["SIGNALS", "Direction", "EdgeSamples", "RecordedEdge", "iter_edges"]
@@ -154,7 +154,7 @@ class RecordedEdge:
             dmp=_edge_dmp(d["dmp"], "dmp"),
             reverse_dmp=_edge_dmp(d["reverse_dmp"], "reverse_dmp"),
             signals=_edge_signals(d["signals"]),
-            duration=_edge_number(d["duration"], "duration", positive=True),
+            duration=_edge_duration(d["duration"]),
             bends=_edge_count(d["bends"], "bends"),
             peak_force=_edge_number(d["peak_force"], "peak_force"),
             peak_torque=_edge_number(d["peak_torque"], "peak_torque"),
@@ -169,6 +169,11 @@ MIN_EDGE_TIME = 0.01
 MAX_EDGE_TIME = 3600.0
 """[s] the longest an edge can last: the bound of the explorer's ``edge_time_limit``, and of a stored
 edge's primitives (executing one takes up to ``time_factor`` times as long)."""
+MAX_SIGNAL_WEIGHT = 1e6
+"""A phase signal's weight larger than this in magnitude is corrupt: the signals are unit tangents and
+wrenches of at most the safety limits (tens of N)."""
+MAX_KERNEL_WIDTH = 1e12
+"""A kernel width h larger than this is corrupt: h = Δc⁻² is ~1e10 for the closest kernels of an hour."""
 
 
 def _shown(value: Any) -> str:
@@ -261,7 +266,20 @@ def _edge_dmp(value: Any, name: str) -> CartesianDMP:
             f"edge: entry {name!r}: tau = {dmp.tau:g} s; expected an explored edge's duration, "
             f"{MIN_EDGE_TIME:g} to {MAX_EDGE_TIME:g} s"
         )
+    most = max(100, 4 * default_n_kernels(dmp.tau))
+    if dmp.n_kernels > most:
+        raise InputError(
+            f"edge: entry {name!r}: {dmp.n_kernels} kernels for {dmp.tau:g} s; expected at most {most} "
+            f"(the explorer fits {default_n_kernels(dmp.tau)})"
+        )
     return dmp
+
+
+def _edge_duration(value: Any) -> float:
+    duration = _edge_number(value, "duration", positive=True)
+    if duration > MAX_EDGE_TIME:
+        raise InputError(f"edge: entry 'duration' = {duration:g} s: expected at most {MAX_EDGE_TIME:g} s")
+    return duration
 
 
 def _edge_signals(value: Any) -> dict[str, PhaseSignal]:
@@ -281,6 +299,18 @@ def _edge_signals(value: Any) -> dict[str, PhaseSignal]:
         if signal.dim != 3:
             raise InputError(
                 f"edge: entry 'signals'[{name!r}]: a signal of {signal.dim} components, expected 3"
+            )
+        w = float(np.max(np.abs(signal.weights))) if signal.weights.size else 0.0
+        if w > MAX_SIGNAL_WEIGHT:
+            raise InputError(
+                f"edge: entry 'signals'[{name!r}]: weights reach {w:.3g}; expected at most "
+                f"{MAX_SIGNAL_WEIGHT:.0e} (a corrupt primitive)"
+            )
+        c, h = signal.centers, signal.widths
+        if not (np.all((c > 0.0) & (c <= 1.0)) and np.all((h > 0.0) & (h <= MAX_KERNEL_WIDTH))):
+            raise InputError(
+                f"edge: entry 'signals'[{name!r}]: expected kernel centres in (0, 1] (phases) and "
+                f"widths in (0, {MAX_KERNEL_WIDTH:.0e}] (a corrupt primitive)"
             )
         out[name] = signal
     return out

@@ -259,16 +259,23 @@ MAX_ALPHA_Z = 1000.0
 control period diverges."""
 MAX_ALPHA_X = 50.0
 """Largest α_x taken (the default 2): past this the phase is gone within a few percent of τ."""
+MIN_ALPHA_X = 0.01
+"""Smallest α_x taken: below it the phase hardly decays over τ, and the kernel centres crowd into
+numbers a float no longer tells apart."""
 
 
-def _gain(value: float, name: str, most: float = MAX_ALPHA_Z) -> float:
+def _gain(value: float, name: str, most: float = MAX_ALPHA_Z, least: float = 0.0) -> float:
     v = _positive(value, name)
     if v > most:
         raise PrimitiveInputError(f"{name}: expected at most {most:g}, got {value!r}")
+    if v < least:
+        raise PrimitiveInputError(f"{name}: expected at least {least:g}, got {value!r}")
     return v
 
 
 def _positive(value: float, name: str) -> float:
+    if isinstance(value, str | bytes | bool | np.bool_):
+        raise PrimitiveInputError(f"{name}: expected a number, got {value!r}")
     v = float(value)
     if not (math.isfinite(v) and v > 0.0):
         raise PrimitiveInputError(f"{name}: expected a finite value > 0, got {value!r}")
@@ -305,7 +312,7 @@ class CartesianDMP:
         self.tau = _positive(tau, "tau")
         self.alpha_z = _gain(alpha_z, "alpha_z")
         self.beta_z = self.alpha_z / 4.0 if beta_z is None else _gain(beta_z, "beta_z")
-        self.alpha_x = _gain(alpha_x, "alpha_x", MAX_ALPHA_X)
+        self.alpha_x = _gain(alpha_x, "alpha_x", MAX_ALPHA_X, MIN_ALPHA_X)
         self.start_position = _vector(start_position, "start_position", 3)
         self.goal_position = _vector(goal_position, "goal_position", 3)
         self.start_quaternion = _stored_quaternion(start_quaternion, "start_quaternion")

@@ -116,6 +116,12 @@ def _as_kernels(centers: npt.ArrayLike, widths: npt.ArrayLike) -> tuple[NDArray[
         )
     if not (np.all(np.isfinite(c)) and np.all(np.isfinite(h)) and np.all(h > 0.0)):
         raise PrimitiveInputError("centers, widths: expected finite values and positive widths")
+    with np.errstate(over="ignore"):
+        exponent = h * c * c  # the largest coefficient of the exponents −h (x − c)²
+    if not np.all(np.isfinite(exponent)):
+        raise PrimitiveInputError(
+            "centers, widths: the kernels' exponents h c² overflow; expected smaller values"
+        )
     c.setflags(write=False)
     h.setflags(write=False)
     return c, h

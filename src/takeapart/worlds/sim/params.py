@@ -27,6 +27,12 @@ GRASP_DEPTH = 0.030
 FINGER_CLEARANCE = 0.005
 """Least gap [m] between the fingertips and the top of the casing in the locked state."""
 
+MAX_BULB_RADIUS = 0.035
+"""Largest bulb radius [m]: the Panda's hand opens 80 mm."""
+
+MAX_WALL_THICKNESS = 0.02
+"""Thickest casing wall [m] the scene builds (the casing stands on its plate within the arm's reach)."""
+
 
 @dataclass(frozen=True)
 class BulbSceneParams:
@@ -64,6 +70,15 @@ class BulbSceneParams:
 
     def __post_init__(self) -> None:
         _positive(self, "insert_depth", "bulb_radius", "pin_radius", "wall_thickness")
+        if self.bulb_radius > MAX_BULB_RADIUS:
+            raise ValueError(
+                f"bulb_radius = {self.bulb_radius}: expected at most {MAX_BULB_RADIUS} m (the Panda's hand "
+                "opens 80 mm)"
+            )
+        if self.wall_thickness > MAX_WALL_THICKNESS:
+            raise ValueError(
+                f"wall_thickness = {self.wall_thickness}: expected at most {MAX_WALL_THICKNESS} m"
+            )
         for name in ("lock_angle_deg", "dead_end_angle_deg", "clearance", "friction"):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"{name} = {getattr(self, name)}: expected a finite number")
