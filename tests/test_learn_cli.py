@@ -131,3 +131,38 @@ def test_errors_are_one_line(tmp_path: Path) -> None:
     proc = _learn("bulb", "--runs", "0", "--world", "pointmass", "--out", str(tmp_path))
     assert proc.returncode == 2
     assert "--runs" in proc.stderr
+
+
+def test_an_interrupted_parallel_run_says_so_in_one_line_and_leaves_the_last_results(tmp_path: Path) -> None:
+    """Ctrl-C (SIGINT to the command) while runs go on in worker processes: exit status 130, the one
+    line "interrupted" (no traceback of the process pool), the workers stopped, and the results of the
+    run before untouched. Without psutil, joblib could not stop its workers: about one interrupt in
+    five printed its tracebacks, and one hung."""
+    import signal
+    import time
+
+    out = tmp_path / "out"
+    first = _learn("bulb", "--world", "pointmass", "--episodes", "1", "--out", str(out))
+    assert first.returncode == 0, first.stderr
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    command = [sys.executable, "-m", "takeapart.cli", "learn", "bulb", "--world", "pointmass", "--runs", "2"]
+    interrupted = 0
+    for delay in (1.0, 2.5):  # at the start of the runs, and while they step
+        proc = subprocess.Popen(
+            [*command, "--jobs", "2", "--episodes", "3", "--out", str(out)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env={**os.environ, "MPLBACKEND": "Agg"},
+        )
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=120)  # no hang
+        if proc.returncode == 0:  # the machine was fast enough to finish first: nothing to check
+            continue
+        assert proc.returncode == 130, stderr
+        lines = [line for line in stderr.splitlines() if not line.startswith("learn bulb: ")]
+        assert lines == ["takeapart learn: interrupted"]
+        assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+        interrupted += 1
+    assert interrupted  # two runs of 3 roll-outs take ~9 s here: the interrupts come well before
