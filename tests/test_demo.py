@@ -81,6 +81,40 @@ def test_demo_writes_a_report_with_its_figures(demo: Path) -> None:
     assert skill["skill"]["ilc"] is not None  # the correction is stored for the next run
 
 
+def test_an_interrupted_demo_leaves_the_previous_report_whole(demo: Path, tmp_path: Path) -> None:
+    """A demo interrupted while it assembles (its learning done) writes nothing into the report: every
+    file of the previous one stays as it was, and no staging folder is left behind. (Before, learn/ and
+    assemble/ held the new run beside the old summary and frames.)"""
+    import shutil
+    import signal
+    import time
+
+    report = tmp_path / "report"
+    shutil.copytree(demo, report)
+    before = {p.relative_to(report): p.read_bytes() for p in report.rglob("*") if p.is_file()}
+    args = ["demo", "--episodes", "2", "--trials", "1", "--ilc-cycles", "1", "--frames", "2", "--seed", "1"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "takeapart.cli", *args, "--out", str(report)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,
+        env=ENV,
+    )
+    deadline = time.monotonic() + 600
+    assert proc.stderr is not None
+    for line in proc.stderr:  # the progress lines: interrupt once the assembly has begun
+        if line.startswith("assemble:") or time.monotonic() > deadline:
+            break
+    proc.send_signal(signal.SIGINT)
+    _, rest = proc.communicate(timeout=300)
+    assert proc.returncode == 130, rest[-2000:]
+    assert rest.strip().splitlines()[-1] == "takeapart demo: interrupted"
+    after = {p.relative_to(report): p.read_bytes() for p in report.rglob("*") if p.is_file()}
+    assert after == before
+    assert not [p for p in report.iterdir() if p.name.startswith(".partial-")]
+
+
 def test_assemble_refuses_another_task_and_bad_arguments(demo: Path) -> None:
     learned = str(demo / "learn")
     cases = [

@@ -755,6 +755,7 @@ def run_assembly_from_skill(
     config: Task | None = None,
     progress: bool = False,
     jobs: int = 1,
+    reported_skill: str | None = None,
 ) -> AssemblyRun:
     """Load a skill, run ILC cycles and trials in its MuJoCo scene, write the results into ``out``:
     ``summary.json``, ``forces.png`` and ``skill.json`` (the skill with its ILC correction). The trials
@@ -767,6 +768,8 @@ def run_assembly_from_skill(
             correction's settings (which it keeps, :meth:`ForceILC.with_config`) or else from
             :class:`ILCConfig`'s defaults with the skill's ``[ilc]`` keys. A ``[task] scene`` it names
             must be the skill's.
+        reported_skill: the skill's path as the summary and the messages name it (default: the file
+            read; the demo reads it from its staging folder).
     """
     from pathlib import Path
 
@@ -784,6 +787,7 @@ def run_assembly_from_skill(
         )
     check_writable_dir(out, files=("summary.json", "forces.png", "exceptions.png", "skill.json"))
     skill = load_skill(skill_file)
+    source = reported_skill if reported_skill is not None else source
     if task is not None:
         wanted = load_task(task)
         if wanted.name != skill.task or wanted.task.scene != skill.scene:

@@ -178,6 +178,47 @@ def run_demo(
     (Sec. IV). With a zero offset the reversed path fits exactly and ILC has nothing to do. The default
     depends on the scene (:data:`DEMO_OFFSETS`).
     """
+    import shutil
+    import tempfile
+
+    from takeapart.tasks import load_task
+
+    task = load_task(task_name)
+    if offset is None:
+        offset = DEMO_OFFSETS[task.task.scene]
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    # Everything is made in a staging folder and moved into ``folder`` as one group at the end, so an
+    # interrupted or failed demo leaves the previous report whole (not a new skill beside old frames).
+    stage = Path(tempfile.mkdtemp(prefix=".partial-", dir=folder))
+    try:
+        result = _run_demo_into(
+            task, stage, folder, episodes, trials, ilc_cycles, seed, frames, offset, progress, jobs
+        )
+        files = {
+            folder / p.relative_to(stage): p.read_bytes() for p in sorted(stage.rglob("*")) if p.is_file()
+        }
+        write_files_atomic(files)
+        remove_stale_frames(folder, files)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return DemoResult(folder, result.summary)
+
+
+def _run_demo_into(
+    task: Any,
+    folder: Path,
+    final: Path,
+    episodes: int | None,
+    trials: int,
+    ilc_cycles: int,
+    seed: int,
+    frames: int,
+    offset: tuple[float, float, float, float],
+    progress: bool,
+    jobs: int,
+) -> DemoResult:
+    """:func:`run_demo` into the staging folder ``folder``; paths in the results name ``final``."""
     import time
 
     from takeapart.errors import InputError
@@ -187,13 +228,8 @@ def run_demo(
     from takeapart.io import figure_bytes
     from takeapart.progress import Progress
     from takeapart.skill import skill_bytes
-    from takeapart.tasks import load_task
 
     start = time.perf_counter()
-    task = load_task(task_name)
-    if offset is None:
-        offset = DEMO_OFFSETS[task.task.scene]
-    folder = Path(out)
     n_episodes = episodes if episodes is not None else task.run.episodes
     bar = Progress(n_episodes, "learn", "roll-out", enabled=progress)
 
@@ -245,6 +281,7 @@ def run_demo(
         config=task,
         progress=progress,
         jobs=jobs,
+        reported_skill=str(final / "learn" / "skill.json"),
     )
     samples = assembly.experiment.ilc.config.samples
     policy = skill.assembly_policy(samples=samples)
