@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 from typing import Any
 
@@ -103,6 +104,10 @@ def test_damaged_files_are_refused(skill: Skill, tmp_path: Path) -> None:
         load_skill(tmp_path / "binary.json")
     with pytest.raises(SkillFileError, match="no such skill file"):
         load_skill(tmp_path / "missing.json")
+    os.mkfifo(tmp_path / "pipe")  # something there that is not a file: not "no such file"
+    for odd in (tmp_path / "pipe", Path(os.devnull)):
+        with pytest.raises(SkillFileError, match=f"^{odd}: not a regular file; expected a skill file"):
+            load_skill(odd)
 
 
 def test_a_skill_that_never_learned_is_refused(skill: Skill) -> None:

@@ -442,7 +442,7 @@ def skill_path(path: str | Path) -> Path:
     """The skill file of ``path``: the file itself when it is one (whatever its name), ``path/skill.json``
     for a results folder (an existing folder, or a name without a suffix), else ``path``."""
     p = Path(path)
-    if p.is_file():
+    if p.exists() and not p.is_dir():  # a file, or something that is not one (refused when read)
         return p
     return p / SKILL_FILE if p.is_dir() or not p.suffix else p
 
@@ -469,6 +469,8 @@ def save_skill(skill: Skill, path: str | Path) -> Path:
 def load_skill(path: str | Path) -> Skill:
     """Read a skill file (or a results folder holding ``skill.json``); refuse anything else clearly."""
     p = skill_path(path)
+    if p.exists() and not p.is_file():
+        raise SkillFileError(f"{p}: not a regular file; expected a skill file or the --out folder of 'learn'")
     if not p.is_file():
         raise SkillFileError(f"{p}: no such skill file (give a skill file or the --out folder of 'learn')")
     try:
