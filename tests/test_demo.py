@@ -112,7 +112,7 @@ def test_an_interrupted_demo_leaves_the_previous_report_whole(demo: Path, tmp_pa
     assert rest.strip().splitlines()[-1] == "takeapart demo: interrupted"
     after = {p.relative_to(report): p.read_bytes() for p in report.rglob("*") if p.is_file()}
     assert after == before
-    assert not [p for p in report.iterdir() if p.name.startswith(".partial-")]
+    assert not [p for p in tmp_path.iterdir() if ".partial-" in p.name]
 
 
 def test_assemble_refuses_another_task_and_bad_arguments(demo: Path) -> None:

@@ -187,10 +187,11 @@ def run_demo(
     if offset is None:
         offset = DEMO_OFFSETS[task.task.scene]
     folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
-    # Everything is made in a staging folder and moved into ``folder`` as one group at the end, so an
-    # interrupted or failed demo leaves the previous report whole (not a new skill beside old frames).
-    stage = Path(tempfile.mkdtemp(prefix=".partial-", dir=folder))
+    # Everything is made in a staging folder beside ``folder`` and moved in as one group at the end, so
+    # an interrupted or failed demo leaves the previous report whole (not a new skill beside old
+    # frames), or no report at all.
+    folder.absolute().parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{folder.absolute().name}.partial-", dir=folder.absolute().parent))
     try:
         result = _run_demo_into(
             task, stage, folder, episodes, trials, ilc_cycles, seed, frames, offset, progress, jobs
