@@ -100,7 +100,7 @@ class ExecutionConfig:
 
     def __post_init__(self) -> None:
         for name, value in self.__dict__.items():
-            if isinstance(value, bool):
+            if name == "recognise_home":  # the one switch; every other field is a number
                 continue
             if name == "max_retries":
                 if not 0 <= value <= MAX_RETRIES:
