@@ -558,6 +558,7 @@ def test_a_part_home_in_a_turned_casing_is_recognised_by_probing(home_policy: As
         assert not judged.success
         assert judged.reason.startswith("ended ")
         assert judged.recognised == ""
+        assert result.duration > judged.duration + 0.5  # the probing's time is counted
     nominal = assemble(PointMassRobot(GEOMETRY), home_policy, tight)
     assert nominal.success
     assert nominal.recognised == ""  # the pose check passed: nothing probed
@@ -568,18 +569,20 @@ def test_a_part_that_is_not_home_is_not_recognised(home_policy: AssemblyPolicy) 
     within its place tolerance (10°). At the junction, 30° on, it is not probed at all."""
     config = ExecutionConfig()
     mid = PointMassRobot(dataclasses.replace(GEOMETRY, start_angle=math.radians(8.0)))
-    home, note = recognise_home(mid, home_policy, config)
+    home, note, seconds = recognise_home(mid, home_policy, config)
+    assert seconds > 0.5  # eight probes and their returns
     assert not home
     found, allowed = note.removeprefix("probing found ").split(" where the assembled state allows ")
     assert (sorted(found.split(", ")), allowed) == (["+rz", "-rz"], "+rz")
     far = PointMassRobot(dataclasses.replace(GEOMETRY, start_angle=math.radians(30.0)))
-    home, note = recognise_home(far, home_policy, config)
+    home, note, seconds = recognise_home(far, home_policy, config)
+    assert seconds == 0.0
     assert not home
     assert note.startswith(
         "not probed: 0.2 mm and 30.1° from the assembled state (place tolerance 10.5 mm, 10°)"
     )
-    home, note = recognise_home(PointMassRobot(GEOMETRY), home_policy, config)
+    home, note, _ = recognise_home(PointMassRobot(GEOMETRY), home_policy, config)
     assert home, note
     corridor = dataclasses.replace(home_policy, home=((0.0, 1.0), (0.0, -1.0)))
-    home, note = recognise_home(mid, corridor, config)  # it allows both ways: it would "match"
-    assert (home, note) == (False, "not probed: the assembled state has two ways, as any point of a corridor")
+    outcome = recognise_home(mid, corridor, config)  # it allows both ways: it would "match"
+    assert outcome == (False, "not probed: the assembled state has two ways, as any point of a corridor", 0.0)

@@ -173,7 +173,7 @@ class ExecutionResult:
     learned, or the disassembled one): what the success check compares with the tolerances."""
     recognised: str
     """Where the pose check failed and probing recognised the assembled state (``recognise_home``):
-    what the probes found; empty otherwise."""
+    what the probes found; empty otherwise. ``duration`` includes the probing's time."""
 
     def count(self, kind: str) -> int:
         """Number of events of ``kind``."""
@@ -465,8 +465,9 @@ def _execute(
             f"pose (tolerance {config.position_tolerance * 1e3:.2f} mm, {config.angle_tolerance_deg:g}°)"
         )
     recognised = ""
+    probing = 0.0
     if reason and reverse and config.recognise_home and policy.home:
-        home, note = recognise_home(robot, policy, config)
+        home, note, probing = recognise_home(robot, policy, config)
         if home:
             reason, recognised = "", note
         else:
@@ -478,7 +479,7 @@ def _execute(
         traces=tuple(traces),
         peak_force=run.peak_force,
         peak_torque=run.peak_torque,
-        duration=run.time,
+        duration=run.time + probing,
         final=final,
         final_force=final_force,
         goal_error=(dp, da),
@@ -486,7 +487,7 @@ def _execute(
     )
 
 
-def recognise_home(robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig) -> tuple[bool, str]:
+def recognise_home(robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig) -> tuple[bool, str, float]:
     """Whether the part is in the assembled state, told by what it allows rather than by its pose.
 
     The state is what Table I makes it: the set of admissible directions. Within the explorer's place
@@ -498,20 +499,22 @@ def recognise_home(robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig
     the paper: its robot's assembly is checked by eye.
 
     Returns:
-        ``(home, note)``: the note says what was found (for the reason of a failure, or the record).
+        ``(home, note, seconds)``: the note says what was found (for the reason of a failure, or the
+        record); the robot time the probing took (0 when it did not probe).
     """
     cfg = policy.explorer
     if cfg is None:
-        return False, "no explorer settings to probe with"
+        return False, "no explorer settings to probe with", 0.0
     if len(policy.home) == 2:
-        return False, "not probed: the assembled state has two ways, as any point of a corridor"
+        return False, "not probed: the assembled state has two ways, as any point of a corridor", 0.0
     st = robot.state()
     dp, da = Pose.of(st.position, st.quaternion).distance(policy.goal)
     if dp > cfg.place_tolerance or da > cfg.place_tolerance_deg:
-        return False, (
+        note = (
             f"not probed: {dp * 1e3:.1f} mm and {da:.1f}° from the assembled state (place tolerance "
             f"{cfg.place_tolerance * 1e3:g} mm, {cfg.place_tolerance_deg:g}°)"
         )
+        return False, note, 0.0
     explorer = CompliantExplorer(
         robot,
         policy.search,
@@ -522,7 +525,7 @@ def recognise_home(robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig
     )
     found = explorer.probe_here()
     if found is None:
-        return False, "probing there exceeded the safety limits"
+        return False, "probing there exceeded the safety limits", explorer.sim_time
 
     def names(directions: Sequence[tuple[float, ...]]) -> str:
         return ", ".join(describe_direction(d, policy.search) for d in directions) or "no way"
@@ -532,8 +535,10 @@ def recognise_home(robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig
         any(same(f, h) for f in found) for h in policy.home
     )
     if match and len(found) == len(policy.home):
-        return True, f"recognised home by probing: it allows {names(found)}, as the assembled state"
-    return False, f"probing found {names(found)} where the assembled state allows {names(policy.home)}"
+        note = f"recognised home by probing: it allows {names(found)}, as the assembled state"
+        return True, note, explorer.sim_time
+    note = f"probing found {names(found)} where the assembled state allows {names(policy.home)}"
+    return False, note, explorer.sim_time
 
 
 def assemble(
