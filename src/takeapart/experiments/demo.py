@@ -190,8 +190,9 @@ def run_demo(
     # Everything is made in a staging folder beside ``folder`` and moved in as one group at the end, so
     # an interrupted or failed demo leaves the previous report whole (not a new skill beside old
     # frames), or no report at all.
-    folder.absolute().parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{folder.absolute().name}.partial-", dir=folder.absolute().parent))
+    place = folder.absolute()
+    place.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{place.name}.partial-", dir=place.parent))
     try:
         result = _run_demo_into(
             task, stage, folder, episodes, trials, ilc_cycles, seed, frames, offset, progress, jobs

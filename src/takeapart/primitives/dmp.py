@@ -493,8 +493,7 @@ class CartesianDMP:
             rz = -aw * qz - ax_ * qy + ay_ * qx + az_ * qw
             angle = 2.0 * math.atan2(math.sqrt(rx * rx + ry * ry + rz * rz), abs(rw))
             lag += alpha_pq * angle * angle
-        if lag != 1.0:
-            h /= lag
+        h /= lag
         if not 0.0 <= h <= nu * dt:
             raise PrimitiveInputError(
                 "actual_position, actual_quaternion, alpha_px, alpha_pq: expected finite measurements "
