@@ -4,6 +4,7 @@ inside functions included), and nothing below the command line imports MuJoCo bu
 from __future__ import annotations
 
 import ast
+import importlib
 from pathlib import Path
 
 import pytest
@@ -92,3 +93,17 @@ def test_the_check_sees_every_form_of_import(tmp_path: Path) -> None:
         "from takeapart import tasks, skill\nfrom ..assembly import executor\nfrom . import robot\n"
     )
     assert _imports(module, root=tmp_path) == {"worlds", "mujoco", "tasks", "skill", "assembly", "control"}
+
+
+def test_the_signal_layer_offers_every_public_name_it_lists() -> None:
+    # takeapart.primitives loads its submodules on first use (so that the error classes import no
+    # numpy); its table of where each name lives must cover __all__ exactly, and every name must load.
+    import takeapart.primitives as primitives
+
+    assert set(primitives._HOME) | {"PrimitiveInputError"} == set(primitives.__all__)
+    for name, home in primitives._HOME.items():
+        module = importlib.import_module(f"takeapart.primitives.{home}")
+        assert getattr(primitives, name) is getattr(module, name)
+    assert sorted(dir(primitives)) == sorted(primitives.__all__)
+    with pytest.raises(AttributeError, match="no_such_name"):
+        _ = primitives.no_such_name  # type: ignore[attr-defined]

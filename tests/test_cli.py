@@ -318,6 +318,30 @@ def test_the_command_line_starts_without_the_heavy_libraries() -> None:
     assert proc.stdout.strip() == ""
 
 
+def test_the_entry_point_imports_no_numerics_before_it_can_catch_a_ctrl_c() -> None:
+    # The console script runs `from takeapart.cli import main` before main's handlers exist: a Ctrl-C in
+    # numpy's import (~0.1 s) gave Python's traceback. The import is now light; the rest is in main.
+    code = (
+        "import sys; import takeapart.cli; "
+        "print(' '.join(m for m in ('numpy', 'takeapart.commands') if m in sys.modules))"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == ""
+
+
+def test_a_ctrl_c_while_the_libraries_import_is_one_line(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import takeapart.cli
+
+    def interrupted() -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(takeapart.cli, "build_parser", interrupted)
+    assert main(["--help"]) == 130
+    assert capsys.readouterr().err == "takeapart: interrupted\n"
+
+
 def test_an_unknown_option_names_the_command_it_was_given_to(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit) as exc:
         main(["maze", "--bogus", "1"])

@@ -15,7 +15,7 @@ import pkgutil
 import sys
 from collections.abc import Sequence
 
-from takeapart import __version__, commands
+from takeapart import __version__
 from takeapart.errors import USER_ERRORS
 
 EXIT_USAGE = 2
@@ -54,6 +54,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser with every subcommand found in :mod:`takeapart.commands`."""
+    from takeapart import commands  # numpy comes with it: imported once main can catch a Ctrl-C
     parser = _Parser(
         prog="takeapart",
         description="A robot learns an assembly task by first learning to take it apart "
@@ -73,7 +74,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
-    parser = build_parser()
+    try:
+        parser = build_parser()
+    except KeyboardInterrupt:  # while the libraries import, before any command runs
+        sys.stderr.write("takeapart: interrupted\n")
+        return 130
     given = _joined_offsets(sys.argv[1:] if argv is None else argv)
     _Parser.given = given
     args, unknown = parser.parse_known_args(given)
