@@ -11,7 +11,7 @@ tests/experiments/test_maze_learning.py).
     python examples/loop_planning.py [--sweeps 30] [--smdp] [--initial-q 0] [--runs 60]
 
 Prints the fraction of runs whose greedy route is a shortest path after episode 5, per maze and method;
-the last line is one JSON object with the same figures (README, "Grid maze").
+the last line is one JSON object with the same figures (docs/grid-maze.md).
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ explorer did so before it ended edges at the pose it began at).
 ``--per-cell`` instead prints, over the maze, the fraction of runs from each start cell that find 4-7
 states (default variant; ``--runs-per-start`` runs per cell).
 
-Prints a table; the last line is one JSON object with the same figures (README, "Learning disassembly").
+Prints a table; the last line is one JSON object with the same figures (docs/learning.md).
 """
 
 from __future__ import annotations

@@ -114,7 +114,7 @@ def test_learn_bulb_on_the_simulated_panda(tmp_path: Path) -> None:
     # The decision state, which the assembly retraces, lies within 1° of the exit channel's centre line
     # (the lock angle, 30°; the channel's play is ±1.4°). The bundled task probes the junction from the
     # middle of the channel: this seed's state at 30.45° (29.51° with the fixed approach, which put
-    # another seed's at 28.65°, README "Assembly").
+    # another seed's at 28.65°, docs/assembly.md).
     skill = load_skill(tmp_path / "skill.json")
     start = skill.graph.states[0]
     (decision,) = [s for s in skill.graph.states if s.kind is StateKind.DECISION]

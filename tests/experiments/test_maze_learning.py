@@ -85,8 +85,8 @@ def test_with_loops_hrl_mostly_gets_out_and_beats_flat_sarsa(
     reason="known limitation (issue 2, open): with loops, SARSA with Q0 = 0 keeps the first route it found "
     "to the exit: Eq. 2 carries values back one decision per visit, so an alternative keeps the value its "
     "first visit left (0 or below) until the greedy policy takes it again, which at epsilon = 0.05 it rarely "
-    "does; in 73 % of the misses a shortest route is already explored (examples/loop_diagnosis.py; README, "
-    "'Grid maze')",
+    "does; in 73 % of the misses a shortest route is already explored (examples/loop_diagnosis.py; "
+    "docs/grid-maze.md)",
 )
 @pytest.mark.parametrize(("rows", "cols", "loops", "side"), LOOPY, ids=LOOPY_IDS)
 def test_with_loops_hrl_finds_the_shortest_route_by_episode_5(

@@ -101,7 +101,7 @@ class RunResult:
     greedy_stable_after: int = -1
     """The first roll-out from which the greedy path is a shortest one and stays so to the last; -1 if
     the final greedy path is not (optimism, Q0 above the returns, can lose it while untried actions
-    are tried: see the README)."""
+    are tried: see docs/learning.md)."""
 
     @property
     def success(self) -> bool:
