@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 
 from cli_errors import one_line_error
+from fresh_imports import imported_after
 from takeapart.cli import main
 
 
@@ -310,23 +311,14 @@ def test_an_empty_path_is_refused_not_read_as_the_current_folder(
 def test_the_command_line_starts_without_the_heavy_libraries() -> None:
     # `takeapart --help` and every usage error must not wait for scipy, MuJoCo or matplotlib (scipy.signal
     # alone took ~1 s when the primitives imported it at the top).
-    code = (
-        "import sys; from takeapart.cli import build_parser; build_parser(); "
-        "print(' '.join(m for m in ('scipy', 'mujoco', 'matplotlib', 'joblib') if m in sys.modules))"
-    )
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert proc.stdout.strip() == ""
+    statements = "from takeapart.cli import build_parser; build_parser()"
+    assert imported_after(statements, ("scipy", "mujoco", "matplotlib", "joblib")) == []
 
 
 def test_the_entry_point_imports_no_numerics_before_it_can_catch_a_ctrl_c() -> None:
     # The console script runs `from takeapart.cli import main` before main's handlers exist: a Ctrl-C in
     # numpy's import (~0.1 s) gave Python's traceback. The import is now light; the rest is in main.
-    code = (
-        "import sys; import takeapart.cli; "
-        "print(' '.join(m for m in ('numpy', 'takeapart.commands') if m in sys.modules))"
-    )
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert proc.stdout.strip() == ""
+    assert imported_after("import takeapart.cli", ("numpy", "takeapart.commands")) == []
 
 
 def test_a_ctrl_c_while_the_libraries_import_is_one_line(
