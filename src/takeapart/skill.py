@@ -30,7 +30,8 @@ import numpy as np
 from takeapart import __version__
 from takeapart.config import dataclass_from_mapping
 from takeapart.control.edges import Direction, RecordedEdge
-from takeapart.control.explorer import ExplorerConfig, describe_direction
+from takeapart.control.explorer_config import ExplorerConfig
+from takeapart.control.probing import describe_direction
 from takeapart.errors import InputError, SkillFileError
 from takeapart.geometry import Pose
 from takeapart.io import write_bytes_atomic

@@ -46,7 +46,7 @@ SCENES: dict[str, str] = {
 }
 """Scene name → ``module:ParamsClass`` of its parameter dataclass (imported only when used)."""
 
-_EXPLORER = "takeapart.control.explorer:ExplorerConfig"
+_EXPLORER = "takeapart.control.explorer_config:ExplorerConfig"
 _TABLES = ("task", "scene", "learning", "explorer", "assembly", "ilc")
 SAFETY_LIMITS = ("force_limit", "torque_limit")
 """The safety limits: keys of [task], for learning and assembly alike (a skill keeps them), not of
@@ -132,7 +132,7 @@ class Task:
     learning: LearningConfig
     run: RunSettings
     explorer: Any
-    """The explorer's configuration (``takeapart.control.explorer.ExplorerConfig``)."""
+    """The explorer's configuration (``takeapart.control.explorer_config.ExplorerConfig``)."""
     assembly: dict[str, Any] = field(default_factory=dict)
     """The ``[assembly]`` keys given (``takeapart.assembly.executor.ExecutionConfig``), and the safety
     limits where ``[task]`` gives them: what an assembly changes from its defaults and the skill's

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from takeapart.assembly.ilc import progress_grid
 from takeapart.control.compliance import edge_compliance
 from takeapart.control.edges import Direction, RecordedEdge
-from takeapart.control.explorer import ExplorerConfig
+from takeapart.control.explorer_config import ExplorerConfig
 from takeapart.errors import InputError
 from takeapart.geometry import Pose
 from takeapart.learning.protocol import StateKind

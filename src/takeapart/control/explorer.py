@@ -61,14 +61,22 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
-import numpy.typing as npt
 from numpy.typing import NDArray
 
 from takeapart.control.compliance import AXES, axis_stiffness, search_masks, subspace_frame
-from takeapart.control.edges import MAX_EDGE_TIME, Direction, EdgeSamples, RecordedEdge
+from takeapart.control.edges import Direction, EdgeSamples, RecordedEdge
+from takeapart.control.explorer_config import ExplorerConfig
+from takeapart.control.probing import (
+    angle_between,
+    cluster_directions,
+    describe_direction,
+    ends_on,
+    filter_tangent,
+    probe_directions,
+)
 from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
 from takeapart.errors import InputError, TakeapartError
 from takeapart.geometry import Pose
@@ -89,355 +97,6 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class ExplorerConfig:
-    """Tunable defaults of the explorer (method.md §4); the ``[explorer]`` table of a task file.
-
-    Lengths are in m, angles in degrees, times in (simulated) s. Where a value is given for translations
-    and rotations, a mixed motion uses the mixture weighted by the squared components of its scaled
-    tangent.
-    """
-
-    # -- probing (Sec. III: "a random force in a random direction") -----------------------------------
-    probe_force: float = 3.0
-    """f₀ [N]: magnitude of a probing / test force pulse."""
-    probe_torque: float = 0.3
-    """m₀ [N·m]: magnitude of a probing / test torque pulse."""
-    probe_stiffness: float = 500.0
-    """k_low [N/m]: stiffness in the searched translations while probing (f₀/k_low ≈ 3δ)."""
-    probe_rot_stiffness: float = 2.0
-    """k_low [N·m/rad]: stiffness in the searched rotations while probing (m₀/k ≈ 3δ_r)."""
-    move_threshold: float = 0.002
-    """δ [m]: a probe that moves the part further than this found an admissible direction."""
-    turn_threshold_deg: float = 3.0
-    """δ_r [deg]: the rotational counterpart of δ."""
-    probe_count: int = 8
-    """M: directions probed at a state in a search of two or more DOFs (a 1-DOF search probes ±; one
-    of k ≥ 4 DOFs at least 2k: ± each axis of a random frame, :func:`probe_directions`)."""
-    probe_angle_deg: float = 45.0
-    """A probe counts only if its displacement lies within this angle of the pulse direction."""
-    probe_duration: float = 0.15
-    """Longest pulse [s]; a pulse ends early once the part moved 1.5 δ."""
-    probe_min_duration: float = 0.1
-    """Shortest pulse [s] before a stalled pulse may end (long enough for a slow axis to start)."""
-    return_duration: float = 0.5
-    """Longest wait [s] for the part to spring back after a pulse."""
-    cluster_angle_deg: float = 40.0
-    """Successful probes closer than this are one admissible direction."""
-    separation_angle_deg: float = 50.0
-    """Two admissible directions closer than this are one (the weaker supported is dropped)."""
-    back_angle_deg: float = 50.0
-    """A direction within this angle of the reversed incoming tangent is the way back (dropped)."""
-    retrace_length: float = 3.0
-    """A probe is the way back when it ends on the last this many δ (δ_r) of the path just travelled
-    (within ``retrace_tolerance``), whatever its angle to the arrival's tangent."""
-    retrace_tolerance: float = 0.5
-    """... within this many δ (δ_r) of that path. A way on ends at least δ from where the part stopped
-    (the path's end), so half of that; a pin that cut a corner still ends its probe back in the corner
-    within ~0.45 δ of the path."""
-    line_length: float = 8.0
-    """With ``centre_on_openings``: the incoming line is fitted to the path from this many δ (δ_r)
-    back to ``retrace_length`` before its end."""
-    confirm_distance: float = 2.0
-    """A way of a would-be decision must let the part follow it this many δ (δ_r), or it is a pocket
-    (the corner a pin cut at a bend, about 1.2 δ deep), not a way on."""
-    target_fraction: float = 0.75
-    """Target (motion unconstrained): at least this fraction of the probes that do not point back
-    succeeded ..."""
-    target_force: float = 1.0
-    """... and the contact force at rest is below this [N] (torque below a tenth of it, in N·m)."""
-    wrench_filter_time: float = 0.0
-    """[s] Time constant of a first-order low-pass of the measured wrench used for "at rest with
-    near-zero contact" (the target, and free space while following); 0: the raw wrench, for a sensor
-    as quiet as the simulation's default. A noisy sensor needs it: with 1 N (0.05 N·m) of white noise
-    per axis the raw force alone is ~1.6 N, above ``target_force``, no target is ever quiet, and the
-    bulb went on out into free space, where every probe passes for a way (16-44 decisions). The safety
-    limits always see the raw wrench."""
-    target_probe_angle_deg: float = 45.0
-    """For the target a probe counts as free only if the part moved within this angle of the push (the
-    default is that of ``probe_angle_deg``, and it may not be wider: a free probe is one that counts). In
-    free space nothing deflects it; at a T junction met from its stem the diagonal probes slide along the
-    arms, ~45° off."""
-    target_back_angle_deg: float = 50.0
-    """Probes within this angle of the way back need not be free for the target (the default is that of
-    ``back_angle_deg``). Just out of an opening into free space the wall the part came through is still
-    close behind it, so probes that point back and sideways are blocked by its outer face; with 90 only
-    the probes of the forward half-plane count, and ``target_fraction = 1`` then asks for free motion in
-    every one of them, which a junction's side wall always stops (a wider back cone with a fraction
-    below 1 lets a T junction, free in both arms and along the diagonals between them, pass)."""
-
-    # -- stiffness (Eqs. 12-13) -----------------------------------------------------------------------
-    hold_stiffness: float = 3000.0
-    """[N/m] of the translations that are not searched (held at the start pose)."""
-    hold_rot_stiffness: float = 40.0
-    """[N·m/rad] of the rotations that are not searched."""
-    follow_stiffness: float = 2000.0
-    """k_t [N/m] along the tangent while following (and executing an edge)."""
-    follow_rot_stiffness: float = 10.0
-    """k_t [N·m/rad] about the rotational tangent."""
-    lateral_stiffness: float = 200.0
-    """[N/m] across the tangent, inside the searched subspace: compliant, the walls guide."""
-    lateral_rot_stiffness: float = 1.0
-    """[N·m/rad] across the rotational tangent."""
-    damping_ratio: float = 1.0
-    """ζ of the commands' damping (critically damped, Sec. III): D_i = 2ζ√(k_i λ_i) on the simulated Panda,
-    with its inertia λ_i along each axis (``ImpedanceCommand.damping_ratio``)."""
-
-    # -- following ------------------------------------------------------------------------------------
-    follow_speed: float = 0.02
-    """Speed [m/s] at which the set point leads along a translational tangent."""
-    follow_speed_deg: float = 20.0
-    """Speed [deg/s] along a rotational tangent."""
-    follow_force: float = 5.0
-    """Largest push along the tangent [N]: the lead is at most follow_force / k_t."""
-    follow_torque: float = 0.5
-    """Largest twist along the rotational tangent [N·m]."""
-    filter_gain: float = 300.0
-    """λ [m⁻¹] of the spatial filter of Eq. 5; rotations use the same memory in units of δ_r (Eq. 8)."""
-    stop_window: float = 0.3
-    """The motion has stopped when it moved less than a quarter of δ over this window [s]."""
-    test_spacing: float = 0.004
-    """Distance between test positions [m] along a translation. method.md §4 asks for at most a third of
-    the narrowest opening a path may pass: 4 mm for openings of 12 mm or more. A task with narrower ones
-    sets its own (the maze task: 1.5 mm in its 11 mm corridors); the bulb meets its 4.6 mm groove only
-    while turning, at ``test_spacing_deg``."""
-    test_spacing_deg: float = 0.9
-    """Distance between test positions [deg] along a rotation."""
-    test_both_signs: bool = True
-    """Pulse +f₀ and −f₀ at each test position (False: alternate the sign, as the paper does)."""
-    approach_distance: float = 0.007
-    """After a test found an opening, advance this far [m] (half an opening) before probing. A 1-DOF
-    search tests the held translations for free space after moving this far without contact."""
-    approach_deg: float = 1.4
-    """The rotational counterpart of ``approach_distance``."""
-    centre_on_openings: bool = False
-    """Instead of the fixed approach, go on past an opening in half test spacings while it stays open
-    (``approach_distance`` is then half the widest opening: at most twice it), and probe from the
-    middle of that stretch, or where the part stopped against a wall. For openings whose first test
-    lies far from their centre (a maze's rounded corners let a side groove answer millimetres early)."""
-    depart_distance: float = 0.015
-    """No test within this distance [m] of where a motion (re)started: leave the junction first."""
-    depart_deg: float = 3.5
-    """The rotational counterpart of ``depart_distance``."""
-    edge_time_limit: float = 60.0
-    """Time budget of one explored edge [s]; beyond it the edge fails and the part returns."""
-    max_bends: int = 40
-    """Most bends one edge may take before it fails (guards against circling)."""
-    settle_time: float = 0.3
-    """Hold at the end of an executed edge [s] before the arrival is checked."""
-
-    # -- matching (method.md §2) ----------------------------------------------------------------------
-    place_tolerance: float = 0.0105
-    """Two key states are the same when their positions are closer than this [m] ... method.md §2's rule
-    is 0.75 × the narrowest opening; the default, 1.5 × ``approach_distance``, is that rule for openings
-    of 14 mm. A task whose key states lie closer sets its own (the maze task: 10 mm, its cells 30 mm
-    apart). The bulb searches z alone in translation, where only the target lies at another height."""
-    place_tolerance_deg: float = 10.0
-    """... and their orientations closer than this [deg]."""
-    direction_tolerance_deg: float = 45.0
-    """Two directions found at one state are the same action when closer than this [deg]."""
-
-    # -- between roll-outs ------------------------------------------------------------------------------
-    retrace_to_start: bool = False
-    """Before each roll-out but the first, bring the part back to the start along the previous
-    roll-out's own path, reversed, its loops cut (method.md §2: on a robot, "by running the traversed
-    path back"): the robot's ``reset()`` is then called before the first roll-out only, and again only
-    where a return fails (on a real arm, the operator puts the part back). False: every roll-out begins
-    with ``reset()`` (the simulation puts the part back at once)."""
-
-    # -- recording ------------------------------------------------------------------------------------
-    sample_stride: int = 4
-    """Fit the primitives on every n-th control-period sample of the recorded edge."""
-    keep_samples: bool = False
-    """Keep the raw samples of each edge (for pictures and analysis; the skill file grows)."""
-
-    def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool):
-                continue
-            if f.name in _MAY_BE_ZERO:
-                if not math.isfinite(value) or value < 0:
-                    raise ValueError(f"{f.name} = {value}: expected a number ≥ 0 (0: off)")
-                continue
-            if not math.isfinite(value) or value <= 0:
-                raise ValueError(f"{f.name} = {value}: expected a positive number")
-        for name in ("target_fraction",):
-            if getattr(self, name) > 1.0:
-                raise ValueError(f"{name} = {getattr(self, name)}: expected a fraction in (0, 1]")
-        for name in (
-            "probe_angle_deg",
-            "cluster_angle_deg",
-            "separation_angle_deg",
-            "back_angle_deg",
-            "target_back_angle_deg",
-            "target_probe_angle_deg",
-            "direction_tolerance_deg",
-        ):
-            if getattr(self, name) >= 180.0:
-                raise ValueError(f"{name} = {getattr(self, name)}: expected an angle below 180")
-        if self.target_probe_angle_deg > self.probe_angle_deg:
-            raise ValueError(
-                f"target_probe_angle_deg = {self.target_probe_angle_deg}: expected at most probe_angle_deg "
-                f"({self.probe_angle_deg}): only a probe that counts can be free"
-            )
-        if not 3 <= self.probe_count <= MAX_PROBES:
-            raise ValueError(f"probe_count = {self.probe_count}: expected from 3 to {MAX_PROBES}")
-        for name in _SHORT_TIMES:  # a typo here would stall a run on one probe or one stop
-            if getattr(self, name) > MAX_SHORT_TIME:
-                raise ValueError(f"{name} = {getattr(self, name)}: expected at most {MAX_SHORT_TIME:g} s")
-        if self.edge_time_limit > MAX_EDGE_TIME:
-            raise ValueError(f"edge_time_limit = {self.edge_time_limit}: expected at most {MAX_EDGE_TIME:g}")
-
-
-_MAY_BE_ZERO = frozenset({"wrench_filter_time"})
-"""ExplorerConfig fields for which 0 means "off"; every other number must be positive."""
-
-_SHORT_TIMES = (
-    "probe_duration",
-    "probe_min_duration",
-    "return_duration",
-    "wrench_filter_time",
-    "stop_window",
-    "settle_time",
-)
-"""ExplorerConfig durations of one probe, stop or hold (tenths of a second by default)."""
-MAX_SHORT_TIME = 10.0
-"""[s] most any of :data:`_SHORT_TIMES` may be."""
-MAX_PROBES = 200
-"""Most probes of one search (the defaults: 8 in a plane, at least 14 in three DOFs)."""
-
-
-# -- pure functions ----------------------------------------------------------------------------------
-
-
-def filter_tangent(tangent: FloatArray, increment: FloatArray, gain: float) -> FloatArray:
-    """The spatial filter of Eqs. 5 and 8: ``t ← normalize(t + λ (I − t tᵀ) Δs)``.
-
-    ``tangent`` and ``increment`` are (k,) in scaled coordinates; ``gain`` λ per scaled unit. The
-    projection keeps the filter from changing the norm; it turns t towards the motion.
-
-    Unlike the frames of a recorded path (:mod:`takeapart.primitives.frames`), this filter is not
-    re-initialised when the motion reverses (method.md §3): here t is the direction the explorer drives
-    along, and an increment against it is the part bouncing off a wall or jittering at a stop (about
-    1 % of the steps of a bulb run), which must not turn the follow around; a stop ends the follow.
-    """
-    along = float(tangent @ increment)
-    t = tangent + gain * (increment - along * tangent)
-    n = math.sqrt(float(t @ t))
-    return t / n if n > 0.0 else tangent
-
-
-MIN_PROBES_3D = 14
-"""Fewest probes of a 3-DOF search: with 14 Fibonacci points every direction is within 42° of one."""
-
-
-def probe_directions(k: int, count: int, rng: np.random.Generator) -> FloatArray:
-    """Unit vectors to probe in a k-dimensional subspace (method.md §4: random offset, uniform spacing).
-
-    k = 1: ±1. k = 2: ``count`` angles 2πi/count + a random offset. k = 3: ``max(count, 14)`` points
-    of a Fibonacci sphere turned by a random rotation (with fewer, some directions lie more than the 45°
-    a probe counts in from every probe: 55° with 8, 45° with 12, 42° with 14). k ≥ 4: ± the axes of a
-    random rotation (a cross-polytope: the 2k best-spread directions, spanning the space), then, while
-    fewer than ``count``, the direction farthest from every probe so far among a seeded set of
-    candidates and its opposite; so ``max(count, 2k)`` probes.
-    """
-    if k == 1:
-        return np.array([[1.0], [-1.0]])
-    if k == 2:
-        a = rng.uniform(0.0, 2.0 * math.pi) + 2.0 * math.pi * np.arange(count) / count
-        return np.column_stack([np.cos(a), np.sin(a)])
-    if k == 3:
-        count = max(count, MIN_PROBES_3D)
-        i = np.arange(count) + 0.5
-        z = 1.0 - 2.0 * i / count
-        phi = math.pi * (1.0 + math.sqrt(5.0)) * i
-        rad = np.sqrt(1.0 - z * z)
-        pts = np.column_stack([rad * np.cos(phi), rad * np.sin(phi), z])
-        q, _ = np.linalg.qr(rng.normal(size=(k, k)))
-        out: FloatArray = pts @ q.T
-        return out
-    q, _ = np.linalg.qr(rng.normal(size=(k, k)))
-    probes = np.vstack([q.T, -q.T])
-    if count > 2 * k:
-        candidates = rng.normal(size=(256 * k, k))
-        candidates /= np.linalg.norm(candidates, axis=1, keepdims=True)
-        nearest = np.max(candidates @ probes.T, axis=1)  # cosine to the nearest probe
-        extra: list[FloatArray] = []
-        while len(extra) < count - 2 * k:  # in opposite pairs, as the axes are
-            best = candidates[int(np.argmin(nearest))]
-            for u in (best, -best)[: count - 2 * k - len(extra)]:
-                extra.append(u)
-                nearest = np.maximum(nearest, candidates @ u)
-        probes = np.vstack([probes, extra])
-    return probes
-
-
-def _cluster(
-    displacements: Sequence[FloatArray],
-    pushes: Sequence[FloatArray],
-    angle_deg: float,
-    separation_deg: float,
-) -> list[FloatArray]:
-    """Distinct admissible directions from the successful probes (displacement d and push u each).
-
-    Unit displacements closer than ``angle_deg`` form a group; a group closer than ``separation_deg``
-    to a better-supported one is dropped (a diagonal probe at a junction moves the part partly along
-    both ways and must not become a way of its own). A group's direction is its mean; groups are ranked
-    by support, then by their straightest probe (d most parallel to u: the push went through unbent).
-    """
-    cos_max = math.cos(math.radians(angle_deg))
-    groups: list[list[tuple[FloatArray, float]]] = []
-    for d, u in zip(displacements, pushes, strict=True):
-        unit = d / np.linalg.norm(d)
-        straight = float(unit @ u)
-        for g in groups:
-            mean = np.sum([m for m, _ in g], axis=0)
-            if float(unit @ mean) / float(np.linalg.norm(mean)) >= cos_max:
-                g.append((unit, straight))
-                break
-        else:
-            groups.append([(unit, straight)])
-
-    def support(g: list[tuple[FloatArray, float]]) -> tuple[int, float]:
-        return len(g), max(st for _, st in g)
-
-    cos_sep = math.cos(math.radians(separation_deg))
-    out: list[FloatArray] = []
-    for g in sorted(groups, key=support, reverse=True):
-        mean = np.sum([m for m, _ in g], axis=0)
-        mean = mean / np.linalg.norm(mean)
-        if all(float(mean @ kept) < cos_sep for kept in out):
-            out.append(mean)
-    return out
-
-
-def describe_direction(direction: npt.ArrayLike, search: Sequence[str]) -> str:
-    """A short human name: the dominant DOF with its sign (``"+rz"``), or the components."""
-    d = np.asarray(direction, dtype=np.float64)
-    i = int(np.argmax(np.abs(d)))
-    if abs(d[i]) > 0.9:
-        return f"{'+' if d[i] > 0 else '-'}{search[i]}"
-    return "(" + ", ".join(f"{v:+.2f}{a}" for v, a in zip(d.tolist(), search, strict=True)) + ")"
-
-
-def _ends_on(point: FloatArray, path: FloatArray, tolerance: float) -> bool:
-    """Whether ``point`` lies within ``tolerance`` of the polyline ``path`` (rows are its vertices)."""
-    a, b = path[:-1], path[1:]
-    ab = b - a
-    length2 = np.einsum("ij,ij->i", ab, ab)
-    w = np.clip(np.einsum("ij,ij->i", point - a, ab) / np.maximum(length2, 1e-12), 0.0, 1.0)
-    closest = a + w[:, None] * ab
-    gap = closest - point
-    return bool(np.min(np.einsum("ij,ij->i", gap, gap)) <= tolerance * tolerance)
-
-
-def _angle_between(a: Sequence[float], b: Sequence[float]) -> float:
-    u, v = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
-    c = float(u @ v) / float(np.linalg.norm(u) * np.linalg.norm(v))
-    return math.degrees(math.acos(min(1.0, max(-1.0, c))))
 
 
 def _quat_mul(a: Sequence[float], b: Sequence[float]) -> tuple[float, float, float, float]:
@@ -749,7 +408,7 @@ class CompliantExplorer:
 
     def same_direction(self, a: Direction, b: Direction) -> bool:
         """Whether two directions found at one state are the same action."""
-        return _angle_between(a, b) <= self.config.direction_tolerance_deg
+        return angle_between(a, b) <= self.config.direction_tolerance_deg
 
     # -- measuring and commanding -----------------------------------------------------------------------
 
@@ -1051,12 +710,12 @@ class CompliantExplorer:
             # partly back and partly on, and must neither count as a way on nor outvote one.
             keep = [
                 float(d @ -incoming) / math.sqrt(float(d @ d)) < cos_back
-                and not (came_by is not None and _ends_on(hold + d, came_by, cfg.retrace_tolerance))
+                and not (came_by is not None and ends_on(hold + d, came_by, cfg.retrace_tolerance))
                 for d in found
             ]
             found = [d for d, k in zip(found, keep, strict=True) if k]
             pushed = [u for u, k in zip(pushed, keep, strict=True) if k]
-        dirs = _cluster(found, pushed, cfg.cluster_angle_deg, cfg.separation_angle_deg)
+        dirs = cluster_directions(found, pushed, cfg.cluster_angle_deg, cfg.separation_angle_deg)
         return tuple(tuple(float(x) for x in d) for d in dirs), is_target, len(found)
 
     def _way_back(self, path: FloatArray | None, t: FloatArray) -> Direction:
@@ -1296,7 +955,7 @@ class CompliantExplorer:
             end = self._scaled(self.robot.state())
             self._retrace(scratch)
             self._move_stiffly(hold, scratch, np.asarray(d))
-            back = came_by is not None and _ends_on(end, came_by, tolerance)
+            back = came_by is not None and ends_on(end, came_by, tolerance)
             if outcome == "advanced" and not back:
                 kept.append(d)
         return tuple(kept) if kept else dirs
