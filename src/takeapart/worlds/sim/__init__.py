@@ -21,7 +21,7 @@ MAX_FORCE_NOISE = 5.0
 """[N] the largest standard deviation of the wrist sensor's force noise a scene takes: a real wrist
 sensor's is below 1 N, and at 5 N the default 40 N safety limit is still 8 standard deviations away."""
 MAX_TORQUE_NOISE = 0.25
-"""[N·m] the torque counterpart (the default torque limit 3 N·m is 12 standard deviations away)."""
+"""[N·m] the torque counterpart (the default torque limit 5 N·m is 20 standard deviations away)."""
 
 if TYPE_CHECKING:
     from takeapart.worlds.sim.scene import Scene
