@@ -503,8 +503,6 @@ def recognise_home(robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig
         record); the robot time the probing took (0 when it did not probe).
     """
     cfg = policy.explorer
-    if cfg is None:
-        return False, "no explorer settings to probe with", 0.0
     if len(policy.home) == 2:
         return False, "not probed: the assembled state has two ways, as any point of a corridor", 0.0
     st = robot.state()

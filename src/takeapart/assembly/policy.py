@@ -77,14 +77,18 @@ class AssemblyPolicy:
     goal: Pose
     """The assembled pose (the start state of disassembly) where assembly must end."""
     search: tuple[str, ...]
-    damping_ratio: float = 1.0
-    """ζ of the impedance law the edges were recorded with (the explorer's), replayed with their stiffness."""
-    explorer: ExplorerConfig | None = None
-    """The explorer settings the edges were recorded with: what recognising the assembled state by
-    probing (:func:`~takeapart.assembly.executor.recognise_home`) probes with."""
+    explorer: ExplorerConfig
+    """The explorer settings the edges were recorded with: their damping ratio, and what recognising the
+    assembled state by probing (:func:`~takeapart.assembly.executor.recognise_home`) probes with."""
     home: tuple[Direction, ...] = ()
     """The admissible directions of the assembled state (the start state of disassembly), as the explorer
     found them there; none known: an assembly is judged by its pose alone."""
+
+    @property
+    def damping_ratio(self) -> float:
+        """ζ of the impedance law the edges were recorded with (the explorer's), replayed with their
+        stiffness."""
+        return self.explorer.damping_ratio
 
     @property
     def path_length(self) -> int:
@@ -193,7 +197,6 @@ def assembly_policy(
         path[-1].arrival,
         path[0].origin,
         tuple(path[0].search),
-        config.damping_ratio,
         config,
         tuple(tuple(float(x) for x in d) for d in home),
     )
