@@ -133,3 +133,24 @@ def test_the_safety_limits_have_one_default_for_learning_and_assembly() -> None:
     explorer = inspect.signature(CompliantExplorer).parameters
     for name in ("force_limit", "torque_limit"):
         assert getattr(TaskSection(), name) == getattr(ExecutionConfig(), name) == explorer[name].default
+
+
+@pytest.mark.parametrize(
+    ("cls", "kwargs", "message"),
+    [
+        ("RunSettings", {"episodes": True}, r"episodes = True: expected from 1"),
+        ("RunSettings", {"episodes": 2.5}, r"episodes = 2.5: expected from 1"),
+        ("RunSettings", {"seed": False}, r"seed = False: expected an integer"),
+        ("TaskSection", {"force_limit": True}, r"force_limit = True: expected a finite positive number"),
+        ("TaskSection", {"torque_limit": "5"}, r"torque_limit = '5': expected a finite positive number"),
+    ],
+)
+def test_settings_built_in_python_are_held_to_the_task_file_s_types(
+    cls: str, kwargs: dict, message: str
+) -> None:
+    # The task file coerces its values first; a caller constructing these directly once got a bool
+    # accepted as a count of roll-outs.
+    import takeapart.tasks as tasks
+
+    with pytest.raises(ValueError, match=message):
+        getattr(tasks, cls)(**kwargs)

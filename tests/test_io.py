@@ -179,6 +179,27 @@ def test_a_failed_sync_after_a_rename_undoes_that_rename_too(tmp_path: Path, mon
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.json", "b.json"]
 
 
+@pytest.mark.parametrize("existed", [True, False])
+def test_a_single_file_whose_folder_fails_to_sync_keeps_its_old_content(
+    tmp_path: Path, monkeypatch, existed: bool
+) -> None:
+    # write_atomic once raised "could not write" with the new content already in place
+    import takeapart.io as io_module
+
+    target = tmp_path / "skill.json"
+    if existed:
+        target.write_bytes(b"old")
+
+    def sync(folder: Path) -> None:
+        raise OSError(5, "Input/output error")
+
+    monkeypatch.setattr(io_module, "_sync_folder", sync)
+    with pytest.raises(WriteError, match=r"skill\.json: Input/output error"):
+        write_text_atomic(target, "new")
+    assert (target.read_bytes() if existed else target.exists()) == (b"old" if existed else False)
+    assert sorted(p.name for p in tmp_path.iterdir()) == (["skill.json"] if existed else [])
+
+
 def test_an_undo_that_fails_keeps_the_old_content_aside_and_raises_the_first_error(
     tmp_path: Path, monkeypatch
 ) -> None:

@@ -315,6 +315,21 @@ def test_entries_that_do_not_fit_together_are_refused(skill: Skill, tmp_path: Pa
     def huge_q(body: dict[str, object]) -> None:
         body["q"]["values"][0][0] = 1e300  # type: ignore[index]
 
+    def state_direction(value: object) -> object:
+        def edit(body: dict[str, object]) -> None:
+            body["graph"]["states"][0]["actions"][0]["direction"] = value  # type: ignore[index]
+
+        return edit
+
+    def state_place(value: object) -> object:
+        def edit(body: dict[str, object]) -> None:
+            body["graph"]["states"][0]["place"] = value  # type: ignore[index]
+
+        return edit
+
+    unit = r"direction: .*: expected a unit vector of finite numbers"
+    not_pose = r"states\[0\]\.place: Pose .*: expected 7 numbers"
+
     cases += [  # corrupt in ways a checksum made to fit does not catch (each crashed or hung before)
         (edge_set("dmp", "weights", "dtype", value="int8"), r"an array of dtype 'int8'; expected one of"),
         (signal_data("weights", 1e300), r"'signals'\['force'\]: weights reach 1e\+300; expected at most"),
@@ -325,6 +340,14 @@ def test_entries_that_do_not_fit_together_are_refused(skill: Skill, tmp_path: Pa
         (edge_set("duration", value=1e300), r"entry 'duration' = 1e\+300 s: expected at most 3600 s"),
         (no_states, r"entry 'graph': no states"),
         (huge_q, r"Q table: state 0: a value of 1e\+300; expected within"),
+        # a state's own action directions and places are checked as strictly as an edge's (they were
+        # read with float(): "10" passed for (1, 0), true for 1, a zero vector was kept)
+        (state_direction("10"), unit),
+        (state_direction([True, False]), unit),
+        (state_direction([0.0, 0.0]), unit),
+        (state_direction([5.0, 0.0]), unit),
+        (state_place(["0", 0, 0, 1, 0, 0, 0]), not_pose),
+        (state_place([0, 0, 0, True, 0, 0, 0]), not_pose),
     ]
     for edit, message in cases:
         path = _graph_edited(skill, tmp_path, edit)

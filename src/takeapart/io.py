@@ -72,8 +72,8 @@ def _stage(dest: Path, writer: Callable[[IO[bytes]], None]) -> Path:
     except OSError as exc:
         raise WriteError(exc.errno, exc.strerror or str(exc), str(dest)) from exc
     try:
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual permissions
-        with os.fdopen(fd, "wb") as fh:
+        with os.fdopen(fd, "wb") as fh:  # owns fd from here: closed on any failure below
+            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual permissions
             writer(fh)
             fh.flush()
             os.fsync(fh.fileno())
@@ -83,26 +83,23 @@ def _stage(dest: Path, writer: Callable[[IO[bytes]], None]) -> Path:
     return Path(tmp)
 
 
-def _commit(tmp: Path, dest: Path, renamed: list[Path] | None = None) -> None:
+def _commit(tmp: Path, dest: Path, renamed: list[Path]) -> None:
     """Rename the staged ``tmp`` over ``dest`` (atomic) and flush the folder's entry; ``dest`` joins
     ``renamed`` as soon as it holds the new content (a failed flush after it must still undo it)."""
     try:
         os.replace(tmp, dest)
-        if renamed is not None:
-            renamed.append(dest)
+        renamed.append(dest)
         _sync_folder(dest.parent)
     except OSError as exc:
         raise WriteError(exc.errno, exc.strerror or str(exc), str(dest)) from exc
 
 
 def write_atomic(path: str | os.PathLike[str], writer: Callable[[IO[bytes]], None]) -> Path:
-    """Call ``writer`` on a temporary binary file beside ``path``, then rename it to ``path``."""
+    """Call ``writer`` on a temporary binary file beside ``path``, then rename it to ``path``; on any
+    failure ``path`` keeps its old content (a failed folder sync after the rename undoes it, as in
+    :func:`write_files_atomic`)."""
     dest = Path(path)
-    tmp = _stage(dest, writer)
-    try:
-        _commit(tmp, dest)
-    finally:
-        tmp.unlink(missing_ok=True)  # gone after a rename; removed if the rename failed
+    _write_group([(dest, writer)])
     return dest
 
 
@@ -117,12 +114,17 @@ def write_files_atomic(files: Mapping[Path, bytes]) -> list[Path]:
     undo that fails too, could leave some renamed; each file is whole either way, and an old content
     that could not be put back stays beside it (``.NAME.*.old``), never deleted.
     """
+    return _write_group([(dest, _bytes_writer(data)) for dest, data in files.items()])
+
+
+def _write_group(writers: list[tuple[Path, Callable[[IO[bytes]], None]]]) -> list[Path]:
+    """The all-or-none write of :func:`write_files_atomic`, each file's content written by its writer."""
     staged: list[tuple[Path, Path]] = []
     kept: dict[Path, Path] = {}  # destination -> its old content, kept aside
     renamed: list[Path] = []  # destinations holding new content (until undone)
     try:
-        for dest, data in files.items():
-            staged.append((_stage(dest, _bytes_writer(data)), dest))
+        for dest, writer in writers:
+            staged.append((_stage(dest, writer), dest))
         for _, dest in staged:
             if dest.exists():
                 kept[dest] = _keep_aside(dest)

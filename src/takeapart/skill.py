@@ -29,13 +29,14 @@ import numpy as np
 
 from takeapart import __version__
 from takeapart.config import dataclass_from_mapping
-from takeapart.control.edges import Direction, RecordedEdge
+from takeapart.control.edges import Direction, RecordedEdge, is_direction
 from takeapart.control.explorer_config import ExplorerConfig
 from takeapart.control.probing import describe_direction
 from takeapart.errors import InputError, SkillFileError
 from takeapart.geometry import Pose
 from takeapart.io import write_bytes_atomic
 from takeapart.learning.graph import Codec, DisassemblyGraph
+from takeapart.learning.hierarchical import MAX_Q
 from takeapart.learning.protocol import StateKind
 from takeapart.learning.sarsa import QTable
 from takeapart.primitives import PrimitiveInputError
@@ -85,11 +86,19 @@ def _decode_arrays(obj: Any) -> Any:
     return obj
 
 
+def _decode_direction(value: Any) -> Direction:
+    """A state's action direction: a unit vector, as the explorer reports them and as an edge's own
+    (its dimension, one per searched DOF, is checked against the skill's search in ``_check_graph``)."""
+    if not is_direction(value):
+        raise ValueError(f"{value!r:.60}: expected a unit vector of finite numbers, one per searched DOF")
+    return tuple(float(x) for x in value)
+
+
 EDGE_CODEC: Codec[Pose, Direction, RecordedEdge] = Codec(
     encode_place=lambda p: p.to_list(),
     decode_place=Pose.from_list,
     encode_direction=list,
-    decode_direction=lambda d: tuple(float(x) for x in d),
+    decode_direction=_decode_direction,
     encode_edge=lambda e: _encode_arrays(e.to_dict()),
     decode_edge=lambda d: RecordedEdge.from_dict(_decode_arrays(d)),
 )
@@ -237,8 +246,6 @@ REACH = 2.0
 MAX_FORCING_WEIGHT = 1e9
 """A DMP forcing weight larger than this in magnitude is corrupt: a recorded edge's are below ~1e4
 (τ² p̈ of an edge up to a minute long); near a float's range they would overflow in a roll-out."""
-MAX_Q = 1e9
-"""A Q value larger than this in magnitude is corrupt: the rewards are at most 1e6 in magnitude."""
 
 
 def _check_graph(graph: SkillGraph, q: QTable, search: tuple[str, ...]) -> None:

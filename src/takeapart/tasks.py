@@ -93,8 +93,9 @@ class TaskSection:
             raise ValueError(f"search = {list(self.search)}: a DOF is named twice")
         for name, unit in (("force_limit", "N"), ("torque_limit", "N·m")):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value}: expected a finite positive number [{unit}]")
+            real = isinstance(value, int | float) and not isinstance(value, bool)
+            if not (real and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} = {value!r}: expected a finite positive number [{unit}]")
 
 
 MAX_EPISODES = 10_000
@@ -112,10 +113,15 @@ class RunSettings:
     """Seed of the run's random generator: the same seed gives the same run."""
 
     def __post_init__(self) -> None:
-        if not 1 <= self.episodes <= MAX_EPISODES:
-            raise ValueError(f"episodes = {self.episodes}: expected from 1 to {MAX_EPISODES}")
-        if not 0 <= self.seed <= MAX_SEED:
-            raise ValueError(f"seed = {self.seed}: expected an integer from 0 to 2**64 - 1")
+        # The task file's values are coerced before they get here; a caller in Python is held to the
+        # same types (a bool is not a count, 2.5 roll-outs are none).
+        def integer(value: object) -> bool:
+            return isinstance(value, int) and not isinstance(value, bool)
+
+        if not (integer(self.episodes) and 1 <= self.episodes <= MAX_EPISODES):
+            raise ValueError(f"episodes = {self.episodes!r}: expected from 1 to {MAX_EPISODES}")
+        if not (integer(self.seed) and 0 <= self.seed <= MAX_SEED):
+            raise ValueError(f"seed = {self.seed!r}: expected an integer from 0 to 2**64 - 1")
 
 
 @dataclass(frozen=True)

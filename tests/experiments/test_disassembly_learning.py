@@ -143,3 +143,23 @@ def test_the_skill_records_the_episodes_and_seed_that_ran(results) -> None:
     assert summary_from_results(results)["greedy_path_lengths"] == [
         list(r.greedy_path_lengths) for r in results.runs
     ]
+
+
+def test_a_maze_task_s_start_cell_is_every_run_s_start_on_either_world() -> None:
+    # The point mass once ignored [scene] start_cell (the layout's first corridor cell instead), while
+    # the skill and the summary claimed nothing or the task's cell.
+    task = task_from_dict(
+        {
+            "task": {"scene": "maze", "search": ["x", "y"]},
+            "scene": {"start_cell": [4, 4]},
+            "learning": {"max_actions": 4},
+        }
+    )
+    results = learn_task(task, runs=2, episodes=1, seed=0, jobs=1, world="pointmass")
+    assert [r.start for r in results.runs] == [(4.0, 4.0), (4.0, 4.0)]
+    skill = results.runs[0].skill
+    assert skill is not None
+    pitch = task.scene.cell_size
+    x, y = skill.graph.states[0].place.position[:2]
+    assert (x, y) == pytest.approx((4 * pitch, -4 * pitch), abs=1e-3)
+    assert summary_from_results(results)["start"] == [[4.0, 4.0], [4.0, 4.0]]

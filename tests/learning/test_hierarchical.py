@@ -450,7 +450,9 @@ def test_reset_to_another_start_is_refused() -> None:
         ("alpha", 0.0),
         ("alpha", 1.5),
         ("gamma", 0.0),
+        ("gamma", 1.0),  # Eq. 2: 0 < γ < 1; with γ = 1 the values have no bound (a failing loop grows them)
         ("gamma", 2.0),
+        ("gamma", 1 - 1e-9),  # 10 / (1 − γ) = 1e10: beyond what a skill file may hold
         ("epsilon", -0.1),
         ("epsilon", 1.1),
         ("reward_target", float("nan")),
@@ -592,3 +594,20 @@ def test_a_way_back_that_is_not_one_of_the_directions_is_refused() -> None:
     learner = HierarchicalLearner(Stray("S", *_bayonet_graph()), cfg, np.random.default_rng(0))
     with pytest.raises(TakeapartError, match=r"the way back 'sideways', which is not one of its directions"):
         learner.run_episode()
+
+
+def test_values_stay_within_the_bound_the_config_promises() -> None:
+    # The skill file refuses |Q| > MAX_Q as corrupt, so the learner must never write one: a start whose
+    # every way fails, under the largest rewards and γ the config accepts, still keeps within
+    # max |r| / (1 − γ). (With γ = 1, once accepted, one episode took Q to −1.25e9.)
+    from takeapart.learning.hierarchical import MAX_Q
+
+    gamma = 0.998
+    config = dict(reward_failure=-1e6, reward_penalty=-1e6, reward_target=1e6, gamma=gamma, alpha=0.5)
+    world = fork_world()
+    world.failing.update({("A", "right"), ("A", "left")})
+    lrn = learner(world, 0, max_failures=5000, max_actions=10_000, **config)
+    lrn.learn(1)
+    worst = max(abs(v) for s in range(len(lrn.graph.states)) for v in lrn.q.row(s))
+    assert worst > 1e8  # the failures did drive the values far below the rewards
+    assert worst <= 1e6 / (1 - gamma) <= MAX_Q

@@ -323,3 +323,9 @@ def test_grid_graph_round_trips_through_json_exactly() -> None:
     data["states"][0]["place"] = [4, "0"]
     with pytest.raises(InputError, match="grid cell"):
         DisassemblyGraph.from_dict(data, GRID_CODEC)
+
+
+@pytest.mark.parametrize("loops", [-1, 1.5, True])
+def test_generate_maze_refuses_a_bad_loop_count(loops: object) -> None:
+    with pytest.raises(InputError, match=r"generate_maze: loops=.*, expected an integer >= 0"):
+        generate_maze(3, 3, np.random.default_rng(0), loops=loops)  # type: ignore[arg-type]

@@ -25,7 +25,7 @@ from takeapart.learning.protocol import StateKind
 from takeapart.primitives.dmp import CartesianDMP, default_n_kernels
 from takeapart.primitives.rbf import PhaseSignal
 
-__all__ = ["SIGNALS", "Direction", "EdgeSamples", "RecordedEdge", "iter_edges"]
+__all__ = ["SIGNALS", "Direction", "EdgeSamples", "RecordedEdge", "is_direction", "iter_edges"]
 
 FloatArray = NDArray[np.float64]
 
@@ -208,12 +208,24 @@ def _numbers(value: Any, label: str, expected: str) -> list[float]:
     return [float(x) for x in items]
 
 
+def is_direction(value: Any, k: int | None = None) -> bool:
+    """Whether ``value`` is a :data:`Direction`: a flat list of finite real numbers (``k`` of them if
+    given) of unit length."""
+    flat = isinstance(value, np.ndarray) and value.ndim == 1
+    if not (flat or (isinstance(value, Sequence) and not isinstance(value, str | bytes))):
+        return False
+    items = list(value)
+    if not items or not all(_is_number(x) and math.isfinite(float(x)) for x in items):
+        return False
+    norm = math.sqrt(sum(float(x) ** 2 for x in items))
+    return (k is None or len(items) == k) and math.isclose(norm, 1.0, abs_tol=1e-6)
+
+
 def _edge_direction(value: Any, k: int, label: str) -> Direction:
-    expected = f"expected a unit vector of {k} finite numbers (one per searched DOF)"
-    v = _numbers(value, label, expected)
-    if len(v) != k or not math.isclose(math.sqrt(sum(x * x for x in v)), 1.0, abs_tol=1e-6):
+    if not is_direction(value, k):
+        expected = f"expected a unit vector of {k} finite numbers (one per searched DOF)"
         raise InputError(f"edge: entry {label} = {_shown(value)}: {expected}")
-    return tuple(v)
+    return tuple(float(x) for x in value)
 
 
 def _edge_directions(value: Any, k: int, name: str) -> tuple[Direction, ...]:

@@ -203,7 +203,7 @@ def build_robot(task: Any, world: str, *, start_cell: tuple[int, int] | None, se
             # The pin's free space in a groove of the sim scene: 2 × clearance across.
             geometry = pm.grid_maze(
                 layout.rows,
-                start_cell=start_cell,
+                start_cell=scene_params.start_cell,
                 pitch=scene_params.cell_size,
                 corridor=2.0 * scene_params.clearance,
             )
@@ -431,10 +431,16 @@ def learn_task(
         raise InputError(f"world {world!r}: expected one of {', '.join(WORLDS)}")
     seeds = [int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(runs)]
     starts: list[tuple[int, int] | None] = [None] * runs
-    if task.task.scene == "maze" and getattr(task.scene, "start_cell", None) is None:
-        cells = _start_cells(task)
-        rng = np.random.default_rng(seed)
-        starts = [cells[int(i)] for i in rng.integers(len(cells), size=runs)]
+    if task.task.scene == "maze":
+        # The task's start cell for every run, else a random corridor cell per run (the layout's S is not
+        # used: as `takeapart maze`, whose --start defaults to random). Every maze run knows its cell.
+        fixed = task.scene.start_cell
+        if fixed is not None:
+            starts = [tuple(fixed)] * runs
+        else:
+            cells = _start_cells(task)
+            rng = np.random.default_rng(seed)
+            starts = [cells[int(i)] for i in rng.integers(len(cells), size=runs)]
     calls = [
         dict(
             index=i,

@@ -46,8 +46,11 @@ E = TypeVar("E")
 
 
 MAX_VALUE = 1e6
-"""Largest magnitude of a reward or an initial value: Q stays far from overflow over any episode (the
-defaults are ±10)."""
+"""Largest magnitude of a reward or an initial value (the defaults are ±10)."""
+MAX_Q = 1e9
+"""Largest magnitude a Q value can reach. Each update of Eq. 2 moves Q(s, a) a fraction α ≤ 1 of the way
+to r + γ Q′, so by induction no value ever leaves ±max(|Q₀|, max |r| / (1 − γ)); a configuration
+whose bound exceeds this is refused, and a skill file holding a larger value is corrupt."""
 
 
 @dataclass(frozen=True)
@@ -57,7 +60,8 @@ class LearningConfig:
     alpha: float = 0.5
     """Learning gain α of Eq. 2, in (0, 1]."""
     gamma: float = 0.9
-    """Discount factor γ of Eq. 2, in (0, 1]."""
+    """Discount factor γ of Eq. 2, in (0, 1) as the paper has it; with the rewards it bounds every value
+    (``MAX_Q``)."""
     epsilon: float = 0.05
     """Exploration rate ε of Eq. 3, in [0, 1] (the paper: 5 %)."""
     reward_target: float = 10.0
@@ -108,8 +112,8 @@ class LearningConfig:
                 raise bad(name, "an integer >= 1")
         if not 0.0 < self.alpha <= 1.0:
             raise bad("alpha", "a number in (0, 1]")
-        if not 0.0 < self.gamma <= 1.0:
-            raise bad("gamma", "a number in (0, 1]")
+        if not 0.0 < self.gamma < 1.0:
+            raise bad("gamma", "a number in (0, 1)")
         if not 0.0 <= self.epsilon <= 1.0:
             raise bad("epsilon", "a number in [0, 1]")
         back = self.initial_q_way_back
@@ -120,6 +124,13 @@ class LearningConfig:
             or abs(back) > MAX_VALUE
         ):
             raise bad("initial_q_way_back", f"a number within ±{MAX_VALUE:g} or none")
+        reward = max(abs(self.reward_target), abs(self.reward_penalty), abs(self.reward_failure))
+        if reward / (1.0 - self.gamma) > MAX_Q:
+            raise bad(
+                "gamma",
+                f"max |reward| / (1 - gamma) within ±{MAX_Q:.0e}, the bound of every value (with rewards "
+                f"up to {reward:g} it is {reward / (1.0 - self.gamma):.3g})",
+            )
 
     def to_dict(self) -> dict[str, Any]:
         """The fields as plain data (the ``[learning]`` table of a task file)."""

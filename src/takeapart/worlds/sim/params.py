@@ -202,8 +202,9 @@ class MazeSceneParams:
     wall_height: float = 0.015
     """Height [m] of the walls above the plate."""
     start_cell: tuple[int, int] | None = None
-    """(row, col) of the start, row 0 the file's first line; default the layout's ``S``, else the corridor
-    cell farthest from the exit."""
+    """(row, col) of the start, row 0 the file's first line. None: ``takeapart learn`` draws a random
+    corridor cell for each run (and records it in the skill), while a scene built directly (``render``)
+    starts at the layout's ``S``, else at the corridor cell farthest from the exit."""
     offset: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     """Where the plate really is relative to its nominal pose (dx, dy, dz [m], rz [deg]); the robot is not
     told (a deterministic perturbation)."""
