@@ -586,3 +586,91 @@ def test_a_part_that_is_not_home_is_not_recognised(home_policy: AssemblyPolicy) 
     corridor = dataclasses.replace(home_policy, home=((0.0, 1.0), (0.0, -1.0)))
     outcome = recognise_home(mid, corridor, config)  # it allows both ways: it would "match"
     assert outcome == (False, "not probed: the assembled state has two ways, as any point of a corridor", 0.0)
+
+
+class _ScriptedRobot:
+    """A robot that is where its set point is and feels a wrench scripted in time: the executor's rules
+    alone, without contact dynamics."""
+
+    dt = 1e-3
+
+    def __init__(self, force_at: object) -> None:
+        self.force_at = force_at
+        self.time = 0.0
+        self.position = np.zeros(3)
+        self.quaternion = np.array([1.0, 0.0, 0.0, 0.0])
+        self.force = np.zeros(3)
+        self.held: list[bool] = []  # per step: the set point as the step before (a hold)
+
+    def reset(self, tcp_pose: Pose | None = None):  # type: ignore[no-untyped-def]
+        self.time = 0.0
+        return self.state()
+
+    def state(self):  # type: ignore[no-untyped-def]
+        from takeapart.control.robot import RobotState
+
+        zero = np.zeros(3)
+        p, q = self.position.copy(), self.quaternion.copy()
+        return RobotState(self.time, p, q, zero, zero, self.force, zero)
+
+    def command(self, cmd) -> None:  # type: ignore[no-untyped-def]
+        self.held.append(bool(np.array_equal(cmd.position, self.position)))
+        self.position, self.quaternion = np.array(cmd.position), np.array(cmd.quaternion)
+
+    def step(self):  # type: ignore[no-untyped-def]
+        self.time += self.dt
+        self.force = np.array([self.force_at(self.time), 0.0, 0.0])  # type: ignore[operator]
+        return self.state()
+
+
+def _line_policy(duration: float = 2.0, samples: int = 200) -> AssemblyPolicy:
+    """One edge: 50 mm straight up over ``duration`` s (disassembly), zero reference wrench."""
+    from takeapart.assembly.policy import AssemblyEdge
+    from takeapart.primitives.dmp import CartesianDMP
+
+    t = np.linspace(0.0, duration, 2001)
+    p = np.zeros((t.size, 3))
+    p[:, 2] = 0.05 * (0.5 - 0.5 * np.cos(np.pi * t / duration))
+    forward = CartesianDMP.fit(t, p, np.tile([1.0, 0.0, 0.0, 0.0], (t.size, 1)))
+    frames = np.tile(np.eye(3), (samples, 1, 1))
+    edge = AssemblyEdge(
+        0,
+        forward,
+        forward.reversed(),
+        frames,
+        frames.copy(),
+        np.tile([2000.0, 200.0, 200.0, 10.0, 1.0, 1.0], (samples, 1)),
+        np.zeros((samples, 6)),
+        Pose.of(forward.start_position, forward.start_quaternion),
+        Pose.of(forward.goal_position, forward.goal_quaternion),
+    )
+    return AssemblyPolicy((edge,), edge.arrival, edge.origin, ("z",), ExplorerConfig())
+
+
+def test_a_wrench_still_at_the_limit_after_a_back_off_gives_up_instead_of_retrying() -> None:
+    # Someone leans 60 N on the part from t = 1 s on: the back-off at the limit cannot move away from
+    # it. A retry into it once backed off again at its first step, three times in 1.5 s, and only the
+    # last retry gave up.
+    config = ExecutionConfig(recognise_home=False)
+    robot = _ScriptedRobot(lambda t: 0.0 if t < 1.0 else min(60.0, 200.0 * (t - 1.0)))
+    robot.position = np.asarray(_line_policy().start.position, dtype=float)
+    result = assemble(robot, _line_policy(), config)  # type: ignore[arg-type]
+    assert not result.success
+    assert "still at the safety limit after backing off for 0.5 s" in result.reason
+    assert [e.kind for e in result.events if e.kind != "slowdown"] == ["backoff", "giveup"]
+
+
+def test_a_retry_holds_the_edge_s_end_for_the_whole_settle_time() -> None:
+    # A push that rises below the limit while the robot holds the edge's end backs it off; the retry
+    # reaches the end again and must hold it for settle_time, not what was left of it (0.14 s of 0.3).
+    config = ExecutionConfig(recognise_home=False)
+    policy = _line_policy()
+    robot = _ScriptedRobot(lambda t: 38.0 * (t - 2.02) / 0.23 if 2.02 <= t < 2.25 else 0.0)
+    robot.position = np.asarray(policy.start.position, dtype=float)
+    result = assemble(robot, policy, config)  # type: ignore[arg-type]
+    assert result.success, result.reason
+    kinds = [e.kind for e in result.events]
+    assert "backoff" in kinds
+    assert "retry" in kinds
+    hold = list(itertools.takewhile(bool, reversed(robot.held)))
+    assert len(hold) >= round(config.settle_time / robot.dt) - 1, len(hold)

@@ -28,7 +28,7 @@ def test_the_worst_random_casing_displacement_is_checked_too() -> None:
 
 def test_each_trial_draws_its_own_perturbations_from_the_seed() -> None:
     """Trials ≥ 0 draw from (seed, trial): the same pair the same scene, another trial or seed
-    another one; trial -1 (the ILC cycles) is the deterministic scene with only the offset."""
+    another one; trials -1, -2, ... (the ILC cycles) are the deterministic scene with only the offset."""
     perturb = Perturbations(grasp=0.0005, casing=0.0005, casing_deg=1.0, friction=(0.3, 0.9), sensor=0.5)
 
     def drawn(seed: int, trial: int) -> tuple[object, ...]:
@@ -44,6 +44,23 @@ def test_each_trial_draws_its_own_perturbations_from_the_seed() -> None:
     assert p.offset == (0.0005, 0.0, 0.0, 1.0)
     assert p.grasp_offset == BulbSceneParams().grasp_offset
     assert p.force_noise == BulbSceneParams().force_noise
+
+
+def test_a_noisy_sensor_gives_every_ilc_cycle_and_every_trial_noise_of_its_own() -> None:
+    # The scene's noise seed was used as it was: the same noise in every ILC cycle (a repeating
+    # disturbance the ILC learns as if it were the casing's) and, without perturbations, in every trial.
+    noisy = BulbSceneParams(force_noise=0.5, torque_noise=0.01)
+
+    def noise_seed(factory: object, trial: int) -> int:
+        return int(factory(trial).scene.params.noise_seed)  # type: ignore[operator]
+
+    factory = sim_factory("bulb", noisy, seed=5)
+    seeds = [noise_seed(factory, t) for t in (-1, -2, -3, 0, 1)]
+    assert len(set(seeds)) == len(seeds)
+    assert seeds == [noise_seed(sim_factory("bulb", noisy, seed=5), t) for t in (-1, -2, -3, 0, 1)]
+    assert noise_seed(sim_factory("bulb", noisy, seed=6), -1) != seeds[0]
+    quiet = sim_factory("bulb", BulbSceneParams(), seed=5)  # no noise: the scene exactly as given
+    assert noise_seed(quiet, -2) == noise_seed(quiet, 3) == BulbSceneParams().noise_seed
 
 
 class _Recorder:
@@ -105,7 +122,9 @@ def test_a_push_leaves_the_scene_alone_and_the_others_keep_what_the_skill_had() 
         BulbSceneParams(), force_noise=0.5, torque_noise=0.01, grasp_offset=(2e-4, 0, 0)
     )
     alone = sim_factory("bulb", stored, perturbations=Perturbations(push=45.0), seed=3)(0).scene.params
-    assert alone == stored
+    # all of the scene as the skill had it; only the noisy sensor's seed is the trial's own
+    assert alone.noise_seed != stored.noise_seed
+    assert dataclasses.replace(alone, noise_seed=stored.noise_seed) == stored
     drawn = Perturbations(grasp=5e-4, casing=5e-4, casing_deg=1.0)
     given = (3e-4, -1e-4, 0.0, 0.5)  # --offset
     bare = dataclasses.replace(stored, grasp_offset=(0.0, 0.0, 0.0))

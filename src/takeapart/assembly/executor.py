@@ -76,7 +76,8 @@ class ExecutionConfig:
     max_retries: int = 3
     """Back-offs allowed per edge; one more gives up (0: give up at the first)."""
     force_limit: float = 40.0
-    """[N] safety limit: an immediate back-off (and, after the retries, the give-up)."""
+    """[N] safety limit: an immediate back-off (and, after the retries, the give-up); a wrench still past
+    a limit when a back-off ends gives up at once, never retries into it."""
     torque_limit: float = 5.0
     """[N·m] safety limit (the default of a task's ``[task] torque_limit``, which says why)."""
     settle_time: float = 0.3
@@ -395,6 +396,20 @@ def _run_edge(
                 other.step(state, dt, 1.0)
             backoff_left -= dt
             if backoff_left <= 0.0:
+                if over:
+                    # Backed away and still at the limit: whatever holds the part there is not the motion
+                    # the back-off undid, and a retry into it would back off again at its first step (the
+                    # retries spent on one push in milliseconds). Stop, as a replay stops at the limit.
+                    reason = _give_up(
+                        run,
+                        edge,
+                        i,
+                        f"edge {edge.index}: gave up at phase progress {s:.2f}: still at the safety limit "
+                        f"after backing off for {cfg.backoff_time:g} s ({f_mag:.1f} N, {m_mag:.2f} N·m)",
+                        "giveup",
+                        s,
+                    )
+                    break
                 # The retry passes again over what the aborted try measured beyond here: keep only the
                 # pass that goes on (the ILC learns from it, not from the jam it backed away from).
                 state = other.switch_state(state, to=own)
@@ -407,6 +422,7 @@ def _run_edge(
                 nu_cap *= cfg.retry_slowdown
                 nu = min(law, nu_cap)
                 history = [math.inf] * window
+                settle_left = cfg.settle_time  # a back-off from the end's hold: the retry holds it whole
                 run.events.append(Event("retry", run.time, edge.index, s, f_mag))
             continue
         if s_own >= 1.0:

@@ -33,7 +33,9 @@ from takeapart.worlds.sim import MAX_FORCE_NOISE
 FloatArray = NDArray[np.float64]
 
 RobotFactory = Callable[[int], Robot]
-"""``factory(trial) -> Robot``: trial −1 is the deterministic scene of the ILC cycles, 0… the trials."""
+"""``factory(trial) -> Robot``: trials 0, 1, … are the trials; −1 − c is ILC cycle c's scene, the
+deterministic one (its noise, if the sensor has any, a fresh draw of its own: noise the same in every
+cycle would be a repeating disturbance the ILC could learn)."""
 
 Disturbance = Callable[[Robot, int, float], dict[str, Any]]
 """``disturbance(robot, trial, duration) -> description``: called as trial ``trial``'s assembly starts
@@ -234,7 +236,7 @@ def run_experiment(
     cycle_truth: list[tuple[float, float | None] | None] = []
     profiles: list[FloatArray] = []
     for cycle in range(ilc_cycles + 1):
-        robot = factory(-1)
+        robot = factory(-1 - (prior_cycles + cycle))  # a continued ILC draws on, not again
         _, blocked = take_apart(robot, policy, exe)
         if blocked:
             raise StartError(f"ILC cycle {cycle}: cannot start an assembly: {blocked}")
@@ -615,6 +617,11 @@ def sim_factory(
             if perturb.friction is not None:
                 changes["friction"] = float(rng.uniform(*perturb.friction))
             p = dataclasses.replace(p, **changes)
+        elif p.force_noise or p.torque_noise:
+            # The scene's own sensor noise, drawn afresh for each trial and each ILC cycle (its seed
+            # once the scene's, the same noise every time): streams (seed, trial, 2) and (seed, cycle, 3).
+            stream = [seed, trial, 2] if trial >= 0 else [seed, -1 - trial, 3]
+            p = dataclasses.replace(p, noise_seed=int(np.random.default_rng(stream).integers(2**31)))
         return PandaRobot(build_scene(scene, p))
 
     return make
