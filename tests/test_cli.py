@@ -66,6 +66,15 @@ def test_unknown_command_is_one_line_exit_2() -> None:
             "[scene] layout = 'a\\x00b': expected text without a NUL character",
         ),
         ("[scene]\ninsert_depth = inf", "[scene] insert_depth = inf: expected a finite number"),
+        # integers beyond the floats: an OverflowError's traceback, or (max_actions) a skill written that
+        # its reader refuses
+        (
+            "[explorer]\nmax_bends = 1" + "0" * 400,
+            "[explorer] max_bends = 100000000000... (401 digits): expected an integer within ±(2**64 - 1)",
+        ),
+        ("[scene]\npins = " + str(2**64), "[scene] pins = 18446744073709551616: expected an integer within"),
+        ("[learning]\nmax_actions = 1" + "0" * 400, "[learning] max_actions = 100000000000... (401 digits)"),
+        ("[scene]\nfriction = 1" + "0" * 400, "[scene] friction = 100000000000... (401 digits): expected a"),
         ("[scene]\ndead_end_angle_deg = nan", "[scene] dead_end_angle_deg = nan: expected a finite number"),
         ("[scene]\nforce_noise = nan", "[scene] force_noise = nan: expected a finite number"),
         ("[scene]\nforce_noise = inf", "[scene] force_noise = inf: expected a finite number"),
@@ -280,6 +289,21 @@ def test_other_os_errors_and_memory_errors_are_one_line(
 
     monkeypatch.setattr(render, "run", huge)
     assert "out of memory" in one_line_error(capsys, "render", "bulb", "--out", "x.png")
+
+
+def test_an_unknown_rendering_backend_is_one_line(tmp_path: Path) -> None:
+    # MuJoCo raises a RuntimeError as it is imported (a traceback, exit 1, before)
+    import os
+
+    env = {**os.environ, "MUJOCO_GL": "foo"}
+    command = [sys.executable, "-m", "takeapart", "render", "bulb", "--out", str(tmp_path / "x.png")]
+    proc = subprocess.run(command, capture_output=True, text=True, env=env, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.splitlines() == [
+        "takeapart render: error: invalid value for environment variable MUJOCO_GL: foo; "
+        "expected egl (the default here), osmesa or glfw"
+    ]
+    assert not (tmp_path / "x.png").exists()
 
 
 @pytest.mark.parametrize(

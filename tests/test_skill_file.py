@@ -197,6 +197,8 @@ def test_a_bad_ilc_correction_is_refused_at_load(skill: Skill, tmp_path: Path) -
     good = ForceILC.zeros(2).to_dict()
     cases = [
         ({**good, "cycles": -1}, "entry 'ilc': cycles = -1: expected a non-negative integer"),
+        # read, it once made the next cycle write a number the reader refuses (309 digits)
+        ({**good, "cycles": 10**308 - 1}, "entry 'ilc': cycles = 999999999999... (308 digits): expected a"),
         ({**good, "config": {**good["config"], "gain": 5.0}}, "entry 'ilc': config: gain = 5.0"),
         ({**good, "config": {"gian": 0.5}}, "entry 'ilc': config: unknown key 'gian'"),
         ({**good, "position": [[1, 2]]}, "entry 'ilc': position: shape [1, 2], expected [edges, 200, 3]"),

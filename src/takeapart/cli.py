@@ -92,6 +92,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:  # a file or folder the command cannot use (io.WriteError names the destination)
         sys.stderr.write(f"takeapart {args.command}: error: {_os_error(exc)}\n")
         return EXIT_USAGE
+    except RuntimeError as exc:
+        if "MUJOCO_GL" not in str(exc):
+            raise
+        # MuJoCo refuses an unknown rendering backend as it is imported, whatever the command renders
+        sys.stderr.write(
+            f"takeapart {args.command}: error: {exc}; expected egl (the default here), osmesa or glfw\n"
+        )
+        return EXIT_USAGE
     except MemoryError:
         sys.stderr.write(
             f"takeapart {args.command}: error: out of memory; expected smaller --runs, --episodes or sizes\n"

@@ -35,6 +35,11 @@ class _NotFinite(Exception):
     """A float field was given NaN or an infinity (not a TypeError: a union must not try its next arm)."""
 
 
+class _TooLarge(Exception):
+    """An integer beyond ±MAX_SEED: no count, seed or size of this project is that large, and a file the
+    run writes must be able to hold it (a float field: beyond the floats is :class:`_NotFinite`)."""
+
+
 def _as_written(value: Any) -> str:
     """A value as a task file spells it: ``true``/``false``, not Python's ``True``/``False``."""
     if isinstance(value, bool):
@@ -42,6 +47,15 @@ def _as_written(value: Any) -> str:
     if isinstance(value, list | tuple):
         return "[" + ", ".join(_as_written(v) for v in value) + "]"
     return repr(value)
+
+
+def _shortened(value: Any) -> str:
+    """:func:`_as_written`, a number of hundreds of digits cut to its first ones and its length."""
+    text = _as_written(value)
+    if len(text) <= 40:
+        return text
+    unit = "digits" if isinstance(value, int) else "characters"
+    return f"{text[:12]}... ({len(text)} {unit})"
 
 
 def _type_name(tp: Any) -> str:
@@ -88,6 +102,8 @@ def _coerce(value: Any, tp: Any) -> Any:
     if tp is int:
         if isinstance(value, bool) or not isinstance(value, int):
             raise TypeError
+        if abs(value) > MAX_SEED:
+            raise _TooLarge
         return value
     if tp is bool or tp is str:
         if not isinstance(value, tp):
@@ -157,7 +173,11 @@ def _build(cls: type[T], table: Mapping[str, Any], *, where: str, kind: str, fol
             raise ConfigError(f"{where} {key} = {_as_written(value)}: expected {_type_name(tp)}") from None
         except _NotFinite:
             finite = "finite numbers" if isinstance(value, list | tuple) else "a finite number"
-            raise ConfigError(f"{where} {key} = {_as_written(value)}: expected {finite}") from None
+            raise ConfigError(f"{where} {key} = {_shortened(value)}: expected {finite}") from None
+        except _TooLarge:
+            raise ConfigError(
+                f"{where} {key} = {_shortened(value)}: expected an integer within ±(2**64 - 1)"
+            ) from None
         meta = fields[key].metadata
         if isinstance(value, str) and "\x00" in value:
             raise ConfigError(f"{where} {key} = {value!r}: expected text without a NUL character")
