@@ -76,6 +76,20 @@ def test_a_search_that_cannot_free_the_part_says_so() -> None:
     assert "x y" in r.statement
 
 
+def test_a_search_whose_every_way_ends_in_a_dead_end_stops_and_says_so() -> None:
+    # The bulb turned only about z: the turn reaches the junction's far side, a dead end, and back; the
+    # lift out is not searched. With the default max_actions (10 000) each roll-out once shuttled
+    # between the start and the dead end to the end (about 14 h on the simulated Panda, for a maze
+    # searched in z alone); now a roll-out stops once nothing is left to explore.
+    task = task_from_dict({"task": {"scene": "bulb", "search": ["rz"]}})
+    assert task.learning.max_actions == 10_000
+    r = learn_task(task, runs=1, episodes=3, seed=0, world="pointmass").runs[0]
+    assert not r.success
+    assert "cannot be reached: every way in the searched DOFs was explored" in r.statement
+    assert r.actions[0] < 20
+    assert r.actions[1:] == (0, 0)
+
+
 def test_plots_draw(results) -> None:
     assert plot_learning_curve(results).axes
     assert plot_state_graph(results).axes

@@ -302,14 +302,39 @@ def test_arrivals_are_matched_by_the_lower_levels_own_same_place() -> None:
 
 
 def test_max_actions_ends_an_episode_without_a_target() -> None:
+    # The way to the target always fails but is never dropped: something is left to try, for ever.
     world = ToyWorld(
         start="A",
-        links={"A": {"x": ("B", 1)}, "B": {"y": ("A", 1)}},
-        kinds={"A": StateKind.START, "B": StateKind.DECISION},
+        links={"A": {"x": ("B", 1), "t": ("T", 1)}, "B": {"y": ("A", 1)}},
+        kinds={"A": StateKind.START, "B": StateKind.DECISION, "T": StateKind.TARGET},
+        failing={("A", "t")},
     )
-    stats = learner(world, max_actions=25).run_episode()
+    stats = learner(world, max_actions=25, max_failures=1000).run_episode()
     assert stats.actions == 25
     assert not stats.reached_target
+
+
+def test_an_episode_ends_once_nothing_is_left_to_explore_and_no_target_is_known() -> None:
+    # A search that cannot free the part: two states that lead only to each other. Once both ways are
+    # explored no choice can get out; the episode spent its max_actions (10 000 by default: hours on
+    # a robot) shuttling between them before.
+    world = ToyWorld(
+        start="A",
+        links={"A": {"x": ("B", 1)}, "B": {"y": ("A", 1), "z": ("P", 1)}},
+        kinds={"A": StateKind.START, "B": StateKind.DECISION, "P": StateKind.PENALTY},
+    )
+    lrn = learner(world, 0)
+    first = lrn.run_episode()
+    assert not first.reached_target
+    assert first.actions < 10  # every way explored (the dead end's back included), then it stops
+    assert {entry[1:] for entry in world.log if entry[0] == "explore"} == {("A", "x"), ("B", "y"), ("B", "z")}
+    assert lrn.exhausted
+    assert lrn.run_episode().actions == 0  # and every later episode stops at once
+    # a way found later (a probe that missed it) opens the search again
+    world.links["A"]["t"] = ("T", 1)
+    world.kinds["T"] = StateKind.TARGET
+    assert any(lrn.run_episode().reached_target for _ in range(20))
+    assert not lrn.exhausted
 
 
 def test_greedy_path_is_undetermined_through_an_unexplored_best_action() -> None:

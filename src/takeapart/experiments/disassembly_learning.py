@@ -242,10 +242,16 @@ def _statement(task: Any, learner: HierarchicalLearner[Any, Any, Any], stats: Se
             f"no admissible direction at the start in the searched DOFs ({search}): the part cannot "
             "move there, so this search cannot take it apart"
         )
-    if not any(s.kind is StateKind.TARGET for s in learner.graph.states):
+    if learner.exhausted:
         return (
-            f"the target (free motion in {search}) was not found in {len(stats)} roll-outs: every way "
-            "explored in the searched DOFs ends in a dead end or fails"
+            f"the target (free motion in {search}) cannot be reached: every way in the searched DOFs "
+            "was explored, and each ends in a dead end or fails"
+        )
+    if not any(s.kind is StateKind.TARGET for s in learner.graph.states):
+        n = len(stats)
+        return (
+            f"the target (free motion in {search}) was not found in {n} roll-out{'s' if n != 1 else ''} "
+            f"of at most {learner.config.max_actions} actions; some ways were not explored yet"
         )
     last = stats[-1]
     return f"the last roll-out did not reach the target ({last.actions} actions, {last.failures} failed)"

@@ -191,11 +191,22 @@ class HierarchicalLearner(Generic[P, D, E]):
         self._rewards = {StateKind.TARGET: config.reward_target, StateKind.PENALTY: config.reward_penalty}
         # The directions last merged into each state (see _merge).
         self._merged: dict[int, tuple[D, ...]] = {}
+        # Whether a target is known, and how many actions are neither explored nor dropped: with no
+        # target and nothing left to explore no episode can get out (see run_episode).
+        self._target_known = any(st.kind is StateKind.TARGET for st in self.graph.states)
+        self._unexplored = sum(
+            a.direction is not None and a.destination is None and not a.dropped
+            for st in self.graph.states
+            for a in st.actions
+        )
 
     # -- one episode ---------------------------------------------------------------------------------
 
     def run_episode(self) -> EpisodeStats:
-        """Run one episode from the start until the target, ``max_actions``, or no action is left."""
+        """Run one episode from the start until the target, ``max_actions``, or no action is left; or
+        until no target is known and every action of every state is explored or dropped, from where
+        no choice can get out (a search that cannot free the part, which would otherwise spend its
+        ``max_actions`` shuttling between the dead ends it knows)."""
         cfg = self.config
         states, lower, q = self.graph.states, self.lower, self.q  # the loop below is the hot path
         n_states_before = len(states)
@@ -209,6 +220,8 @@ class HierarchicalLearner(Generic[P, D, E]):
         incoming: tuple[E, int] | None = None
         a = self._choose(s)
         while a is not None and actions < cfg.max_actions:
+            if self.exhausted:
+                break
             state = states[s]
             action = state.actions[a]
             if action.direction is None:  # "back", the only action of a penalty state
@@ -239,9 +252,11 @@ class HierarchicalLearner(Generic[P, D, E]):
                 # the episode ends below): the same state, a cost, and a strike.
                 failures += 1
                 action.failures += 1
-                if action.failures >= cfg.max_failures:
+                if action.failures >= cfg.max_failures and not action.dropped:
                     action.dropped = True
                     self._with_dropped.add(s)
+                    if action.direction is not None and action.destination is None:
+                        self._unexplored -= 1
                 s_next, r = s, cfg.reward_failure
             else:
                 if action.direction is None:
@@ -297,6 +312,12 @@ class HierarchicalLearner(Generic[P, D, E]):
 
     # -- the learned policy --------------------------------------------------------------------------
 
+    @property
+    def exhausted(self) -> bool:
+        """No target is known and every action of every state is explored or dropped: no episode can
+        get out until the lower level reports a way it had missed (:meth:`run_episode` stops there)."""
+        return bool(self.graph.states) and not self._target_known and self._unexplored == 0
+
     def greedy_routes(self) -> list[list[tuple[int, int]]] | None:
         """Every route the greedy policy (ε = 0) may take from the start to the target: see
         :func:`greedy_routes`."""
@@ -319,8 +340,7 @@ class HierarchicalLearner(Generic[P, D, E]):
     def _start(self, obs: Observation[P, D]) -> int:
         """The id of the start state (0), adding it on the first episode."""
         if not self.graph.states:
-            sid = self.graph.add_state(StateKind.START, obs.place, obs.directions)
-            self.q.add_state(len(self.graph.states[sid].actions))
+            sid = self._add_state(obs)
             return sid
         if not self.lower.same_place(self.graph.states[0].place, obs.place):
             raise TakeapartError(
@@ -338,8 +358,7 @@ class HierarchicalLearner(Generic[P, D, E]):
         obs = tr.arrival
         found = self.graph.find(obs.place, self.lower.same_place)
         if found is None:
-            found = self.graph.add_state(obs.kind, obs.place, obs.directions)
-            self.q.add_state(len(self.graph.states[found].actions))
+            found = self._add_state(obs)
             back = obs.way_back
             ways = obs.kind not in (StateKind.PENALTY, StateKind.TARGET)  # else: back only, or no action
             if back is not None and self.config.initial_q_way_back is not None and ways:
@@ -355,7 +374,18 @@ class HierarchicalLearner(Generic[P, D, E]):
         action = self.graph.states[s].actions[a]
         action.edge = tr.edge
         action.destination = found
+        self._unexplored -= 1
         return found
+
+    def _add_state(self, obs: Observation[P, D]) -> int:
+        """Add the state ``obs`` reports (the start: kind START) with its action list and Q row."""
+        kind = StateKind.START if not self.graph.states else obs.kind
+        sid = self.graph.add_state(kind, obs.place, obs.directions)
+        actions = self.graph.states[sid].actions
+        self.q.add_state(len(actions))
+        self._unexplored += sum(a.direction is not None for a in actions)
+        self._target_known = self._target_known or kind is StateKind.TARGET
+        return sid
 
     def _merge(self, s: int, obs: Observation[P, D]) -> None:
         """Grow a known state's action list with directions reported there for the first time (on any
@@ -367,6 +397,7 @@ class HierarchicalLearner(Generic[P, D, E]):
         self._merged[s] = obs.directions
         added = self.graph.merge_directions(s, obs.directions, self.lower.same_direction)
         self.q.grow(s, added)
+        self._unexplored += added
 
     def _choose(self, s: int) -> int | None:
         """a_k by ε-greedy (Eq. 3) over the state's listed, not dropped actions; None if none is left."""
