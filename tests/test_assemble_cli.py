@@ -159,8 +159,8 @@ def test_a_config_on_another_ilc_grid_than_the_stored_correction_is_refused(
     line = one_line_error(capsys, "assemble", path, "--config", config, "--out", out)
     assert line == (
         f"takeapart assemble: error: {config}: [ilc] samples = 100: the stored ILC correction has 200 "
-        "samples per edge; give that, or assemble from the skill learned without a correction "
-        f"(the skill {path})"
+        "samples per edge; give that, or start from a skill without a correction (the one 'learn' wrote); "
+        f"the skill with the correction: {path}"
     )
     assert not out.exists()
 

@@ -159,6 +159,17 @@ def test_a_folder_given_as_the_task_says_so(tmp_path: Path, capsys: pytest.Captu
     assert f"{tmp_path}: is a folder; expected a TOML task file" in line
 
 
+def test_a_pipe_given_as_the_task_is_not_a_regular_file(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import os
+
+    pipe = tmp_path / "task.toml"
+    os.mkfifo(pipe)
+    line = one_line_error(capsys, "learn", str(pipe), "--world", "pointmass", "--out", str(tmp_path / "o"))
+    assert f"{pipe}: not a regular file; expected a TOML task file" in line  # it said "no such task file"
+
+
 @pytest.mark.parametrize(
     ("command", "out", "expected"),
     [

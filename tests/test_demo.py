@@ -213,7 +213,7 @@ def test_demo_refuses_a_run_whose_greedy_policy_does_not_reach_the_target(
     with pytest.raises(InputError) as exc:
         demo_module.run_demo("bulb", out=out, episodes=1, progress=False)
     assert str(exc.value) == (
-        "demo: the disassembly of 'bulb' was not learned in 1 roll-out (the last one reached the target, "
+        "the disassembly of 'bulb' was not learned in 1 roll-out (the last one reached the target, "
         "but the greedy policy does not reach it); use more --episodes"
     )
     assert not out.exists()

@@ -174,6 +174,8 @@ def load_task(name_or_path: str | Path) -> Task:
     path = task_path(name_or_path)
     if path.is_dir():
         raise ConfigError(f"{path}: is a folder; expected a TOML task file (or a bundled task name)")
+    if path.exists() and not path.is_file():  # a pipe or a device: reading it could block for ever
+        raise ConfigError(f"{path}: not a regular file; expected a TOML task file (or a bundled task name)")
     if not path.is_file():
         raise ConfigError(
             f"{path}: no such task file (bundled tasks: {', '.join(bundled_tasks())}, or give a path)"

@@ -291,7 +291,8 @@ class ForceILC:
         if self.edges and config.samples != self.config.samples:
             raise InputError(
                 f"samples = {config.samples}: the stored ILC correction has {self.config.samples} "
-                "samples per edge; give that, or assemble from the skill learned without a correction"
+                "samples per edge; give that, or start from a skill without a correction "
+                "(the one 'learn' wrote)"
             )
         edges = [
             EdgeCorrection(saturate(e.position, config.max_offset), saturate(e.rotation, config.max_rotation))

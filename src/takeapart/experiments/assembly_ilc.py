@@ -787,9 +787,10 @@ def run_assembly_from_skill(
     from takeapart.tasks import load_task
 
     source = str(skill_path(skill_file))
-    if Path(out).resolve() == Path(source).resolve().parent:
+    overwritten = [name for name in ("summary.json", "skill.json") if (Path(out).resolve() / name).exists()]
+    if Path(out).resolve() == Path(source).resolve().parent and overwritten:
         raise InputError(
-            f"--out {out}: is the folder of the skill {source}, whose summary.json and skill.json the "
+            f"--out {out}: is the folder of the skill {source}, whose {' and '.join(overwritten)} the "
             f"results would overwrite; give another folder (e.g. {Path(out) / 'assemble'})"
         )
     check_writable_dir(out, files=("summary.json", "forces.png", "exceptions.png", "skill.json"))
@@ -820,7 +821,8 @@ def run_assembly_from_skill(
         try:
             ilc = ilc.with_config(cfg)
         except InputError as exc:
-            raise InputError(f"{given.source}: [ilc] {exc} (the skill {source})") from None
+            table = f"{given.source}: [ilc]"
+            raise InputError(f"{table} {exc}; the skill with the correction: {source}") from None
     try:
         policy = skill.assembly_policy(samples=cfg.samples)
     except InputError as exc:

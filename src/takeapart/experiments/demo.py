@@ -245,10 +245,10 @@ def _run_demo_into(
         bar.close()
     run = results.runs[0]
     if run.skill is None or not run.success:
-        raise InputError(f"demo: the disassembly of {task.name!r} was not learned: {run.statement}")
+        raise InputError(f"the disassembly of {task.name!r} was not learned: {run.statement}")
     if not run.skill.greedy_path or run.greedy_path_length < 1:
         raise InputError(
-            f"demo: the disassembly of {task.name!r} was not learned in {n_episodes} "
+            f"the disassembly of {task.name!r} was not learned in {n_episodes} "
             f"roll-out{'s' if n_episodes != 1 else ''} (the last one reached the target, but the greedy "
             "policy does not reach it); use more --episodes"
         )
