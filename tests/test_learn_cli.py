@@ -166,3 +166,18 @@ def test_an_interrupted_parallel_run_says_so_in_one_line_and_leaves_the_last_res
         assert {p.name: p.read_bytes() for p in out.iterdir()} == before
         interrupted += 1
     assert interrupted  # two runs of 3 roll-outs take ~9 s here: the interrupts come well before
+
+
+def test_a_skill_whose_greedy_policy_does_not_get_out_yet_is_pointed_out(tmp_path: Path) -> None:
+    # One roll-out of the maze reaches the exit (success) but leaves ways at 0 beside the way out: the
+    # greedy policy is undetermined and assemble refuses the skill; the table alone showed "-1".
+    out = tmp_path / "out"
+    proc = _learn("maze", "--world", "pointmass", "--episodes", "1", "--seed", "1", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["success"] == [True]
+    assert summary["greedy_path_length"] == [-1]
+    assert (
+        f"note: run 0's greedy policy does not reach the target yet, so 'takeapart assemble {out}' would "
+        "refuse its skill; use more --episodes"
+    ) in proc.stdout.splitlines()

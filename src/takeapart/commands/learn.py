@@ -108,6 +108,11 @@ def run(args: argparse.Namespace) -> int:
     files[out / "summary.json"] = json_bytes(summary)
     write_files_atomic(files)  # all or nothing: never a new skill beside an old summary
     _print_table(summary, out)
+    if first.skill is not None and first.success and not first.skill.greedy_path:
+        print(
+            f"note: run 0's greedy policy does not reach the target yet, so 'takeapart assemble {out}' "
+            "would refuse its skill; use more --episodes"
+        )
     tables = [f"[{name}]" for name in ("assembly", "ilc") if name in task.raw]
     if tables and first.skill is not None:  # they change nothing here: say where they take effect
         print(
