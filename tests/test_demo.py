@@ -13,6 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from interrupts import interruptible
+
 ENV = {**os.environ, "MPLBACKEND": "Agg", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
 
 
@@ -93,11 +95,10 @@ def test_an_interrupted_demo_leaves_the_previous_report_whole(demo: Path, tmp_pa
     shutil.copytree(demo, report)
     before = {p.relative_to(report): p.read_bytes() for p in report.rglob("*") if p.is_file()}
     args = ["demo", "--episodes", "2", "--trials", "1", "--ilc-cycles", "1", "--frames", "2", "--seed", "1"]
-    proc = subprocess.Popen(
+    proc = interruptible(
         [sys.executable, "-m", "takeapart.cli", *args, "--out", str(report)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
-        text=True,
         cwd=tmp_path,
         env=ENV,
     )

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from interrupts import interruptible
 from takeapart.experiments.disassembly_learning import plane_coordinates
 from takeapart.learning.protocol import StateKind
 from takeapart.skill import load_skill
@@ -148,11 +149,10 @@ def test_an_interrupted_parallel_run_says_so_in_one_line_and_leaves_the_last_res
     command = [sys.executable, "-m", "takeapart.cli", "learn", "bulb", "--world", "pointmass", "--runs", "2"]
     interrupted = 0
     for delay in (1.0, 2.5):  # at the start of the runs, and while they step
-        proc = subprocess.Popen(
+        proc = interruptible(
             [*command, "--jobs", "2", "--episodes", "3", "--out", str(out)],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
-            text=True,
             env={**os.environ, "MPLBACKEND": "Agg"},
         )
         time.sleep(delay)

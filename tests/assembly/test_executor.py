@@ -434,7 +434,9 @@ def test_trials_in_parallel_give_the_same_results(policy: AssemblyPolicy) -> Non
     world = shifted(GEOMETRY, dx=0.0003)
 
     def factory(trial: int) -> PointMassRobot:  # trial i's robot from i alone, as run_experiment asks
-        friction = float(np.random.default_rng(trial + 1).uniform(0.1, 0.4))
+        # (trials 0, 1, ...; ILC cycle c is trial -1 - c)
+        stream = [trial + 1] if trial >= -1 else [0, -trial]
+        friction = float(np.random.default_rng(stream).uniform(0.1, 0.4))
         return PointMassRobot(world, PointMassParams(force_noise=0.3, friction=friction), seed=50 + trial)
 
     def figures(jobs: int) -> tuple[str, list[str]]:
