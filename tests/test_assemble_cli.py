@@ -126,6 +126,7 @@ def test_an_unwritable_out_is_refused_before_the_trials(
         ("learning", {"force_limit": -5}, "entry 'learning': force_limit = -5: expected a finite positive"),
         ("search", ["q"], "entry 'search': 'q' is not a DOF"),
         ("explorer", {"nope": 1}, "entry 'explorer': unknown key 'nope'"),
+        ("scene_params", {"friction": "abc"}, "[scene_params] friction = 'abc': expected a number"),
     ],
 )
 def test_a_skill_with_bad_contents_is_refused_naming_file_and_entry(

@@ -746,7 +746,8 @@ def scene_params_of(skill: Any, source: str) -> Any:
     from takeapart.tasks import scene_params_class
 
     cls = scene_params_class(skill.scene)
-    return dataclass_from_table(cls, skill.scene_params, source=source, section="scene")
+    # named as the skill's entry, not as a task file's [scene] table
+    return dataclass_from_table(cls, skill.scene_params, source=source, section="scene_params")
 
 
 def run_assembly_from_skill(
