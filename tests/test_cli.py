@@ -66,6 +66,8 @@ def test_unknown_command_is_one_line_exit_2() -> None:
             "[scene] layout = 'a\\x00b': expected text without a NUL character",
         ),
         ("[scene]\ninsert_depth = inf", "[scene] insert_depth = inf: expected a finite number"),
+        # the key given is named, not pin_radius, which was left at its default
+        ("[scene]\nbulb_radius = 1e-300", "[scene] bulb_radius = 1e-300: expected more than twice"),
         # integers beyond the floats: an OverflowError's traceback, or (max_actions) a skill written that
         # its reader refuses
         (

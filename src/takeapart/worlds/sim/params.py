@@ -93,10 +93,14 @@ class BulbSceneParams:
             raise ValueError(f"friction = {self.friction}: expected a coefficient between 0 and 2")
         if isinstance(self.pins, bool) or self.pins < 1:
             raise ValueError(f"pins = {self.pins}: expected at least 1 pin")
-        if self.pin_radius * 2 >= self.wall_thickness or self.pin_radius >= self.bulb_radius / 2:
+        if self.pin_radius * 2 >= self.wall_thickness:
             raise ValueError(
                 f"pin_radius = {self.pin_radius}: expected less than half the wall thickness "
-                f"({self.wall_thickness / 2}) and a quarter of the bulb's diameter"
+                f"(wall_thickness = {self.wall_thickness})"
+            )
+        if self.pin_radius >= self.bulb_radius / 2:  # both named: either may be the one that was set
+            raise ValueError(
+                f"bulb_radius = {self.bulb_radius:g}: expected more than twice pin_radius = {self.pin_radius}"
             )
         if self.insert_depth < 2 * (self.pin_radius + self.clearance):
             raise ValueError(
