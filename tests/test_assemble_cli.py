@@ -47,6 +47,9 @@ def learned(tmp_path_factory: pytest.TempPathFactory) -> Path:
             "--perturb 'push=101': push = 101: expected at most 100 N (2.5 × the default safety limit)",
         ),
         (["--perturb", "grasp=-0.001"], "--perturb 'grasp=-0.001': grasp = -0.001: expected a non-negative"),
+        (["--perturb", "grasp="], "--perturb 'grasp=': ''; expected a number"),
+        (["--perturb", "grasp=1_0"], "--perturb 'grasp=1_0': '1_0'; expected a number"),  # not 10
+        (["--perturb", "friction=0.3:0.9:1"], "'0.3:0.9:1'; expected LO:HI (two numbers) or one number"),
         (
             ["--perturb", "grasp=0.001", "grasp=0.002"],
             "--perturb 'grasp=0.002': grasp is given twice; expected each NAME once",

@@ -527,14 +527,19 @@ def parse_perturbations(items: list[str]) -> Perturbations:
             )
         if name in values:
             raise InputError(f"--perturb {item!r}: {name} is given twice; expected each NAME once")
+        friction = name == "friction"
+        parts = text.split(":") if friction else [text]
+        # float() would take "1_0" for 10, as Python code; a command line's number has no underscore
+        if len(parts) > (2 if friction else 1) or any("_" in t for t in parts):
+            parts = []
         try:
-            if name == "friction":
-                lo, sep2, hi = text.partition(":")
-                values[name] = (float(lo), float(hi if sep2 else lo))
-            else:
-                values[name] = float(text)
+            numbers = [float(t) for t in parts]
         except ValueError:
-            raise InputError(f"--perturb {item!r}: {text!r} is not a number") from None
+            numbers = []
+        if not numbers:
+            expected = "LO:HI (two numbers) or one number" if friction else "a number"
+            raise InputError(f"--perturb {item!r}: {text!r}; expected {expected}")
+        values[name] = (numbers[0], numbers[-1]) if friction else numbers[0]
         try:
             Perturbations(**{name: values[name]})  # type: ignore[arg-type]
         except ValueError as exc:
