@@ -304,7 +304,7 @@ def test_assemble_takes_its_monitoring_and_ilc_settings_from_a_config(demo: Path
     config = tmp_path / "tuned.toml"
     config.write_text(
         "[task]\nforce_limit = 35.0\n\n[assembly]\nangle_tolerance_deg = 0.01\nrecognise_home = false\n\n"
-        "[ilc]\nmax_offset = 0.0\nmax_rotation_deg = 0.0\n"
+        "[ilc]\nmax_offset = 0.0\nmax_rotation_deg = 0.0\n\n[explorer]\nmove_threshold = 0.002\n"
     )
     skill = load_skill(demo / "learn" / "skill.json")
     limited = save_skill(  # learned under a torque limit of 4.5 N·m (the bulb task's is 5)
@@ -315,6 +315,10 @@ def test_assemble_takes_its_monitoring_and_ilc_settings_from_a_config(demo: Path
     args = ["assemble", str(limited), "--trials", "0", "--ilc-cycles", "1", "--offset", offset]
     proc = takeapart(*args, "--config", str(config), "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-2000:]
+    assert (  # a table that changes nothing here is said to, not silently dropped
+        f"note: [explorer] of {config} are not used by assemble: the scene, the search and what was "
+        "learned are the skill's"
+    ) in proc.stdout.splitlines()
     s = json.loads((out / "summary.json").read_text())
     assert s["ilc_config"]["max_offset"] == 0.0
     assert s["ilc_config"]["max_rotation_deg"] == 0.0

@@ -117,6 +117,15 @@ def run(args: argparse.Namespace) -> int:
         config=config,
     )
     print(result.table())
+    if config is not None:  # what a task file holds beyond the assembly's settings changes nothing here
+        unused = [f"[{name}]" for name in ("scene", "learning", "explorer") if name in config.raw]
+        if "search" in config.raw.get("task", {}):
+            unused.append("[task] search")
+        if unused:
+            print(
+                f"note: {', '.join(unused)} of {config.source} are not used by assemble: the scene, the "
+                "search and what was learned are the skill's"
+            )
     return 0
 
 
