@@ -220,7 +220,7 @@ class HierarchicalLearner(Generic[P, D, E]):
         incoming: tuple[E, int] | None = None
         a = self._choose(s)
         while a is not None and actions < cfg.max_actions:
-            if self.exhausted:
+            if not self._target_known and not self._unexplored:  # self.exhausted, without its call
                 break
             state = states[s]
             action = state.actions[a]
