@@ -49,8 +49,9 @@ def _as_written(value: Any) -> str:
     return repr(value)
 
 
-def _shortened(value: Any) -> str:
-    """:func:`_as_written`, a number of hundreds of digits cut to its first ones and its length."""
+def shortened(value: Any) -> str:
+    """A value as a task file spells it (``true``, not ``True``) for a message; a number of hundreds of
+    digits cut to its first ones and its length."""
     text = _as_written(value)
     if len(text) <= 40:
         return text
@@ -173,10 +174,10 @@ def _build(cls: type[T], table: Mapping[str, Any], *, where: str, kind: str, fol
             raise ConfigError(f"{where} {key} = {_as_written(value)}: expected {_type_name(tp)}") from None
         except _NotFinite:
             finite = "finite numbers" if isinstance(value, list | tuple) else "a finite number"
-            raise ConfigError(f"{where} {key} = {_shortened(value)}: expected {finite}") from None
+            raise ConfigError(f"{where} {key} = {shortened(value)}: expected {finite}") from None
         except _TooLarge:
             raise ConfigError(
-                f"{where} {key} = {_shortened(value)}: expected an integer within ±(2**64 - 1)"
+                f"{where} {key} = {shortened(value)}: expected an integer within ±(2**64 - 1)"
             ) from None
         meta = fields[key].metadata
         if isinstance(value, str) and "\x00" in value:

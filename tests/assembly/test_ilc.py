@@ -143,7 +143,7 @@ def test_config_refuses_impossible_values(kwargs: dict[str, float]) -> None:
         (lambda d: 5, "expected a mapping of config, cycles, position, rotation; got int"),
         (lambda d: {**d, "foo": 1}, "unknown key 'foo'"),
         (lambda d: {k: v for k, v in d.items() if k != "cycles"}, "missing key 'cycles'"),
-        (lambda d: {**d, "cycles": True}, "cycles = True: expected a non-negative integer"),
+        (lambda d: {**d, "cycles": True}, "cycles = true: expected a non-negative integer"),  # as JSON has it
         (lambda d: {**d, "config": 5}, "config: must be a mapping, got int"),
         (lambda d: {**d, "config": {"gain": float("nan")}}, "config: gain = nan: expected a finite number"),
         (

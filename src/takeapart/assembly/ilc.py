@@ -312,7 +312,7 @@ class ForceILC:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> ForceILC:
         """Inverse of :meth:`to_dict`; raises :class:`~takeapart.errors.InputError` naming the bad key."""
-        from takeapart.config import MAX_SEED, dataclass_from_mapping
+        from takeapart.config import MAX_SEED, dataclass_from_mapping, shortened
         from takeapart.errors import InputError
 
         keys = ("config", "cycles", "position", "rotation")
@@ -328,10 +328,9 @@ class ForceILC:
         if isinstance(cycles, bool) or not isinstance(cycles, int) or not 0 <= cycles <= MAX_SEED:
             # bounded as every integer of a task file: a number of hundreds of digits was read, and the
             # next cycle's file then held one its reader refuses
-            shown = repr(cycles)
-            if len(shown) > 40:
-                shown = f"{shown[:12]}... ({len(shown)} digits)"
-            raise InputError(f"cycles = {shown}: expected a non-negative integer of at most 2**64 - 1")
+            raise InputError(
+                f"cycles = {shortened(cycles)}: expected a non-negative integer of at most 2**64 - 1"
+            )
         arrays = []
         limits = {
             "position": (cfg.max_offset, "m (config.max_offset)"),

@@ -58,13 +58,10 @@ def require_at_least(minimum: int, options: Mapping[str, int | None]) -> None:
 def require_at_most(options: Mapping[str, tuple[int | None, int]]) -> None:
     """Refuse an option value above its bound (``{option: (value, most)}``; None: not given) with one
     line naming it. The bounds are far beyond any experiment: they catch a typo before hours of work."""
-    from takeapart.config import MAX_SEED
+    from takeapart.config import MAX_SEED, shortened
     from takeapart.errors import InputError
 
     for option, (value, most) in options.items():
         if value is not None and value > most:
-            shown = str(value)
-            if len(shown) > 40:
-                shown = f"{shown[:12]}... ({len(shown)} digits)"
             bound = "2**64 - 1" if most == MAX_SEED else str(most)
-            raise InputError(f"{option} {shown}: expected at most {bound}")
+            raise InputError(f"{option} {shortened(value)}: expected at most {bound}")
