@@ -649,17 +649,32 @@ def _line_policy(duration: float = 2.0, samples: int = 200) -> AssemblyPolicy:
     return AssemblyPolicy((edge,), edge.arrival, edge.origin, ("z",), ExplorerConfig())
 
 
-def test_a_wrench_still_at_the_limit_after_a_back_off_gives_up_instead_of_retrying() -> None:
+def test_a_wrench_still_at_the_limit_after_a_back_off_is_never_retried_into() -> None:
     # Someone leans 60 N on the part from t = 1 s on: the back-off at the limit cannot move away from
-    # it. A retry into it once backed off again at its first step, three times in 1.5 s, and only the
-    # last retry gave up.
+    # it. A retry into it once backed off again at its first step, three times in 1.5 s. Now the robot
+    # backs off on while the wrench stays past the limit, and the edge's time budget ends it.
     config = ExecutionConfig(recognise_home=False)
     robot = _ScriptedRobot(lambda t: 0.0 if t < 1.0 else min(60.0, 200.0 * (t - 1.0)))
     robot.position = np.asarray(_line_policy().start.position, dtype=float)
     result = assemble(robot, _line_policy(), config)  # type: ignore[arg-type]
     assert not result.success
-    assert "still at the safety limit after backing off for 0.5 s" in result.reason
-    assert [e.kind for e in result.events if e.kind != "slowdown"] == ["backoff", "giveup"]
+    assert "still at the safety limit while backing off" in result.reason
+    assert [e.kind for e in result.events if e.kind != "slowdown"] == ["backoff", "timeout"]
+
+
+@pytest.mark.parametrize("length", [0.4, 0.6, 0.8])
+def test_a_push_that_outlasts_the_back_off_is_waited_out(length: float) -> None:
+    # 60 N for `length` s from t = 1 s: past the limit when the 0.5 s back-off ends (0.6, 0.8 s). A
+    # review found that giving up there failed pushes the old retries had outlasted; backing off on
+    # until the push is gone, the retry assembles.
+    config = ExecutionConfig(recognise_home=False)
+    robot = _ScriptedRobot(lambda t: 60.0 if 1.0 <= t < 1.0 + length else 0.0)
+    robot.position = np.asarray(_line_policy().start.position, dtype=float)
+    result = assemble(robot, _line_policy(), config)  # type: ignore[arg-type]
+    assert result.success, result.reason
+    retries = [e for e in result.events if e.kind == "retry"]
+    assert retries
+    assert all(e.force <= config.force_limit for e in retries)  # none into the limit
 
 
 def test_a_retry_holds_the_edge_s_end_for_the_whole_settle_time() -> None:

@@ -85,7 +85,7 @@ def test_a_search_whose_every_way_ends_in_a_dead_end_stops_and_says_so() -> None
     assert task.learning.max_actions == 10_000
     r = learn_task(task, runs=1, episodes=3, seed=0, world="pointmass").runs[0]
     assert not r.success
-    assert "cannot be reached: every way in the searched DOFs was explored" in r.statement
+    assert "was not reached: every way found in the searched DOFs was explored" in r.statement
     assert r.actions[0] < 20
     assert r.actions[1:] == (0, 0)
 

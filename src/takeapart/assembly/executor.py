@@ -77,7 +77,7 @@ class ExecutionConfig:
     """Back-offs allowed per edge; one more gives up (0: give up at the first)."""
     force_limit: float = 40.0
     """[N] safety limit: an immediate back-off (and, after the retries, the give-up); a wrench still past
-    a limit when a back-off ends gives up at once, never retries into it."""
+    a limit when a back-off ends is backed off from further, never retried into, within the edge's time."""
     torque_limit: float = 5.0
     """[N·m] safety limit (the default of a task's ``[task] torque_limit``, which says why)."""
     settle_time: float = 0.3
@@ -395,21 +395,23 @@ def _run_edge(
             if s_own < 1.0:  # here s_own is the backed-along motion's progress: held at its end too
                 other.step(state, dt, 1.0)
             backoff_left -= dt
-            if backoff_left <= 0.0:
-                if over:
-                    # Backed away and still at the limit: whatever holds the part there is not the motion
-                    # the back-off undid, and a retry into it would back off again at its first step (the
-                    # retries spent on one push in milliseconds). Stop, as a replay stops at the limit.
+            if backoff_left <= 0.0 and over:
+                # Backed off and still past the limit: a retry into it would back off again at its first
+                # step (the retries spent on one push in milliseconds). Back off on while it lasts; the
+                # edge's time budget bounds that, as it bounds the edge.
+                if elapsed > budget:
                     reason = _give_up(
                         run,
                         edge,
                         i,
-                        f"edge {edge.index}: gave up at phase progress {s:.2f}: still at the safety limit "
-                        f"after backing off for {cfg.backoff_time:g} s ({f_mag:.1f} N, {m_mag:.2f} N·m)",
-                        "giveup",
+                        f"edge {edge.index}: did not finish within {budget:.1f} s: still at the safety limit "
+                        f"while backing off ({f_mag:.1f} N, {m_mag:.2f} N·m)",
+                        "timeout",
                         s,
                     )
                     break
+                backoff_left = dt
+            elif backoff_left <= 0.0:
                 # The retry passes again over what the aborted try measured beyond here: keep only the
                 # pass that goes on (the ILC learns from it, not from the jam it backed away from).
                 state = other.switch_state(state, to=own)
@@ -422,7 +424,9 @@ def _run_edge(
                 nu_cap *= cfg.retry_slowdown
                 nu = min(law, nu_cap)
                 history = [math.inf] * window
-                settle_left = cfg.settle_time  # a back-off from the end's hold: the retry holds it whole
+                # a back-off from the end's hold: the retry holds it whole, and its time is the edge's
+                budget += cfg.settle_time - settle_left
+                settle_left = cfg.settle_time
                 run.events.append(Event("retry", run.time, edge.index, s, f_mag))
             continue
         if s_own >= 1.0:

@@ -207,7 +207,8 @@ def run_experiment(
 
     Args:
         policy: the reversed disassembly path; its grids must have ``ilc_config.samples`` samples.
-        factory: makes the robot of each trial (−1: the deterministic scene of the ILC cycles).
+        factory: makes the robot of each trial (0, 1, …) and of each ILC cycle c (−1 − c: the
+            deterministic scene; see :data:`RobotFactory`).
         disturbance: acts on each trial's assembly (not on the ILC cycles, nor on the replays).
         ilc: a correction learned before (from the skill file): the cycles continue from it.
         progress: called with a short label after every cycle and trial (trials in order).

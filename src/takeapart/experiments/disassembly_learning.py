@@ -244,8 +244,8 @@ def _statement(task: Any, learner: HierarchicalLearner[Any, Any, Any], stats: Se
         )
     if learner.exhausted:
         return (
-            f"the target (free motion in {search}) cannot be reached: every way in the searched DOFs "
-            "was explored, and each ends in a dead end or fails"
+            f"the target (free motion in {search}) was not reached: every way found in the searched DOFs "
+            "was explored, and each ends in a dead end or was dropped after failing"
         )
     if not any(s.kind is StateKind.TARGET for s in learner.graph.states):
         n = len(stats)

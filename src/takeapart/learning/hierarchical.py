@@ -148,8 +148,9 @@ class EpisodeStats:
     duration: float
     """Time taken, the sum of the transitions' ``duration`` (0 on a grid)."""
     reached_target: bool
-    """False when the episode was cut off by ``max_actions``, got stuck (every action dropped), or
-    ended because a known edge arrived elsewhere than at its known end."""
+    """False when the episode was cut off by ``max_actions``, got stuck (every action dropped), ended
+    because a known edge arrived elsewhere than at its known end, or stopped with nothing left to explore
+    and no target known (:attr:`HierarchicalLearner.exhausted`)."""
     path: tuple[int, ...]
     """Ids of the states passed, from the start; a failed motion adds nothing."""
     new_states: int
@@ -315,7 +316,8 @@ class HierarchicalLearner(Generic[P, D, E]):
     @property
     def exhausted(self) -> bool:
         """No target is known and every action of every state is explored or dropped: no episode can
-        get out until the lower level reports a way it had missed (:meth:`run_episode` stops there)."""
+        get out (:meth:`run_episode` stops there). Only a way the start reports at a later reset opens the
+        search again: a lower level that reports a missed way only on arriving elsewhere is not reached."""
         return bool(self.graph.states) and not self._target_known and self._unexplored == 0
 
     def greedy_routes(self) -> list[list[tuple[int, int]]] | None:
