@@ -152,7 +152,6 @@ BAD_ENTRIES = [
     (("states", 1, "id"), True, r"states\[1\]\.id: True, expected 1"),
     (("states", 0, "kind"), 5, r"states\[0\]\.kind: 5, expected one of start, decision, penalty, target"),
     (("states", 0, "kind"), "decision", r"states\[0\]\.kind: 'decision', expected 'start'"),
-    (("states", 2, "kind"), "start", r"states\[2\]\.kind: 'start', expected not 'start' \(only state 0 is\)"),
     (("states", 0, "place"), DELETE, r"states\[0\]: no 'place'"),
     (("states", 0, "actions"), None, r"states\[0\]\.actions: None, expected a list"),
     # a penalty state has exactly the back action

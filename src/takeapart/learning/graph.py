@@ -201,9 +201,8 @@ class DisassemblyGraph(Generic[P, D, E]):
             if not isinstance(kind_value, str) or kind_value not in _KINDS:
                 raise InputError(f"{where}.kind: {kind_value!r}, expected one of {', '.join(_KINDS)}")
             kind = StateKind(kind_value)
-            if (i == 0) != (kind is StateKind.START):
-                expected = "'start' (state 0 is the start)" if i == 0 else "not 'start' (only state 0 is)"
-                raise InputError(f"{where}.kind: {kind_value!r}, expected {expected}")
+            if i == 0 and kind is not StateKind.START:
+                raise InputError(f"{where}.kind: {kind_value!r}, expected 'start' (state 0 is the start)")
             if "place" not in s:
                 raise InputError(f"{where}: no 'place', expected the state's place")
             place = _decode(c.decode_place, s["place"], f"{where}.place")
