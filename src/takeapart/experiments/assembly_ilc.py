@@ -367,7 +367,8 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
         reached = np.isfinite(stack)
         count = reached.sum(axis=0)
         mean = np.where(reached, stack, 0.0).sum(axis=0) / np.maximum(count, 1)
-        return [[round(float(v), 5) for v in row] for row in mean]
+        # + 0.0: a tiny negative mean rounds to -0.0, which JSON would print as such
+        return [[round(float(v), 5) + 0.0 for v in row] for row in mean]
 
     ok_dis = [t.disassembly_wrench for t in trials if t.disassembly.success]
     ok_asm = [t.assembly_wrench for t in trials if t.success and t.assembly_wrench is not None]
