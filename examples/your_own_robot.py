@@ -104,8 +104,7 @@ def main() -> None:
     learner = HierarchicalLearner(explorer, task.learning, rng)
     stats = learner.learn(args.episodes)
     resets_while_learning = arm.resets
-    extra = {"force_limit": task.task.force_limit, "torque_limit": task.task.torque_limit}
-    skill = skill_from_learner(task, learner, explorer=task.explorer, extra=extra)
+    skill = skill_from_learner(task, learner, explorer=task.explorer)  # with the task's safety limits
 
     # Save it and read it back, as `takeapart assemble` would.
     with tempfile.TemporaryDirectory() as tmp:

@@ -119,7 +119,7 @@ def test_learn_bulb_on_the_simulated_panda(tmp_path: Path) -> None:
     skill = load_skill(tmp_path / "skill.json")
     start = skill.graph.states[0]
     (decision,) = [s for s in skill.graph.states if s.kind is StateKind.DECISION]
-    angle, _ = plane_coordinates("bulb", skill.search, decision.place, start.place)
+    angle, _ = plane_coordinates("bulb", decision.place, start.place)
     assert abs(angle - skill.scene_params["lock_angle_deg"]) < 1.0
 
 

@@ -78,3 +78,29 @@ def test_damaged_files_are_refused_by_name(learned, tmp_path) -> None:
     newer.write_text(text.replace('"version": 1', '"version": 99', 1))
     with pytest.raises(SkillFileError, match="newer"):
         load_skill(newer)
+
+
+def test_a_skill_is_a_snapshot_with_the_tasks_safety_limits() -> None:
+    # Learning on after the skill is taken does not change it (it held the learner's live graph and Q
+    # table), and the task's safety limits are in it without the caller passing them (assembly reads
+    # them there; without them it fell back to the defaults, 40 N and 5 N·m, whatever the task said).
+    from takeapart.skill import skill_bytes
+
+    task = task_from_dict(
+        {
+            "task": {"scene": "bulb", "search": ["z", "rz"], "force_limit": 20.0, "torque_limit": 2.0},
+            "learning": {"max_actions": 30},
+        }
+    )
+    robot = PointMassRobot(bulb_slot())
+    explorer = CompliantExplorer(robot, task.task.search, ExplorerConfig(), np.random.default_rng(0))
+    learner = HierarchicalLearner(explorer, task.learning, np.random.default_rng(0))
+    learner.learn(1)
+    skill = skill_from_learner(task, learner, explorer=ExplorerConfig())
+    assert skill.learning["force_limit"] == 20.0
+    assert skill.learning["torque_limit"] == 2.0
+    before = skill_bytes(skill)
+    values_before = [list(learner.q.row(s.id)) for s in learner.graph.states]
+    learner.learn(2)
+    assert [list(learner.q.row(s.id)) for s in learner.graph.states] != values_before  # it did learn on
+    assert skill_bytes(skill) == before

@@ -16,6 +16,7 @@ version of the format.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import hashlib
 import json
@@ -609,17 +610,28 @@ def skill_from_learner(
     """The skill a :class:`~takeapart.learning.hierarchical.HierarchicalLearner` over the compliant
     explorer has learned on ``task`` (a :class:`~takeapart.tasks.Task`); ``scene_params`` are the
     parameters of the scene the run really used (e.g. with the maze's drawn start cell), by default
-    the task's."""
+    the task's.
+
+    A snapshot: the graph and Q table are copied, so a learner that learns on does not change the
+    skill. The task's safety limits (``force_limit``, ``torque_limit``) go into its ``learning``
+    entry, where assembly reads them; ``extra`` adds to that entry (what ran: world, seeds, episodes).
+    """
     path = learner.greedy_path()
-    learning = {**dataclasses.asdict(task.learning), **dataclasses.asdict(task.run), **dict(extra or {})}
+    limits = {k: getattr(task.task, k) for k in SAFETY_LIMITS}
+    learning = {
+        **dataclasses.asdict(task.learning),
+        **dataclasses.asdict(task.run),
+        **limits,
+        **dict(extra or {}),
+    }
     return Skill(
         task=task.name,
         scene=task.task.scene,
         scene_params=dataclasses.asdict(task.scene if scene_params is None else scene_params),
         search=tuple(task.task.search),
         explorer=explorer,
-        graph=learner.graph,
-        q=learner.q,
+        graph=copy.deepcopy(learner.graph),
+        q=copy.deepcopy(learner.q),
         greedy_path=None if path is None else tuple((int(s), int(a)) for s, a in path),
         learning=learning,
         assembly_config={k: v for k, v in task.assembly.items() if k not in SAFETY_LIMITS},

@@ -177,3 +177,17 @@ def test_a_maze_task_s_start_cell_is_every_run_s_start_on_either_world() -> None
     x, y = skill.graph.states[0].place.position[:2]
     assert (x, y) == pytest.approx((4 * pitch, -4 * pitch), abs=1e-3)
     assert summary_from_results(results)["start"] == [[4.0, 4.0], [4.0, 4.0]]
+
+
+def test_a_scene_without_a_point_mass_analogue_is_refused_by_name() -> None:
+    # A scene added by a user (extending.md) was built as if it were the maze, and failed on the
+    # maze's missing layout with an AttributeError.
+    import dataclasses
+
+    from takeapart.experiments.disassembly_learning import build_robot
+
+    task = task_from_dict(BULB)
+    peg = dataclasses.replace(task, task=dataclasses.replace(task.task))
+    object.__setattr__(peg.task, "scene", "peg")
+    with pytest.raises(InputError, match="scene 'peg' has no point-mass analogue"):
+        build_robot(peg, "pointmass", start_cell=None, seed=0)

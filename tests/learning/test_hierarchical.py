@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import json
+from typing import ClassVar
 
 import numpy as np
 import pytest
@@ -607,6 +608,62 @@ def test_the_known_way_back_is_the_direction_reported_not_the_nearest_one() -> N
     values = {a.direction: learner.q.get(d.id, i) for i, a in enumerate(d.actions)}
     assert values["down"] == 0.0  # the way back, at its own Q0
     assert values["left"] != 0.0 or values["right"] != 0.0  # the ways on started at 11, not 0
+
+
+class _ArrayBayonet:
+    """The bayonet of :class:`_BayonetWithWayBack` with numpy unit vectors for directions (whose ``==``
+    is an array, not a bool), the way back being one of the direction objects it reports."""
+
+    VECTORS: ClassVar[dict[str, tuple[float, float]]] = {
+        "up": (0.0, 1.0),
+        "down": (0.0, -1.0),
+        "left": (-1.0, 0.0),
+        "right": (1.0, 0.0),
+    }
+
+    def __init__(self) -> None:
+        self.world = _bayonet()
+
+    def _vectors(self, obs: Observation[str, str]) -> Observation[str, np.ndarray]:
+        arrays = tuple(np.array(self.VECTORS[d]) for d in obs.directions)
+        back = next((a for a, d in zip(arrays, obs.directions, strict=True) if d == obs.way_back), None)
+        return Observation(obs.place, obs.kind, arrays, way_back=back)
+
+    def _name(self, direction: np.ndarray) -> str:
+        return next(n for n, v in self.VECTORS.items() if np.allclose(v, direction))
+
+    def _tr(self, tr: Transition[str, str, ToyEdge]) -> Transition[str, np.ndarray, ToyEdge]:
+        return dataclasses.replace(tr, arrival=self._vectors(tr.arrival))  # type: ignore[arg-type]
+
+    def reset(self) -> Observation[str, np.ndarray]:
+        return self._vectors(self.world.reset())
+
+    def explore(self, place: str, direction: np.ndarray) -> Transition[str, np.ndarray, ToyEdge]:
+        return self._tr(self.world.explore(place, self._name(direction)))
+
+    def execute(self, edge: ToyEdge) -> Transition[str, np.ndarray, ToyEdge]:
+        return self._tr(self.world.execute(edge))
+
+    def back(self, edge: ToyEdge) -> Transition[str, np.ndarray, ToyEdge]:
+        return self._tr(self.world.back(edge))
+
+    def same_place(self, a: str, b: str) -> bool:
+        return a == b
+
+    def same_direction(self, a: np.ndarray, b: np.ndarray) -> bool:
+        return bool(np.allclose(a, b))
+
+
+def test_the_way_back_is_found_among_directions_whose_equality_is_an_array() -> None:
+    # The learner found the way back with ``d == back``, which for numpy directions is an array:
+    # "The truth value of an array ... is ambiguous".
+    cfg = LearningConfig(epsilon=0.0, initial_q=11.0, initial_q_way_back=0.0)
+    learner = HierarchicalLearner(_ArrayBayonet(), cfg, np.random.default_rng(0))
+    learner.learn(3)
+    d = next(s for s in learner.graph.states if s.place == "D")
+    back = next(i for i, a in enumerate(d.actions) if np.allclose(a.direction, (0.0, -1.0)))
+    assert learner.q.get(d.id, back) == 0.0
+    assert len(learner.greedy_path() or ()) == 2
 
 
 def test_a_way_back_that_is_not_one_of_the_directions_is_refused() -> None:

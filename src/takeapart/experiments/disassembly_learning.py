@@ -132,9 +132,10 @@ class LearningResults:
         return np.array([r.actions for r in self.runs], dtype=np.float64)
 
 
-def plane_coordinates(scene: str, search: Sequence[str], pose: Pose, start: Pose) -> tuple[float, float]:
+def plane_coordinates(scene: str, pose: Pose, start: Pose) -> tuple[float, float]:
     """A pose in the picture's plane: the bulb in (rotation about z [deg], z [mm]) relative to the start
-    (Fig. 5 top: the casing gap unrolled), the maze in (x, y) [mm] of the object frame (Fig. 4)."""
+    (Fig. 5 top: the casing gap unrolled), the maze in (x, y) [mm] of the object frame (Fig. 4), the
+    plane of its plate whichever DOFs were searched."""
     if scene == "bulb":
         qs, q = start.quaternion, pose.quaternion
         angle = 2.0 * math.atan2(q[3], q[0]) - 2.0 * math.atan2(qs[3], qs[0])
@@ -196,7 +197,7 @@ def build_robot(task: Any, world: str, *, start_cell: tuple[int, int] | None, se
                 clearance=p.clearance,
                 exit_height=p.insert_depth,
             )
-        else:
+        elif task.task.scene == "maze":
             from takeapart.worlds.gridmaze import load_layout
 
             layout = load_layout(scene_params.layout)
@@ -206,6 +207,11 @@ def build_robot(task: Any, world: str, *, start_cell: tuple[int, int] | None, se
                 start_cell=scene_params.start_cell,
                 pitch=scene_params.cell_size,
                 corridor=2.0 * scene_params.clearance,
+            )
+        else:
+            raise InputError(
+                f"scene {task.task.scene!r} has no point-mass analogue; expected the bulb or the maze "
+                "scene, or the world 'sim'"
             )
         params = pm.PointMassParams(friction=min(float(getattr(scene_params, "friction", 0.2)), 0.5))
         return pm.PointMassRobot(geometry, params, seed=seed), geometry
@@ -313,7 +319,7 @@ def learn_run(
     start_pose = graph.states[0].place if graph.states else Pose((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
     scene = task.task.scene
     states = tuple(
-        (s.id, s.kind.value, plane_coordinates(scene, task.task.search, s.place, start_pose))
+        (s.id, s.kind.value, plane_coordinates(scene, s.place, start_pose))
         for s in graph.states
     )
     edges = []
@@ -324,7 +330,7 @@ def learn_run(
             roll = a.edge.dmp.rollout(0.02)
             pts = np.array(
                 [
-                    plane_coordinates(scene, task.task.search, Pose.of(p, q), start_pose)
+                    plane_coordinates(scene, Pose.of(p, q), start_pose)
                     for p, q in zip(roll.positions, roll.quaternions, strict=True)
                 ]
             )
@@ -334,8 +340,6 @@ def learn_run(
         from takeapart.skill import skill_from_learner
 
         extra = {
-            "force_limit": task.task.force_limit,
-            "torque_limit": task.task.torque_limit,
             "world": world,
             "run_seed": seed,
             "episodes": episodes,  # what ran, not the task file's default

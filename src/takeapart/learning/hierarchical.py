@@ -365,8 +365,11 @@ class HierarchicalLearner(Generic[P, D, E]):
             ways = obs.kind not in (StateKind.PENALTY, StateKind.TARGET)  # else: back only, or no action
             if back is not None and self.config.initial_q_way_back is not None and ways:
                 # the way back is one of the directions, and the actions are those in order: found by
-                # its index, not by nearness (a way on may lie within the tolerance of it)
-                index = next((i for i, d in enumerate(obs.directions) if d == back), None)
+                # its index, not by nearness (a way on may lie within the tolerance of it); by identity
+                # first, so that a direction type whose == is not a bool (a numpy array) works too
+                index = next((i for i, d in enumerate(obs.directions) if d is back), None)
+                if index is None:
+                    index = next((i for i, d in enumerate(obs.directions) if d == back), None)
                 if index is None:
                     raise TakeapartError(
                         f"state {found}: the lower level reported the way back {back!r}, which is not "
