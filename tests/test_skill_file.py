@@ -355,3 +355,27 @@ def test_entries_that_do_not_fit_together_are_refused(skill: Skill, tmp_path: Pa
         path = _graph_edited(skill, tmp_path, edit)
         with pytest.raises(SkillFileError, match=message):
             load_skill(path)
+
+
+@pytest.mark.parametrize(
+    ("position", "quaternion", "expected"),
+    [
+        ([1.0, 2.0], [1.0, 0.0, 0.0, 0.0], "shape"),  # was an IndexError
+        ([0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0, 5.0], "shape"),  # was cut to four numbers
+        ([[0.0, 0.0, 0.0]], [1.0, 0.0, 0.0, 0.0], "shape"),
+        ([0.0, 0.0, 0.0], [2.0, 0.0, 0.0, 0.0], "unit quaternion"),  # was accepted
+        ([0.0, float("nan"), 0.0], [1.0, 0.0, 0.0, 0.0], "finite"),
+    ],
+)
+def test_a_pose_from_arrays_is_checked(position, quaternion, expected) -> None:
+    from takeapart.geometry import Pose
+
+    with pytest.raises(InputError, match=expected):
+        Pose.of(position, quaternion)
+
+
+def test_a_pose_from_arrays_takes_a_float32_measurement() -> None:
+    from takeapart.geometry import Pose
+
+    q = np.array([0.9238795, 0.0, 0.0, 0.3826834], dtype=np.float32)
+    assert Pose.of(np.zeros(3, dtype=np.float32), q).quaternion == tuple(float(v) for v in q)

@@ -27,9 +27,22 @@ class Pose:
 
     @classmethod
     def of(cls, position: npt.ArrayLike, quaternion: npt.ArrayLike) -> Pose:
-        """From arrays."""
-        p = np.asarray(position, dtype=np.float64).tolist()
-        q = np.asarray(quaternion, dtype=np.float64).tolist()
+        """From arrays: ``position`` (3,) [m], ``quaternion`` (4,) unit, wxyz.
+
+        Raises:
+            InputError (a ValueError): another shape, a value that is not finite, or a quaternion whose
+                norm is not 1 within 1e-4 (loose enough for a float32 measurement of a real arm).
+        """
+        pa = np.asarray(position, dtype=np.float64)
+        qa = np.asarray(quaternion, dtype=np.float64)
+        if pa.shape != (3,) or qa.shape != (4,):
+            raise InputError(
+                f"Pose: expected a position of shape (3,) and a quaternion of shape (4,), "
+                f"got {pa.shape} and {qa.shape}"
+            )
+        p, q = pa.tolist(), qa.tolist()
+        if not all(math.isfinite(x) for x in (*p, *q)) or abs(math.hypot(*q) - 1.0) > 1e-4:
+            raise InputError(f"Pose {p} {q}: expected finite numbers and a unit quaternion (qw qx qy qz)")
         return cls((p[0], p[1], p[2]), (q[0], q[1], q[2], q[3]))
 
     def distance(self, other: Pose) -> tuple[float, float]:
