@@ -422,12 +422,11 @@ class ImpedanceController:
         self._blocks[i // 3] = (frame, k, zeta)
         g = self._gains
         g[0] = k
-        if self.config.inertia_scaled_damping:
-            g[1] = g[0] * axis_inertia(frame, self._lam[i : i + 3, i : i + 3])
-            np.sqrt(g[1], out=g[1])
-        else:
-            np.sqrt(g[0], out=g[1])
-        g[1] *= -2.0 * zeta
+        scaled = self.config.inertia_scaled_damping
+        g[1] = damping_from_stiffness(
+            k, zeta, axis_inertia(frame, self._lam[i : i + 3, i : i + 3]) if scaled else None
+        )
+        g[1] *= -1.0
         blocks = np.matmul(frame * g[:, None, :], frame.T)
         self._kd[i : i + 3, i : i + 3] = blocks[0]
         self._kd[i : i + 3, 6 + i : 9 + i] = blocks[1]

@@ -31,7 +31,9 @@ DEMO_OFFSETS: dict[str, tuple[float, float, float, float]] = {
 """The demo's displacement of the fixed part after learning (dx, dy, dz [m], rz [deg]), within what the
 fit can take: the bulb's casing 0.5 mm and 1° (0.3 mm radial clearance, ±1.4° channel play); the maze
 plate 0.3 mm (0.5 mm groove clearance; a rotation about the plate's corner would move its far walls by
-millimetres)."""
+millimetres). A scene not named here is not displaced (:data:`NO_OFFSET`)."""
+
+NO_OFFSET = (0.0, 0.0, 0.0, 0.0)
 
 
 def state_kinds_text(kinds: dict[str, int]) -> str:
@@ -185,7 +187,7 @@ def run_demo(
 
     task = load_task(task_name)
     if offset is None:
-        offset = DEMO_OFFSETS[task.task.scene]
+        offset = DEMO_OFFSETS.get(task.task.scene, NO_OFFSET)
     folder = Path(out)
     # Everything is made in a staging folder beside ``folder`` and moved in as one group at the end, so
     # an interrupted or failed demo leaves the previous report whole (not a new skill beside old

@@ -16,8 +16,6 @@ from takeapart.experiments.plots import KIND_COLOURS
 
 __all__ = ["plot_learning_curve", "plot_state_graph"]
 
-_EDGE = {"facecolor": "none", "edgecolor": "k"}
-
 
 def plot_learning_curve(results: LearningResults) -> Any:
     """Fig. 5 bottom: mean ± std (shaded) over runs of the high-level actions per roll-out."""

@@ -29,7 +29,7 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import NDArray
 
-from takeapart.control.impedance import validate_gains, validate_set_point
+from takeapart.control.impedance import damping_from_stiffness, validate_gains, validate_set_point
 from takeapart.control.robot import ImpedanceCommand, RobotState
 from takeapart.errors import InputError
 from takeapart.worlds.push import Push
@@ -251,11 +251,11 @@ class PointMassRobot:
         r_o = np.asarray(cmd.frame_orientation, dtype=np.float64)
         zeta = float(cmd.damping_ratio)
         c.k_p = ((r_p * k[:3]) @ r_p.T).tolist()
-        c.d_p = ((r_p * (2.0 * zeta * np.sqrt(p.mass * k[:3]))) @ r_p.T).tolist()
+        c.d_p = ((r_p * damping_from_stiffness(k[:3], zeta, p.mass)) @ r_p.T).tolist()
         # About z: the z-z entry of R_o K_o R_oᵀ (the guide takes the other axes).
         row = r_o[2]
         c.k_z = float(np.dot(row * k[3:], row))
-        c.d_z = float(np.dot(row * (2.0 * zeta * np.sqrt(p.inertia * k[3:])), row))
+        c.d_z = float(np.dot(row * damping_from_stiffness(k[3:], zeta, p.inertia), row))
         # Keep the arrays alive so that their ids cannot be reused by new objects.
         self._gains_key = key
         self._gains_refs = (cmd.stiffness, cmd.frame_position, cmd.frame_orientation)
