@@ -615,7 +615,22 @@ def skill_from_learner(
     A snapshot: the graph and Q table are copied, so a learner that learns on does not change the
     skill. The task's safety limits (``force_limit``, ``torque_limit``) go into its ``learning``
     entry, where assembly reads them; ``extra`` adds to that entry (what ran: world, seeds, episodes).
+
+    Raises:
+        InputError: the learner's lower level is not the compliant explorer (its places are not
+            :class:`~takeapart.geometry.Pose`, or its edges not :class:`RecordedEdge`).
     """
+    for state in learner.graph.states:
+        other = next(
+            (a.edge for a in state.actions if a.edge is not None and not isinstance(a.edge, RecordedEdge)),
+            None,
+        )
+        if not isinstance(state.place, Pose) or other is not None:
+            what = type(state.place if other is None else other).__name__
+            raise InputError(
+                f"skill_from_learner: state {state.id} holds a {what}; expected the compliant explorer's "
+                "Pose places and RecordedEdge edges (a skill stores its primitives)"
+            )
     path = learner.greedy_path()
     limits = {k: getattr(task.task, k) for k in SAFETY_LIMITS}
     learning = {

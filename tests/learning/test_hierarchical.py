@@ -693,3 +693,16 @@ def test_values_stay_within_the_bound_the_config_promises() -> None:
     worst = max(abs(v) for s in range(len(lrn.graph.states)) for v in lrn.q.row(s))
     assert worst > 1e8  # the failures did drive the values far below the rewards
     assert worst <= 1e6 / (1 - gamma) <= MAX_Q
+
+
+def test_a_skill_is_not_made_from_a_learner_over_another_lower_level() -> None:
+    # It was made, and save_skill then failed with "'str' object has no attribute 'to_list'".
+    from takeapart.control.explorer_config import ExplorerConfig
+    from takeapart.skill import skill_from_learner
+    from takeapart.tasks import task_from_dict
+
+    task = task_from_dict({"task": {"scene": "bulb", "search": ["z", "rz"]}})
+    learner = HierarchicalLearner(fork_world(), task.learning, np.random.default_rng(0))
+    learner.learn(1)
+    with pytest.raises(InputError, match="state 0 holds a ToyEdge; expected the compliant explorer's Pose"):
+        skill_from_learner(task, learner, explorer=ExplorerConfig())
