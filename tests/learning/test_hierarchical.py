@@ -706,3 +706,28 @@ def test_a_skill_is_not_made_from_a_learner_over_another_lower_level() -> None:
     learner.learn(1)
     with pytest.raises(InputError, match="state 0 holds a ToyEdge; expected the compliant explorer's Pose"):
         skill_from_learner(task, learner, explorer=ExplorerConfig())
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (
+            (fork_world(), {"alpha": 0.5}, np.random.default_rng(0)),
+            "config is a dict; expected a LearningConfig",
+        ),
+        ((fork_world(), LearningConfig(), 0), "rng is a int; expected a numpy Generator"),
+        ((object(), LearningConfig(), np.random.default_rng(0)), "lacks reset, explore, execute, back"),
+    ],
+)
+def test_the_learner_names_a_wrong_argument(args, expected) -> None:
+    # These were AttributeErrors deep inside (e.g. "'int' object has no attribute 'random'" at the
+    # first ε-greedy draw).
+    with pytest.raises(InputError, match=expected):
+        HierarchicalLearner(*args)
+
+
+def test_a_numpy_integer_is_taken_as_an_int() -> None:
+    config = LearningConfig(max_actions=np.int64(5), max_failures=np.int32(2))
+    assert (config.max_actions, config.max_failures) == (5, 2)
+    assert type(config.max_actions) is int  # JSON-ready
+    assert type(config.max_failures) is int

@@ -108,6 +108,9 @@ class LearningConfig:
                 raise bad(name, f"a number within ±{MAX_VALUE:g}")
         for name in ("max_actions", "max_failures"):
             value = getattr(self, name)
+            if isinstance(value, np.integer):  # a numpy integer is as good as a Python int
+                value = int(value)
+                object.__setattr__(self, name, value)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise bad(name, "an integer >= 1")
         if not 0.0 < self.alpha <= 1.0:
@@ -159,6 +162,10 @@ class EpisodeStats:
     """Failed motions during the episode."""
 
 
+_LOWER_LEVEL_MEMBERS = ("reset", "explore", "execute", "back", "same_place", "same_direction")
+"""What :class:`~takeapart.learning.protocol.LowerLevel` asks of a lower level."""
+
+
 class HierarchicalLearner(Generic[P, D, E]):
     """Algorithm 1: SARSA over a graph of key states that a :class:`LowerLevel` discovers.
 
@@ -177,6 +184,21 @@ class HierarchicalLearner(Generic[P, D, E]):
     ) -> None:
         if (graph is None) != (q is None):
             raise InputError("HierarchicalLearner: pass both graph and q to resume, or neither")
+        if not isinstance(config, LearningConfig):
+            raise InputError(
+                f"HierarchicalLearner: config is a {type(config).__name__}; expected a LearningConfig"
+            )
+        if not callable(getattr(rng, "random", None)):  # all the learner draws (a Generator's random())
+            raise InputError(
+                f"HierarchicalLearner: rng is a {type(rng).__name__}; expected a numpy Generator "
+                "(np.random.default_rng(seed))"
+            )
+        missing = [m for m in _LOWER_LEVEL_MEMBERS if not callable(getattr(lower, m, None))]
+        if missing:
+            raise InputError(
+                f"HierarchicalLearner: the lower level ({type(lower).__name__}) lacks {', '.join(missing)}; "
+                "expected the LowerLevel protocol (takeapart.learning.protocol)"
+            )
         self.lower = lower
         self.config = config
         self.rng = rng
