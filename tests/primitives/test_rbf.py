@@ -224,3 +224,28 @@ def test_a_fit_is_bit_identical_for_any_number_of_blas_threads() -> None:
         return proc.stdout.strip()
 
     assert digest(1) == digest(2) == digest(4)
+
+
+@pytest.mark.parametrize(
+    ("x", "centers", "widths", "expected"),
+    [
+        (0.5, [1.0, 0.5], [1.0, 1.0, 1.0], "same shape"),  # was a broadcasting error
+        (0.5, [], [], "same shape"),  # was "zero-size array to reduction operation"
+        (0.5, [1.0, 0.5], [1.0, -1.0], "positive"),  # was accepted
+        (float("nan"), [1.0, 0.5], [1.0, 1.0], "finite phase"),
+        ([[0.5]], [1.0, 0.5], [1.0, 1.0], "finite phase"),
+    ],
+)
+def test_rbf_activations_refuse_what_they_cannot_evaluate(x, centers, widths, expected) -> None:
+    with pytest.raises(PrimitiveInputError, match=expected):
+        rbf_activations(x, centers, widths)
+
+
+def test_a_phase_signal_refuses_a_phase_that_is_not_finite() -> None:
+    x = np.linspace(1.0, 0.05, 50)
+    c = kernel_centers(10, 3.0)
+    sig = PhaseSignal.fit(x, np.sin(x), centers=c, widths=kernel_widths(c))
+    with pytest.raises(PrimitiveInputError, match="finite phase"):
+        sig.signal(float("nan"))
+    with pytest.raises(PrimitiveInputError, match="finite phase"):
+        sig.signal(np.full((3, 1), 0.5))

@@ -28,6 +28,7 @@ the weights.
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any, Protocol
 
@@ -85,10 +86,23 @@ def rbf_activations(
 
     Returns:
         Shape ``(N,)`` for a scalar ``x``, ``(T, N)`` for an array.
+
+    Raises:
+        PrimitiveInputError: kernels of other shapes, a width that is not positive, or a phase that is
+            not finite or has more than one dimension.
     """
     c = np.asarray(centers, dtype=np.float64)
     h = np.asarray(widths, dtype=np.float64)
-    xs = np.clip(np.asarray(x, dtype=np.float64), c.min(), c.max())
+    if c.ndim != 1 or c.shape != h.shape or c.size == 0:
+        raise PrimitiveInputError(
+            f"centers, widths: expected two arrays of the same shape (N,), N ≥ 1; got {c.shape} and {h.shape}"
+        )
+    if not np.all(h > 0.0):
+        raise PrimitiveInputError("widths: expected positive values")
+    xs = np.asarray(x, dtype=np.float64)
+    if xs.ndim > 1 or not np.all(np.isfinite(xs)):
+        raise PrimitiveInputError(f"x: expected a finite phase, a scalar or shape (T,); got shape {xs.shape}")
+    xs = np.clip(xs, c.min(), c.max())
     exponent = -h * (xs[..., np.newaxis] - c) ** 2
     psi: NDArray[np.float64] = np.exp(exponent)
     psi[exponent < _MIN_EXPONENT] = 0.0
@@ -259,7 +273,10 @@ class PhaseSignal:
     def signal(self, x: npt.ArrayLike) -> NDArray[np.float64]:
         """Evaluate ``s(x)``: shape ``(dim,)`` for a scalar phase, ``(T, dim)`` for an array of phases."""
         if np.ndim(x) == 0:
-            out = self._eval(float(x))  # type: ignore[arg-type]
+            xf = float(x)  # type: ignore[arg-type]
+            if not math.isfinite(xf):
+                raise PrimitiveInputError(f"x: expected a finite phase, got {xf}")
+            out = self._eval(xf)
             value: NDArray[np.float64] = out[:-1] / out[-1]
             return value
         # einsum, not @: the same values for any number of BLAS threads (see _fixed_order_product)
