@@ -154,3 +154,32 @@ def test_settings_built_in_python_are_held_to_the_task_file_s_types(
 
     with pytest.raises(ValueError, match=message):
         getattr(tasks, cls)(**kwargs)
+
+
+def _config_classes():  # type: ignore[no-untyped-def]
+    from takeapart.assembly.executor import ExecutionConfig
+    from takeapart.assembly.ilc import ILCConfig
+    from takeapart.control.explorer_config import ExplorerConfig
+    from takeapart.worlds.sim.params import BulbSceneParams, MazeSceneParams
+
+    return BulbSceneParams, MazeSceneParams, ExplorerConfig, ILCConfig, ExecutionConfig
+
+
+@pytest.mark.parametrize(
+    ("cls_index", "kwargs", "expected"),
+    [
+        (0, {"clearance": "0.0003"}, "clearance = '0.0003': expected a number"),  # was a TypeError
+        (0, {"pins": 2.5}, "pins = 2.5: expected an integer"),  # was accepted
+        (0, {"noise_seed": 1.5}, "noise_seed = 1.5: expected an integer"),  # was accepted
+        (0, {"offset": None}, "offset = None: expected a list of 4 numbers"),  # was a TypeError on len
+        (1, {"cell_size": "0.03"}, "cell_size = '0.03': expected a number"),
+        (1, {"start_cell": (1,)}, "start_cell = [1]: expected a list of 2 integers"),  # an unpacking error
+        (2, {"probe_force": "3"}, "probe_force = '3': expected a number"),
+        (3, {"samples": 200.0}, "samples = 200.0: expected an integer"),
+        (4, {"max_retries": True}, "max_retries = true: expected an integer"),
+    ],
+)
+def test_a_configuration_made_in_python_is_held_to_the_task_files_types(cls_index, kwargs, expected) -> None:
+    cls = _config_classes()[cls_index]
+    with pytest.raises(ValueError, match=expected.replace("[", r"\[").replace("]", r"\]")):
+        cls(**kwargs)

@@ -138,6 +138,33 @@ def _coerce(value: Any, tp: Any) -> Any:
     raise TypeError
 
 
+_HINTS: dict[type, dict[str, Any]] = {}
+"""The resolved field types of each dataclass :func:`check_field_types` has seen."""
+
+
+def _hints(cls: type) -> dict[str, Any]:
+    if cls not in _HINTS:
+        _HINTS[cls] = typing.get_type_hints(cls)
+    return _HINTS[cls]
+
+
+def check_field_types(instance: Any) -> None:
+    """Hold a configuration dataclass made in Python to the types a task file's values are coerced to
+    (call it first in ``__post_init__``): a string for a number, a bool or 2.5 for a count, a scalar
+    for a list, are refused as ``ValueError("name = value: expected ...")``, not met later as a
+    TypeError deep inside a range check or a scene builder. Values of the right type are left to the
+    dataclass's own range checks (NaN, the infinities, the bounds), whose messages say more."""
+    hints = _hints(type(instance))
+    for f in dataclasses.fields(instance):
+        value, tp = getattr(instance, f.name), hints[f.name]
+        try:
+            _coerce(value, tp)
+        except TypeError:
+            raise ValueError(f"{f.name} = {shortened(value)}: expected {_type_name(tp)}") from None
+        except (_NotFinite, _TooLarge):
+            continue
+
+
 def dataclass_from_table(cls: type[T], table: Mapping[str, Any], *, source: str | Path, section: str) -> T:
     """Build the frozen dataclass ``cls`` from a TOML table, validating keys, types and ranges.
 

@@ -29,6 +29,7 @@ from numpy.typing import NDArray
 
 from takeapart.assembly.ilc import EdgeCorrection
 from takeapart.assembly.policy import AssemblyEdge, AssemblyPolicy
+from takeapart.config import check_field_types
 from takeapart.control.explorer import CompliantExplorer, describe_direction
 from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
 from takeapart.geometry import Pose
@@ -100,6 +101,7 @@ class ExecutionConfig:
     pose, says the part is there."""
 
     def __post_init__(self) -> None:
+        check_field_types(self)
         for name, value in self.__dict__.items():
             if name == "recognise_home":  # the one switch; every other field is a number
                 continue

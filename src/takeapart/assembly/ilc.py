@@ -29,6 +29,8 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 from scipy.signal import butter, sosfiltfilt
 
+from takeapart.config import check_field_types
+
 FloatArray = NDArray[np.float64]
 
 
@@ -75,6 +77,7 @@ class ILCConfig:
         return math.radians(self.max_rotation_deg)
 
     def __post_init__(self) -> None:
+        check_field_types(self)
         if not 0.0 < self.gain <= 1.0:
             raise ValueError(f"gain = {self.gain}: expected 0 < gain ≤ 1 (method.md: 0.3-0.8)")
         if not MIN_CUTOFF <= self.cutoff < 1.0:  # below, the filter's initial state is singular

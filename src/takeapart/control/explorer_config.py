@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+from takeapart.config import check_field_types
 from takeapart.control.edges import MAX_EDGE_TIME
 
 __all__ = ["MAX_PROBES", "MAX_SHORT_TIME", "ExplorerConfig"]
@@ -178,6 +179,7 @@ class ExplorerConfig:
     """Keep the raw samples of each edge (for pictures and analysis; the skill file grows)."""
 
     def __post_init__(self) -> None:
+        check_field_types(self)
         for f in fields(self):
             value = getattr(self, f.name)
             if isinstance(value, bool):

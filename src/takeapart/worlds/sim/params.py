@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from takeapart.config import check_field_types
 from takeapart.worlds.gridmaze import load_layout
 from takeapart.worlds.sim.scene import check_perturbations
 
@@ -69,6 +70,7 @@ class BulbSceneParams:
     """Seed of the sensor noise (the same seed gives the same noise)."""
 
     def __post_init__(self) -> None:
+        check_field_types(self)
         _positive(self, "insert_depth", "bulb_radius", "pin_radius", "wall_thickness")
         if self.bulb_radius > MAX_BULB_RADIUS:
             raise ValueError(
@@ -222,6 +224,7 @@ class MazeSceneParams:
     """Seed of the sensor noise (the same seed gives the same noise)."""
 
     def __post_init__(self) -> None:
+        check_field_types(self)
         if not 0.004 <= self.wall_height <= 0.05:
             raise ValueError(f"wall_height = {self.wall_height}: expected between 0.004 and 0.05 m")
         if not 0.010 <= self.cell_size <= 0.060:
