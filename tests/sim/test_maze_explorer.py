@@ -79,3 +79,20 @@ def test_a_t_beside_the_exit_is_a_decision_not_the_target(seed: int, maze_task_o
     assert ways[0][1] < -0.9 or ways[1][1] < -0.9  # the side arm, south
     assert ways[0][0] > 0.9 or ways[1][0] > 0.9  # on east to the exit
     assert ways[2][0] < -0.9  # the way back, west
+
+
+def test_a_one_dof_search_recognises_free_space_with_the_explorers_defaults() -> None:
+    # The pin lifted straight out of its groove (search z alone; no [explorer] table: the defaults).
+    # Free space is told by pulsing the held translations; a pulse of 0.15 s moved the Panda's part
+    # 1.35 mm, less than δ, so the lift passed for a dead end and the run failed as "not reached".
+    from takeapart.tasks import task_from_dict
+
+    task = task_from_dict({"task": {"scene": "maze", "search": ["z"]}, "learning": {"max_actions": 20}})
+    robot, _ = build_robot(task, "sim", start_cell=(0, 2), seed=0)
+    ex = build_explorer(task, robot, np.random.default_rng(0))
+    start = ex.reset()
+    up = next(d for d in start.directions if d[0] > 0.9)
+    tr = ex.explore(start.place, up)
+    assert tr.ok, tr.reason
+    assert tr.arrival.kind is StateKind.TARGET
+    assert tr.arrival.place.position[2] - start.place.position[2] > 0.005  # out of the groove, above it

@@ -629,9 +629,18 @@ class CompliantExplorer:
         moves the part by more than δ. The 1-DOF search's test for free space (:meth:`_follow`): there
         is no direction across its tangent inside the searched subspace. Rotations are not tested
         (free space frees them too, and a guide may take them up). Stops at the first blocked pulse.
+
+        A pulse ends once the part moved 1.5 δ, or once it has stalled (less than δ/20 in the last
+        50 ms, after ``probe_min_duration``; a wall met), as a probe's does, and at the latest after
+        the longer of ``probe_duration`` and ``return_duration``: the arm, not the held part, sets how
+        fast a free part starts to move (on the simulated Panda a 3 N pulse at 500 N/m moved it
+        1.35 mm in 0.15 s in free space, less than δ, and free space passed for a dead end).
         """
         cfg = self.config
         dt = self.robot.dt
+        lag = max(1, round(0.05 / dt))
+        early = max(lag, round(cfg.probe_min_duration / dt))
+        longest = max(1, round(max(cfg.probe_duration, cfg.return_duration) / dt))
         eye = np.eye(3)
         p, q = self._pose_of(hold)
         base = np.array([cfg.hold_stiffness] * 3 + [cfg.hold_rot_stiffness] * 3)
@@ -645,12 +654,16 @@ class CompliantExplorer:
                 wrench[axis] = sign * cfg.probe_force
                 self._command_pose(p, q, eye, eye, k, wrench)
                 moved = 0.0
+                past: list[float] = []
                 self._over_limit = False
                 try:
-                    for _ in range(max(1, round(cfg.probe_duration / dt))):
+                    for i in range(longest):
                         moved = sign * float(self._step().position[axis] - p[axis])
                         if moved > 1.5 * delta:
                             break
+                        past.append(moved)
+                        if i >= early and abs(moved - past[i - lag]) < 0.05 * delta:
+                            break  # stalled: a wall
                 except _Abort:
                     pass  # blocked (below)
                 self._command_pose(p, q, eye, eye, base)
