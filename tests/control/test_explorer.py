@@ -753,3 +753,51 @@ def test_a_return_that_fails_falls_back_to_the_robots_reset() -> None:
     assert again.kind is StateKind.START
     assert ex.same_place(again.place, start.place)
     assert np.linalg.norm(ex.robot.state().position - np.asarray(start.place.position)) < 0.5e-3
+
+
+class _Misreporting:
+    """A backend of one's own that gets one field of its first measurement wrong."""
+
+    def __init__(self, **wrong: object) -> None:
+        self.inner = PointMassRobot(bulb_slot())
+        self.wrong = wrong
+        self.dt = self.inner.dt
+
+    def reset(self):  # type: ignore[no-untyped-def]
+        return dataclasses.replace(self.inner.reset(), **self.wrong)
+
+    def state(self):  # type: ignore[no-untyped-def]
+        return self.inner.state()
+
+    def command(self, cmd: ImpedanceCommand) -> None:
+        self.inner.command(cmd)
+
+    def step(self):  # type: ignore[no-untyped-def]
+        return self.inner.step()
+
+
+@pytest.mark.parametrize(
+    ("wrong", "expected"),
+    [
+        (
+            {"force": np.zeros(6)},
+            r"_Misreporting.reset\(\): force is \(6,\); expected a numpy array of shape \(3,\)",
+        ),
+        ({"torque": [0.0, 0.0, 0.0]}, r"torque is list; expected a numpy array"),
+        ({"quaternion": np.array([2.0, 0.0, 0.0, 0.0])}, r"has norm 2; expected a unit quaternion"),
+        ({"position": np.array([0.0, math.nan, 0.0])}, r"position = \[0.0, nan, 0.0\]; expected finite"),
+    ],
+)
+def test_a_robots_first_measurement_is_checked_at_the_seam(wrong, expected) -> None:
+    # Before, a (6,) force passed, a list force was a TypeError at the first step, and a quaternion
+    # of norm 2 was reported as a safety limit exceeded.
+    ex = CompliantExplorer(_Misreporting(**wrong), ("z", "rz"), ExplorerConfig(), np.random.default_rng(0))
+    with pytest.raises(InputError, match=expected):
+        ex.reset()
+
+
+def test_a_robot_without_a_control_period_is_refused() -> None:
+    robot = _Misreporting()
+    robot.dt = 0.0
+    with pytest.raises(InputError, match=r"_Misreporting.dt = 0.0: expected the control period"):
+        CompliantExplorer(robot, ("z", "rz"))

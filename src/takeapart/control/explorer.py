@@ -77,7 +77,7 @@ from takeapart.control.probing import (
     filter_tangent,
     probe_directions,
 )
-from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
+from takeapart.control.robot import ImpedanceCommand, Robot, RobotState, check_state
 from takeapart.errors import InputError, TakeapartError
 from takeapart.geometry import Pose
 from takeapart.learning.protocol import Observation, StateKind, Transition
@@ -216,6 +216,11 @@ class CompliantExplorer:
             raise InputError(f"search = {list(search)}: expected distinct DOFs among {' '.join(AXES)}")
         if force_limit <= 0 or torque_limit <= 0:
             raise InputError("force_limit and torque_limit must be positive")
+        dt = getattr(robot, "dt", None)
+        if not (isinstance(dt, int | float) and not isinstance(dt, bool) and 0.0 < dt < math.inf):
+            raise InputError(
+                f"{type(robot).__name__}.dt = {dt!r}: expected the control period in seconds, > 0"
+            )
         self.robot = robot
         self.search = search
         self.config = config if config is not None else ExplorerConfig()
@@ -286,6 +291,7 @@ class CompliantExplorer:
         self._trail.clear()
         self.resets += 1
         st = self.robot.reset()
+        check_state(st, f"{type(self.robot).__name__}.reset()")
         self._ref_p = np.array(st.position, dtype=np.float64)
         q = st.quaternion
         self._ref_q = (float(q[0]), float(q[1]), float(q[2]), float(q[3]))

@@ -11,12 +11,14 @@ the fixed part).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import NDArray
 
+from takeapart.errors import InputError
 from takeapart.geometry import Pose
 
 FloatArray = NDArray[np.float64]
@@ -41,6 +43,47 @@ class RobotState:
     hangs below the wrist sensor removed)."""
     torque: FloatArray
     """(3,) contact torque the environment exerts on the part, about the TCP."""
+
+
+_STATE_SHAPES = {
+    "position": (3,),
+    "quaternion": (4,),
+    "velocity": (3,),
+    "angular_velocity": (3,),
+    "force": (3,),
+    "torque": (3,),
+}
+
+
+def check_state(state: object, source: str) -> None:
+    """Check what a robot reported against :class:`RobotState`: each field's shape, finite values, a
+    unit quaternion. For the seam's first measurement of a run (a backend of one's own gets one clear
+    message instead of a broadcasting error, or a wrong reading of a safety limit, deep in a motion).
+
+    Args:
+        state: what ``source`` returned.
+        source: who returned it, for the message (e.g. ``"MyArm.reset()"``).
+
+    Raises:
+        InputError: naming ``source``, the field and what was expected.
+    """
+    if not isinstance(state, RobotState):
+        raise InputError(f"{source} returned a {type(state).__name__}; expected a RobotState")
+    if not (isinstance(state.time, int | float) and math.isfinite(state.time)):
+        raise InputError(f"{source}: time = {state.time!r}; expected a finite number of seconds")
+    for name, shape in _STATE_SHAPES.items():
+        value = getattr(state, name)
+        if not isinstance(value, np.ndarray) or value.shape != shape:
+            what = value.shape if isinstance(value, np.ndarray) else type(value).__name__
+            raise InputError(f"{source}: {name} is {what}; expected a numpy array of shape {shape}")
+        if not np.all(np.isfinite(value)):
+            raise InputError(f"{source}: {name} = {value.tolist()}; expected finite numbers")
+    norm = float(np.linalg.norm(state.quaternion))
+    if abs(norm - 1.0) > 1e-3:
+        raise InputError(
+            f"{source}: quaternion = {state.quaternion.tolist()} has norm {norm:.6g}; expected a unit "
+            "quaternion, scalar first (w, x, y, z)"
+        )
 
 
 def _eye3() -> FloatArray:

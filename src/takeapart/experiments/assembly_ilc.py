@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from takeapart.assembly.executor import ExecutionConfig, ExecutionResult, Observer, assemble, disassemble
 from takeapart.assembly.ilc import EdgeCorrection, ForceILC, ILCConfig, bin_by_progress
 from takeapart.assembly.policy import AssemblyPolicy
-from takeapart.control.robot import Placeable, Robot, RobotState
+from takeapart.control.robot import Placeable, Robot, RobotState, check_state
 from takeapart.errors import InputError
 from takeapart.geometry import Pose
 from takeapart.tasks import SAFETY_LIMITS, Task, TaskSection
@@ -163,7 +163,7 @@ def take_apart(
     part is placed at the disassembled pose instead, as a person would hand it over, so the assembly
     is still tried and reported. Returns the replay and, if the part could not be placed either, why.
     """
-    robot.reset()
+    check_state(robot.reset(), f"{type(robot).__name__}.reset()")
     replay = disassemble(robot, policy, exe, observer)
     if replay.success:
         return replay, ""
