@@ -314,7 +314,8 @@ def test_an_unknown_rendering_backend_is_one_line(tmp_path: Path) -> None:
     assert proc.returncode == 2
     assert proc.stderr.splitlines() == [
         "takeapart render: error: invalid value for environment variable MUJOCO_GL: foo; "
-        "expected egl (the default here), osmesa or glfw"
+        "expected egl (the default here), osmesa, glx or glfw (on Linux), or disable for the commands "
+        "that draw nothing"
     ]
     assert not (tmp_path / "x.png").exists()
 

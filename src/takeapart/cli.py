@@ -97,7 +97,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise
         # MuJoCo refuses an unknown rendering backend as it is imported, whatever the command renders
         sys.stderr.write(
-            f"takeapart {args.command}: error: {exc}; expected egl (the default here), osmesa or glfw\n"
+            f"takeapart {args.command}: error: {exc}; expected egl (the default here), osmesa, glx or "
+            "glfw (on Linux), or disable for the commands that draw nothing\n"
         )
         return EXIT_USAGE
     except MemoryError:
