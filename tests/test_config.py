@@ -183,3 +183,20 @@ def test_a_configuration_made_in_python_is_held_to_the_task_files_types(cls_inde
     cls = _config_classes()[cls_index]
     with pytest.raises(ValueError, match=expected.replace("[", r"\[").replace("]", r"\]")):
         cls(**kwargs)
+
+
+def test_a_configuration_made_in_python_takes_numpy_numbers_as_python_ones() -> None:
+    # The type check must not refuse what numpy computes (np.int64 counts, np.float32 forces, an
+    # array offset), as before it; it stores them as the Python values a file would hold.
+    import numpy as np
+
+    bulb, _, explorer, ilc, execution = _config_classes()
+    p = bulb(pins=np.int64(3), noise_seed=np.uint32(7), offset=np.zeros(4), friction=np.float32(0.25))
+    assert (p.pins, p.noise_seed, p.offset, p.friction) == (3, 7, (0.0, 0.0, 0.0, 0.0), 0.25)
+    assert type(p.pins) is int
+    assert type(p.friction) is float
+    assert explorer(probe_count=np.int64(8), probe_force=np.float32(3.0)).probe_count == 8
+    assert ilc(samples=np.int64(200)).samples == 200
+    assert execution(max_retries=np.int64(3)).max_retries == 3
+    with pytest.raises(ValueError, match=r"pins = 2\.5: expected an integer"):
+        bulb(pins=np.float64(2.5))

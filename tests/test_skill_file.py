@@ -374,8 +374,11 @@ def test_a_pose_from_arrays_is_checked(position, quaternion, expected) -> None:
         Pose.of(position, quaternion)
 
 
-def test_a_pose_from_arrays_takes_a_float32_measurement() -> None:
+def test_a_pose_from_arrays_normalises_a_measurements_drift_and_keeps_a_unit_one() -> None:
     from takeapart.geometry import Pose
 
-    q = np.array([0.9238795, 0.0, 0.0, 0.3826834], dtype=np.float32)
-    assert Pose.of(np.zeros(3, dtype=np.float32), q).quaternion == tuple(float(v) for v in q)
+    drifted = Pose.of([0.0, 0.0, 0.0], [1.0 + 5e-4, 0.0, 0.0, 0.0])  # a backend's drift: taken
+    assert drifted.quaternion == (1.0, 0.0, 0.0, 0.0)
+    assert Pose.from_list(drifted.to_list()) == drifted  # and it saves and loads back
+    q = (0.9238795325112867, 0.0, 0.0, 0.3826834323650898)  # unit to the last bits: kept as it is
+    assert Pose.of(np.zeros(3), np.array(q)).quaternion == q

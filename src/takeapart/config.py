@@ -22,6 +22,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, TypeVar
 
+import numpy as np
+
 from takeapart.errors import ConfigError
 
 MAX_SEED = 2**64 - 1
@@ -152,17 +154,31 @@ def check_field_types(instance: Any) -> None:
     """Hold a configuration dataclass made in Python to the types a task file's values are coerced to
     (call it first in ``__post_init__``): a string for a number, a bool or 2.5 for a count, a scalar
     for a list, are refused as ``ValueError("name = value: expected ...")``, not met later as a
-    TypeError deep inside a range check or a scene builder. Values of the right type are left to the
+    TypeError deep inside a range check or a scene builder. A numpy scalar or a 1-D array is taken as
+    the Python number or tuple it holds (and stored so). Values of the right type are left to the
     dataclass's own range checks (NaN, the infinities, the bounds), whose messages say more."""
     hints = _hints(type(instance))
     for f in dataclasses.fields(instance):
         value, tp = getattr(instance, f.name), hints[f.name]
+        plain = _from_numpy(value)
+        if plain is not value:
+            object.__setattr__(instance, f.name, plain)
+            value = plain
         try:
             _coerce(value, tp)
         except TypeError:
             raise ValueError(f"{f.name} = {shortened(value)}: expected {_type_name(tp)}") from None
         except (_NotFinite, _TooLarge):
             continue
+
+
+def _from_numpy(value: Any) -> Any:
+    """A numpy scalar as its Python number (or bool), a 1-D array as a tuple of them; else ``value``."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray) and value.ndim == 1:
+        return tuple(value.tolist())
+    return value
 
 
 def dataclass_from_table(cls: type[T], table: Mapping[str, Any], *, source: str | Path, section: str) -> T:

@@ -13,6 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from takeapart.errors import InputError
+from takeapart.primitives.quaternion import UNIT_NORM_TOLERANCE
 
 
 @dataclass(frozen=True)
@@ -29,9 +30,13 @@ class Pose:
     def of(cls, position: npt.ArrayLike, quaternion: npt.ArrayLike) -> Pose:
         """From arrays: ``position`` (3,) [m], ``quaternion`` (4,) unit, wxyz.
 
+        A quaternion within :data:`~takeapart.primitives.quaternion.UNIT_NORM_TOLERANCE` of unit norm
+        (a measurement's drift) is normalised, as the primitives normalise theirs, so that the pose
+        saves and loads back; one within 1e-9 is kept to the bit.
+
         Raises:
             InputError (a ValueError): another shape, a value that is not finite, or a quaternion whose
-                norm is not 1 within 1e-4 (loose enough for a float32 measurement of a real arm).
+                norm is farther from 1.
         """
         pa = np.asarray(position, dtype=np.float64)
         qa = np.asarray(quaternion, dtype=np.float64)
@@ -41,8 +46,11 @@ class Pose:
                 f"got {pa.shape} and {qa.shape}"
             )
         p, q = pa.tolist(), qa.tolist()
-        if not all(math.isfinite(x) for x in (*p, *q)) or abs(math.hypot(*q) - 1.0) > 1e-4:
+        norm = math.hypot(*q) if all(math.isfinite(x) for x in q) else math.nan
+        if not all(math.isfinite(x) for x in p) or not abs(norm - 1.0) <= UNIT_NORM_TOLERANCE:
             raise InputError(f"Pose {p} {q}: expected finite numbers and a unit quaternion (qw qx qy qz)")
+        if abs(norm - 1.0) > 1e-9:
+            q = [x / norm for x in q]
         return cls((p[0], p[1], p[2]), (q[0], q[1], q[2], q[3]))
 
     def distance(self, other: Pose) -> tuple[float, float]:

@@ -6,6 +6,7 @@ import dataclasses
 import itertools
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -407,7 +408,7 @@ def test_lateral_offset_ilc_reduces_force_error(policy: AssemblyPolicy) -> None:
     assert summary["ilc_cycle_coverage"] == [1.0, 1.0, 1.0, 1.0]
     assert summary["ilc_cycle_reasons"] == ["", "", "", ""]
     assert summary["ilc_cycle_backoffs"] == [c.count("backoff") for c in experiment.cycle_results]
-    assert "-0.0," not in json.dumps(summary)  # a tiny negative mean is reported as 0.0
+    assert not re.search(r"-0\.0[,\]]", json.dumps(summary))  # a tiny negative mean is reported as 0.0
     # continuing from the learned correction: cycle 0 is no longer "before ILC", and the summary says so
     again = run_experiment(
         policy,

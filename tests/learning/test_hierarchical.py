@@ -621,12 +621,15 @@ class _ArrayBayonet:
         "right": (1.0, 0.0),
     }
 
-    def __init__(self) -> None:
+    def __init__(self, copies: bool = False) -> None:
         self.world = _bayonet()
+        self.copies = copies
 
     def _vectors(self, obs: Observation[str, str]) -> Observation[str, np.ndarray]:
         arrays = tuple(np.array(self.VECTORS[d]) for d in obs.directions)
         back = next((a for a, d in zip(arrays, obs.directions, strict=True) if d == obs.way_back), None)
+        if back is not None and self.copies:
+            back = back.copy()  # an equal array, not the same object
         return Observation(obs.place, obs.kind, arrays, way_back=back)
 
     def _name(self, direction: np.ndarray) -> str:
@@ -654,11 +657,13 @@ class _ArrayBayonet:
         return bool(np.allclose(a, b))
 
 
-def test_the_way_back_is_found_among_directions_whose_equality_is_an_array() -> None:
+@pytest.mark.parametrize("copies", [False, True])
+def test_the_way_back_is_found_among_directions_whose_equality_is_an_array(copies: bool) -> None:
     # The learner found the way back with ``d == back``, which for numpy directions is an array:
-    # "The truth value of an array ... is ambiguous".
+    # "The truth value of an array ... is ambiguous" (whether the way back is one of the direction
+    # objects or an equal copy).
     cfg = LearningConfig(epsilon=0.0, initial_q=11.0, initial_q_way_back=0.0)
-    learner = HierarchicalLearner(_ArrayBayonet(), cfg, np.random.default_rng(0))
+    learner = HierarchicalLearner(_ArrayBayonet(copies), cfg, np.random.default_rng(0))
     learner.learn(3)
     d = next(s for s in learner.graph.states if s.place == "D")
     back = next(i for i, a in enumerate(d.actions) if np.allclose(a.direction, (0.0, -1.0)))

@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from typing import Any, Generic, TypeVar
+from typing import Any, Generic, TypeVar, cast
 
 import numpy as np
 
@@ -160,6 +160,13 @@ class EpisodeStats:
     """States discovered during the episode."""
     failures: int
     """Failed motions during the episode."""
+
+
+def _equal(a: object, b: object) -> bool:
+    """``a == b`` as a bool, also for numpy arrays (whose ``==`` is an array)."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return bool(np.array_equal(cast(Any, a), cast(Any, b)))
+    return bool(a == b)
 
 
 _LOWER_LEVEL_MEMBERS = ("reset", "explore", "execute", "back", "same_place", "same_direction")
@@ -388,10 +395,10 @@ class HierarchicalLearner(Generic[P, D, E]):
             if back is not None and self.config.initial_q_way_back is not None and ways:
                 # the way back is one of the directions, and the actions are those in order: found by
                 # its index, not by nearness (a way on may lie within the tolerance of it); by identity
-                # first, so that a direction type whose == is not a bool (a numpy array) works too
+                # first, then by value, so that directions whose == is not a bool (numpy arrays) work
                 index = next((i for i, d in enumerate(obs.directions) if d is back), None)
-                if index is None:
-                    index = next((i for i, d in enumerate(obs.directions) if d == back), None)
+                if index is None:  # an equal copy
+                    index = next((i for i, d in enumerate(obs.directions) if _equal(d, back)), None)
                 if index is None:
                     raise TakeapartError(
                         f"state {found}: the lower level reported the way back {back!r}, which is not "
