@@ -157,19 +157,27 @@ def check_field_types(instance: Any) -> None:
     TypeError deep inside a range check or a scene builder. A numpy scalar or a 1-D array is taken as
     the Python number or tuple it holds (and stored so). Values of the right type are left to the
     dataclass's own range checks (NaN, the infinities, the bounds), whose messages say more."""
+    plain_fields(instance)
     hints = _hints(type(instance))
     for f in dataclasses.fields(instance):
         value, tp = getattr(instance, f.name), hints[f.name]
-        plain = _from_numpy(value)
-        if plain is not value:
-            object.__setattr__(instance, f.name, plain)
-            value = plain
         try:
             _coerce(value, tp)
         except TypeError:
             raise ValueError(f"{f.name} = {shortened(value)}: expected {_type_name(tp)}") from None
         except (_NotFinite, _TooLarge):
             continue
+
+
+def plain_fields(instance: Any) -> None:
+    """Store every numpy scalar field of the (frozen) dataclass ``instance`` as the Python number or
+    bool it holds, and every 1-D array field as a tuple of them: what a file would hold, and what the
+    type checks of a task file's values take."""
+    for f in dataclasses.fields(instance):
+        value = getattr(instance, f.name)
+        plain = _from_numpy(value)
+        if plain is not value:
+            object.__setattr__(instance, f.name, plain)
 
 
 def _from_numpy(value: Any) -> Any:

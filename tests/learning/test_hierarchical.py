@@ -736,3 +736,9 @@ def test_a_numpy_integer_is_taken_as_an_int() -> None:
     assert (config.max_actions, config.max_failures) == (5, 2)
     assert type(config.max_actions) is int  # JSON-ready
     assert type(config.max_failures) is int
+
+
+def test_a_numpy_float_is_taken_as_a_float() -> None:
+    config = LearningConfig(alpha=np.float32(0.5), gamma=np.float64(0.9))
+    assert (config.alpha, config.gamma) == (0.5, 0.9)
+    assert type(config.alpha) is float  # JSON-ready

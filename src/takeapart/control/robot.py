@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 
 from takeapart.errors import InputError
 from takeapart.geometry import Pose
+from takeapart.primitives.quaternion import UNIT_NORM_TOLERANCE
 
 FloatArray = NDArray[np.float64]
 
@@ -79,7 +80,7 @@ def check_state(state: object, source: str) -> None:
         if not np.all(np.isfinite(value)):
             raise InputError(f"{source}: {name} = {value.tolist()}; expected finite numbers")
     norm = float(np.linalg.norm(state.quaternion))
-    if abs(norm - 1.0) > 1e-3:
+    if abs(norm - 1.0) > UNIT_NORM_TOLERANCE:
         raise InputError(
             f"{source}: quaternion = {state.quaternion.tolist()} has norm {norm:.6g}; expected a unit "
             "quaternion, scalar first (w, x, y, z)"

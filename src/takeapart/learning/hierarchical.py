@@ -33,6 +33,7 @@ from typing import Any, Generic, TypeVar, cast
 
 import numpy as np
 
+from takeapart.config import plain_fields
 from takeapart.errors import InputError, TakeapartError
 from takeapart.learning.graph import DisassemblyGraph
 from takeapart.learning.protocol import LowerLevel, Observation, StateKind, Transition
@@ -88,6 +89,8 @@ class LearningConfig:
     one roll-out)."""
 
     def __post_init__(self) -> None:
+        plain_fields(self)  # a numpy number is as good as a Python one
+
         def bad(name: str, expected: str) -> InputError:
             # The form of every task-file message: the [learning] table names itself in front.
             return InputError(f"{name} = {getattr(self, name)!r}: expected {expected}")
@@ -108,9 +111,6 @@ class LearningConfig:
                 raise bad(name, f"a number within ±{MAX_VALUE:g}")
         for name in ("max_actions", "max_failures"):
             value = getattr(self, name)
-            if isinstance(value, np.integer):  # a numpy integer is as good as a Python int
-                value = int(value)
-                object.__setattr__(self, name, value)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise bad(name, "an integer >= 1")
         if not 0.0 < self.alpha <= 1.0:
