@@ -65,7 +65,7 @@ class Pose:
     @classmethod
     def from_list(cls, values: Sequence[float]) -> Pose:
         """Inverse of :meth:`to_list`; refuses anything but 7 real numbers (no strings, no booleans)."""
-        if isinstance(values, str | bytes) or not all(_is_real(x) for x in values):
+        if isinstance(values, str | bytes) or not all(is_real(x) for x in values):
             raise InputError(f"Pose {values!r}: expected 7 numbers (x y z qw qx qy qz)")
         v = [float(x) for x in values]
         if len(v) != 7:
@@ -75,8 +75,8 @@ class Pose:
         return cls((v[0], v[1], v[2]), (v[3], v[4], v[5], v[6]))
 
 
-def _is_real(value: object) -> bool:
-    """A real number, not a boolean (JSON's true would otherwise pass for 1)."""
+def is_real(value: object) -> bool:
+    """A real number (numpy's too), not a boolean (JSON's true would otherwise pass for 1)."""
     return isinstance(value, int | float | np.integer | np.floating) and not isinstance(
         value, bool | np.bool_
     )

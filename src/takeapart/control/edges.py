@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from takeapart.control.compliance import AXES
 from takeapart.errors import InputError
-from takeapart.geometry import Pose
+from takeapart.geometry import Pose, is_real
 from takeapart.learning.protocol import StateKind
 from takeapart.primitives.dmp import CartesianDMP, default_n_kernels
 from takeapart.primitives.rbf import PhaseSignal
@@ -182,11 +182,6 @@ def _shown(value: Any) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def _is_number(value: Any) -> bool:
-    number = isinstance(value, int | float | np.integer | np.floating)
-    return number and not isinstance(value, bool | np.bool_)
-
-
 def _edge_search(value: Any) -> tuple[str, ...]:
     expected = f"expected a non-empty list of distinct DOFs among {' '.join(AXES)}"
     if isinstance(value, str | bytes) or not isinstance(value, Sequence | np.ndarray) or len(value) == 0:
@@ -203,7 +198,7 @@ def _numbers(value: Any, label: str, expected: str) -> list[float]:
     if not (flat or (isinstance(value, Sequence) and not isinstance(value, str | bytes))):
         raise InputError(f"edge: entry {label} = {_shown(value)}: {expected}")
     items = list(value)
-    if not all(_is_number(x) and math.isfinite(float(x)) for x in items):
+    if not all(is_real(x) and math.isfinite(float(x)) for x in items):
         raise InputError(f"edge: entry {label} = {_shown(value)}: {expected}")
     return [float(x) for x in items]
 
@@ -215,7 +210,7 @@ def is_direction(value: Any, k: int | None = None) -> bool:
     if not (flat or (isinstance(value, Sequence) and not isinstance(value, str | bytes))):
         return False
     items = list(value)
-    if not items or not all(_is_number(x) and math.isfinite(float(x)) for x in items):
+    if not items or not all(is_real(x) and math.isfinite(float(x)) for x in items):
         return False
     norm = math.sqrt(sum(float(x) ** 2 for x in items))
     return (k is None or len(items) == k) and math.isclose(norm, 1.0, abs_tol=1e-6)
@@ -253,7 +248,7 @@ def _edge_kind(value: Any, name: str) -> StateKind:
 
 
 def _edge_number(value: Any, name: str, positive: bool = False) -> float:
-    ok = _is_number(value) and math.isfinite(float(value)) and (float(value) > 0 if positive else value >= 0)
+    ok = is_real(value) and math.isfinite(float(value)) and (float(value) > 0 if positive else value >= 0)
     if not ok:
         expected = "a finite positive number" if positive else "a finite number ≥ 0"
         raise InputError(f"edge: entry {name!r} = {_shown(value)}: expected {expected}")

@@ -600,8 +600,7 @@ class CompliantExplorer:
         r_p, r_o, k = frames
         self._command(hold, r_p, r_o, k, self._wrench(u))
         disp = np.zeros(len(hold))
-        lag = max(1, round(0.05 / dt))
-        early = max(lag, round(cfg.probe_min_duration / dt))
+        lag, early = self._stall_window()
         past: list[FloatArray] = []
         self._over_limit = False
         try:
@@ -628,6 +627,13 @@ class CompliantExplorer:
             disp = np.zeros(len(hold))
         return disp
 
+    def _stall_window(self) -> tuple[int, int]:
+        """``(lag, early)`` in control periods: a pulse has stalled when the part moved less than δ/20
+        over the last ``lag`` (50 ms), judged from step ``early`` on (``probe_min_duration``)."""
+        dt = self.robot.dt
+        lag = max(1, round(0.05 / dt))
+        return lag, max(lag, round(self.config.probe_min_duration / dt))
+
     def _held_free(self, hold: FloatArray) -> bool:
         """Whether the part is free in every held translation at ``hold`` (scaled, k): pulse ±f₀ along
         each world axis that is not searched, with the probe stiffness on it (the searched DOFs held
@@ -644,8 +650,7 @@ class CompliantExplorer:
         """
         cfg = self.config
         dt = self.robot.dt
-        lag = max(1, round(0.05 / dt))
-        early = max(lag, round(cfg.probe_min_duration / dt))
+        lag, early = self._stall_window()
         longest = max(1, round(max(cfg.probe_duration, cfg.return_duration) / dt))
         eye = np.eye(3)
         p, q = self._pose_of(hold)
