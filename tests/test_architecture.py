@@ -14,18 +14,19 @@ import takeapart
 PACKAGE = Path(takeapart.__file__).parent
 LAYERS = ("primitives", "learning", "control", "assembly", "worlds", "experiments", "commands", "cli")
 """Top-level parts of the package checked here; the rest (errors, geometry, config, io, progress, tasks,
-skill) are shared utilities and the configuration, which tasks and skill sit above worlds for."""
+scenes, skill) are shared utilities and the configuration, which tasks, scenes and skill sit above
+worlds for."""
 
 FORBIDDEN: dict[str, frozenset[str]] = {
     "primitives": frozenset(LAYERS) - {"primitives"}
-    | {"tasks", "skill", "geometry", "errors", "config", "io", "progress", "mujoco"},
+    | {"tasks", "scenes", "skill", "geometry", "errors", "config", "io", "progress", "mujoco"},
     "learning": frozenset({"control", "assembly", "worlds", "experiments", "commands", "cli"})
-    | {"tasks", "skill", "mujoco"},
+    | {"tasks", "scenes", "skill", "mujoco"},
     "control": frozenset(
-        {"assembly", "worlds", "experiments", "commands", "cli", "tasks", "skill", "mujoco"}
+        {"assembly", "worlds", "experiments", "commands", "cli", "tasks", "scenes", "skill", "mujoco"}
     ),
-    "assembly": frozenset({"worlds", "experiments", "commands", "cli", "tasks", "skill", "mujoco"}),
-    "worlds": frozenset({"assembly", "experiments", "commands", "cli", "tasks", "skill"}),
+    "assembly": frozenset({"worlds", "experiments", "commands", "cli", "tasks", "scenes", "skill", "mujoco"}),
+    "worlds": frozenset({"assembly", "experiments", "commands", "cli", "tasks", "scenes", "skill"}),
     "experiments": frozenset({"commands", "cli"}),
 }
 """Per layer, what it must never import (architecture.md: primitives nothing of the project but itself;

@@ -1,9 +1,12 @@
 """The documents hold together: every relative link of the README and of docs/ names a file that exists,
-and every document in docs/ is listed in the README's index."""
+every document in docs/ is listed in the README's index, and the Python examples import what exists."""
 
 from __future__ import annotations
 
+import ast
+import importlib
 import re
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -26,3 +29,30 @@ def test_the_readme_lists_every_document() -> None:
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     listed = {Path(m.group(1)).name for m in LINK.finditer(readme) if m.group(1).startswith("docs/")}
     assert listed == {p.name for p in DOCUMENTS[1:]}
+
+
+PYTHON_BLOCK = re.compile(r"^ *```python\n(.*?)^ *```", re.MULTILINE | re.DOTALL)
+
+
+def _python_blocks() -> list[tuple[str, str]]:
+    blocks = []
+    for document in DOCUMENTS:
+        for i, m in enumerate(PYTHON_BLOCK.finditer(document.read_text(encoding="utf-8"))):
+            blocks.append((f"{document.relative_to(ROOT).as_posix()}#{i}", textwrap.dedent(m.group(1))))
+    return blocks
+
+
+@pytest.mark.parametrize(("where", "code"), _python_blocks(), ids=[w for w, _ in _python_blocks()])
+def test_every_python_example_parses_and_imports_what_exists(where: str, code: str) -> None:
+    # The examples are not run (some learn for minutes), but what they import from takeapart must
+    # exist: a renamed or moved function leaves a document that no longer works.
+    tree = ast.parse(code, filename=where)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] == "takeapart":
+            module = importlib.import_module(node.module or "")
+            missing = [a.name for a in node.names if not hasattr(module, a.name)]
+            assert not missing, f"{where}: {node.module} has no {missing}"
+        elif isinstance(node, ast.Import):
+            for alias in node.names:
+                if alias.name.split(".")[0] == "takeapart":
+                    importlib.import_module(alias.name)

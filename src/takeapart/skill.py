@@ -42,7 +42,8 @@ from takeapart.learning.protocol import StateKind
 from takeapart.learning.sarsa import QTable
 from takeapart.primitives import PrimitiveInputError
 from takeapart.primitives.quaternion import rotation_error
-from takeapart.tasks import SAFETY_LIMITS, SCENES, SEARCH_AXES
+from takeapart.scenes import scene_names
+from takeapart.tasks import SAFETY_LIMITS, SEARCH_AXES
 
 if TYPE_CHECKING:
     from takeapart.assembly.policy import AssemblyPolicy
@@ -201,8 +202,8 @@ class Skill:
         if not isinstance(task, str) or not task:
             raise InputError(f"entry 'task' = {task!r}: expected the name of a task")
         scene = _entry(body, "scene")
-        if not isinstance(scene, str) or scene not in SCENES:
-            raise InputError(f"entry 'scene' = {scene!r}: expected one of {', '.join(SCENES)}")
+        if not isinstance(scene, str) or scene not in scene_names():
+            raise InputError(f"entry 'scene' = {scene!r}: expected one of {', '.join(scene_names())}")
         scene_params = _decoded(_entry(body, "scene_params"), "scene_params")
         if not isinstance(scene_params, Mapping):
             raise InputError(f"entry 'scene_params': expected a mapping, got {type(scene_params).__name__}")

@@ -3,7 +3,8 @@
 A task file has up to six tables; every table and every key is optional and takes its documented
 default::
 
-    [task]      scene = "bulb" | "maze";  search = the searched DOFs among x y z rx ry rz;
+    [task]      scene = "bulb" | "maze" | a scene of your own (takeapart.scenes);
+                search = the searched DOFs among x y z rx ry rz;
                 force_limit (N), torque_limit (N·m): the safety limits of the contact wrench
     [scene]     the scene's parameters (BulbSceneParams / MazeSceneParams)
     [learning]  alpha, gamma, epsilon, rewards (LearningConfig) and the run's episodes and seed
@@ -36,15 +37,10 @@ from typing import Any
 from takeapart.config import MAX_SEED, dataclass_from_table
 from takeapart.errors import ConfigError
 from takeapart.learning.hierarchical import LearningConfig
+from takeapart.scenes import scene_kind
 
 SEARCH_AXES = ("x", "y", "z", "rx", "ry", "rz")
 """Names of the six DOFs of the TCP in the object frame: translations, then rotations about the axes."""
-
-SCENES: dict[str, str] = {
-    "bulb": "takeapart.worlds.sim.params:BulbSceneParams",
-    "maze": "takeapart.worlds.sim.params:MazeSceneParams",
-}
-"""Scene name → ``module:ParamsClass`` of its parameter dataclass (imported only when used)."""
 
 _EXPLORER = "takeapart.control.explorer_config:ExplorerConfig"
 _TABLES = ("task", "scene", "learning", "explorer", "assembly", "ilc")
@@ -59,11 +55,9 @@ def _import(spec: str) -> Any:
 
 
 def scene_params_class(scene: str) -> Any:
-    """The parameter dataclass of the scene ``scene`` (see :data:`SCENES`); raises :class:`ConfigError`
-    for an unknown scene."""
-    if not isinstance(scene, str) or scene not in SCENES:
-        raise ConfigError(f"scene = {scene!r}: expected one of {', '.join(SCENES)}")
-    return _import(SCENES[scene])
+    """The parameter dataclass of the scene ``scene`` (:mod:`takeapart.scenes`); raises
+    :class:`ConfigError` for an unknown scene."""
+    return scene_kind(scene).resolve("params")
 
 
 @dataclass(frozen=True)
@@ -71,7 +65,7 @@ class TaskSection:
     """The ``[task]`` table."""
 
     scene: str = "bulb"
-    """The scene to build: one of :data:`SCENES`."""
+    """The scene to build: a name of :func:`takeapart.scenes.scene_names`."""
     search: tuple[str, ...] = ("z", "rz")
     """The DOFs the explorer searches (the only prior knowledge the robot is given, paper Sec. V)."""
     force_limit: float = 40.0
@@ -82,8 +76,10 @@ class TaskSection:
     jam); the Panda's wrist joints take 12 N·m."""
 
     def __post_init__(self) -> None:
-        if self.scene not in SCENES:
-            raise ValueError(f"scene = {self.scene!r}: expected one of {', '.join(SCENES)}")
+        try:
+            scene_kind(self.scene)
+        except ConfigError as exc:
+            raise ValueError(str(exc)) from None
         if not self.search:
             raise ValueError("search = []: expected at least one of " + " ".join(SEARCH_AXES))
         for axis in self.search:
@@ -134,7 +130,7 @@ class Task:
     """The file it was read from."""
     task: TaskSection
     scene: Any
-    """The scene's parameter dataclass (see :data:`SCENES`)."""
+    """The scene's parameter dataclass (:class:`takeapart.scenes.SceneKind`'s ``params``)."""
     learning: LearningConfig
     run: RunSettings
     explorer: Any

@@ -179,15 +179,16 @@ def test_a_maze_task_s_start_cell_is_every_run_s_start_on_either_world() -> None
     assert summary_from_results(results)["start"] == [[4.0, 4.0], [4.0, 4.0]]
 
 
-def test_a_scene_without_a_point_mass_analogue_is_refused_by_name() -> None:
+def test_a_scene_without_a_point_mass_analogue_is_refused_by_name(monkeypatch: pytest.MonkeyPatch) -> None:
     # A scene added by a user (extending.md) was built as if it were the maze, and failed on the
     # maze's missing layout with an AttributeError.
     import dataclasses
 
+    from takeapart import scenes
     from takeapart.experiments.disassembly_learning import build_robot
 
-    task = task_from_dict(BULB)
-    peg = dataclasses.replace(task, task=dataclasses.replace(task.task))
-    object.__setattr__(peg.task, "scene", "peg")
+    monkeypatch.setattr(scenes, "_REGISTRY", dict(scenes._REGISTRY))
+    scenes.register_scene("peg", dataclasses.replace(scenes.scene_kind("bulb"), pointmass=None))
+    peg = task_from_dict({"task": {"scene": "peg", "search": ["z"]}})
     with pytest.raises(InputError, match="scene 'peg' has no point-mass analogue"):
         build_robot(peg, "pointmass", start_cell=None, seed=0)

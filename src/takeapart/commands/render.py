@@ -30,6 +30,7 @@ def run(args: argparse.Namespace) -> int:
 
     from takeapart.errors import InputError
     from takeapart.io import check_writable_file
+    from takeapart.scenes import build_scene
     from takeapart.tasks import load_task
     from takeapart.worlds.sim.render import MAX_SIZE, MIN_SIZE, render_scene
 
@@ -40,6 +41,7 @@ def run(args: argparse.Namespace) -> int:
     if Path(args.out).suffix.lower() != ".png":
         raise InputError(f"--out {args.out}: expected a .png file (the picture is a PNG)")
     task = load_task(args.task)
-    path = render_scene(task.task.scene, task.scene, args.out, width=args.width, height=args.height)
+    scene = build_scene(task.task.scene, task.scene)
+    path = render_scene(scene, args.out, width=args.width, height=args.height)
     print(path)
     return 0

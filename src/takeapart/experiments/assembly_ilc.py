@@ -577,10 +577,13 @@ def sim_factory(
     perturbations: Perturbations | None = None,
     seed: int = 0,
 ) -> RobotFactory:
-    """Robots in the MuJoCo scene ``scene`` ("bulb" or "maze"): the deterministic ``offset`` always,
-    and for trials ≥ 0 the random ``perturbations`` drawn from ``(seed, trial)``."""
-    from takeapart.worlds.sim import build_scene
+    """Robots in the MuJoCo scene ``scene`` (a name of :mod:`takeapart.scenes`): the deterministic
+    ``offset`` always, and for trials ≥ 0 the random ``perturbations`` drawn from ``(seed, trial)``."""
+    from takeapart.scenes import scene_kind
     from takeapart.worlds.sim.panda import PandaRobot
+
+    # Resolved here: the trials' worker processes get the builder itself, not a name they may not know.
+    build_scene = scene_kind(scene).resolve("build")
 
     perturb = perturbations or Perturbations()
     total = tuple(a + b for a, b in zip(params.offset, offset, strict=True))
@@ -629,7 +632,7 @@ def sim_factory(
             # once the scene's, the same noise every time): streams (seed, trial, 2) and (seed, cycle, 3).
             stream = [seed, trial, 2] if trial >= 0 else [seed, -1 - trial, 3]
             p = dataclasses.replace(p, noise_seed=int(np.random.default_rng(stream).integers(2**31)))
-        return PandaRobot(build_scene(scene, p))
+        return PandaRobot(build_scene(p))
 
     return make
 

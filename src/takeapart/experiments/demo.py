@@ -24,17 +24,6 @@ import numpy as np
 from takeapart.experiments.report import Report, Section, Table, checked_html
 from takeapart.io import json_bytes, write_files_atomic
 
-DEMO_OFFSETS: dict[str, tuple[float, float, float, float]] = {
-    "bulb": (0.0005, 0.0, 0.0, 1.0),
-    "maze": (0.0003, 0.0, 0.0, 0.0),
-}
-"""The demo's displacement of the fixed part after learning (dx, dy, dz [m], rz [deg]), within what the
-fit can take: the bulb's casing 0.5 mm and 1° (0.3 mm radial clearance, ±1.4° channel play); the maze
-plate 0.3 mm (0.5 mm groove clearance; a rotation about the plate's corner would move its far walls by
-millimetres). A scene not named here is not displaced (:data:`NO_OFFSET`)."""
-
-NO_OFFSET = (0.0, 0.0, 0.0, 0.0)
-
 
 def state_kinds_text(kinds: dict[str, int]) -> str:
     """States found by kind, as the terminal table and the report show them: ``start 1, decision 1``."""
@@ -107,7 +96,7 @@ def render_run(
     """
     from takeapart.assembly.executor import ExecutionConfig, assemble
     from takeapart.experiments.assembly_ilc import take_apart
-    from takeapart.worlds.sim import build_scene
+    from takeapart.scenes import build_scene
     from takeapart.worlds.sim.panda import PandaRobot
     from takeapart.worlds.sim.render import png_bytes, scene_renderer
 
@@ -178,16 +167,17 @@ def run_demo(
     After learning, the fixed part is displaced by ``offset`` (dx, dy, dz [m], rz [deg]; the robot is not
     told): the assembly then meets an error of deterministic origin, which the ILC cycles learn away
     (Sec. IV). With a zero offset the reversed path fits exactly and ILC has nothing to do. The default
-    depends on the scene (:data:`DEMO_OFFSETS`).
+    is the scene's (:attr:`takeapart.scenes.SceneKind.demo_offset`).
     """
     import shutil
     import tempfile
 
+    from takeapart.scenes import scene_kind
     from takeapart.tasks import load_task
 
     task = load_task(task_name)
     if offset is None:
-        offset = DEMO_OFFSETS.get(task.task.scene, NO_OFFSET)
+        offset = scene_kind(task.task.scene).demo_offset
     folder = Path(out)
     # Everything is made in a staging folder beside ``folder`` and moved in as one group at the end, so
     # an interrupted or failed demo leaves the previous report whole (not a new skill beside old

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import math
 import time
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
@@ -36,6 +35,7 @@ from takeapart.geometry import Pose
 from takeapart.learning.graph import DisassemblyGraph
 from takeapart.learning.hierarchical import EpisodeStats, HierarchicalLearner
 from takeapart.learning.protocol import StateKind
+from takeapart.scenes import SceneKind, register_scene, scene_kind
 
 __all__ = [
     "WORLDS",
@@ -119,7 +119,7 @@ class LearningResults:
 
     task: str
     scene: str
-    """"bulb" or "maze"."""
+    """Its name in the registry of scenes (:mod:`takeapart.scenes`)."""
     world: str
     episodes: int
     seed: int
@@ -133,15 +133,10 @@ class LearningResults:
 
 
 def plane_coordinates(scene: str, pose: Pose, start: Pose) -> tuple[float, float]:
-    """A pose in the picture's plane: the bulb in (rotation about z [deg], z [mm]) relative to the start
-    (Fig. 5 top: the casing gap unrolled), the maze in (x, y) [mm] of the object frame (Fig. 4), the
-    plane of its plate whichever DOFs were searched."""
-    if scene == "bulb":
-        qs, q = start.quaternion, pose.quaternion
-        angle = 2.0 * math.atan2(q[3], q[0]) - 2.0 * math.atan2(qs[3], qs[0])
-        angle = math.remainder(angle, 2.0 * math.pi)
-        return math.degrees(angle), 1e3 * (pose.position[2] - start.position[2])
-    return 1e3 * pose.position[0], 1e3 * pose.position[1]
+    """A pose in the picture's plane of the scene (:attr:`takeapart.scenes.SceneKind.plane`): the bulb
+    in (rotation about z [deg], z [mm]) from the start (Fig. 5 top: the casing gap unrolled), the maze
+    in (x, y) [mm] of the object frame (Fig. 4), whichever DOFs were searched."""
+    return scene_kind(scene).plane.coordinates(pose, start)
 
 
 def shortest_path_length(graph: Graph) -> int:
@@ -177,42 +172,27 @@ def build_robot(task: Any, world: str, *, start_cell: tuple[int, int] | None, se
     ``sim``: the MuJoCo Panda in the task's scene. ``pointmass``: the scene's analogue for a point mass
     (:mod:`takeapart.worlds.pointmass`), built from the same scene parameters where they apply.
     """
+    kind = scene_kind(task.task.scene)
     scene_params = task.scene
-    if task.task.scene == "maze" and start_cell is not None:
+    if start_cell is not None:
+        if "start_cell" not in {f.name for f in dataclasses.fields(scene_params)}:
+            raise InputError(f"start_cell = {start_cell}: the scene {task.task.scene!r} has no start cells")
         scene_params = dataclasses.replace(scene_params, start_cell=start_cell)
     if world == "sim":
-        from takeapart.worlds.sim import build_scene
         from takeapart.worlds.sim.panda import PandaRobot
 
-        scene = build_scene(task.task.scene, scene_params)
+        scene = kind.resolve("build")(scene_params)
         return PandaRobot(scene, seed=seed), scene.free_space
     if world == "pointmass":
         from takeapart.worlds import pointmass as pm
 
-        if task.task.scene == "bulb":
-            p = scene_params
-            geometry = pm.bulb_slot(
-                lock_angle_deg=p.lock_angle_deg,
-                dead_end_deg=p.dead_end_angle_deg,
-                clearance=p.clearance,
-                exit_height=p.insert_depth,
-            )
-        elif task.task.scene == "maze":
-            from takeapart.worlds.gridmaze import load_layout
-
-            layout = load_layout(scene_params.layout)
-            # The pin's free space in a groove of the sim scene: 2 × clearance across.
-            geometry = pm.grid_maze(
-                layout.rows,
-                start_cell=scene_params.start_cell,
-                pitch=scene_params.cell_size,
-                corridor=2.0 * scene_params.clearance,
-            )
-        else:
+        analogue = kind.resolve("pointmass")
+        if analogue is None:
             raise InputError(
-                f"scene {task.task.scene!r} has no point-mass analogue; expected the bulb or the maze "
-                "scene, or the world 'sim'"
+                f"scene {task.task.scene!r} has no point-mass analogue (SceneKind.pointmass); expected "
+                "a scene that has one, such as the bulb or the maze, or the world 'sim'"
             )
+        geometry = analogue(scene_params)
         params = pm.PointMassParams(friction=min(float(getattr(scene_params, "friction", 0.2)), 0.5))
         return pm.PointMassRobot(geometry, params, seed=seed), geometry
     raise InputError(f"world {world!r}: expected one of {', '.join(WORLDS)}")
@@ -228,14 +208,6 @@ def build_explorer(task: Any, robot: Robot, rng: np.random.Generator) -> Complia
         force_limit=task.task.force_limit,
         torque_limit=task.task.torque_limit,
     )
-
-
-def _start_cells(task: Any) -> list[tuple[int, int]]:
-    from takeapart.worlds.gridmaze import load_layout
-
-    layout = load_layout(task.scene.layout)
-    exits = set(layout.exits)
-    return [c for c in layout.corridor_cells if c not in exits]
 
 
 def _statement(task: Any, learner: HierarchicalLearner[Any, Any, Any], stats: Sequence[EpisodeStats]) -> str:
@@ -290,9 +262,16 @@ def learn_run(
     keep_skill: bool = False,
     on_episode: Callable[[int, EpisodeStats], None] | None = None,
     experiment_seed: int | None = None,
+    scene_entry: SceneKind | None = None,
 ) -> RunResult:
     """One learning run of ``task`` (a :class:`~takeapart.tasks.Task`): Algorithm 1 for ``episodes``
-    roll-outs on a fresh robot; the same seed gives the same run."""
+    roll-outs on a fresh robot; the same seed gives the same run.
+
+    ``scene_entry``: the task's scene as registered where the run was asked for, registered here too
+    (a worker process knows only the bundled scenes and those of entry points, not one registered by
+    :func:`~takeapart.scenes.register_scene` in the process that started it)."""
+    if scene_entry is not None:
+        register_scene(task.task.scene, scene_entry, replace=True)
     wall0 = time.perf_counter()
     robot_seed, explorer_seed, learner_seed = (
         int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(3)
@@ -441,14 +420,17 @@ def learn_task(
         raise InputError(f"world {world!r}: expected one of {', '.join(WORLDS)}")
     seeds = [int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(runs)]
     starts: list[tuple[int, int] | None] = [None] * runs
-    if task.task.scene == "maze":
-        # The task's start cell for every run, else a random corridor cell per run (the layout's S is not
-        # used: as `takeapart maze`, whose --start defaults to random). Every maze run knows its cell.
+    kind = scene_kind(task.task.scene)
+    start_cells = kind.resolve("start_cells")
+    if start_cells is not None:
+        # The task's start cell for every run, else a random one of the scene's per run (the maze: a
+        # corridor cell; the layout's S is not used, as `takeapart maze`, whose --start defaults to
+        # random). Every such run knows its cell.
         fixed = task.scene.start_cell
         if fixed is not None:
             starts = [tuple(fixed)] * runs
         else:
-            cells = _start_cells(task)
+            cells = start_cells(task.scene)
             rng = np.random.default_rng(seed)
             starts = [cells[int(i)] for i in rng.integers(len(cells), size=runs)]
     calls = [
@@ -460,6 +442,7 @@ def learn_task(
             start_cell=starts[i],
             keep_skill=i == 0,
             experiment_seed=seed,
+            scene_entry=kind,
         )
         for i in range(runs)
     ]

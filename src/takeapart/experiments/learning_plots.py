@@ -68,17 +68,25 @@ def _draw_maze_map(ax: Any, maze: Any) -> None:
     ax.set_ylim(-0.5 * size, (rows + 0.5) * size)
 
 
-def _draw_boxes(ax: Any, geometry: Any, bulb: bool) -> None:
-    """The point-mass free space in the picture's plane, cut to the finite part around the constraint."""
+_POINT_MASS_AXES = {"x": 0, "y": 1, "z": 2, "rz": 3}
+"""The point mass's coordinates (x, y, z, r·θ_z) by DOF: it has no rx, ry."""
+
+
+def _draw_boxes(ax: Any, geometry: Any, plane: Any) -> None:
+    """The point-mass free space in the picture's plane, cut to the finite part around the constraint
+    (nothing for a plane of a DOF the point mass does not have)."""
     from matplotlib.patches import Rectangle
 
+    if plane.u not in _POINT_MASS_AXES or plane.v not in _POINT_MASS_AXES:
+        return
     lower, upper = geometry.bounds()
-    if bulb:
-        cols, scale = (3, 2), (np.degrees(1.0) / geometry.radius, 1e3)
-    else:
-        cols, scale = (0, 1), (1e3, 1e3)
-    lo = np.column_stack([lower[:, c] * f for c, f in zip(cols, scale, strict=True)])
-    hi = np.column_stack([upper[:, c] * f for c, f in zip(cols, scale, strict=True)])
+    start = np.array([*geometry.start_position, geometry.radius * geometry.start_angle], dtype=np.float64)
+    cols = (_POINT_MASS_AXES[plane.u], _POINT_MASS_AXES[plane.v])
+    # mm, or degrees of the arc length at the radius; from the start on a relative plane
+    scale = [np.degrees(1.0) / geometry.radius if c == 3 else 1e3 for c in cols]
+    origin = [start[c] if plane.relative else 0.0 for c in cols]
+    lo = np.column_stack([(lower[:, c] - o) * f for c, o, f in zip(cols, origin, scale, strict=True)])
+    hi = np.column_stack([(upper[:, c] - o) * f for c, o, f in zip(cols, origin, scale, strict=True)])
     finite = np.concatenate([lo, hi])
     finite = np.where(np.isfinite(finite), finite, np.nan)
     low, high = np.nanmin(finite, axis=0), np.nanmax(finite, axis=0)
@@ -95,8 +103,10 @@ def plot_state_graph(results: LearningResults, run: int = 0) -> Any:
     the searched plane; states coloured by kind and numbered in discovery order (1 = the start)."""
     from matplotlib.figure import Figure
 
+    from takeapart.scenes import scene_kind
+
     r: RunResult = results.runs[run]
-    bulb = results.scene == "bulb"
+    plane = scene_kind(results.scene).plane
     fig = Figure(figsize=(6.5, 4.8), layout="constrained")
     ax = fig.subplots()
     fs = results.free_space
@@ -106,7 +116,7 @@ def plot_state_graph(results: LearningResults, run: int = 0) -> Any:
         elif hasattr(fs, "layout"):
             _draw_maze_map(ax, fs)
         elif hasattr(fs, "boxes"):
-            _draw_boxes(ax, fs, bulb)
+            _draw_boxes(ax, fs, plane)
     for _, _, pts in r.edges:
         ax.plot(pts[:, 0], pts[:, 1], color="C0", lw=1.2, zorder=2)
         if len(pts) > 2:
@@ -131,12 +141,10 @@ def plot_state_graph(results: LearningResults, run: int = 0) -> Any:
         pad = 0.04 * max(x1 - x0, y1 - y0)
         ax.set_xlim(min(x0, min(us) - pad), max(x1, max(us) + pad))
         ax.set_ylim(min(y0, min(vs) - pad), max(y1, max(vs) + pad))
-    if bulb:
-        ax.set_xlabel("rotation about z from the start [deg]")
-        ax.set_ylabel("z from the start [mm]")
-    else:
-        ax.set_xlabel("x [mm]")
-        ax.set_ylabel("y [mm]")
+    xlabel, ylabel = plane.labels()
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if plane.equal_aspect:
         ax.set_aspect("equal")
     ax.legend(fontsize="small", loc="best")
     ax.set_title(

@@ -5,6 +5,8 @@
 - :mod:`.maze_scene`: the physical maze (Fig. 4).
 - :mod:`.render`: offscreen pictures.
 
+A scene is built by name with :func:`takeapart.scenes.build_scene` (the registry of scenes).
+
 Importing this package does not import MuJoCo; the modules do. It selects headless EGL rendering
 (``MUJOCO_GL=egl``, unless already set) before any of them imports MuJoCo, since MuJoCo reads the variable
 once, on import.
@@ -13,7 +15,6 @@ once, on import.
 from __future__ import annotations
 
 import os
-from typing import TYPE_CHECKING, Any
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -22,19 +23,3 @@ MAX_FORCE_NOISE = 5.0
 sensor's is below 1 N, and at 5 N the default 40 N safety limit is still 8 standard deviations away."""
 MAX_TORQUE_NOISE = 0.25
 """[N·m] the torque counterpart (the default torque limit 5 N·m is 20 standard deviations away)."""
-
-if TYPE_CHECKING:
-    from takeapart.worlds.sim.scene import Scene
-
-
-def build_scene(name: str, params: Any = None) -> Scene:
-    """Build a scene by name (``"bulb"`` or ``"maze"``) from its parameter dataclass (default: defaults)."""
-    if name == "bulb":
-        from takeapart.worlds.sim.bulb_scene import build_bulb_scene
-
-        return build_bulb_scene(params)
-    if name == "maze":
-        from takeapart.worlds.sim.maze_scene import build_maze_scene
-
-        return build_maze_scene(params)
-    raise ValueError(f"scene {name!r}: expected 'bulb' or 'maze'")

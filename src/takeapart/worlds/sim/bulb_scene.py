@@ -210,7 +210,7 @@ def build_bulb_scene(params: BulbSceneParams | None = None) -> Scene:
         start_qpos=q0,
         free_space=slot,
         key_states=key,
-        camera=(160.0, -22.0, 0.38, 0.03),
+        camera=(160.0, -22.0, 0.38, (0.0, 0.0, 0.03)),
     )
 
 

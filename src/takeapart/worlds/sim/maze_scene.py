@@ -203,7 +203,8 @@ def build_maze_scene(params: MazeSceneParams | None = None) -> Scene:
         start_qpos=q0,
         free_space=fmap,
         key_states=key,
-        camera=(180.0, -65.0, 0.50, 0.0),
+        # looking at the middle of the plate, from its south side
+        camera=(180.0, -65.0, 0.50, (layout.shape[1] * s / 2, layout.shape[0] * s / 2, 0.0)),
     )
 
 

@@ -92,24 +92,14 @@ class Renderer:
 def scene_renderer(scene: Scene, width: int = 640, height: int = 480) -> Renderer:
     """A :class:`Renderer` with the scene's own fixed camera."""
     r = Renderer(scene.model, width, height)
-    azimuth, elevation, distance, dz = scene.camera
-    target = np.array(scene.object_origin, dtype=float) + np.array([0.0, 0.0, dz])
-    if scene.name == "maze":
-        fmap = scene.free_space
-        rows, cols = fmap.layout.shape
-        target = target + np.array([cols * fmap.cell_size / 2, rows * fmap.cell_size / 2, 0.0])
+    azimuth, elevation, distance, look_at = scene.camera
+    target = np.array(scene.object_origin, dtype=float) + np.array(look_at, dtype=float)
     r.look_at(target, azimuth, elevation, distance)
     return r
 
 
-def render_scene(
-    scene_name: str, params: object, out_png: str | Path, width: int = 640, height: int = 480
-) -> Path:
-    """Build the scene ``scene_name`` from ``params`` in its start state, draw it offscreen and write a
-    PNG (atomically)."""
-    from takeapart.worlds.sim import build_scene
-
-    scene = build_scene(scene_name, params)
+def render_scene(scene: Scene, out_png: str | Path, width: int = 640, height: int = 480) -> Path:
+    """Draw ``scene`` offscreen in its start state and write a PNG (atomically)."""
     data = mujoco.MjData(scene.model)
     data.qpos[:7] = scene.start_qpos
     mujoco.mj_forward(scene.model, data)

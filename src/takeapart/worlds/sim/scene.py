@@ -52,7 +52,7 @@ class Scene:
     """A compiled scene: the Panda holding the part in the assembled start state, and its metadata."""
 
     name: str
-    """"bulb" or "maze"."""
+    """Its name in the registry of scenes (:mod:`takeapart.scenes`): "bulb", "maze" or your own."""
     model: mujoco.MjModel = field(repr=False)
     """The compiled model (1 ms timestep, 7 torque motors, nv = 7)."""
     params: Any
@@ -70,9 +70,9 @@ class Scene:
     key_states: dict[str, Pose]
     """Ground-truth key states by name (object frame). For tests, pictures and the reports' ground truth
     (``true_error`` of an assembly) only: the learner and the robot never read them."""
-    camera: tuple[float, float, float, float]
-    """A good fixed camera: (azimuth [deg], elevation [deg], distance [m], vertical look-at offset [m]),
-    looking at the object origin."""
+    camera: tuple[float, float, float, tuple[float, float, float]]
+    """A good fixed camera: (azimuth [deg], elevation [deg], distance [m], the point it looks at in the
+    object frame [m])."""
     names: SceneNames = field(default_factory=SceneNames)
     """Names of the model elements."""
 
