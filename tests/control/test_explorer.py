@@ -801,3 +801,28 @@ def test_a_robot_without_a_control_period_is_refused() -> None:
     robot.dt = 0.0
     with pytest.raises(InputError, match=r"_Misreporting.dt = 0.0: expected the control period"):
         CompliantExplorer(robot, ("z", "rz"))
+
+
+class _SlowArm(PointMassRobot):
+    """The point mass under another name, with a probe duration of its own."""
+
+    probe_duration = 0.4
+
+
+def test_the_pulse_lasts_as_long_as_the_task_says_else_as_the_robot_says() -> None:
+    geometry = bulb_slot()
+    assert ExplorerConfig().probe_duration is None
+    assert CompliantExplorer(PointMassRobot(geometry), ("z", "rz"))._probe_duration == 0.15
+    assert CompliantExplorer(_SlowArm(geometry), ("z", "rz"))._probe_duration == 0.4
+    given = ExplorerConfig(probe_duration=0.25)
+    assert CompliantExplorer(_SlowArm(geometry), ("z", "rz"), given)._probe_duration == 0.25
+
+    class Plain:  # a robot that does not say: method.md's 0.15 s
+        dt = 0.001
+
+    assert CompliantExplorer(Plain(), ("z",))._probe_duration == 0.15  # type: ignore[arg-type]
+    for wrong in (0.0, -1.0, math.nan, 60.0, "0.6", True):
+        arm = _SlowArm(geometry)
+        arm.probe_duration = wrong  # type: ignore[assignment]
+        with pytest.raises(InputError, match=r"_SlowArm\.probe_duration = .*: expected the length of a"):
+            CompliantExplorer(arm, ("z", "rz"))

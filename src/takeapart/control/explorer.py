@@ -77,7 +77,7 @@ from takeapart.control.probing import (
     filter_tangent,
     probe_directions,
 )
-from takeapart.control.robot import ImpedanceCommand, Robot, RobotState, check_state
+from takeapart.control.robot import ImpedanceCommand, Robot, RobotState, check_state, probe_duration_of
 from takeapart.errors import InputError, TakeapartError
 from takeapart.geometry import Pose
 from takeapart.learning.protocol import Observation, StateKind, Transition
@@ -234,6 +234,10 @@ class CompliantExplorer:
         self._scale = np.where(self._rot, delta_r, cfg.move_threshold)
         self._mask_p, self._mask_o = search_masks(search)
         self._pulse_magnitude = np.where(self._rot, cfg.probe_torque, cfg.probe_force)
+        self._probe_duration = (
+            cfg.probe_duration if cfg.probe_duration is not None else probe_duration_of(robot)
+        )
+        """[s] the longest pulse: the task's, else the robot's own (``Robot.probe_duration``)."""
         self._ref_p = np.zeros(3)
         self._ref_q: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
         self._here: Observation[Pose, Direction] | None = None
@@ -604,7 +608,7 @@ class CompliantExplorer:
         past: list[FloatArray] = []
         self._over_limit = False
         try:
-            for i in range(max(1, round(cfg.probe_duration / dt))):
+            for i in range(max(1, round(self._probe_duration / dt))):
                 disp = self._scaled(self._step()) - hold
                 if float(disp @ disp) > 2.25:
                     break
@@ -651,7 +655,7 @@ class CompliantExplorer:
         cfg = self.config
         dt = self.robot.dt
         lag, early = self._stall_window()
-        longest = max(1, round(max(cfg.probe_duration, cfg.return_duration) / dt))
+        longest = max(1, round(max(self._probe_duration, cfg.return_duration) / dt))
         eye = np.eye(3)
         p, q = self._pose_of(hold)
         base = np.array([cfg.hold_stiffness] * 3 + [cfg.hold_rot_stiffness] * 3)

@@ -43,8 +43,11 @@ class ExplorerConfig:
     :func:`~takeapart.control.probing.probe_directions`)."""
     probe_angle_deg: float = 45.0
     """A probe counts only if its displacement lies within this angle of the pulse direction."""
-    probe_duration: float = 0.15
-    """Longest pulse [s]; a pulse ends early once the part moved 1.5 δ."""
+    probe_duration: float | None = None
+    """Longest pulse [s]; a pulse ends early once the part moved 1.5 δ. None (a task file leaves it
+    out): the robot's own (``Robot.probe_duration``: 0.6 s on the simulated Panda, whose rotation about
+    the tool axis moved 0.32 δ_r in 0.15 s and 1.31 δ_r in 0.6 s under the default probe; 0.15 s,
+    method.md's value, on the point mass and on a robot that gives none)."""
     probe_min_duration: float = 0.1
     """Shortest pulse [s] before a stalled pulse may end (long enough for a slow axis to start)."""
     return_duration: float = 0.5
@@ -182,7 +185,7 @@ class ExplorerConfig:
         check_field_types(self)
         for f in fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, bool):
+            if isinstance(value, bool) or value is None:  # None: the robot's own (probe_duration)
                 continue
             if f.name in _MAY_BE_ZERO:
                 if not math.isfinite(value) or value < 0:
@@ -212,7 +215,7 @@ class ExplorerConfig:
         if not 3 <= self.probe_count <= MAX_PROBES:
             raise ValueError(f"probe_count = {self.probe_count}: expected from 3 to {MAX_PROBES}")
         for name in _SHORT_TIMES:  # a typo here would stall a run on one probe or one stop
-            if getattr(self, name) > MAX_SHORT_TIME:
+            if (getattr(self, name) or 0.0) > MAX_SHORT_TIME:
                 raise ValueError(f"{name} = {getattr(self, name)}: expected at most {MAX_SHORT_TIME:g} s")
         if self.edge_time_limit > MAX_EDGE_TIME:
             raise ValueError(f"edge_time_limit = {self.edge_time_limit}: expected at most {MAX_EDGE_TIME:g}")

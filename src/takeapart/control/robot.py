@@ -122,7 +122,15 @@ class ImpedanceCommand:
 
 
 class Robot(Protocol):
-    """An arm holding the part, under Cartesian impedance control, stepped at its control period."""
+    """An arm holding the part, under Cartesian impedance control, stepped at its control period.
+
+    Optional: an attribute ``probe_duration`` [s], how long a probing pulse lasts on this arm
+    (:data:`DEFAULT_PROBE_DURATION` if it has none): long enough for its part to move about 1.5 δ in
+    free space under a probe (f₀ = 3 N at 500 N/m, m₀ = 0.3 N·m at 2 N·m/rad). A slow arm needs longer
+    pulses than a light one; a pulse much longer than that lets a light part creep along a wall as far
+    as a free one moves, and a blocked way passes for a free one. The compliant explorer uses it where
+    a task does not set ``[explorer] probe_duration``.
+    """
 
     @property
     def dt(self) -> float:
@@ -144,6 +152,24 @@ class Robot(Protocol):
     def step(self) -> RobotState:
         """Advance one control period under the current command; return the new measurement."""
         ...
+
+
+DEFAULT_PROBE_DURATION = 0.15
+"""[s] a probing pulse on a robot that does not give its own ``probe_duration`` (method.md §4's value,
+the point mass's)."""
+
+
+def probe_duration_of(robot: object) -> float:
+    """The robot's ``probe_duration`` (:class:`Robot`), or :data:`DEFAULT_PROBE_DURATION`; InputError
+    naming the robot if it is not a positive number of seconds, at most 10."""
+    value = getattr(robot, "probe_duration", DEFAULT_PROBE_DURATION)
+    real = isinstance(value, int | float) and not isinstance(value, bool)
+    if not (real and 0.0 < value <= 10.0):
+        raise InputError(
+            f"{type(robot).__name__}.probe_duration = {value!r}: expected the length of a probing pulse on "
+            "this arm in seconds, > 0 and at most 10"
+        )
+    return float(value)
 
 
 @runtime_checkable

@@ -167,6 +167,11 @@ class PointMassRobot:
     about x and y are taken up by the (ideal) guide, so the orientation stays a pure yaw.
     """
 
+    probe_duration = 0.15
+    """[s] a probing pulse (``Robot.probe_duration``): the light point mass moves the 1.5 δ of a free
+    probe within about 0.11 s; with the Panda's 0.6 s pulses it moves more than δ in every forward
+    direction at a junction's mouth too, and junctions pass for the target (7 tests failed so)."""
+
     def __init__(
         self,
         geometry: ConstraintGeometry,

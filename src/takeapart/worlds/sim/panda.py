@@ -271,6 +271,12 @@ class PandaRobot:
         controller: gains of the law that are not part of a command (posture, limits).
     """
 
+    probe_duration = 0.6
+    """[s] a probing pulse on this arm (``Robot.probe_duration``): under the default probe (0.3 N·m
+    at 2 N·m/rad) the bulb's rotation about the tool axis, slowed by the wrist's armature and
+    damping, moved 0.32 δ_r in 0.15 s and 1.31 δ_r in 0.6 s; outside the maze's east exit, the arm
+    stretched, 0.4 s moved the pin only about δ along x."""
+
     def __init__(
         self,
         scene: Scene,
