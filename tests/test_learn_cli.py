@@ -170,9 +170,10 @@ def test_an_interrupted_parallel_run_says_so_in_one_line_and_leaves_the_last_res
 
 def test_a_skill_whose_greedy_policy_does_not_get_out_yet_is_pointed_out(tmp_path: Path) -> None:
     # One roll-out of the maze reaches the exit (success) but leaves ways at 0 beside the way out: the
-    # greedy policy is undetermined and assemble refuses the skill; the table alone showed "-1".
+    # greedy policy is undetermined and assemble refuses the skill; the table alone showed "-1". (Seed
+    # 1 did so until the point mass pulsed for its own 0.15 s, not the maze task's 0.6 s; seed 0 now.)
     out = tmp_path / "out"
-    proc = _learn("maze", "--world", "pointmass", "--episodes", "1", "--seed", "1", "--out", str(out))
+    proc = _learn("maze", "--world", "pointmass", "--episodes", "1", "--seed", "0", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["success"] == [True]
