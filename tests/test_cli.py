@@ -51,6 +51,11 @@ def test_unknown_command_is_one_line_exit_2() -> None:
         ("[task]\nforce_limit = inf", "[task] force_limit = inf: expected a finite number"),
         ("[task]\nforce_limit = nan", "[task] force_limit = nan: expected a finite number"),
         ("[task]\ntorque_limit = -1.0", "[task] torque_limit = -1.0: expected a finite positive number"),
+        ('seed = 3\n[task]\nscene = "bulb"', "key 'seed' is outside any table; expected it under one of"),
+        (
+            "[task]\nforce_limit = 2e3",
+            "[task] force_limit = 2000.0: expected a finite positive number, at most 1000 [N]",
+        ),
         ("[scene]\nlock_angle_deg = nan", "[scene] lock_angle_deg = nan: expected a finite number"),
         ("[scene]\nbulb_radius = inf", "[scene] bulb_radius = inf: expected a finite number"),
         (
@@ -181,6 +186,7 @@ def test_a_pipe_given_as_the_task_is_not_a_regular_file(
         ("demo", "file", "exists and is not a folder"),
         ("demo", "learn-file", "learn-file/learn exists and is not a folder"),
         ("demo", "skill-dir", "skill-dir/learn/skill.json is a folder"),
+        ("demo", "frame-dir", "frame-dir/frames/assembly_0.png is a folder"),  # found after the work
         ("demo", "/proc/takeapart-out", "cannot create files in /proc"),
     ],
 )
@@ -196,6 +202,8 @@ def test_an_unwritable_out_is_refused_before_any_work(
         (tmp_path / out / "learn").write_text("keep")
     elif out == "skill-dir":
         (tmp_path / out / "learn" / "skill.json").mkdir(parents=True)
+    elif out == "frame-dir":
+        (tmp_path / out / "frames" / "assembly_0.png").mkdir(parents=True)
     target = out if out.startswith("/") else str(tmp_path / out)
     if target.startswith("/proc") and not Path("/proc/self").is_dir():
         pytest.skip("needs the Linux /proc file system")

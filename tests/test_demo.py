@@ -368,6 +368,8 @@ def test_a_config_changes_only_the_keys_it_gives_of_a_stored_correction(demo: Pa
     proc = takeapart(*args, "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-2000:]
     s = json.loads((out / "summary.json").read_text())
+    assert s["trials"] == 0
+    assert s["success_rate"] is None  # no trial, no rate (0.0 read as "every trial failed")
     assert s["ilc_config"] == {
         **dataclasses.asdict(ILCConfig(samples=100, max_rotation_deg=12.0)),
         "gain": 0.3,

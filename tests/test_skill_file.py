@@ -104,6 +104,9 @@ def test_damaged_files_are_refused(skill: Skill, tmp_path: Path) -> None:
         load_skill(tmp_path / "binary.json")
     with pytest.raises(SkillFileError, match="no such skill file"):
         load_skill(tmp_path / "missing.json")
+    # a name without a suffix is looked for as a results folder: named as given, not as nosuch/skill.json
+    with pytest.raises(SkillFileError, match=f"^{tmp_path / 'nosuch'}: no such skill file or results folder"):
+        load_skill(tmp_path / "nosuch")
     os.mkfifo(tmp_path / "pipe")  # something there that is not a file: not "no such file"
     for odd in (tmp_path / "pipe", Path(os.devnull)):
         with pytest.raises(SkillFileError, match=f"^{odd}: not a regular file; expected a skill file"):
@@ -151,6 +154,11 @@ BAD_CONTENTS = [
     ("learning", {"force_limit": "abc"}, "entry 'learning': force_limit = 'abc': expected a finite positive"),
     ("learning", {"force_limit": -5}, "entry 'learning': force_limit = -5: expected a finite positive"),
     ("learning", {"torque_limit": True}, "entry 'learning': torque_limit = True: expected a finite positive"),
+    (
+        "learning",
+        {"torque_limit": 101},
+        "entry 'learning': torque_limit = 101: expected a finite positive number, at most 100 [N·m]",
+    ),
     ("ilc", 5, "entry 'ilc': expected a mapping of config, cycles, position, rotation; got int"),
     (
         "ilc",

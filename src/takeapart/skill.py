@@ -43,7 +43,7 @@ from takeapart.learning.sarsa import QTable
 from takeapart.primitives import PrimitiveInputError
 from takeapart.primitives.quaternion import rotation_error
 from takeapart.scenes import scene_names
-from takeapart.tasks import SAFETY_LIMITS, SEARCH_AXES
+from takeapart.tasks import SAFETY_LIMITS, SEARCH_AXES, check_safety_limit
 
 if TYPE_CHECKING:
     from takeapart.assembly.policy import AssemblyPolicy
@@ -337,10 +337,9 @@ def _learning(value: Any) -> dict[str, Any]:
     for name in SAFETY_LIMITS:  # the task's, kept in the skill's ``learning`` entry
         if name not in value:
             continue
-        limit = value[name]
-        ok = isinstance(limit, int | float) and not isinstance(limit, bool)
-        if not (ok and math.isfinite(limit) and limit > 0):
-            raise InputError(f"entry 'learning': {name} = {limit!r}: expected a finite positive number")
+        problem = check_safety_limit(name, value[name])
+        if problem is not None:
+            raise InputError(f"entry 'learning': {problem}")
     return dict(value)
 
 
@@ -482,6 +481,12 @@ def load_skill(path: str | Path) -> Skill:
     if p.exists() and not p.is_file():
         raise SkillFileError(f"{p}: not a regular file; expected a skill file or the --out folder of 'learn'")
     if not p.is_file():
+        given = Path(path)
+        if not given.exists() and p != given:  # a name without a suffix, taken for a results folder
+            raise SkillFileError(
+                f"{given}: no such skill file or results folder (give a skill file or the --out folder "
+                "of 'learn')"
+            )
         raise SkillFileError(f"{p}: no such skill file (give a skill file or the --out folder of 'learn')")
     try:
         raw = p.read_bytes()

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-import math
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -47,6 +46,19 @@ _TABLES = ("task", "scene", "learning", "explorer", "assembly", "ilc")
 SAFETY_LIMITS = ("force_limit", "torque_limit")
 """The safety limits: keys of [task], for learning and assembly alike (a skill keeps them), not of
 [assembly]."""
+MAX_SAFETY_LIMITS = {"force_limit": 1000.0, "torque_limit": 100.0}
+"""[N, N·m] the highest safety limits: beyond them a limit protects nothing (the Panda's wrist joints
+take 12 N·m; the defaults are 40 N and 5 N·m)."""
+
+
+def check_safety_limit(name: str, value: object) -> str | None:
+    """What is wrong with the safety limit ``name`` = ``value`` (a finite number above 0, at most
+    :data:`MAX_SAFETY_LIMITS`), or None."""
+    unit = "N" if name == "force_limit" else "N·m"
+    most = MAX_SAFETY_LIMITS[name]
+    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 < value <= most:  # NaN too
+        return f"{name} = {value!r}: expected a finite positive number, at most {most:g} [{unit}]"
+    return None
 
 
 def _import(spec: str) -> Any:
@@ -87,11 +99,10 @@ class TaskSection:
                 raise ValueError(f"search: {axis!r} is not a DOF; expected among " + " ".join(SEARCH_AXES))
         if len(set(self.search)) != len(self.search):
             raise ValueError(f"search = {list(self.search)}: a DOF is named twice")
-        for name, unit in (("force_limit", "N"), ("torque_limit", "N·m")):
-            value = getattr(self, name)
-            real = isinstance(value, int | float) and not isinstance(value, bool)
-            if not (real and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} = {value!r}: expected a finite positive number [{unit}]")
+        for name in SAFETY_LIMITS:
+            problem = check_safety_limit(name, getattr(self, name))
+            if problem is not None:
+                raise ValueError(problem)
 
 
 MAX_EPISODES = 10_000
@@ -198,7 +209,13 @@ def task_from_dict(raw: dict[str, Any], *, source: str | Path = "<task>") -> Tas
     """Validate a parsed task (as from TOML)."""
     unknown = sorted(set(raw) - set(_TABLES))
     if unknown:
-        raise ConfigError(f"{source}: unknown table [{unknown[0]}]; expected: {', '.join(_TABLES)}")
+        name = unknown[0]
+        if not isinstance(raw[name], Mapping):  # a key before the first table: it is in none
+            raise ConfigError(
+                f"{source}: key {name!r} is outside any table; expected it under one of: "
+                + ", ".join(f"[{t}]" for t in _TABLES)
+            )
+        raise ConfigError(f"{source}: unknown table [{name}]; expected: {', '.join(_TABLES)}")
     task = dataclass_from_table(TaskSection, raw.get("task", {}), source=source, section="task")
     scene_cls = scene_params_class(task.scene)
     scene = dataclass_from_table(scene_cls, raw.get("scene", {}), source=source, section="scene")

@@ -826,3 +826,21 @@ def test_the_pulse_lasts_as_long_as_the_task_says_else_as_the_robot_says() -> No
         arm.probe_duration = wrong  # type: ignore[assignment]
         with pytest.raises(InputError, match=r"_SlowArm\.probe_duration = .*: expected the length of a"):
             CompliantExplorer(arm, ("z", "rz"))
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "message"),
+    [
+        ("probe_stiffness", 1e12, r"probe_stiffness = 1000000000000\.0: expected at most 10000 N/m \(a"),
+        ("hold_stiffness", 10_001.0, "hold_stiffness = 10001.0: expected at most 10000 N/m"),
+        ("hold_rot_stiffness", 1e6, "hold_rot_stiffness = 1000000.0: expected at most 200 N·m/rad"),
+        ("move_threshold", 1e6, r"move_threshold = 1000000\.0: expected at most 0\.1 m"),
+        ("place_tolerance", 0.5, r"place_tolerance = 0\.5: expected at most 0\.1 m"),
+    ],
+)
+def test_a_stiffness_or_a_distance_beyond_reason_is_refused(field: str, value: float, message: str) -> None:
+    # An audit (2026-12-18): hold and probe stiffnesses of 1e12 drove the simulated bulb to 163 N
+    # against the 40 N limit in one control period, and a δ of 1e6 m the point mass to 203 N.
+    with pytest.raises(ValueError, match=message):
+        ExplorerConfig(**{field: value})
+    ExplorerConfig(hold_stiffness=10_000.0, hold_rot_stiffness=200.0, place_tolerance=0.1)  # the bounds

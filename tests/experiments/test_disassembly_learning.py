@@ -192,3 +192,15 @@ def test_a_scene_without_a_point_mass_analogue_is_refused_by_name(monkeypatch: p
     peg = task_from_dict({"task": {"scene": "peg", "search": ["z"]}})
     with pytest.raises(InputError, match="scene 'peg' has no point-mass analogue"):
         build_robot(peg, "pointmass", start_cell=None, seed=0)
+
+
+def test_probes_stopped_by_the_safety_limits_are_named_not_called_a_part_that_cannot_move() -> None:
+    # With a 0.5 N force limit every probe at the start is stopped by the limit: the part can move,
+    # but each way counts as blocked. The statement said "the part cannot move there".
+    task = task_from_dict({**BULB, "task": {**BULB["task"], "force_limit": 0.5}})
+    r = learn_task(task, runs=1, episodes=1, seed=0, world="pointmass").runs[0]
+    assert not r.success
+    assert r.statement.startswith(
+        "no admissible direction at the start in the searched DOFs (z rz): 8 of its 8 probes reached the "
+        "safety limits (0.5 N, 5 N·m) and count as blocked"
+    )

@@ -76,6 +76,8 @@ def run(args: argparse.Namespace) -> int:
         "summary.json",
         "index.html",
         *(f"{sub}/{f}" for sub, names in SUBFOLDERS.items() for f in names),
+        # the frames it may draw (a replay that is blocked draws fewer)
+        *(f"frames/{motion}_{k}.png" for motion in ("disassembly", "assembly") for k in range(args.frames)),
     )
     check_writable_dir(args.out, files=files, folders=tuple(SUBFOLDERS))
     result = run_demo(

@@ -275,6 +275,10 @@ class CompliantExplorer:
         self._lp_m = np.zeros(3)
         self._check_limits = True
         self._over_limit = False  # set by every step whose wrench exceeds a limit (checked or not)
+        self._limit_stops = self._pulses = 0  # probes, and those the safety limits stopped (from a reset on)
+        self.start_limit_stops = (0, 0)
+        """``(stopped, probes)`` at the start (the last reset's): how many of its probes reached the
+        safety limits, each then a blocked way."""
 
     # -- LowerLevel --------------------------------------------------------------------------------------
 
@@ -304,7 +308,9 @@ class CompliantExplorer:
         except _Abort as exc:
             raise SafetyLimitError(f"reset: holding the part at the start, the {exc}") from None
         self._start_s = self._scaled(self.robot.state())
+        self._limit_stops = self._pulses = 0
         dirs, _, _ = self._probe(None)
+        self.start_limit_stops = (self._limit_stops, self._pulses)
         obs: Observation[Pose, Direction] = Observation(self._place(), StateKind.START, dirs)
         self._here = self._start = obs
         return obs
@@ -627,8 +633,10 @@ class CompliantExplorer:
                 back = self._scaled(self._step()) - hold
                 if float(back @ back) < 0.04:
                     break
+        self._pulses += 1
         if self._over_limit:  # reached the safety limit: that way is blocked
             disp = np.zeros(len(hold))
+            self._limit_stops += 1
         return disp
 
     def _stall_window(self) -> tuple[int, int]:

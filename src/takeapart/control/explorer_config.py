@@ -12,7 +12,14 @@ from dataclasses import dataclass, fields
 from takeapart.config import check_field_types
 from takeapart.control.edges import MAX_EDGE_TIME
 
-__all__ = ["MAX_PROBES", "MAX_SHORT_TIME", "ExplorerConfig"]
+__all__ = [
+    "MAX_LENGTH",
+    "MAX_PROBES",
+    "MAX_ROT_STIFFNESS",
+    "MAX_SHORT_TIME",
+    "MAX_STIFFNESS",
+    "ExplorerConfig",
+]
 
 
 @dataclass(frozen=True)
@@ -214,6 +221,22 @@ class ExplorerConfig:
             )
         if not 3 <= self.probe_count <= MAX_PROBES:
             raise ValueError(f"probe_count = {self.probe_count}: expected from 3 to {MAX_PROBES}")
+        for names, most, unit in (
+            (_STIFFNESSES, MAX_STIFFNESS, "N/m"),
+            (_ROT_STIFFNESSES, MAX_ROT_STIFFNESS, "N·m/rad"),
+        ):
+            for name in names:
+                if getattr(self, name) > most:
+                    raise ValueError(
+                        f"{name} = {getattr(self, name)}: expected at most {most:g} {unit} (a stiffer spring "
+                        "lets one control period's contact wrench leap past the safety limits)"
+                    )
+        for name in _LENGTHS:
+            if getattr(self, name) > MAX_LENGTH:
+                raise ValueError(
+                    f"{name} = {getattr(self, name)}: expected at most {MAX_LENGTH:g} m (the explorer's "
+                    "distances are fractions of an opening)"
+                )
         for name in _SHORT_TIMES:  # a typo here would stall a run on one probe or one stop
             if (getattr(self, name) or 0.0) > MAX_SHORT_TIME:
                 raise ValueError(f"{name} = {getattr(self, name)}: expected at most {MAX_SHORT_TIME:g} s")
@@ -233,6 +256,20 @@ _SHORT_TIMES = (
     "settle_time",
 )
 """ExplorerConfig durations of one probe, stop or hold (tenths of a second by default)."""
+_STIFFNESSES = ("probe_stiffness", "hold_stiffness", "follow_stiffness", "lateral_stiffness")
+_ROT_STIFFNESSES = (
+    "probe_rot_stiffness",
+    "hold_rot_stiffness",
+    "follow_rot_stiffness",
+    "lateral_rot_stiffness",
+)
+MAX_STIFFNESS = 10_000.0
+"""[N/m] the stiffest translational spring a command may have (the defaults: 200-3000)."""
+MAX_ROT_STIFFNESS = 200.0
+"""[N·m/rad] the stiffest rotational one (the defaults: 1-40)."""
+_LENGTHS = ("move_threshold", "test_spacing", "approach_distance", "depart_distance", "place_tolerance")
+MAX_LENGTH = 0.1
+"""[m] the longest of the explorer's distances (δ, spacings, tolerances: millimetres by default)."""
 MAX_SHORT_TIME = 10.0
 """[s] most any of :data:`_SHORT_TIMES` may be."""
 MAX_PROBES = 200

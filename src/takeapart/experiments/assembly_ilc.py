@@ -375,7 +375,7 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
     return {
         "trials": len(trials),
         "success": [t.success for t in trials],
-        "success_rate": sum(t.success for t in trials) / len(trials) if trials else 0.0,
+        "success_rate": sum(t.success for t in trials) / len(trials) if trials else None,  # none tried
         "disassembly_success": [t.disassembly.success for t in trials],
         "failure_reasons": [
             "" if t.success else (t.assembly.reason if t.assembly else t.blocked) for t in trials

@@ -216,6 +216,15 @@ def _statement(task: Any, learner: HierarchicalLearner[Any, Any, Any], stats: Se
     search = " ".join(task.task.search)
     start = learner.graph.states[0] if learner.graph.states else None
     if start is not None and not start.actions:
+        stopped, probes = getattr(learner.lower, "start_limit_stops", (0, 0))
+        if stopped:
+            limits = f"{task.task.force_limit:g} N, {task.task.torque_limit:g} N·m"
+            return (
+                f"no admissible direction at the start in the searched DOFs ({search}): {stopped} of its "
+                f"{probes} probes reached the safety limits ({limits}) and count as blocked; expected "
+                "probes that stay below them ([task] force_limit, torque_limit; [explorer] probe_force, "
+                "probe_torque and the stiffnesses)"
+            )
         return (
             f"no admissible direction at the start in the searched DOFs ({search}): the part cannot "
             "move there, so this search cannot take it apart"
