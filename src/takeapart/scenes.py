@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from takeapart.errors import ConfigError
-from takeapart.geometry import Pose
+from takeapart.geometry import Pose, is_real
 
 __all__ = [
     "ENTRY_POINT_GROUP",
@@ -145,7 +145,7 @@ class SceneKind:
             isinstance(offset, tuple)
             and len(offset) == 4
             and all(
-                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in offset
+                is_real(v) and math.isfinite(v) for v in offset
             )
         ):
             raise ValueError(f"SceneKind.demo_offset = {offset!r}: expected (dx, dy, dz [m], rz [deg])")

@@ -35,6 +35,7 @@ from typing import Any
 
 from takeapart.config import MAX_SEED, dataclass_from_table
 from takeapart.errors import ConfigError
+from takeapart.geometry import is_real
 from takeapart.learning.hierarchical import LearningConfig
 from takeapart.scenes import scene_kind
 
@@ -56,7 +57,7 @@ def check_safety_limit(name: str, value: object) -> str | None:
     :data:`MAX_SAFETY_LIMITS`), or None."""
     unit = "N" if name == "force_limit" else "N·m"
     most = MAX_SAFETY_LIMITS[name]
-    if isinstance(value, bool) or not isinstance(value, int | float) or not 0 < value <= most:  # NaN too
+    if not (is_real(value) and 0 < value <= most):  # type: ignore[operator]  # NaN fails too
         return f"{name} = {value!r}: expected a finite positive number, at most {most:g} [{unit}]"
     return None
 

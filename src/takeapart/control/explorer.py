@@ -79,7 +79,7 @@ from takeapart.control.probing import (
 )
 from takeapart.control.robot import ImpedanceCommand, Robot, RobotState, check_state, probe_duration_of
 from takeapart.errors import InputError, TakeapartError
-from takeapart.geometry import Pose
+from takeapart.geometry import Pose, is_real
 from takeapart.learning.protocol import Observation, StateKind, Transition
 from takeapart.primitives import PrimitiveInputError
 from takeapart.primitives.dmp import CartesianDMP, reverse_phase
@@ -217,7 +217,7 @@ class CompliantExplorer:
         if force_limit <= 0 or torque_limit <= 0:
             raise InputError("force_limit and torque_limit must be positive")
         dt = getattr(robot, "dt", None)
-        if not (isinstance(dt, int | float) and not isinstance(dt, bool) and 0.0 < dt < math.inf):
+        if not (is_real(dt) and 0.0 < dt < math.inf):  # type: ignore[operator]
             raise InputError(
                 f"{type(robot).__name__}.dt = {dt!r}: expected the control period in seconds, > 0"
             )

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from takeapart.errors import InputError
-from takeapart.geometry import Pose
+from takeapart.geometry import Pose, is_real
 from takeapart.primitives.quaternion import UNIT_NORM_TOLERANCE
 
 FloatArray = NDArray[np.float64]
@@ -163,8 +163,7 @@ def probe_duration_of(robot: object) -> float:
     """The robot's ``probe_duration`` (:class:`Robot`), or :data:`DEFAULT_PROBE_DURATION`; InputError
     naming the robot if it is not a positive number of seconds, at most 10."""
     value = getattr(robot, "probe_duration", DEFAULT_PROBE_DURATION)
-    real = isinstance(value, int | float) and not isinstance(value, bool)
-    if not (real and 0.0 < value <= 10.0):
+    if not (is_real(value) and 0.0 < value <= 10.0):
         raise InputError(
             f"{type(robot).__name__}.probe_duration = {value!r}: expected the length of a probing pulse on "
             "this arm in seconds, > 0 and at most 10"

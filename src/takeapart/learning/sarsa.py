@@ -16,6 +16,7 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from takeapart.errors import InputError
+from takeapart.geometry import is_real
 
 __all__ = ["QTable", "epsilon_greedy", "greedy_action", "sarsa_update"]
 
@@ -127,12 +128,12 @@ class QTable:
         if not isinstance(data, dict) or not isinstance(data.get("values"), list):
             raise InputError("Q table: expected a mapping with a list 'values'")
         initial = data.get("initial", 0.0)
-        if isinstance(initial, bool) or not isinstance(initial, int | float) or not math.isfinite(initial):
+        if not (is_real(initial) and math.isfinite(initial)):
             raise InputError("Q table: 'initial' must be a finite number")
         table = cls(initial)
         for i, row in enumerate(data["values"]):
             if not isinstance(row, list) or not all(
-                isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v) for v in row
+                is_real(v) and math.isfinite(v) for v in row
             ):
                 raise InputError(f"Q table: values[{i}]: expected a list of finite numbers")
             table._rows.append([float(v) for v in row])
