@@ -44,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from takeapart.control.explorer import probe_duration_of
 from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
 from takeapart.experiments.assembly_ilc import run_experiment
 from takeapart.experiments.disassembly_learning import build_explorer, build_robot
@@ -65,6 +66,12 @@ class MyArm:
     @property
     def dt(self) -> float:
         return self._driver.dt
+
+    @property
+    def probe_duration(self) -> float:
+        """How long a probe pulses on this arm (optional, ``Robot.probe_duration``): the driver's, as a
+        wrapper of a slow arm must say (the simulated Panda's 0.6 s; without it, 0.15 s)."""
+        return probe_duration_of(self._driver)
 
     def reset(self) -> RobotState:
         self.resets += 1

@@ -27,6 +27,9 @@ FORBIDDEN: dict[str, frozenset[str]] = {
     ),
     "assembly": frozenset({"worlds", "experiments", "commands", "cli", "tasks", "scenes", "skill", "mujoco"}),
     "worlds": frozenset({"assembly", "experiments", "commands", "cli", "tasks", "scenes", "skill"}),
+    "tasks": frozenset({"experiments", "commands", "cli", "mujoco"}),
+    "scenes": frozenset({"experiments", "commands", "cli", "mujoco"}),
+    "skill": frozenset({"experiments", "commands", "cli", "mujoco"}),
     "experiments": frozenset({"commands", "cli"}),
 }
 """Per layer, what it must never import (architecture.md: primitives nothing of the project but itself;

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -48,3 +51,46 @@ def test_the_turned_casing_config_changes_only_the_keys_it_gives() -> None:
     config = load_task(EXAMPLES / "turned_casing.toml")
     assert config.ilc == {"max_rotation_deg": 8.0}
     assert config.assembly == {}
+
+
+def test_your_own_scene_is_registered_and_the_peg_comes_out_of_its_bore() -> None:
+    script = EXAMPLES / "your_own_scene.py"
+    args = ["--episodes", "2", "--seed", "0"]
+    proc = subprocess.run(
+        [sys.executable, str(script), *args], capture_output=True, text=True, timeout=300, check=False
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    figures = json.loads(proc.stdout.strip().splitlines()[-1])
+    # a straight bore has two key states: the start (inserted) and the target (out), one edge apart
+    assert figures["states"] == 2
+    assert figures["state_kinds"] == {"start": 1, "decision": 0, "penalty": 0, "target": 1}
+    assert figures["greedy_path_length"] == 1
+    assert figures["reached"] == [True, True]
+    assert figures["success"] is True
+    (_, start), (_, target) = figures["states_xz_mm"]
+    assert start == [0.0, 0.0]
+    # the target is where the peg is out of the 18 mm bore (its tip left the block at 17.5 mm of lift),
+    # straight above the start, not a place inside the bore
+    assert 17.5 < target[1] <= figures["true_target_lift_mm"] + 2.0
+    assert abs(target[0]) < 1.0
+    assert 0 < figures["peak_force_N"] < 40  # under the task's safety limit
+    assert figures["sim_time_s"] > 0
+
+
+def test_your_own_scenes_parameters_refuse_bad_values_by_name(monkeypatch: pytest.MonkeyPatch) -> None:
+    spec = importlib.util.spec_from_file_location("your_own_scene", EXAMPLES / "your_own_scene.py")
+    assert spec is not None
+    assert spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, spec.name, module)  # the dataclasses look their module up
+    spec.loader.exec_module(module)
+    params = module.PegSceneParams
+    for kwargs, message in (
+        ({"depth": 0.002}, "depth = 0.002: expected a bore between"),
+        ({"clearance": 0.0}, "clearance = 0.0: expected a positive radial gap"),
+        ({"peg_radius": float("nan")}, "peg_radius = nan: expected"),
+        ({"offset": (0.0, 0.0, 0.02, 0.0)}, "expected perturbations within 10 mm"),
+        ({"depth": "deep"}, "depth = 'deep': expected"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            params(**kwargs)

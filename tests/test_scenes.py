@@ -122,6 +122,7 @@ def test_a_scene_of_an_installed_package_is_found_by_its_entry_point(monkeypatch
     offered = [
         importlib.metadata.EntryPoint("peg", "takeapart.scenes:_BULB", scenes.ENTRY_POINT_GROUP),
         importlib.metadata.EntryPoint("broken", "takeapart.no_such_module:PEG", scenes.ENTRY_POINT_GROUP),
+        importlib.metadata.EntryPoint("Not A Name", "takeapart.scenes:_BULB", scenes.ENTRY_POINT_GROUP),
     ]
 
     def entry_points(*, group: str) -> list[importlib.metadata.EntryPoint]:
@@ -129,7 +130,8 @@ def test_a_scene_of_an_installed_package_is_found_by_its_entry_point(monkeypatch
         return offered
 
     monkeypatch.setattr(importlib.metadata, "entry_points", entry_points)
-    assert scene_names() == ("bulb", "maze", "peg", "broken")  # named, not loaded
+    assert scene_names() == ("bulb", "maze", "peg", "broken")  # named, not loaded; no task could give
+    # "Not A Name"
     assert "peg" not in scenes._REGISTRY
     assert scene_kind("peg") is scenes._BULB  # a broken offer does not stop another
     assert "peg" in scenes._REGISTRY
@@ -157,3 +159,102 @@ def test_a_start_cell_for_a_scene_without_start_cells_is_refused() -> None:
     task = task_from_dict({"task": {"scene": "bulb"}})
     with pytest.raises(InputError, match=r"start_cell = \(1, 2\): the scene 'bulb' has no start cells"):
         build_robot(task, "pointmass", start_cell=(1, 2), seed=0)
+
+
+def test_a_reference_whose_module_fails_or_that_is_no_class_is_named_in_one_line(
+    tmp_path, monkeypatch
+) -> None:
+    (tmp_path / "raising_scene.py").write_text("raise RuntimeError('the driver is not installed')\n")
+    (tmp_path / "not_a_class.py").write_text("P = {'depth': 1}\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    register_scene("raising", SceneKind(params="raising_scene:P", build="m:build"))
+    register_scene("dict", SceneKind(params="not_a_class:P", build="m:build"))
+    with pytest.raises(
+        ConfigError,
+        match=r"^t\.toml: \[task\] scene = 'raising': scene params 'raising_scene:P' cannot be imported: the "
+        "driver is not installed$",
+    ):
+        task_from_dict({"task": {"scene": "raising"}}, source="t.toml")
+    with pytest.raises(ConfigError, match=r"scene params 'not_a_class:P' is not a dataclass; expected"):
+        task_from_dict({"task": {"scene": "dict"}}, source="t.toml")
+    register_scene("number", SceneKind(params=scenes._BULB.params, build="math:pi"))
+    with pytest.raises(ConfigError, match=r"^scene build 'math:pi' is a float; expected a callable$"):
+        scene_kind("number").resolve("build")
+
+
+def test_a_demo_offset_may_be_a_list() -> None:
+    kind = SceneKind(params="m:P", build="m:b", demo_offset=[0.001, 0, 0, 2])  # type: ignore[arg-type]
+    assert kind.demo_offset == (0.001, 0, 0, 2)
+
+
+def test_start_cells_need_a_start_cell_field_and_a_cell() -> None:
+    from takeapart.experiments.disassembly_learning import learn_task
+
+    bulb = scene_kind("bulb")
+    register_scene("no-field", dataclasses.replace(bulb, start_cells="takeapart.scenes:_maze_start_cells"))
+    register_scene("no-cell", dataclasses.replace(scene_kind("maze"), start_cells=lambda params: []))
+    task = task_from_dict({"task": {"scene": "no-field"}})
+    with pytest.raises(
+        InputError,
+        match=r"^scene 'no-field' draws its runs' start cells .* its parameters "
+        "BulbSceneParams have no start_cell field",
+    ):
+        learn_task(task, runs=1, episodes=1, seed=0, world="pointmass")
+    task = task_from_dict({"task": {"scene": "no-cell", "search": ["x", "y"]}})
+    with pytest.raises(
+        InputError, match=r"^scene 'no-cell': start_cells\(params\) gave no cell to start from$"
+    ):
+        learn_task(task, runs=1, episodes=1, seed=0, world="pointmass")
+
+
+def test_a_scene_without_a_point_mass_is_refused_before_any_worker_starts() -> None:
+    from takeapart.experiments.disassembly_learning import learn_task
+
+    register_scene("peg", dataclasses.replace(scene_kind("bulb"), pointmass=None))
+    task = task_from_dict({"task": {"scene": "peg"}})
+    with pytest.raises(InputError, match="scene 'peg' has no point-mass analogue"):
+        learn_task(task, runs=2, episodes=1, seed=0, jobs=2, world="pointmass")
+
+
+def test_a_bundled_free_space_is_drawn_only_in_its_own_plane() -> None:
+    # The bulb's casing gap is drawn in (rotation about z, z); a scene that reuses the bulb's builder
+    # with another plane draws its states there, and not over the gap drawn in the other plane.
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from takeapart.experiments.disassembly_learning import LearningResults, RunResult
+    from takeapart.experiments.learning_plots import plot_state_graph
+
+    slot = SimpleNamespace(
+        outline=[(0.0, -0.001), (30.0, -0.001), (30.0, 0.01), (0.0, 0.01)], casing_top=0.01
+    )
+    run = RunResult(
+        index=0,
+        seed=0,
+        start=(),
+        actions=(2,),
+        reached=(True,),
+        state_kinds={"start": 1, "target": 1},
+        greedy_path_length=1,
+        shortest_path_length=1,
+        greedy_optimal_after=1,
+        peak_force=1.0,
+        peak_torque=0.1,
+        sim_time=1.0,
+        wall_time=1.0,
+        robot_resets=1,
+        retraced_returns=0,
+        statement="",
+        states=((0, "start", (0.0, 0.0)), (1, "target", (0.0, 12.0))),
+        edges=((0, 1, np.array([[0.0, 0.0], [0.0, 12.0]])),),
+    )
+    register_scene("bulb-xz", dataclasses.replace(scene_kind("bulb"), plane=Plane("x", "z", relative=True)))
+    drawn = {}
+    for scene in ("bulb", "bulb-xz"):
+        results = LearningResults("t", scene, "sim", 1, 0, (run,), free_space=slot)
+        ax = plot_state_graph(results).axes[0]
+        drawn[scene] = [p.get_label() for p in ax.patches]
+        assert ax.get_xlabel() == scene_kind(scene).plane.labels()[0]
+    assert "casing gap" in drawn["bulb"]
+    assert "casing gap" not in drawn["bulb-xz"]

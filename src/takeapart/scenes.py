@@ -18,6 +18,7 @@ module-level objects pickles, so the parallel runs of ``takeapart learn`` get it
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import importlib.metadata
 import math
@@ -140,6 +141,8 @@ class SceneKind:
                 )
         if not isinstance(self.plane, Plane):
             raise ValueError(f"SceneKind.plane = {self.plane!r}: expected a takeapart.scenes.Plane")
+        if isinstance(self.demo_offset, list):  # as a TOML or JSON file would give it
+            object.__setattr__(self, "demo_offset", tuple(self.demo_offset))
         offset = self.demo_offset
         if not (
             isinstance(offset, tuple)
@@ -151,15 +154,24 @@ class SceneKind:
             raise ValueError(f"SceneKind.demo_offset = {offset!r}: expected (dx, dy, dz [m], rz [deg])")
 
     def resolve(self, name: str) -> Any:
-        """The object the field ``name`` refers to (imported now if a reference); None if unset."""
+        """The object the field ``name`` refers to (imported now if a reference); None if unset.
+        :class:`ConfigError` if a reference cannot be imported, or is not a callable (for ``params``,
+        a dataclass)."""
         ref = getattr(self, name)
-        if not isinstance(ref, str):
-            return ref
-        module, _, attr = ref.partition(":")
-        try:
-            return getattr(importlib.import_module(module), attr)
-        except (ImportError, AttributeError) as exc:
-            raise ConfigError(f"scene {name} {ref!r} cannot be imported: {exc}") from None
+        if ref is None:
+            return None
+        obj = ref
+        if isinstance(ref, str):
+            module, _, attr = ref.partition(":")
+            try:
+                obj = getattr(importlib.import_module(module), attr)
+            except Exception as exc:  # whatever the module's import raises: named, in one line
+                raise ConfigError(f"scene {name} {ref!r} cannot be imported: {exc}") from None
+        if name == "params" and not (isinstance(obj, type) and dataclasses.is_dataclass(obj)):
+            raise ConfigError(f"scene params {ref!r} is not a dataclass; expected the parameters' class")
+        if not callable(obj):
+            raise ConfigError(f"scene {name} {ref!r} is a {type(obj).__name__}; expected a callable")
+        return obj
 
 
 _BULB = SceneKind(
@@ -198,7 +210,11 @@ def register_scene(name: str, kind: SceneKind, *, replace: bool = False) -> None
 
 def _offered() -> dict[str, importlib.metadata.EntryPoint]:
     """The scenes installed packages offer (group :data:`ENTRY_POINT_GROUP`), by name, not loaded."""
-    return {ep.name: ep for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)}
+    return {
+        ep.name: ep
+        for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)
+        if _NAME.fullmatch(ep.name)  # a name no task could give is not offered
+    }
 
 
 def scene_names() -> tuple[str, ...]:

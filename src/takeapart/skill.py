@@ -33,6 +33,7 @@ from takeapart.config import dataclass_from_mapping
 from takeapart.control.edges import Direction, RecordedEdge, is_direction
 from takeapart.control.explorer_config import ExplorerConfig
 from takeapart.control.probing import describe_direction
+from takeapart.control.robot import check_safety_limit
 from takeapart.errors import InputError, SkillFileError
 from takeapart.geometry import Pose
 from takeapart.io import write_bytes_atomic
@@ -43,7 +44,7 @@ from takeapart.learning.sarsa import QTable
 from takeapart.primitives import PrimitiveInputError
 from takeapart.primitives.quaternion import rotation_error
 from takeapart.scenes import scene_names
-from takeapart.tasks import SAFETY_LIMITS, SEARCH_AXES, check_safety_limit
+from takeapart.tasks import SAFETY_LIMITS, SEARCH_AXES
 
 if TYPE_CHECKING:
     from takeapart.assembly.policy import AssemblyPolicy
@@ -114,7 +115,7 @@ class Skill:
     task: str
     """Name of the task it was learned on (bundled name or file stem)."""
     scene: str
-    """The scene kind: "bulb" or "maze"."""
+    """The scene's name in the registry (:mod:`takeapart.scenes`): "bulb", "maze" or one's own."""
     scene_params: dict[str, Any]
     """The scene's parameters as plain data (the ``[scene]`` table, after validation)."""
     search: tuple[str, ...]

@@ -34,8 +34,8 @@ from pathlib import Path
 from typing import Any
 
 from takeapart.config import MAX_SEED, dataclass_from_table
+from takeapart.control.robot import check_safety_limit
 from takeapart.errors import ConfigError
-from takeapart.geometry import is_real
 from takeapart.learning.hierarchical import LearningConfig
 from takeapart.scenes import scene_kind
 
@@ -47,19 +47,7 @@ _TABLES = ("task", "scene", "learning", "explorer", "assembly", "ilc")
 SAFETY_LIMITS = ("force_limit", "torque_limit")
 """The safety limits: keys of [task], for learning and assembly alike (a skill keeps them), not of
 [assembly]."""
-MAX_SAFETY_LIMITS = {"force_limit": 1000.0, "torque_limit": 100.0}
-"""[N, N·m] the highest safety limits: beyond them a limit protects nothing (the Panda's wrist joints
-take 12 N·m; the defaults are 40 N and 5 N·m)."""
 
-
-def check_safety_limit(name: str, value: object) -> str | None:
-    """What is wrong with the safety limit ``name`` = ``value`` (a finite number above 0, at most
-    :data:`MAX_SAFETY_LIMITS`), or None."""
-    unit = "N" if name == "force_limit" else "N·m"
-    most = MAX_SAFETY_LIMITS[name]
-    if not (is_real(value) and 0 < value <= most):  # type: ignore[operator]  # NaN fails too
-        return f"{name} = {value!r}: expected a finite positive number, at most {most:g} [{unit}]"
-    return None
 
 
 def _import(spec: str) -> Any:
@@ -208,17 +196,26 @@ def load_task(name_or_path: str | Path) -> Task:
 
 def task_from_dict(raw: dict[str, Any], *, source: str | Path = "<task>") -> Task:
     """Validate a parsed task (as from TOML)."""
+    outside = [name for name, value in raw.items() if not isinstance(value, Mapping)]
+    if outside:  # a key before the first table (`scene = "maze"` above [task]) is in none
+        name = outside[0]
+        if name in _TABLES:
+            raise ConfigError(
+                f"{source}: [{name}] must be a table, got {type(raw[name]).__name__} (a key above the "
+                "first table is in none: put it under its table, as [task] scene)"
+            )
+        raise ConfigError(
+            f"{source}: key {name!r} is outside any table; expected it under one of: "
+            + ", ".join(f"[{t}]" for t in _TABLES)
+        )
     unknown = sorted(set(raw) - set(_TABLES))
     if unknown:
-        name = unknown[0]
-        if not isinstance(raw[name], Mapping):  # a key before the first table: it is in none
-            raise ConfigError(
-                f"{source}: key {name!r} is outside any table; expected it under one of: "
-                + ", ".join(f"[{t}]" for t in _TABLES)
-            )
-        raise ConfigError(f"{source}: unknown table [{name}]; expected: {', '.join(_TABLES)}")
+        raise ConfigError(f"{source}: unknown table [{unknown[0]}]; expected: {', '.join(_TABLES)}")
     task = dataclass_from_table(TaskSection, raw.get("task", {}), source=source, section="task")
-    scene_cls = scene_params_class(task.scene)
+    try:
+        scene_cls = scene_params_class(task.scene)
+    except ConfigError as exc:  # a scene of one's own whose parameters cannot be had
+        raise ConfigError(f"{source}: [task] scene = {task.scene!r}: {exc}") from None
     scene = dataclass_from_table(scene_cls, raw.get("scene", {}), source=source, section="scene")
     learning_raw = raw.get("learning", {})
     if not isinstance(learning_raw, Mapping):

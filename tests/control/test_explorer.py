@@ -836,6 +836,7 @@ def test_the_pulse_lasts_as_long_as_the_task_says_else_as_the_robot_says() -> No
         ("hold_rot_stiffness", 1e6, "hold_rot_stiffness = 1000000.0: expected at most 200 N·m/rad"),
         ("move_threshold", 1e6, r"move_threshold = 1000000\.0: expected at most 0\.1 m"),
         ("place_tolerance", 0.5, r"place_tolerance = 0\.5: expected at most 0\.1 m"),
+        ("depart_deg", 1e5, r"depart_deg = 100000\.0: expected at most 90 deg"),
     ],
 )
 def test_a_stiffness_or_a_distance_beyond_reason_is_refused(field: str, value: float, message: str) -> None:
@@ -844,3 +845,21 @@ def test_a_stiffness_or_a_distance_beyond_reason_is_refused(field: str, value: f
     with pytest.raises(ValueError, match=message):
         ExplorerConfig(**{field: value})
     ExplorerConfig(hold_stiffness=10_000.0, hold_rot_stiffness=200.0, place_tolerance=0.1)  # the bounds
+
+
+def test_the_safety_limits_are_bounded_for_python_callers_too() -> None:
+    # A task file's limits were bounded (1000 N, 100 N·m); the explorer and the executor took 1e9 N.
+    from takeapart.assembly.executor import ExecutionConfig
+
+    robot = PointMassRobot(bulb_slot())
+    with pytest.raises(
+        InputError, match=r"^force_limit = 1000000000\.0: expected a finite positive number, at"
+    ):
+        CompliantExplorer(robot, ("z", "rz"), force_limit=1e9)
+    with pytest.raises(InputError, match=r"^torque_limit = 0: expected a finite positive number"):
+        CompliantExplorer(robot, ("z", "rz"), torque_limit=0)
+    with pytest.raises(
+        ValueError, match=r"^torque_limit = 101\.0: expected a finite positive number, at most 100"
+    ):
+        ExecutionConfig(torque_limit=101.0)
+    assert CompliantExplorer(robot, ("z",), force_limit=1000.0).force_limit == 1000.0

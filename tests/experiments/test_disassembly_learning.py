@@ -204,3 +204,24 @@ def test_probes_stopped_by_the_safety_limits_are_named_not_called_a_part_that_ca
         "no admissible direction at the start in the searched DOFs (z rz): 8 of its 8 probes reached the "
         "safety limits (0.5 N, 5 N·m) and count as blocked"
     )
+
+
+def test_a_start_with_only_some_probes_stopped_by_the_limits_says_both() -> None:
+    # All probes stopped: the limits are the cause. Some: the part cannot move, and the stops are named.
+    from types import SimpleNamespace
+
+    from takeapart.experiments.disassembly_learning import _statement
+
+    task = task_from_dict(BULB)
+    graph = SimpleNamespace(states=[SimpleNamespace(actions=[])])
+    start = "no admissible direction at the start in the searched DOFs (z rz): "
+    cannot = "the part cannot move there, so this search cannot take it apart"
+    for stops, expected in (
+        ((8, 8), start + "8 of its 8 probes reached the safety limits (40 N, 5 N·m) and count as blocked; "),
+        ((1, 8), start + cannot + " (1 of its 8 probes reached the safety limits and count as blocked)"),
+        ((0, 8), start + cannot),
+    ):
+        learner = SimpleNamespace(graph=graph, lower=SimpleNamespace(start_limit_stops=stops))
+        text = _statement(task, learner, [])  # type: ignore[arg-type]
+        assert text.startswith(expected)
+        assert (text == expected) == (stops[0] < stops[1])

@@ -31,7 +31,7 @@ from takeapart.assembly.ilc import EdgeCorrection
 from takeapart.assembly.policy import AssemblyEdge, AssemblyPolicy
 from takeapart.config import check_field_types
 from takeapart.control.explorer import CompliantExplorer, describe_direction
-from takeapart.control.robot import ImpedanceCommand, Robot, RobotState
+from takeapart.control.robot import ImpedanceCommand, Robot, RobotState, check_safety_limit
 from takeapart.geometry import Pose
 from takeapart.primitives.dmp import CartesianDMP, DMPState
 
@@ -112,6 +112,10 @@ class ExecutionConfig:
                 raise ValueError(f"{name} = {value}: expected a positive number")
             elif name in _HOLD_TIMES and value > MAX_HOLD_TIME:  # a typo would stall every edge
                 raise ValueError(f"{name} = {value}: expected at most {MAX_HOLD_TIME:g} s")
+        for name in ("force_limit", "torque_limit"):
+            problem = check_safety_limit(name, getattr(self, name))
+            if problem is not None:
+                raise ValueError(problem)
         if self.time_factor > MAX_TIME_FACTOR:
             raise ValueError(f"time_factor = {self.time_factor}: expected at most {MAX_TIME_FACTOR:g}")
         for name, least in _LEAST.items():  # below these the monitoring reads every contact as a jam

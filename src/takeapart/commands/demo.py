@@ -48,7 +48,7 @@ def add_parser(subparsers: Any) -> None:
         default=None,
         metavar="DX,DY,DZ,RZ_DEG",
         help="displace the fixed part after learning, unknown to the robot, for ILC "
-        "(default: bulb 0.5 mm and 1°, maze 0.3 mm)",
+        "(default: the scene's demo offset; bulb 0.5 mm and 1°, maze 0.3 mm)",
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the run (default 0)")
     p.set_defaults(run=run)

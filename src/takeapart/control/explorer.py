@@ -68,7 +68,7 @@ from numpy.typing import NDArray
 
 from takeapart.control.compliance import AXES, axis_stiffness, search_masks, subspace_frame
 from takeapart.control.edges import Direction, EdgeSamples, RecordedEdge
-from takeapart.control.explorer_config import ExplorerConfig
+from takeapart.control.explorer_config import MAX_SHORT_TIME, ExplorerConfig
 from takeapart.control.probing import (
     angle_between,
     cluster_directions,
@@ -77,7 +77,14 @@ from takeapart.control.probing import (
     filter_tangent,
     probe_directions,
 )
-from takeapart.control.robot import ImpedanceCommand, Robot, RobotState, check_state, probe_duration_of
+from takeapart.control.robot import (
+    DEFAULT_PROBE_DURATION,
+    ImpedanceCommand,
+    Robot,
+    RobotState,
+    check_safety_limit,
+    check_state,
+)
 from takeapart.errors import InputError, TakeapartError
 from takeapart.geometry import Pose, is_real
 from takeapart.learning.protocol import Observation, StateKind, Transition
@@ -129,6 +136,19 @@ def _quat_from_rotvec(v: Sequence[float]) -> tuple[float, float, float, float]:
         return (1.0, 0.5 * x, 0.5 * y, 0.5 * z)
     s = math.sin(0.5 * a) / a
     return (math.cos(0.5 * a), s * x, s * y, s * z)
+
+
+def probe_duration_of(robot: object) -> float:
+    """The robot's ``probe_duration`` (:class:`~takeapart.control.robot.Robot`), or
+    :data:`~takeapart.control.robot.DEFAULT_PROBE_DURATION`; InputError naming the robot if it is not a
+    positive number of seconds, at most :data:`MAX_SHORT_TIME`."""
+    value = getattr(robot, "probe_duration", DEFAULT_PROBE_DURATION)
+    if not (is_real(value) and 0.0 < value <= MAX_SHORT_TIME):
+        raise InputError(
+            f"{type(robot).__name__}.probe_duration = {value!r}: expected the length of a probing pulse on "
+            f"this arm in seconds, > 0 and at most {MAX_SHORT_TIME:g}"
+        )
+    return float(value)
 
 
 class _Abort(Exception):
@@ -214,8 +234,10 @@ class CompliantExplorer:
         search = tuple(search)
         if not search or len(set(search)) != len(search) or any(a not in AXES for a in search):
             raise InputError(f"search = {list(search)}: expected distinct DOFs among {' '.join(AXES)}")
-        if force_limit <= 0 or torque_limit <= 0:
-            raise InputError("force_limit and torque_limit must be positive")
+        for name, value in (("force_limit", force_limit), ("torque_limit", torque_limit)):
+            problem = check_safety_limit(name, value)
+            if problem is not None:
+                raise InputError(problem)
         dt = getattr(robot, "dt", None)
         if not (is_real(dt) and 0.0 < dt < math.inf):  # type: ignore[operator]
             raise InputError(

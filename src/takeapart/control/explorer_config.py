@@ -231,12 +231,13 @@ class ExplorerConfig:
                         f"{name} = {getattr(self, name)}: expected at most {most:g} {unit} (a stiffer spring "
                         "lets one control period's contact wrench leap past the safety limits)"
                     )
-        for name in _LENGTHS:
-            if getattr(self, name) > MAX_LENGTH:
-                raise ValueError(
-                    f"{name} = {getattr(self, name)}: expected at most {MAX_LENGTH:g} m (the explorer's "
-                    "distances are fractions of an opening)"
-                )
+        for names, most, unit in ((_LENGTHS, MAX_LENGTH, "m"), (_TURNS, MAX_TURN_DEG, "deg")):
+            for name in names:
+                if getattr(self, name) > most:
+                    raise ValueError(
+                        f"{name} = {getattr(self, name)}: expected at most {most:g} {unit} (the explorer's "
+                        "distances are fractions of an opening)"
+                    )
         for name in _SHORT_TIMES:  # a typo here would stall a run on one probe or one stop
             if (getattr(self, name) or 0.0) > MAX_SHORT_TIME:
                 raise ValueError(f"{name} = {getattr(self, name)}: expected at most {MAX_SHORT_TIME:g} s")
@@ -256,8 +257,8 @@ _SHORT_TIMES = (
     "settle_time",
 )
 """ExplorerConfig durations of one probe, stop or hold (tenths of a second by default)."""
-_STIFFNESSES = ("probe_stiffness", "hold_stiffness", "follow_stiffness", "lateral_stiffness")
-_ROT_STIFFNESSES = (
+_STIFFNESSES: tuple[str, ...] = ("probe_stiffness", "hold_stiffness", "follow_stiffness", "lateral_stiffness")
+_ROT_STIFFNESSES: tuple[str, ...] = (
     "probe_rot_stiffness",
     "hold_rot_stiffness",
     "follow_rot_stiffness",
@@ -267,9 +268,24 @@ MAX_STIFFNESS = 10_000.0
 """[N/m] the stiffest translational spring a command may have (the defaults: 200-3000)."""
 MAX_ROT_STIFFNESS = 200.0
 """[N·m/rad] the stiffest rotational one (the defaults: 1-40)."""
-_LENGTHS = ("move_threshold", "test_spacing", "approach_distance", "depart_distance", "place_tolerance")
+_LENGTHS: tuple[str, ...] = (
+    "move_threshold",
+    "test_spacing",
+    "approach_distance",
+    "depart_distance",
+    "place_tolerance",
+)
 MAX_LENGTH = 0.1
 """[m] the longest of the explorer's distances (δ, spacings, tolerances: millimetres by default)."""
+_TURNS: tuple[str, ...] = (
+    "turn_threshold_deg",
+    "test_spacing_deg",
+    "approach_deg",
+    "depart_deg",
+    "place_tolerance_deg",
+)
+MAX_TURN_DEG = 90.0
+"""[deg] the largest of their rotational counterparts (a few degrees by default)."""
 MAX_SHORT_TIME = 10.0
 """[s] most any of :data:`_SHORT_TIMES` may be."""
 MAX_PROBES = 200

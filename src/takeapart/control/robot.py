@@ -159,16 +159,19 @@ DEFAULT_PROBE_DURATION = 0.15
 the point mass's)."""
 
 
-def probe_duration_of(robot: object) -> float:
-    """The robot's ``probe_duration`` (:class:`Robot`), or :data:`DEFAULT_PROBE_DURATION`; InputError
-    naming the robot if it is not a positive number of seconds, at most 10."""
-    value = getattr(robot, "probe_duration", DEFAULT_PROBE_DURATION)
-    if not (is_real(value) and 0.0 < value <= 10.0):
-        raise InputError(
-            f"{type(robot).__name__}.probe_duration = {value!r}: expected the length of a probing pulse on "
-            "this arm in seconds, > 0 and at most 10"
-        )
-    return float(value)
+MAX_SAFETY_LIMITS = {"force_limit": 1000.0, "torque_limit": 100.0}
+"""[N, N·m] the highest safety limits: beyond them a limit protects nothing (the Panda's wrist joints
+take 12 N·m; the defaults are 40 N and 5 N·m)."""
+
+
+def check_safety_limit(name: str, value: object) -> str | None:
+    """What is wrong with the safety limit ``name`` = ``value`` (a finite number above 0, at most
+    :data:`MAX_SAFETY_LIMITS`), or None."""
+    unit = "N" if name == "force_limit" else "N·m"
+    most = MAX_SAFETY_LIMITS[name]
+    if not (is_real(value) and 0 < value <= most):  # type: ignore[operator]  # NaN fails too
+        return f"{name} = {value!r}: expected a finite positive number, at most {most:g} [{unit}]"
+    return None
 
 
 @runtime_checkable

@@ -186,16 +186,21 @@ def build_robot(task: Any, world: str, *, start_cell: tuple[int, int] | None, se
     if world == "pointmass":
         from takeapart.worlds import pointmass as pm
 
-        analogue = kind.resolve("pointmass")
-        if analogue is None:
-            raise InputError(
-                f"scene {task.task.scene!r} has no point-mass analogue (SceneKind.pointmass); expected "
-                "a scene that has one, such as the bulb or the maze, or the world 'sim'"
-            )
-        geometry = analogue(scene_params)
+        geometry = _point_mass_analogue(task.task.scene, kind)(scene_params)
         params = pm.PointMassParams(friction=min(float(getattr(scene_params, "friction", 0.2)), 0.5))
         return pm.PointMassRobot(geometry, params, seed=seed), geometry
     raise InputError(f"world {world!r}: expected one of {', '.join(WORLDS)}")
+
+
+def _point_mass_analogue(name: str, kind: SceneKind) -> Callable[[Any], Any]:
+    """The scene's ``pointmass(params)``; InputError naming the scene if it has none."""
+    analogue = kind.resolve("pointmass")
+    if analogue is None:
+        raise InputError(
+            f"scene {name!r} has no point-mass analogue (SceneKind.pointmass); expected a scene that "
+            "has one, such as the bulb or the maze, or the world 'sim'"
+        )
+    return analogue
 
 
 def build_explorer(task: Any, robot: Robot, rng: np.random.Generator) -> CompliantExplorer:
@@ -217,7 +222,7 @@ def _statement(task: Any, learner: HierarchicalLearner[Any, Any, Any], stats: Se
     start = learner.graph.states[0] if learner.graph.states else None
     if start is not None and not start.actions:
         stopped, probes = getattr(learner.lower, "start_limit_stops", (0, 0))
-        if stopped:
+        if stopped and stopped == probes:
             limits = f"{task.task.force_limit:g} N, {task.task.torque_limit:g} N·m"
             return (
                 f"no admissible direction at the start in the searched DOFs ({search}): {stopped} of its "
@@ -225,9 +230,14 @@ def _statement(task: Any, learner: HierarchicalLearner[Any, Any, Any], stats: Se
                 "probes that stay below them ([task] force_limit, torque_limit; [explorer] probe_force, "
                 "probe_torque and the stiffnesses)"
             )
+        also = (
+            f" ({stopped} of its {probes} probes reached the safety limits and count as blocked)"
+            if stopped
+            else ""
+        )
         return (
             f"no admissible direction at the start in the searched DOFs ({search}): the part cannot "
-            "move there, so this search cannot take it apart"
+            f"move there, so this search cannot take it apart{also}"
         )
     if learner.exhausted:
         return (
@@ -430,7 +440,14 @@ def learn_task(
     seeds = [int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(runs)]
     starts: list[tuple[int, int] | None] = [None] * runs
     kind = scene_kind(task.task.scene)
+    if world == "pointmass":  # refused here, not in each worker
+        _point_mass_analogue(task.task.scene, kind)
     start_cells = kind.resolve("start_cells")
+    if start_cells is not None and "start_cell" not in {f.name for f in dataclasses.fields(task.scene)}:
+        raise InputError(
+            f"scene {task.task.scene!r} draws its runs' start cells (SceneKind.start_cells), but its "
+            f"parameters {type(task.scene).__name__} have no start_cell field; expected one"
+        )
     if start_cells is not None:
         # The task's start cell for every run, else a random one of the scene's per run (the maze: a
         # corridor cell; the layout's S is not used, as `takeapart maze`, whose --start defaults to
@@ -439,7 +456,9 @@ def learn_task(
         if fixed is not None:
             starts = [tuple(fixed)] * runs
         else:
-            cells = start_cells(task.scene)
+            cells = list(start_cells(task.scene))
+            if not cells:
+                raise InputError(f"scene {task.task.scene!r}: start_cells(params) gave no cell to start from")
             rng = np.random.default_rng(seed)
             starts = [cells[int(i)] for i in rng.integers(len(cells), size=runs)]
     calls = [

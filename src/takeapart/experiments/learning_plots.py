@@ -103,7 +103,7 @@ def plot_state_graph(results: LearningResults, run: int = 0) -> Any:
     the searched plane; states coloured by kind and numbered in discovery order (1 = the start)."""
     from matplotlib.figure import Figure
 
-    from takeapart.scenes import scene_kind
+    from takeapart.scenes import Plane, scene_kind
 
     r: RunResult = results.runs[run]
     plane = scene_kind(results.scene).plane
@@ -111,10 +111,13 @@ def plot_state_graph(results: LearningResults, run: int = 0) -> Any:
     ax = fig.subplots()
     fs = results.free_space
     if fs is not None:
+        # the bundled scenes' free spaces are drawn in their own planes only
         if hasattr(fs, "outline"):
-            _draw_bulb_slot(ax, fs)
+            if plane == Plane("rz", "z", relative=True):
+                _draw_bulb_slot(ax, fs)
         elif hasattr(fs, "layout"):
-            _draw_maze_map(ax, fs)
+            if plane == Plane("x", "y"):
+                _draw_maze_map(ax, fs)
         elif hasattr(fs, "boxes"):
             _draw_boxes(ax, fs, plane)
     for _, _, pts in r.edges:
