@@ -60,7 +60,7 @@ from takeapart.worlds.sim._build import (
 from takeapart.worlds.sim.scene import Scene, check_perturbations
 
 BORE_SEGMENTS = 12
-"""Faces of the bore polygon (sim-notes: 12-24 are enough; more only cost time)."""
+"""Faces of the bore polygon (the bulb's bore has 12 too: docs/simulation.md)."""
 
 WALL = 0.006
 """Radial thickness [m] of the block's wall around the bore."""

@@ -52,7 +52,8 @@ def test_unknown_command_is_one_line_exit_2() -> None:
         ("[task]\nforce_limit = nan", "[task] force_limit = nan: expected a finite number"),
         ("[task]\ntorque_limit = -1.0", "[task] torque_limit = -1.0: expected a finite positive number"),
         ('seed = 3\n[task]\nscene = "bulb"', "key 'seed' is outside any table; expected it under one of"),
-        ('scene = "maze"\n[task]\nsearch = ["x", "y"]', "[scene] must be a table, got str (a key above the"),
+        ('scene = "maze"\n[task]\nsearch = ["x", "y"]', "[scene] must be a table, got str (a key written"),
+        ("[[scene]]\nfriction = 0.3", "[scene] must be a table, got list"),
         (
             "[task]\nforce_limit = 2e3",
             "[task] force_limit = 2000.0: expected a finite positive number, at most 1000 [N]",

@@ -171,8 +171,8 @@ def test_a_reference_whose_module_fails_or_that_is_no_class_is_named_in_one_line
     register_scene("dict", SceneKind(params="not_a_class:P", build="m:build"))
     with pytest.raises(
         ConfigError,
-        match=r"^t\.toml: \[task\] scene = 'raising': scene params 'raising_scene:P' cannot be imported: the "
-        "driver is not installed$",
+        match=r"^t\.toml: \[task\] scene = 'raising': scene params 'raising_scene:P' cannot be imported: "
+        "RuntimeError: the driver is not installed$",
     ):
         task_from_dict({"task": {"scene": "raising"}}, source="t.toml")
     with pytest.raises(ConfigError, match=r"scene params 'not_a_class:P' is not a dataclass; expected"):
@@ -207,28 +207,33 @@ def test_start_cells_need_a_start_cell_field_and_a_cell() -> None:
         learn_task(task, runs=1, episodes=1, seed=0, world="pointmass")
 
 
-def test_a_scene_without_a_point_mass_is_refused_before_any_worker_starts() -> None:
-    from takeapart.experiments.disassembly_learning import learn_task
+def test_a_scene_without_a_point_mass_is_refused_before_any_run_starts(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from takeapart.experiments import disassembly_learning as dl
 
+    def no_run(*args: object, **kwargs: object) -> None:
+        raise AssertionError("a run was started")
+
+    monkeypatch.setattr(dl, "learn_run", no_run)  # the refusal must come first (before any worker)
     register_scene("peg", dataclasses.replace(scene_kind("bulb"), pointmass=None))
     task = task_from_dict({"task": {"scene": "peg"}})
     with pytest.raises(InputError, match="scene 'peg' has no point-mass analogue"):
-        learn_task(task, runs=2, episodes=1, seed=0, jobs=2, world="pointmass")
+        dl.learn_task(task, runs=2, episodes=1, seed=0, jobs=1, world="pointmass")
 
 
 def test_a_bundled_free_space_is_drawn_only_in_its_own_plane() -> None:
     # The bulb's casing gap is drawn in (rotation about z, z); a scene that reuses the bulb's builder
     # with another plane draws its states there, and not over the gap drawn in the other plane.
-    from types import SimpleNamespace
 
     import numpy as np
 
     from takeapart.experiments.disassembly_learning import LearningResults, RunResult
     from takeapart.experiments.learning_plots import plot_state_graph
+    from takeapart.worlds.sim.bulb_scene import BulbSlot
 
-    slot = SimpleNamespace(
-        outline=[(0.0, -0.001), (30.0, -0.001), (30.0, 0.01), (0.0, 0.01)], casing_top=0.01
-    )
+    outline = ((0.0, -0.001), (30.0, -0.001), (30.0, 0.01), (0.0, 0.01))
+    slot = BulbSlot((0.0, 0.0), (30.0, 0.0), (30.0, 0.01), None, outline, 1.5, 0.0003, 0.01)
     run = RunResult(
         index=0,
         seed=0,
@@ -258,3 +263,59 @@ def test_a_bundled_free_space_is_drawn_only_in_its_own_plane() -> None:
         assert ax.get_xlabel() == scene_kind(scene).plane.labels()[0]
     assert "casing gap" in drawn["bulb"]
     assert "casing gap" not in drawn["bulb-xz"]
+
+
+def test_a_free_space_of_ones_own_is_not_drawn_whatever_its_attributes() -> None:
+    # A free space with a `layout` was handed to the maze's drawing (which crashed on it).
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from takeapart.experiments.disassembly_learning import LearningResults, RunResult
+    from takeapart.experiments.learning_plots import plot_state_graph
+
+    register_scene("mine", SceneKind(params="m:P", build="m:b"))
+    run = RunResult(
+        index=0,
+        seed=0,
+        start=(),
+        actions=(1,),
+        reached=(True,),
+        state_kinds={"start": 1, "target": 1},
+        greedy_path_length=1,
+        shortest_path_length=1,
+        greedy_optimal_after=1,
+        peak_force=1.0,
+        peak_torque=0.1,
+        sim_time=1.0,
+        wall_time=1.0,
+        robot_resets=1,
+        retraced_returns=0,
+        statement="",
+        states=((0, "start", (0.0, 0.0)), (1, "target", (0.0, 12.0))),
+        edges=((0, 1, np.array([[0.0, 0.0], [0.0, 12.0]])),),
+    )
+    for fs in (SimpleNamespace(layout=[[0, 1]]), SimpleNamespace(outline=5), SimpleNamespace(boxes=None)):
+        ax = plot_state_graph(LearningResults("t", "mine", "sim", 1, 0, (run,), free_space=fs)).axes[0]
+        assert not ax.patches
+
+
+def test_an_exception_of_several_lines_is_named_in_one(tmp_path, monkeypatch) -> None:
+    (tmp_path / "multi_line.py").write_text("raise RuntimeError('line one\\nline two')\n")
+    (tmp_path / "silent.py").write_text("raise KeyError()\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    register_scene("multi", SceneKind(params="multi_line:P", build="m:b"))
+    register_scene("silent", SceneKind(params="silent:P", build="m:b"))
+    with pytest.raises(ConfigError) as exc:
+        scene_kind("multi").resolve("params")
+    assert str(exc.value) == "scene params 'multi_line:P' cannot be imported: RuntimeError: line one line two"
+    with pytest.raises(ConfigError, match=r"^scene params 'silent:P' cannot be imported: KeyError$"):
+        scene_kind("silent").resolve("params")
+
+
+def test_an_entry_point_under_a_name_no_task_can_give_is_named(monkeypatch: pytest.MonkeyPatch) -> None:
+    offered = [importlib.metadata.EntryPoint("Peg", "takeapart.scenes:_BULB", scenes.ENTRY_POINT_GROUP)]
+    monkeypatch.setattr(importlib.metadata, "entry_points", lambda *, group: offered)
+    assert scene_names() == ("bulb", "maze")
+    with pytest.raises(ConfigError, match=r"^scene = 'Peg': an installed package offers it \(entry point "):
+        scene_kind("Peg")

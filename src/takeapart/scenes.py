@@ -166,7 +166,7 @@ class SceneKind:
             try:
                 obj = getattr(importlib.import_module(module), attr)
             except Exception as exc:  # whatever the module's import raises: named, in one line
-                raise ConfigError(f"scene {name} {ref!r} cannot be imported: {exc}") from None
+                raise ConfigError(f"scene {name} {ref!r} cannot be imported: {_one_line(exc)}") from None
         if name == "params" and not (isinstance(obj, type) and dataclasses.is_dataclass(obj)):
             raise ConfigError(f"scene params {ref!r} is not a dataclass; expected the parameters' class")
         if not callable(obj):
@@ -208,12 +208,19 @@ def register_scene(name: str, kind: SceneKind, *, replace: bool = False) -> None
     _REGISTRY[name] = kind
 
 
-def _offered() -> dict[str, importlib.metadata.EntryPoint]:
-    """The scenes installed packages offer (group :data:`ENTRY_POINT_GROUP`), by name, not loaded."""
+def _one_line(exc: BaseException) -> str:
+    """An exception as one line: its type, and its message with the line breaks folded."""
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def _offered(*, valid: bool = True) -> dict[str, importlib.metadata.EntryPoint]:
+    """The scenes installed packages offer (group :data:`ENTRY_POINT_GROUP`), by name, not loaded;
+    ``valid``: only those under a name a task can give."""
     return {
         ep.name: ep
         for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP)
-        if _NAME.fullmatch(ep.name)  # a name no task could give is not offered
+        if not valid or _NAME.fullmatch(ep.name)
     }
 
 
@@ -229,11 +236,20 @@ def scene_kind(name: object) -> SceneKind:
         return _REGISTRY[name]
     ep = _offered().get(name) if isinstance(name, str) else None
     if ep is None:
+        odd = _offered(valid=False).get(name) if isinstance(name, str) else None
+        if odd is not None:
+            raise ConfigError(
+                f"scene = {name!r}: an installed package offers it (entry point {odd.value!r}), but a "
+                "scene's name is lower-case letters, digits, '-' and '_'; expected one of "
+                + ", ".join(scene_names())
+            )
         raise ConfigError(f"scene = {name!r}: expected one of {', '.join(scene_names())}")
     try:
         kind = ep.load()
     except Exception as exc:  # whatever the package's import raises: named, in one line
-        raise ConfigError(f"scene {ep.name!r} (entry point {ep.value!r}) cannot be loaded: {exc}") from None
+        raise ConfigError(
+            f"scene {ep.name!r} (entry point {ep.value!r}) cannot be loaded: {_one_line(exc)}"
+        ) from None
     try:
         register_scene(ep.name, kind)
     except ValueError as exc:

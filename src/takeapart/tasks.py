@@ -200,9 +200,13 @@ def task_from_dict(raw: dict[str, Any], *, source: str | Path = "<task>") -> Tas
     if outside:  # a key before the first table (`scene = "maze"` above [task]) is in none
         name = outside[0]
         if name in _TABLES:
+            got = type(raw[name]).__name__
+            if isinstance(raw[name], list):  # [[scene]], an array of tables
+                raise ConfigError(f"{source}: [{name}] must be a table, got {got}")
+            hint = ": put it under [task]" if name == "scene" else ""
             raise ConfigError(
-                f"{source}: [{name}] must be a table, got {type(raw[name]).__name__} (a key above the "
-                "first table is in none: put it under its table, as [task] scene)"
+                f"{source}: [{name}] must be a table, got {got} (a key written above the first table "
+                f"belongs to none{hint})"
             )
         raise ConfigError(
             f"{source}: key {name!r} is outside any table; expected it under one of: "
@@ -217,9 +221,7 @@ def task_from_dict(raw: dict[str, Any], *, source: str | Path = "<task>") -> Tas
     except ConfigError as exc:  # a scene of one's own whose parameters cannot be had
         raise ConfigError(f"{source}: [task] scene = {task.scene!r}: {exc}") from None
     scene = dataclass_from_table(scene_cls, raw.get("scene", {}), source=source, section="scene")
-    learning_raw = raw.get("learning", {})
-    if not isinstance(learning_raw, Mapping):
-        raise ConfigError(f"{source}: [learning] must be a table, got {type(learning_raw).__name__}")
+    learning_raw = raw.get("learning", {})  # a table: the keys outside any were refused above
     run_keys = {f.name for f in dataclasses.fields(RunSettings)}
     known = run_keys | {f.name for f in dataclasses.fields(LearningConfig)}
     unknown = sorted(set(learning_raw) - known)

@@ -442,6 +442,8 @@ def learn_task(
     kind = scene_kind(task.task.scene)
     if world == "pointmass":  # refused here, not in each worker
         _point_mass_analogue(task.task.scene, kind)
+    else:
+        kind.resolve("build")
     start_cells = kind.resolve("start_cells")
     if start_cells is not None and "start_cell" not in {f.name for f in dataclasses.fields(task.scene)}:
         raise InputError(

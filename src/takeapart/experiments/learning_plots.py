@@ -7,6 +7,7 @@ through :func:`takeapart.io.figure_bytes` and :func:`takeapart.io.write_files_at
 
 from __future__ import annotations
 
+import sys
 from typing import Any
 
 import numpy as np
@@ -43,6 +44,12 @@ def plot_learning_curve(results: LearningResults) -> Any:
         fontsize="medium",
     )
     return fig
+
+
+def _instance_of(obj: object, module: str, name: str) -> bool:
+    """Whether ``obj`` is a ``module.name``, without importing ``module``."""
+    loaded = sys.modules.get(module)
+    return loaded is not None and isinstance(obj, getattr(loaded, name))
 
 
 def _draw_bulb_slot(ax: Any, slot: Any) -> None:
@@ -110,16 +117,16 @@ def plot_state_graph(results: LearningResults, run: int = 0) -> Any:
     fig = Figure(figsize=(6.5, 4.8), layout="constrained")
     ax = fig.subplots()
     fs = results.free_space
-    if fs is not None:
-        # the bundled scenes' free spaces are drawn in their own planes only
-        if hasattr(fs, "outline"):
-            if plane == Plane("rz", "z", relative=True):
-                _draw_bulb_slot(ax, fs)
-        elif hasattr(fs, "layout"):
-            if plane == Plane("x", "y"):
-                _draw_maze_map(ax, fs)
-        elif hasattr(fs, "boxes"):
-            _draw_boxes(ax, fs, plane)
+    # The bundled scenes' free spaces, by type, each in its own plane; a scene's own is not drawn. (Their
+    # MuJoCo modules are not imported for it: if one is not loaded, no free space is of its type.)
+    if _instance_of(fs, "takeapart.worlds.sim.bulb_scene", "BulbSlot"):
+        if plane == Plane("rz", "z", relative=True):
+            _draw_bulb_slot(ax, fs)
+    elif _instance_of(fs, "takeapart.worlds.sim.maze_scene", "MazeMap"):
+        if plane == Plane("x", "y"):
+            _draw_maze_map(ax, fs)
+    elif _instance_of(fs, "takeapart.worlds.pointmass", "ConstraintGeometry"):
+        _draw_boxes(ax, fs, plane)
     for _, _, pts in r.edges:
         ax.plot(pts[:, 0], pts[:, 1], color="C0", lw=1.2, zorder=2)
         if len(pts) > 2:
