@@ -222,60 +222,13 @@ def test_a_scene_without_a_point_mass_is_refused_before_any_run_starts(
         dl.learn_task(task, runs=2, episodes=1, seed=0, jobs=1, world="pointmass")
 
 
-def test_a_bundled_free_space_is_drawn_only_in_its_own_plane() -> None:
-    # The bulb's casing gap is drawn in (rotation about z, z); a scene that reuses the bulb's builder
-    # with another plane draws its states there, and not over the gap drawn in the other plane.
-
+def _one_run():
+    """A learning run's result with two states and one edge, for the pictures."""
     import numpy as np
 
-    from takeapart.experiments.disassembly_learning import LearningResults, RunResult
-    from takeapart.experiments.learning_plots import plot_state_graph
-    from takeapart.worlds.sim.bulb_scene import BulbSlot
+    from takeapart.experiments.disassembly_learning import RunResult
 
-    outline = ((0.0, -0.001), (30.0, -0.001), (30.0, 0.01), (0.0, 0.01))
-    slot = BulbSlot((0.0, 0.0), (30.0, 0.0), (30.0, 0.01), None, outline, 1.5, 0.0003, 0.01)
-    run = RunResult(
-        index=0,
-        seed=0,
-        start=(),
-        actions=(2,),
-        reached=(True,),
-        state_kinds={"start": 1, "target": 1},
-        greedy_path_length=1,
-        shortest_path_length=1,
-        greedy_optimal_after=1,
-        peak_force=1.0,
-        peak_torque=0.1,
-        sim_time=1.0,
-        wall_time=1.0,
-        robot_resets=1,
-        retraced_returns=0,
-        statement="",
-        states=((0, "start", (0.0, 0.0)), (1, "target", (0.0, 12.0))),
-        edges=((0, 1, np.array([[0.0, 0.0], [0.0, 12.0]])),),
-    )
-    register_scene("bulb-xz", dataclasses.replace(scene_kind("bulb"), plane=Plane("x", "z", relative=True)))
-    drawn = {}
-    for scene in ("bulb", "bulb-xz"):
-        results = LearningResults("t", scene, "sim", 1, 0, (run,), free_space=slot)
-        ax = plot_state_graph(results).axes[0]
-        drawn[scene] = [p.get_label() for p in ax.patches]
-        assert ax.get_xlabel() == scene_kind(scene).plane.labels()[0]
-    assert "casing gap" in drawn["bulb"]
-    assert "casing gap" not in drawn["bulb-xz"]
-
-
-def test_a_free_space_of_ones_own_is_not_drawn_whatever_its_attributes() -> None:
-    # A free space with a `layout` was handed to the maze's drawing (which crashed on it).
-    from types import SimpleNamespace
-
-    import numpy as np
-
-    from takeapart.experiments.disassembly_learning import LearningResults, RunResult
-    from takeapart.experiments.learning_plots import plot_state_graph
-
-    register_scene("mine", SceneKind(params="m:P", build="m:b"))
-    run = RunResult(
+    return RunResult(
         index=0,
         seed=0,
         start=(),
@@ -295,6 +248,39 @@ def test_a_free_space_of_ones_own_is_not_drawn_whatever_its_attributes() -> None
         states=((0, "start", (0.0, 0.0)), (1, "target", (0.0, 12.0))),
         edges=((0, 1, np.array([[0.0, 0.0], [0.0, 12.0]])),),
     )
+
+
+def test_a_bundled_free_space_is_drawn_only_in_its_own_plane() -> None:
+    # The bulb's casing gap is drawn in (rotation about z, z); a scene that reuses the bulb's builder
+    # with another plane draws its states there, and not over the gap drawn in the other plane.
+
+    from takeapart.experiments.disassembly_learning import LearningResults
+    from takeapart.experiments.learning_plots import plot_state_graph
+    from takeapart.worlds.sim.bulb_scene import BulbSlot
+
+    outline = ((0.0, -0.001), (30.0, -0.001), (30.0, 0.01), (0.0, 0.01))
+    slot = BulbSlot((0.0, 0.0), (30.0, 0.0), (30.0, 0.01), None, outline, 1.5, 0.0003, 0.01)
+    run = _one_run()
+    register_scene("bulb-xz", dataclasses.replace(scene_kind("bulb"), plane=Plane("x", "z", relative=True)))
+    drawn = {}
+    for scene in ("bulb", "bulb-xz"):
+        results = LearningResults("t", scene, "sim", 1, 0, (run,), free_space=slot)
+        ax = plot_state_graph(results).axes[0]
+        drawn[scene] = [p.get_label() for p in ax.patches]
+        assert ax.get_xlabel() == scene_kind(scene).plane.labels()[0]
+    assert "casing gap" in drawn["bulb"]
+    assert "casing gap" not in drawn["bulb-xz"]
+
+
+def test_a_free_space_of_ones_own_is_not_drawn_whatever_its_attributes() -> None:
+    # A free space with a `layout` was handed to the maze's drawing (which crashed on it).
+    from types import SimpleNamespace
+
+    from takeapart.experiments.disassembly_learning import LearningResults
+    from takeapart.experiments.learning_plots import plot_state_graph
+
+    register_scene("mine", SceneKind(params="m:P", build="m:b"))
+    run = _one_run()
     for fs in (SimpleNamespace(layout=[[0, 1]]), SimpleNamespace(outline=5), SimpleNamespace(boxes=None)):
         ax = plot_state_graph(LearningResults("t", "mine", "sim", 1, 0, (run,), free_space=fs)).axes[0]
         assert not ax.patches
