@@ -9,9 +9,9 @@ below the peg's tip. No meshes: MuJoCo would collide a mesh by its convex hull a
 The script follows the steps of that section literally:
 
 1. ``PegSceneParams``, a frozen dataclass: the perturbation fields every scene shares (``offset``,
-   ``grasp_offset``, ``force_noise``, ``torque_noise``, ``noise_seed``, checked by
-   ``check_perturbations``) and its own ``depth``, ``clearance``, ``peg_radius`` and ``friction``,
-   each refused by name when out of range;
+   ``grasp_offset``, ``force_noise``, ``torque_noise``, ``noise_seed``: a subclass of
+   ``ScenePerturbations``, checked by ``check_perturbations``) and its own ``depth``, ``clearance``,
+   ``peg_radius`` and ``friction``, each refused by name when out of range;
 2. ``build_peg_scene(params) -> Scene``, in the steps of the bundled builders (``panda_spec``, the part
    a child of the gripper carrying the ``tcp`` site, the block as body ``fixed``, ``contact_settings``
    on every contact geom, ``add_hang_com_site``, ``solve_ik``), with the ground-truth key states
@@ -57,7 +57,7 @@ from takeapart.worlds.sim._build import (
     quat_z,
     rot_z,
 )
-from takeapart.worlds.sim.scene import Scene, check_perturbations
+from takeapart.worlds.sim.scene import Scene, ScenePerturbations, check_perturbations
 
 BORE_SEGMENTS = 12
 """Faces of the bore polygon (the bulb's bore has 12 too: docs/simulation.md)."""
@@ -74,8 +74,9 @@ TIP_GAP = 0.0005
 
 
 @dataclass(frozen=True)
-class PegSceneParams:
-    """The ``[scene]`` table of a peg task (SI units, angles in degrees)."""
+class PegSceneParams(ScenePerturbations):
+    """The ``[scene]`` table of a peg task (SI units, angles in degrees); the perturbation fields every
+    scene shares (offset, grasp_offset, the sensor noise) come from :class:`ScenePerturbations`."""
 
     depth: float = 0.018
     """Depth [m] of the bore: the length of peg inside it at the start."""
@@ -85,17 +86,6 @@ class PegSceneParams:
     """Radius [m] of the peg (a capsule)."""
     friction: float = 0.3
     """Sliding friction coefficient of peg and block."""
-    offset: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
-    """Where the block really is relative to its nominal pose (dx, dy, dz [m], rz [deg]); the robot is
-    not told."""
-    grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    """Where the peg really sits in the gripper relative to the nominal grasp (x, y, z [m], TCP axes)."""
-    force_noise: float = 0.0
-    """Std [N] of Gaussian noise on each force axis of the wrist sensor."""
-    torque_noise: float = 0.0
-    """Std [N·m] of Gaussian noise on each torque axis of the wrist sensor."""
-    noise_seed: int = 0
-    """Seed of the sensor noise."""
 
     def __post_init__(self) -> None:
         check_field_types(self)

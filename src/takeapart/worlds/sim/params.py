@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 from takeapart.config import check_field_types
 from takeapart.worlds.gridmaze import load_layout
-from takeapart.worlds.sim.scene import check_perturbations
+from takeapart.worlds.sim.scene import ScenePerturbations, check_perturbations
 
 MAX_SEGMENT_DEG = 30.0
 """Largest arc [deg] one ring box spans (few segments keep collision cheap; the fillers define the slot)."""
@@ -36,7 +36,7 @@ MAX_WALL_THICKNESS = 0.02
 
 
 @dataclass(frozen=True)
-class BulbSceneParams:
+class BulbSceneParams(ScenePerturbations):
     """Parameters of the bulb scene: the ``[scene]`` table of a bulb task (SI units, angles in degrees)."""
 
     lock_angle_deg: float = 30.0
@@ -57,17 +57,6 @@ class BulbSceneParams:
     """Radius [m] of a pin."""
     wall_thickness: float = 0.006
     """Radial thickness [m] of the casing wall (the pins reach half-way into it)."""
-    offset: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
-    """Where the casing really is relative to its nominal pose (dx, dy, dz [m], rz [deg]); the robot is
-    not told (a deterministic perturbation for the assembly)."""
-    grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    """Where the bulb really sits in the gripper relative to the nominal grasp (x, y, z [m], TCP axes)."""
-    force_noise: float = 0.0
-    """Std [N] of Gaussian noise on each force axis of the wrist sensor."""
-    torque_noise: float = 0.0
-    """Std [N·m] of Gaussian noise on each torque axis of the wrist sensor."""
-    noise_seed: int = 0
-    """Seed of the sensor noise (the same seed gives the same noise)."""
 
     def __post_init__(self) -> None:
         check_field_types(self)
@@ -190,7 +179,7 @@ MAX_EXTENT = 0.40
 
 
 @dataclass(frozen=True)
-class MazeSceneParams:
+class MazeSceneParams(ScenePerturbations):
     """Parameters of the maze scene: the ``[scene]`` table of a maze task (SI units, angles in degrees)."""
 
     layout: str = field(default="paper", metadata={"relative_path": True, "names": ("paper",)})
@@ -211,17 +200,6 @@ class MazeSceneParams:
     """(row, col) of the start, row 0 the file's first line. None: ``takeapart learn`` draws a random
     corridor cell for each run (and records it in the skill), while a scene built directly (``render``)
     starts at the layout's ``S``, else at the corridor cell farthest from the exit."""
-    offset: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
-    """Where the plate really is relative to its nominal pose (dx, dy, dz [m], rz [deg]); the robot is not
-    told (a deterministic perturbation)."""
-    grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    """Where the pin really sits in the gripper relative to the nominal grasp (x, y, z [m], TCP axes)."""
-    force_noise: float = 0.0
-    """Std [N] of Gaussian noise on each force axis of the wrist sensor."""
-    torque_noise: float = 0.0
-    """Std [N·m] of Gaussian noise on each torque axis of the wrist sensor."""
-    noise_seed: int = 0
-    """Seed of the sensor noise (the same seed gives the same noise)."""
 
     def __post_init__(self) -> None:
         check_field_types(self)

@@ -77,6 +77,26 @@ class Scene:
     """Names of the model elements."""
 
 
+@dataclass(frozen=True)
+class ScenePerturbations:
+    """The fields every scene's parameters share: where the fixed part and the grasp really are, and the
+    wrist sensor's noise, none of which the robot is told. A scene's parameter class subclasses it (a
+    frozen dataclass too), adds its own fields, and calls :func:`check_perturbations` in its
+    ``__post_init__``."""
+
+    offset: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    """Where the fixed part really is relative to its nominal pose (dx, dy, dz [m], rz [deg]): a
+    deterministic perturbation, for the assembly."""
+    grasp_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """Where the part really sits in the gripper relative to the nominal grasp (x, y, z [m], TCP axes)."""
+    force_noise: float = 0.0
+    """Std [N] of Gaussian noise on each force axis of the wrist sensor."""
+    torque_noise: float = 0.0
+    """Std [N·m] of Gaussian noise on each torque axis of the wrist sensor."""
+    noise_seed: int = 0
+    """Seed of the sensor noise (the same seed gives the same noise)."""
+
+
 def check_perturbations(params: Any) -> None:
     """Validate the perturbation fields every scene's parameters share (``offset``, ``grasp_offset``,
     ``force_noise``, ``torque_noise``, ``noise_seed``); raises ``ValueError`` naming the field."""
