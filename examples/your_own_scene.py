@@ -50,10 +50,10 @@ from takeapart.scenes import Plane, SceneKind, register_scene
 from takeapart.tasks import task_from_dict
 from takeapart.worlds.sim import panda
 from takeapart.worlds.sim._build import (
+    add_fixed,
     add_floor_and_light,
+    add_part,
     contact_settings,
-    home_gripper_frame,
-    quat_from_matrix,
     quat_z,
     rot_z,
 )
@@ -119,14 +119,10 @@ def build_peg_scene(params: PegSceneParams | None = None) -> Scene:
     """
     p = params if params is not None else PegSceneParams()
     spec, gripper = panda.panda_spec()
-    flange_pos, flange_rot = home_gripper_frame()
-    tcp_depth = panda.GRIPPER_LENGTH + ABOVE_BLOCK
-    origin = flange_pos + flange_rot[:, 2] * tcp_depth
-
     # The peg: a rigid child of the gripper, its axes the object frame's, carrying the TCP; its geom is
-    # shifted by the grasp offset (which the robot does not know).
-    part = gripper.add_body(name="part", pos=[0, 0, tcp_depth], quat=quat_from_matrix(flange_rot.T).tolist())
-    part.add_site(name="tcp", size=[0.003, 0, 0], rgba=[1, 0, 0, 1], group=4)
+    # shifted by the grasp offset (which the robot does not know). The object frame's origin is the
+    # TCP at the home posture.
+    part, origin = add_part(gripper, ABOVE_BLOCK)
     g = np.asarray(p.grasp_offset, dtype=float)
     tip = -p.depth + TIP_GAP
     part.add_geom(
@@ -142,9 +138,7 @@ def build_peg_scene(params: PegSceneParams | None = None) -> Scene:
     # The block: BORE_SEGMENTS boxes around the bore, their inner faces tangent to its radius, and a
     # floor under the peg's tip. Only the peg meets them (contact_settings' collision bits).
     dx, dy, dz, rz = p.offset
-    block = spec.worldbody.add_body(
-        name="fixed", pos=(origin + np.array([dx, dy, dz])).tolist(), quat=quat_z(math.radians(rz)).tolist()
-    )
+    block = add_fixed(spec, origin, p.offset)
     fixed = contact_settings(p.friction, part=False)
     r_in = p.peg_radius + p.clearance
     h = math.pi / BORE_SEGMENTS

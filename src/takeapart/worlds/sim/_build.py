@@ -52,6 +52,31 @@ def home_gripper_frame() -> tuple[FloatArray, FloatArray]:
     return np.array(pos), np.array(rot).reshape(3, 3)
 
 
+def add_part(gripper: mujoco.MjsBody, held: float) -> tuple[mujoco.MjsBody, FloatArray]:
+    """The grasped part's body and the TCP's world position at the home posture.
+
+    The body ``part`` is a rigid child of ``gripper`` at the TCP, ``held`` [m] of the part between the
+    fingertips and the TCP, its axes those of the object frame (the world's, at the home posture); it
+    carries the ``tcp`` site. The part's geoms go into it, shifted by the grasp offset (which the robot
+    is not told)."""
+    flange_pos, flange_rot = home_gripper_frame()
+    tcp_depth = panda.GRIPPER_LENGTH + held
+    part = gripper.add_body(name="part", pos=[0, 0, tcp_depth], quat=quat_from_matrix(flange_rot.T).tolist())
+    part.add_site(name="tcp", size=[0.003, 0, 0], rgba=[1, 0, 0, 1], group=4)
+    return part, flange_pos + flange_rot[:, 2] * tcp_depth
+
+
+def add_fixed(
+    spec: mujoco.MjSpec, origin: FloatArray, offset: tuple[float, float, float, float]
+) -> mujoco.MjsBody:
+    """The fixed part's body ``fixed``: at the object frame's ``origin`` (world) moved by ``offset``
+    (dx, dy, dz [m], rz [deg]: where it really is, which the robot is not told)."""
+    dx, dy, dz, rz = offset
+    return spec.worldbody.add_body(
+        name="fixed", pos=(origin + np.array([dx, dy, dz])).tolist(), quat=quat_z(math.radians(rz)).tolist()
+    )
+
+
 def add_floor_and_light(spec: mujoco.MjSpec) -> None:
     spec.worldbody.add_geom(
         name="floor",

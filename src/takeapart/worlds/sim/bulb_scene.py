@@ -34,10 +34,10 @@ from numpy.typing import NDArray
 from takeapart.geometry import Pose
 from takeapart.worlds.sim import panda
 from takeapart.worlds.sim._build import (
+    add_fixed,
     add_floor_and_light,
+    add_part,
     contact_settings,
-    home_gripper_frame,
-    quat_from_matrix,
     quat_z,
     rot_z,
 )
@@ -102,14 +102,9 @@ def build_bulb_scene(params: BulbSceneParams | None = None) -> Scene:
     p = params if params is not None else BulbSceneParams()
     geo = SlotGeometry.of(p)
     spec, gripper = panda.panda_spec()
-    flange_pos, flange_rot = home_gripper_frame()
-    tcp_depth = panda.GRIPPER_LENGTH + GRASP_DEPTH
-    origin = flange_pos + flange_rot[:, 2] * tcp_depth
-
     # The part body sits at the nominal grasp with its axes = the object frame at the start; the
     # bulb's geoms are shifted by the grasp offset inside it (the robot does not know that shift).
-    part = gripper.add_body(name="part", pos=[0, 0, tcp_depth], quat=quat_from_matrix(flange_rot.T).tolist())
-    part.add_site(name="tcp", size=[0.003, 0, 0], rgba=[1, 0, 0, 1], group=4)
+    part, origin = add_part(gripper, GRASP_DEPTH)
     g = np.asarray(p.grasp_offset, dtype=float)
     pin_contact = contact_settings(p.friction, part=True)
     bulb_top = p.insert_depth + ABOVE_CASING
@@ -137,11 +132,8 @@ def build_bulb_scene(params: BulbSceneParams | None = None) -> Scene:
             **pin_contact,
         )
 
-    dx, dy, dz, rz = p.offset
-    casing_pos = origin + np.array([dx, dy, dz])
-    casing = spec.worldbody.add_body(
-        name="fixed", pos=casing_pos.tolist(), quat=quat_z(math.radians(rz)).tolist()
-    )
+    casing = add_fixed(spec, origin, p.offset)
+    casing_pos = np.array(casing.pos, dtype=float)
     wall_contact = contact_settings(p.friction, part=False)
     floor_z = -BELOW_PINS - p.bulb_radius - 0.004
     for i, (pos, quat, half) in enumerate(bore_boxes(p, floor_z)):

@@ -29,10 +29,10 @@ from takeapart.geometry import Pose
 from takeapart.worlds.gridmaze import STEPS, Cell, Layout, load_layout
 from takeapart.worlds.sim import panda
 from takeapart.worlds.sim._build import (
+    add_fixed,
     add_floor_and_light,
+    add_part,
     contact_settings,
-    home_gripper_frame,
-    quat_from_matrix,
     quat_z,
     rot_z,
 )
@@ -114,17 +114,13 @@ def build_maze_scene(params: MazeSceneParams | None = None) -> Scene:
     fmap = MazeMap(layout, s, start, p.pin_radius, 2 * (p.pin_radius + p.clearance))
 
     spec, gripper = panda.panda_spec()
-    flange_pos, flange_rot = home_gripper_frame()
     # The pin: from the fingertips down to PIN_LIFT above the plate; the TCP at half the wall height.
     pin_length = 0.030 + p.wall_height / 2
-    tcp_depth = panda.GRIPPER_LENGTH + pin_length
-    home_tcp = flange_pos + flange_rot[:, 2] * tcp_depth
+    part, home_tcp = add_part(gripper, pin_length)
     centre = np.array([cols * s / 2, rows * s / 2, 0.0])
     origin = home_tcp - centre + np.array([MAZE_SHIFT_X, 0.0, 0.0])
     origin[2] = home_tcp[2]
 
-    part = gripper.add_body(name="part", pos=[0, 0, tcp_depth], quat=quat_from_matrix(flange_rot.T).tolist())
-    part.add_site(name="tcp", size=[0.003, 0, 0], rgba=[1, 0, 0, 1], group=4)
     g = np.asarray(p.grasp_offset, dtype=float)
     bottom = -p.wall_height / 2 + PIN_LIFT + p.pin_radius
     part.add_geom(
@@ -138,9 +134,7 @@ def build_maze_scene(params: MazeSceneParams | None = None) -> Scene:
     )
 
     dx, dy, dz, rz = p.offset
-    plate = spec.worldbody.add_body(
-        name="fixed", pos=(origin + np.array([dx, dy, dz])).tolist(), quat=quat_z(math.radians(rz)).tolist()
-    )
+    plate = add_fixed(spec, origin, p.offset)
     fixed = contact_settings(p.friction, part=False)
     half_h = p.wall_height / 2
     for i, (x0, x1, y0, y1) in enumerate(_wall_boxes(layout, s, fmap.corridor_width)):
