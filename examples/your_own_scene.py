@@ -53,6 +53,7 @@ from takeapart.worlds.sim._build import (
     add_fixed,
     add_floor_and_light,
     add_part,
+    add_stand,
     contact_settings,
     quat_z,
     rot_z,
@@ -165,15 +166,7 @@ def build_peg_scene(params: PegSceneParams | None = None) -> Scene:
         **fixed,
     )
     stand_top = origin[2] + dz - p.depth - 0.006
-    spec.worldbody.add_geom(
-        name="stand",
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        pos=[origin[0] + dx, origin[1] + dy, stand_top / 2],
-        size=[0.04, 0.04, stand_top / 2],
-        rgba=[0.6, 0.6, 0.62, 1],
-        contype=0,
-        conaffinity=0,
-    )
+    add_stand(spec, origin[0] + dx, origin[1] + dy, stand_top, 0.04)
     add_floor_and_light(spec)
     model = panda.add_hang_com_site(spec.compile(), spec)
 

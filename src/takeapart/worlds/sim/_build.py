@@ -77,6 +77,20 @@ def add_fixed(
     )
 
 
+def add_stand(spec: mujoco.MjSpec, x: float, y: float, top: float, half_width: float) -> None:
+    """A grey box from the floor up to ``top`` [m] under the fixed part, centred at (``x``, ``y``): what
+    it stands on in the pictures (it collides with nothing)."""
+    spec.worldbody.add_geom(
+        name="stand",
+        type=mujoco.mjtGeom.mjGEOM_BOX,
+        pos=[x, y, top / 2],
+        size=[half_width, half_width, top / 2],
+        rgba=[0.6, 0.6, 0.62, 1],
+        contype=0,
+        conaffinity=0,
+    )
+
+
 def add_floor_and_light(spec: mujoco.MjSpec) -> None:
     spec.worldbody.add_geom(
         name="floor",

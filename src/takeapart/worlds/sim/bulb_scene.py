@@ -37,6 +37,7 @@ from takeapart.worlds.sim._build import (
     add_fixed,
     add_floor_and_light,
     add_part,
+    add_stand,
     contact_settings,
     quat_z,
     rot_z,
@@ -167,15 +168,7 @@ def build_bulb_scene(params: BulbSceneParams | None = None) -> Scene:
         conaffinity=0,
     )
     stand_top = casing_pos[2] + floor_z - 0.006
-    spec.worldbody.add_geom(
-        name="stand",
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        pos=[casing_pos[0], casing_pos[1], stand_top / 2],
-        size=[0.05, 0.05, stand_top / 2],
-        rgba=[0.6, 0.6, 0.62, 1],
-        contype=0,
-        conaffinity=0,
-    )
+    add_stand(spec, casing_pos[0], casing_pos[1], stand_top, 0.05)
     add_floor_and_light(spec)
     model = panda.add_hang_com_site(spec.compile(), spec)
 

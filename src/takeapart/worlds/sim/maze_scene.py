@@ -32,6 +32,7 @@ from takeapart.worlds.sim._build import (
     add_fixed,
     add_floor_and_light,
     add_part,
+    add_stand,
     contact_settings,
     quat_z,
     rot_z,
@@ -156,15 +157,7 @@ def build_maze_scene(params: MazeSceneParams | None = None) -> Scene:
         **fixed,
     )
     stand_top = origin[2] + dz - half_h - 2 * plate_half[2]
-    spec.worldbody.add_geom(
-        name="stand",
-        type=mujoco.mjtGeom.mjGEOM_BOX,
-        pos=[origin[0] + dx + centre[0], origin[1] + dy + centre[1], stand_top / 2],
-        size=[0.08, 0.08, stand_top / 2],
-        rgba=[0.6, 0.6, 0.62, 1],
-        contype=0,
-        conaffinity=0,
-    )
+    add_stand(spec, origin[0] + dx + centre[0], origin[1] + dy + centre[1], stand_top, 0.08)
     add_floor_and_light(spec)
     model = panda.add_hang_com_site(spec.compile(), spec)
 
