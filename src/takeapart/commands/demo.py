@@ -57,7 +57,7 @@ def add_parser(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the demo and print its table."""
     from takeapart.experiments.assembly_ilc import parse_offset
-    from takeapart.experiments.demo import run_demo
+    from takeapart.experiments.demo import MOTIONS, run_demo
     from takeapart.io import check_writable_dir
 
     require_at_least(0, {"--trials": args.trials, "--ilc-cycles": args.ilc_cycles, "--seed": args.seed})
@@ -77,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
         "index.html",
         *(f"{sub}/{f}" for sub, names in SUBFOLDERS.items() for f in names),
         # the frames it may draw (a replay that is blocked draws fewer)
-        *(f"frames/{motion}_{k}.png" for motion in ("disassembly", "assembly") for k in range(args.frames)),
+        *(f"frames/{motion}_{k}.png" for motion in MOTIONS for k in range(args.frames)),
     )
     check_writable_dir(args.out, files=files, folders=tuple(SUBFOLDERS))
     result = run_demo(

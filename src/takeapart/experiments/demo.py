@@ -24,6 +24,9 @@ import numpy as np
 from takeapart.experiments.report import Report, Section, Table, checked_html
 from takeapart.io import json_bytes, write_files_atomic
 
+MOTIONS = ("disassembly", "assembly")
+"""The motions the demo draws frames of, ``frames/<motion>_<k>.png``."""
+
 
 def state_kinds_text(kinds: dict[str, int]) -> str:
     """States found by kind, as the terminal table and the report show them: ``start 1, decision 1``."""
@@ -108,7 +111,7 @@ def render_run(
     pictures: dict[Path, bytes] = {}
     outcome: dict[str, dict[str, Any]] = {}
     try:
-        for name in ("disassembly", "assembly"):
+        for name in MOTIONS:
             snap = _Snapshots(lambda: renderer.frame(robot.data), every)
             observe = snap.observe
             if name == "disassembly":

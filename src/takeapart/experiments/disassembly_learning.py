@@ -166,6 +166,11 @@ def greedy_length(learner: HierarchicalLearner[Any, Any, Any]) -> int:
     return -1 if routes is None else max(len(r) for r in routes)
 
 
+def _has_start_cell(params: Any) -> bool:
+    """Whether a scene's parameters have the ``start_cell`` field a run's start is given in."""
+    return "start_cell" in {f.name for f in dataclasses.fields(params)}
+
+
 def build_robot(task: Any, world: str, *, start_cell: tuple[int, int] | None, seed: int) -> tuple[Robot, Any]:
     """The robot of one run and the free-space description of its scene (for pictures).
 
@@ -175,7 +180,7 @@ def build_robot(task: Any, world: str, *, start_cell: tuple[int, int] | None, se
     kind = scene_kind(task.task.scene)
     scene_params = task.scene
     if start_cell is not None:
-        if "start_cell" not in {f.name for f in dataclasses.fields(scene_params)}:
+        if not _has_start_cell(scene_params):
             raise InputError(f"start_cell = {start_cell}: the scene {task.task.scene!r} has no start cells")
         scene_params = dataclasses.replace(scene_params, start_cell=start_cell)
     if world == "sim":
@@ -445,7 +450,7 @@ def learn_task(
     else:
         kind.resolve("build")
     start_cells = kind.resolve("start_cells")
-    if start_cells is not None and "start_cell" not in {f.name for f in dataclasses.fields(task.scene)}:
+    if start_cells is not None and not _has_start_cell(task.scene):
         raise InputError(
             f"scene {task.task.scene!r} draws its runs' start cells (SceneKind.start_cells), but its "
             f"parameters {type(task.scene).__name__} have no start_cell field; expected one"
