@@ -49,7 +49,7 @@ from takeapart.geometry import Pose
 from takeapart.scenes import Plane, SceneKind, register_scene
 from takeapart.tasks import task_from_dict
 from takeapart.worlds.sim import panda
-from takeapart.worlds.sim._build import (
+from takeapart.worlds.sim.building import (
     add_fixed,
     add_floor_and_light,
     add_part,

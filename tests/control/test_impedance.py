@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -250,3 +251,12 @@ def test_cached_gain_blocks_follow_every_change_of_frame_stiffness_or_damping() 
         cached.set_command(cmd)
         cached.reset(np.zeros(7))
         np.testing.assert_allclose(cached.torque(*args), fresh.torque(*args), atol=1e-12)
+
+
+def test_a_command_is_a_value():
+    cmd = ImpedanceCommand(position=np.zeros(3), quaternion=np.array([1.0, 0, 0, 0]), stiffness=np.ones(6))
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        cmd.stiffness = np.zeros(6)  # type: ignore[misc]
+    softer = dataclasses.replace(cmd, damping_ratio=0.5)
+    assert softer.damping_ratio == 0.5
+    assert cmd.damping_ratio == 1.0

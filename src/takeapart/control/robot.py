@@ -95,13 +95,15 @@ def _zeros6() -> FloatArray:
     return np.zeros(6)
 
 
-@dataclass
+@dataclass(frozen=True, slots=True)
 class ImpedanceCommand:
     """A set point of the Cartesian impedance law (Eqs. 11-13, method.md §4).
 
     Stiffness is given along the axes of the frames: ``stiffness[:3]`` along the columns of
     ``frame_position`` (R_p = [t_p n_p b_p]), ``stiffness[3:]`` about the columns of
     ``frame_orientation`` (R_o). Damping follows from the stiffness and ``damping_ratio``.
+
+    A value: its fields cannot be rebound (make a new command, e.g. with ``dataclasses.replace``).
     """
 
     position: FloatArray

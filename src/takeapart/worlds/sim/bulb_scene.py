@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 
 from takeapart.geometry import Pose
 from takeapart.worlds.sim import panda
-from takeapart.worlds.sim._build import (
+from takeapart.worlds.sim.building import (
     add_fixed,
     add_floor_and_light,
     add_part,

@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from takeapart.geometry import Pose
 from takeapart.worlds.gridmaze import STEPS, Cell, Layout, load_layout
 from takeapart.worlds.sim import panda
-from takeapart.worlds.sim._build import (
+from takeapart.worlds.sim.building import (
     add_fixed,
     add_floor_and_light,
     add_part,

@@ -1,4 +1,18 @@
-"""Helpers shared by the scene builders: frames, contact settings, the floor and the light."""
+"""Building blocks of a MuJoCo scene for the simulated Panda: the part in the gripper, the fixed part,
+contact settings, the stand, the floor and the light, and small rotation helpers.
+
+The bundled builders (:mod:`.bulb_scene`, :mod:`.maze_scene`) are made of them, and so is a scene of
+one's own (docs/extending.md, "A MuJoCo scene of your own"; ``examples/your_own_scene.py``). Start from
+``spec, gripper = panda.panda_spec()``, then::
+
+    part, home_tcp = add_part(gripper, held)         # the grasped part's body, with the tcp site
+    fixed = add_fixed(spec, origin, params.offset)   # the fixed part's body where it really is
+    fixed.add_geom(..., **contact_settings(friction, part=False))
+    add_stand(spec, x, y, top, half_width)
+    add_floor_and_light(spec)
+
+Arguments are checked here (ValueError naming the argument): these are called with a user's numbers.
+"""
 
 from __future__ import annotations
 
@@ -10,9 +24,14 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from takeapart.geometry import is_real
 from takeapart.worlds.sim import panda
 
 FloatArray = NDArray[np.float64]
+
+
+def _finite(value: object) -> bool:
+    return is_real(value) and math.isfinite(value)  # type: ignore[arg-type]
 
 
 def contact_settings(friction: float, *, part: bool, bit: int | None = None) -> dict[str, Any]:
@@ -23,7 +42,11 @@ def contact_settings(friction: float, *, part: bool, bit: int | None = None) -> 
     ``bit`` defaults to PART_CONTYPE; a scene may use other bits to pair only some part geoms with some
     fixed geoms (fewer narrow-phase tests). Solver settings from sim-notes (hold a 0.3 mm fit, margin 0).
     """
+    if not (_finite(friction) and friction > 0):
+        raise ValueError(f"contact_settings: friction = {friction!r}; expected a finite number > 0")
     b = panda.PART_CONTYPE if bit is None else bit
+    if isinstance(b, bool) or not isinstance(b, int) or not 0 < b < 2**31 or b & (b - 1):
+        raise ValueError(f"contact_settings: bit = {bit!r}; expected one collision bit, a power of 2")
     return {
         "contype": b if part else 0,
         "conaffinity": 0 if part else b,
@@ -58,7 +81,13 @@ def add_part(gripper: mujoco.MjsBody, held: float) -> tuple[mujoco.MjsBody, Floa
     The body ``part`` is a rigid child of ``gripper`` at the TCP, ``held`` [m] of the part between the
     fingertips and the TCP, its axes those of the object frame (the world's, at the home posture); it
     carries the ``tcp`` site. The part's geoms go into it, shifted by the grasp offset (which the robot
-    is not told)."""
+    is not told).
+
+    Raises:
+        ValueError: ``held`` is not a finite length ≥ 0.
+    """
+    if not (_finite(held) and held >= 0):
+        raise ValueError(f"add_part: held = {held!r}; expected a finite length [m] ≥ 0")
     flange_pos, flange_rot = home_gripper_frame()
     tcp_depth = panda.GRIPPER_LENGTH + held
     part = gripper.add_body(name="part", pos=[0, 0, tcp_depth], quat=quat_from_matrix(flange_rot.T).tolist())
@@ -71,6 +100,8 @@ def add_fixed(
 ) -> mujoco.MjsBody:
     """The fixed part's body ``fixed``: at the object frame's ``origin`` (world) moved by ``offset``
     (dx, dy, dz [m], rz [deg]: where it really is, which the robot is not told)."""
+    if len(offset) != 4 or not all(_finite(v) for v in offset):
+        raise ValueError(f"add_fixed: offset = {offset!r}; expected four finite numbers (dx, dy, dz, rz_deg)")
     dx, dy, dz, rz = offset
     return spec.worldbody.add_body(
         name="fixed", pos=(origin + np.array([dx, dy, dz])).tolist(), quat=quat_z(math.radians(rz)).tolist()
@@ -80,6 +111,9 @@ def add_fixed(
 def add_stand(spec: mujoco.MjSpec, x: float, y: float, top: float, half_width: float) -> None:
     """A grey box from the floor up to ``top`` [m] under the fixed part, centred at (``x``, ``y``): what
     it stands on in the pictures (it collides with nothing)."""
+    for name, value in (("top", top), ("half_width", half_width)):
+        if not (_finite(value) and value > 0):
+            raise ValueError(f"add_stand: {name} = {value!r}; expected a finite length [m] > 0")
     spec.worldbody.add_geom(
         name="stand",
         type=mujoco.mjtGeom.mjGEOM_BOX,
@@ -92,6 +126,7 @@ def add_stand(spec: mujoco.MjSpec, x: float, y: float, top: float, half_width: f
 
 
 def add_floor_and_light(spec: mujoco.MjSpec) -> None:
+    """The floor (a plane ``floor`` that collides with nothing) and the key light ``key``."""
     spec.worldbody.add_geom(
         name="floor",
         type=mujoco.mjtGeom.mjGEOM_PLANE,
@@ -104,15 +139,18 @@ def add_floor_and_light(spec: mujoco.MjSpec) -> None:
 
 
 def rot_z(a: float) -> FloatArray:
+    """(3, 3) the rotation by ``a`` [rad] about z."""
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def quat_z(a: float) -> FloatArray:
+    """(4,) the rotation by ``a`` [rad] about z, wxyz."""
     return np.array([math.cos(a / 2), 0.0, 0.0, math.sin(a / 2)])
 
 
 def quat_from_matrix(rot: FloatArray) -> FloatArray:
+    """(4,) the quaternion, wxyz, of a (3, 3) rotation matrix (MuJoCo's ``mju_mat2Quat``)."""
     q = np.zeros(4)
     mujoco.mju_mat2Quat(q, np.ascontiguousarray(rot).ravel())
     return q
