@@ -75,6 +75,23 @@ def test_demo_writes_a_report_with_its_figures(demo: Path) -> None:
     assert summary["frames_show"]["disassembly"]["success"] is True
     assert summary["frames_show"]["assembly"]["success"] is True
     assert "Assembly (succeeded)" in page
+    # each motion is animated too: every snapshot, 0.1 s of robot time apart, played at twice the speed
+    # (the bulb's motions are short enough for all of their snapshots)
+    from PIL import Image
+
+    for motion in ("disassembly", "assembly"):
+        gif = f"frames/{motion}.gif"
+        assert summary["animations"][motion] == {"file": gif, "speed": 2.0}
+        assert f'src="{gif}"' in page
+        with Image.open(demo / gif) as im:
+            assert im.format == "GIF"
+            assert im.size == (320, 240)
+            assert im.n_frames > 20  # a motion of the bulb lasts seconds
+            assert im.info["duration"] == 50
+            assert im.info["loop"] == 0
+            first = np.asarray(im.convert("RGB"))
+            im.seek(im.n_frames - 1)
+            assert np.abs(first.astype(int) - np.asarray(im.convert("RGB"))).max() > 0  # it moves
     # the states read as on the terminal, not as JSON
     cell = page.split("<td>states found</td><td>", 1)[1].split("</td>", 1)[0]
     kinds = {f"{k} {n}" for k, n in summary["learning"]["state_kinds"].items() if n}
@@ -225,18 +242,37 @@ def test_a_previous_runs_frames_are_removed_and_nothing_else(tmp_path: Path) -> 
 
     frames = tmp_path / "frames"
     frames.mkdir()
-    for name in ("disassembly_0.png", "disassembly_1.png", "assembly_0.png", "assembly_7.png", "mine.png"):
+    names = ("disassembly_0.png", "disassembly_1.png", "assembly_0.png", "assembly_7.png", "mine.png")
+    for name in (*names, "assembly.gif", "disassembly.gif", "mine.gif"):
         (frames / name).write_bytes(b"png")
     (frames / "notes.txt").write_text("keep")
-    keep = [frames / "disassembly_0.png", tmp_path / "frames" / "assembly_0.png"]
+    keep = [frames / "disassembly_0.png", tmp_path / "frames" / "assembly_0.png", frames / "disassembly.gif"]
     removed = remove_stale_frames(tmp_path, keep)
-    assert [p.name for p in removed] == ["assembly_7.png", "disassembly_1.png"]
+    assert [p.name for p in removed] == ["assembly.gif", "assembly_7.png", "disassembly_1.png"]
     assert sorted(p.name for p in frames.iterdir()) == [
         "assembly_0.png",
+        "disassembly.gif",
         "disassembly_0.png",
+        "mine.gif",
         "mine.png",
         "notes.txt",
     ]
+
+
+def test_a_long_motion_is_animated_faster_in_at_most_the_largest_number_of_images() -> None:
+    from takeapart.experiments.demo import MAX_ANIMATION_IMAGES, animation_stride
+
+    for n in (1, 110, MAX_ANIMATION_IMAGES, MAX_ANIMATION_IMAGES + 1, 296, 1000):
+        stride = animation_stride(n)
+        assert len(range(0, n, stride)) <= MAX_ANIMATION_IMAGES
+        assert stride == 1 or len(range(0, n, stride - 1)) > MAX_ANIMATION_IMAGES  # no faster than needed
+    assert [animation_stride(n) for n in (110, 296)] == [1, 2]  # the bulb's motions; the maze's at 4x
+
+
+def test_no_frames_folder_is_nothing_to_remove(tmp_path: Path) -> None:
+    from takeapart.experiments.demo import remove_stale_frames
+
+    assert remove_stale_frames(tmp_path, []) == []
 
 
 def test_the_assembly_ends_are_measured_from_the_learned_and_the_true_assembled_pose(

@@ -47,3 +47,36 @@ def test_render_command_refuses_an_unknown_task_in_one_line(capsys: pytest.Captu
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
     assert "no-such-task" in err[0]
+
+
+def test_an_animation_holds_every_image_at_its_pace_in_one_palette() -> None:
+    import io
+
+    from PIL import Image
+
+    from takeapart.worlds.sim.render import gif_bytes
+
+    images = []
+    for k in range(6):  # a red square moving right over grey
+        a = np.full((90, 120, 3), 128, dtype=np.uint8)
+        a[30:60, 10 + 15 * k : 40 + 15 * k] = (200, 30, 30)
+        images.append(a)
+    with Image.open(io.BytesIO(gif_bytes(images, 0.05))) as im:
+        assert (im.n_frames, im.size, im.info["duration"], im.info["loop"]) == (6, (120, 90), 50, 0)
+        for k in range(6):
+            im.seek(k)
+            got = np.asarray(im.convert("RGB")).astype(int)
+            assert np.abs(got - images[k]).max() <= 8, k  # the palette holds both colours closely
+    with Image.open(io.BytesIO(gif_bytes(images, 0.2, width=60))) as im:
+        assert (im.size, im.info["duration"]) == ((60, 45), 200)
+
+
+@pytest.mark.parametrize(
+    ("images", "seconds", "match"), [([], 0.1, "no images"), (None, 0.0, "0.01 to 10 s")]
+)
+def test_an_animation_refuses_nothing_to_show_and_a_bad_pace(images, seconds, match) -> None:
+    from takeapart.worlds.sim.render import gif_bytes
+
+    frames = [np.zeros((8, 8, 3), dtype=np.uint8)] if images is None else images
+    with pytest.raises(ValueError, match=match):
+        gif_bytes(frames, seconds)

@@ -32,7 +32,8 @@ def add_parser(subparsers: Any) -> None:
         help="learn to take the bulb out, then assemble it with ILC; writes report/index.html",
         description=(
             "The end-to-end job: disassembly learning on the simulated Panda, assembly by the reversed "
-            "learned disassembly with force monitoring and ILC, rendered frames, and an HTML report."
+            "learned disassembly with force monitoring and ILC, rendered frames and animations, and an "
+            "HTML report."
         ),
     )
     p.add_argument(
@@ -42,7 +43,12 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--episodes", type=int, default=None, help="learning roll-outs (default: the task's)")
     p.add_argument("--trials", type=int, default=5, help="assembly trials after ILC (default 5)")
     p.add_argument("--ilc-cycles", type=int, default=5, help="ILC cycles (default 5)")
-    p.add_argument("--frames", type=int, default=5, help="rendered frames of each motion (default 5)")
+    p.add_argument(
+        "--frames",
+        type=int,
+        default=5,
+        help="rendered frames of each motion, besides its animation (default 5)",
+    )
     p.add_argument(
         "--offset",
         default=None,
@@ -57,7 +63,7 @@ def add_parser(subparsers: Any) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the demo and print its table."""
     from takeapart.experiments.assembly_ilc import parse_offset
-    from takeapart.experiments.demo import MOTIONS, run_demo
+    from takeapart.experiments.demo import MOTIONS, animation_file, run_demo
     from takeapart.io import check_writable_dir
 
     require_at_least(0, {"--trials": args.trials, "--ilc-cycles": args.ilc_cycles, "--seed": args.seed})
@@ -78,6 +84,7 @@ def run(args: argparse.Namespace) -> int:
         *(f"{sub}/{f}" for sub, names in SUBFOLDERS.items() for f in names),
         # the frames it may draw (a replay that is blocked draws fewer)
         *(f"frames/{motion}_{k}.png" for motion in MOTIONS for k in range(args.frames)),
+        *(animation_file(motion) for motion in MOTIONS),
     )
     check_writable_dir(args.out, files=files, folders=tuple(SUBFOLDERS))
     result = run_demo(

@@ -5,14 +5,16 @@
    saved.
 2. **Assembly** (Sec. IV): the learned path reversed, ILC cycles on the scene, then trials with the
    learned correction under force monitoring.
-3. **Frames**: one disassembly replay and one assembly rendered offscreen.
-4. **Report**: ``index.html`` with the figures, a table of results and the frames, plus a
+3. **Frames**: one disassembly replay and one assembly rendered offscreen, as a few pictures and as
+   an animation each.
+4. **Report**: ``index.html`` with the figures, a table of results, the animations and the frames, plus a
    ``summary.json`` of the whole run.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 import re
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -25,7 +27,32 @@ from takeapart.experiments.report import Report, Section, Table, checked_html
 from takeapart.io import json_bytes, write_files_atomic
 
 MOTIONS = ("disassembly", "assembly")
-"""The motions the demo draws frames of, ``frames/<motion>_<k>.png``."""
+"""The motions the demo draws: frames ``frames/<motion>_<k>.png``, animations ``frames/<motion>.gif``."""
+
+SNAPSHOT_EVERY = 0.1
+"""[s] of robot time between two rendered snapshots of a motion (the animation's images)."""
+
+ANIMATION_SPEED = 2.0
+"""How much faster than the robot the animations play, at least: one snapshot every
+``SNAPSHOT_EVERY / ANIMATION_SPEED`` seconds (20 a second)."""
+
+MAX_ANIMATION_IMAGES = 160
+"""Images of an animation at most (8 s): a longer motion plays faster, every second snapshot (4×) or
+every third (6×), .... The maze's motions of 30 s made GIFs of 4 MB at 2×."""
+
+ANIMATION_WIDTH = 320
+"""[px] width of the animations (the frames are 480 px wide; a GIF that wide is five times larger)."""
+
+
+def animation_stride(snapshots: int) -> int:
+    """Every how many snapshots an animation takes one, so that it has at most
+    :data:`MAX_ANIMATION_IMAGES` images (1 for a short motion); it plays that many times faster."""
+    return max(1, math.ceil(snapshots / MAX_ANIMATION_IMAGES))
+
+
+def animation_file(motion: str) -> str:
+    """Where the demo writes a motion's animation, relative to its folder."""
+    return f"frames/{motion}.gif"
 
 
 def state_kinds_text(kinds: dict[str, int]) -> str:
@@ -86,28 +113,33 @@ def render_run(
     *,
     execution: Any = None,
     frames: int = 5,
-    every: float = 0.25,
-) -> tuple[dict[str, list[str]], dict[str, dict[str, Any]]]:
-    """Render one disassembly replay and one assembly of ``policy`` into ``folder``: ``frames`` evenly
-    spaced pictures of each (from snapshots every ``every`` seconds of robot time), run as the reported
+    every: float = SNAPSHOT_EVERY,
+) -> tuple[dict[str, list[str]], dict[str, dict[str, Any]], dict[str, dict[str, Any]]]:
+    """Render one disassembly replay and one assembly of ``policy`` into ``folder``, run as the reported
     trials are (``execution``: their monitoring and safety settings; a failed replay hands the part over
-    at the disassembled pose).
+    at the disassembled pose). Each motion is snapshot every ``every`` seconds of robot time, first and
+    last pose included; of the snapshots, ``frames`` evenly spaced ones become pictures
+    (``frames/<motion>_<k>.png``) and all of them an animation (:func:`animation_file`) that plays at
+    :data:`ANIMATION_SPEED` times the robot's speed, faster for a motion too long for
+    :data:`MAX_ANIMATION_IMAGES` (every k-th snapshot, k × the speed).
 
     Frames of an earlier run that this one did not draw (fewer ``frames``, no assembly after a blocked
-    replay) are removed, so that ``frames/`` holds what the report shows. Returns the pictures written
-    and, per motion, ``{"success": bool, "reason": str}``: what they show.
+    replay) are removed, so that ``frames/`` holds what the report shows. Returns the pictures written,
+    the animations written (per motion ``{"file": str, "speed": float}``), and per motion
+    ``{"success": bool, "reason": str}``: what they show.
     """
     from takeapart.assembly.executor import ExecutionConfig, assemble
     from takeapart.experiments.assembly_ilc import take_apart
     from takeapart.scenes import build_scene
     from takeapart.worlds.sim.panda import PandaRobot
-    from takeapart.worlds.sim.render import png_bytes, scene_renderer
+    from takeapart.worlds.sim.render import gif_bytes, png_bytes, scene_renderer
 
     exe = execution if execution is not None else ExecutionConfig()
     scene = build_scene(scene_name, params)
     robot = PandaRobot(scene)
     renderer = scene_renderer(scene, 480, 360)
     written: dict[str, list[str]] = {}
+    animations: dict[str, dict[str, Any]] = {}
     pictures: dict[Path, bytes] = {}
     outcome: dict[str, dict[str, Any]] = {}
     try:
@@ -130,21 +162,27 @@ def render_run(
             pictures.update(
                 {folder / rel: png_bytes(shots[int(i)]) for rel, i in zip(written[name], pick, strict=True)}
             )
+            stride = animation_stride(len(shots))
+            animations[name] = {"file": animation_file(name), "speed": ANIMATION_SPEED * stride}
+            pictures[folder / animation_file(name)] = gif_bytes(
+                shots[::stride], every / ANIMATION_SPEED, width=ANIMATION_WIDTH
+            )
     finally:
         renderer.close()
     write_files_atomic(pictures)
     remove_stale_frames(folder, pictures)
-    return written, outcome
+    return written, animations, outcome
 
 
 def remove_stale_frames(folder: Path, keep: Iterable[Path]) -> list[Path]:
-    """Delete the frames of an earlier run (``frames/disassembly_K.png``, ``frames/assembly_K.png``)
-    that are not in ``keep``; nothing else in ``frames/`` is touched. Returns what was deleted."""
+    """Delete the frames and animations of an earlier run (``frames/disassembly_K.png``,
+    ``frames/assembly.gif``, ...) that are not in ``keep``; nothing else in ``frames/`` is touched.
+    Returns what was deleted."""
     kept = {p.resolve() for p in keep}
     stale = [
         p
-        for p in sorted((folder / "frames").glob("*.png"))
-        if re.fullmatch(r"(dis)?assembly_\d+\.png", p.name) and p.resolve() not in kept
+        for p in sorted((folder / "frames").iterdir() if (folder / "frames").is_dir() else ())
+        if re.fullmatch(r"(dis)?assembly(_\d+\.png|\.gif)", p.name) and p.resolve() not in kept
     ]
     for p in stale:
         p.unlink()
@@ -284,7 +322,7 @@ def _run_demo_into(
     policy = skill.assembly_policy(samples=samples)
     params = scene_params_of(skill, str(folder / "learn"))
     shifted = tuple(a + b for a, b in zip(params.offset, offset, strict=True))
-    shots, shown = render_run(
+    shots, animations, shown = render_run(
         skill.scene,
         dataclasses.replace(params, offset=shifted),
         policy,
@@ -300,6 +338,7 @@ def _run_demo_into(
         "learning": learning,
         "assembly": assembly.summary,
         "frames": shots,
+        "animations": animations,
         "frames_show": shown,
         "wall_time_s": round(time.perf_counter() - start, 2),
     }
@@ -319,6 +358,22 @@ def _rendered_title(title: str, shown: dict[str, Any] | None) -> str:
     if shown["success"]:
         return f"{title} (succeeded)"
     return f"{title} (FAILED: {shown['reason']})"
+
+
+def _motion_section(summary: dict[str, Any], motion: str, title: str) -> Section:
+    """A rendered motion's part of the report: its animation, then its frames."""
+    title = _rendered_title(title, summary["frames_show"].get(motion))
+    animation = summary["animations"].get(motion)
+    frames = tuple(summary["frames"].get(motion, ()))
+    if animation is None:
+        return Section(title, images=frames, image_width=300)
+    return Section(
+        title,
+        text=f"The animation plays at {animation['speed']:g}× the robot's speed; then {len(frames)} frames, "
+        "first to last.",
+        images=(animation["file"], *frames),
+        image_width=300,
+    )
 
 
 def _index_html(folder: Path, summary: dict[str, Any]) -> str:
@@ -356,16 +411,8 @@ def _index_html(folder: Path, summary: dict[str, Any]) -> str:
             Section("Disassembly learning", images=learning_images, image_width=520),
             Section("Assembly forces (Fig. 6) and ILC", images=("assemble/forces.png",), image_width=900),
             Section("Force monitoring", images=("assemble/exceptions.png",), image_width=700),
-            Section(
-                _rendered_title("Disassembly replay", summary["frames_show"].get("disassembly")),
-                images=tuple(summary["frames"].get("disassembly", ())),
-                image_width=300,
-            ),
-            Section(
-                _rendered_title("Assembly", summary["frames_show"].get("assembly")),
-                images=tuple(summary["frames"].get("assembly", ())),
-                image_width=300,
-            ),
+            _motion_section(summary, "disassembly", "Disassembly replay"),
+            _motion_section(summary, "assembly", "Assembly"),
         ),
     )
     return checked_html(folder, report)

@@ -6,10 +6,13 @@ Shadows and multisampling are off by default: about 22 ms a 640 × 480 frame on 
 
 from __future__ import annotations
 
+import io
+import math
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import mujoco
@@ -111,10 +114,46 @@ def render_scene(scene: Scene, out_png: str | Path, width: int = 640, height: in
     return write_bytes_atomic(out_png, png_bytes(image))
 
 
+def gif_bytes(
+    images: Sequence[NDArray[np.uint8]], frame_seconds: float, *, width: int | None = None
+) -> bytes:
+    """Encode (H, W, 3) uint8 images as an animated GIF that loops, ``frame_seconds`` [s] per image.
+
+    One palette of 255 colours for the whole animation, taken from its first, middle and last images
+    (a palette per image made the bulb's 40 % larger), no dithering. ``width`` scales the images
+    down (Lanczos) to that many pixels wide: a GIF of 480 × 360 frames is about five times the size of
+    one of 320 × 240 (Pillow's encoder; matplotlib depends on Pillow too).
+    """
+    from PIL import Image
+
+    if not images:
+        raise ValueError("gif_bytes: no images")
+    if not (math.isfinite(frame_seconds) and 0.01 <= frame_seconds <= 10.0):
+        raise ValueError(f"gif_bytes: frame_seconds = {frame_seconds!r}; expected 0.01 to 10 s")
+    frames = [Image.fromarray(np.asarray(a, dtype=np.uint8)) for a in images]
+    if width is not None and width < frames[0].width:
+        size = (width, max(1, round(frames[0].height * width / frames[0].width)))
+        frames = [f.resize(size, Image.Resampling.LANCZOS) for f in frames]
+    sample = [frames[0], frames[len(frames) // 2], frames[-1]]
+    mosaic = Image.new("RGB", (sample[0].width, sample[0].height * len(sample)))
+    for i, f in enumerate(sample):
+        mosaic.paste(f, (0, i * f.height))
+    palette = mosaic.quantize(colors=255, method=Image.Quantize.MEDIANCUT)
+    indexed = [f.quantize(palette=palette, dither=Image.Dither.NONE) for f in frames]
+    buf = io.BytesIO()
+    indexed[0].save(
+        buf,
+        format="GIF",
+        save_all=True,
+        append_images=indexed[1:],
+        duration=round(1e3 * frame_seconds),
+        loop=0,
+    )
+    return buf.getvalue()
+
+
 def png_bytes(image: NDArray[np.uint8]) -> bytes:
     """Encode an (H, W, 3) uint8 image as PNG (matplotlib's writer, no figure)."""
-    import io
-
     import matplotlib.image
 
     buf = io.BytesIO()
