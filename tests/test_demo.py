@@ -92,6 +92,11 @@ def test_demo_writes_a_report_with_its_figures(demo: Path) -> None:
             first = np.asarray(im.convert("RGB"))
             im.seek(im.n_frames - 1)
             assert np.abs(first.astype(int) - np.asarray(im.convert("RGB"))).max() > 0  # it moves
+    # and the learning is filmed: every roll-out, one picture a simulated second
+    assert summary["learning"]["film"] == {"file": "learn/rollouts.gif", "speed": 20.0}
+    assert 'src="learn/rollouts.gif"' in page
+    with Image.open(demo / "learn" / "rollouts.gif") as im:
+        assert abs(im.n_frames - 1 - summary["learning"]["sim_time_s"]) <= 2
     # the states read as on the terminal, not as JSON
     cell = page.split("<td>states found</td><td>", 1)[1].split("</td>", 1)[0]
     kinds = {f"{k} {n}" for k, n in summary["learning"]["state_kinds"].items() if n}
@@ -257,16 +262,6 @@ def test_a_previous_runs_frames_are_removed_and_nothing_else(tmp_path: Path) -> 
         "mine.png",
         "notes.txt",
     ]
-
-
-def test_a_long_motion_is_animated_faster_in_at_most_the_largest_number_of_images() -> None:
-    from takeapart.experiments.demo import MAX_ANIMATION_IMAGES, animation_stride
-
-    for n in (1, 110, MAX_ANIMATION_IMAGES, MAX_ANIMATION_IMAGES + 1, 296, 1000):
-        stride = animation_stride(n)
-        assert len(range(0, n, stride)) <= MAX_ANIMATION_IMAGES
-        assert stride == 1 or len(range(0, n, stride - 1)) > MAX_ANIMATION_IMAGES  # no faster than needed
-    assert [animation_stride(n) for n in (110, 296)] == [1, 2]  # the bulb's motions; the maze's at 4x
 
 
 def test_no_frames_folder_is_nothing_to_remove(tmp_path: Path) -> None:

@@ -103,11 +103,20 @@ def test_learn_keeps_a_tasks_assembly_tables_in_the_skill(tmp_path: Path) -> Non
     )
 
 
-def test_learn_bulb_on_the_simulated_panda(tmp_path: Path) -> None:
-    """The paper's bulb (Fig. 5) on the MuJoCo Panda, one run of two roll-outs (about 10 s)."""
-    pytest.importorskip("mujoco")
-    proc = _learn("bulb", "--runs", "1", "--episodes", "2", "--seed", "3", "--out", str(tmp_path))
+PANDA_RUN = ("bulb", "--runs", "1", "--episodes", "2", "--seed", "3")
+"""The paper's bulb (Fig. 5) on the MuJoCo Panda, one run of two roll-outs (about 10 s)."""
+
+
+@pytest.fixture(scope="module")
+def panda_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("panda_run")
+    proc = _learn(*PANDA_RUN, "--out", str(out))
     assert proc.returncode == 0, proc.stderr
+    return out
+
+
+def test_learn_bulb_on_the_simulated_panda(panda_run: Path) -> None:
+    tmp_path = panda_run
     summary = _check_outputs(tmp_path, 1, 2)
     assert summary["success"] == [True]
     assert summary["greedy_path_length"] == [2]
@@ -121,6 +130,40 @@ def test_learn_bulb_on_the_simulated_panda(tmp_path: Path) -> None:
     (decision,) = [s for s in skill.graph.states if s.kind is StateKind.DECISION]
     angle, _ = plane_coordinates("bulb", decision.place, start.place)
     assert abs(angle - skill.scene_params["lock_angle_deg"]) < 1.0
+
+
+def test_a_filmed_run_is_the_same_run_with_its_film(panda_run: Path, tmp_path: Path) -> None:
+    """--film renders run 0's roll-outs between steps: the skill is byte for byte the unfilmed one's."""
+    from PIL import Image
+
+    proc = _learn(*PANDA_RUN, "--film", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    assert (tmp_path / "skill.json").read_bytes() == (panda_run / "skill.json").read_bytes()
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    plain = json.loads((panda_run / "summary.json").read_text())
+    assert summary.pop("film") == {"file": "rollouts.gif", "run": 0, "speed": 20.0}
+    del summary["wall_time_s"], plain["wall_time_s"]
+    assert summary == plain
+    assert "film" not in json.loads((panda_run / "summary.json").read_text())
+    with Image.open(tmp_path / "rollouts.gif") as im:
+        # one picture a simulated second (the run lasts tens of seconds), shown 50 ms each
+        assert (im.format, im.size, im.info["duration"], im.info["loop"]) == ("GIF", (320, 240), 50, 0)
+        assert abs(im.n_frames - 1 - plain["sim_time_s"][0]) <= 2
+    assert "rollouts.gif" in proc.stdout
+    # results without a film into the same folder take the old film away: it showed another run
+    proc = _learn("bulb", "--world", "pointmass", "--episodes", "1", "--out", str(tmp_path))
+    assert proc.returncode == 0, proc.stderr
+    assert not (tmp_path / "rollouts.gif").exists()
+
+
+def test_a_film_is_refused_off_the_simulated_panda(tmp_path: Path) -> None:
+    proc = _learn("bulb", "--world", "pointmass", "--film", "--out", str(tmp_path))
+    assert proc.returncode == 2
+    assert proc.stderr.strip() == (
+        "takeapart learn: error: --film: the film is made on the simulated Panda; expected --world sim, "
+        "not pointmass"
+    )
+    assert not (tmp_path / "summary.json").exists()
 
 
 def test_errors_are_one_line(tmp_path: Path) -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import mujoco
@@ -80,3 +81,38 @@ def test_an_animation_refuses_nothing_to_show_and_a_bad_pace(images, seconds, ma
     frames = [np.zeros((8, 8, 3), dtype=np.uint8)] if images is None else images
     with pytest.raises(ValueError, match=match):
         gif_bytes(frames, seconds)
+
+
+def test_a_film_keeps_evenly_spaced_pictures_within_its_budget() -> None:
+    from takeapart.worlds.sim.render import Film
+
+    clock = [0.0]
+    film = Film(lambda: np.full((2, 2, 3), round(clock[0] * 1e3) % 256, dtype=np.uint8), 0.1, max_images=8)
+    taken = []
+    for k in range(1, 3001):  # 3 s of 1 ms periods
+        clock[0] = k * 1e-3
+        before = len(film.images)
+        film.offer(clock[0])
+        if len(film.images) != before:
+            taken.append(k)
+        assert len(film.images) <= 8
+    times = [int(im[0, 0, 0]) for im in film.images]  # ms mod 256 of each kept picture
+    # 3 s at 0.1 s would be 30 pictures: halved twice, every 0.4 s from the first offer (1 ms)
+    assert film.every == pytest.approx(0.4)
+    assert times == [(1 + 400 * j) % 256 for j in range(8)]
+    last = film.finish()
+    assert len(last) == 9
+    assert int(last[-1][0, 0, 0]) == 3000 % 256
+
+
+def test_a_film_starts_at_the_first_offer_and_refuses_a_bad_pace() -> None:
+    from takeapart.worlds.sim.render import Film
+
+    film = Film(lambda: np.zeros((1, 1, 3), dtype=np.uint8), 0.5)
+    film.offer(10.0)
+    film.offer(10.4)
+    film.offer(10.5)
+    assert len(film.images) == 2
+    for every, most in ((0.0, 10), (math.nan, 10), (0.1, 1)):
+        with pytest.raises(ValueError, match="Film"):
+            Film(lambda: np.zeros((1, 1, 3), dtype=np.uint8), every, most)

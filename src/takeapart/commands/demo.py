@@ -64,6 +64,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the demo and print its table."""
     from takeapart.experiments.assembly_ilc import parse_offset
     from takeapart.experiments.demo import MOTIONS, animation_file, run_demo
+    from takeapart.experiments.disassembly_learning import FILM_FILE
     from takeapart.io import check_writable_dir
 
     require_at_least(0, {"--trials": args.trials, "--ilc-cycles": args.ilc_cycles, "--seed": args.seed})
@@ -82,6 +83,7 @@ def run(args: argparse.Namespace) -> int:
         "summary.json",
         "index.html",
         *(f"{sub}/{f}" for sub, names in SUBFOLDERS.items() for f in names),
+        f"learn/{FILM_FILE}",
         # the frames it may draw (a replay that is blocked draws fewer)
         *(f"frames/{motion}_{k}.png" for motion in MOTIONS for k in range(args.frames)),
         *(animation_file(motion) for motion in MOTIONS),

@@ -3,7 +3,8 @@
 Runs ``--runs`` independent learning runs of the task (one process each, ``--jobs`` at a time), then
 writes into ``--out``: ``skill.json`` (the first run's skill, for ``takeapart assemble``),
 ``summary.json`` (keys in :func:`takeapart.experiments.disassembly_learning.summary_from_results`),
-``learning.png`` (Fig. 5 bottom) and ``graph.png`` (Fig. 5 top / Fig. 4), and prints a short table.
+``learning.png`` (Fig. 5 bottom) and ``graph.png`` (Fig. 5 top / Fig. 4), with ``--film`` also
+``rollouts.gif`` (run 0's roll-outs, animated), and prints a short table.
 """
 
 from __future__ import annotations
@@ -55,6 +56,11 @@ def add_parser(subparsers: Any) -> None:
         "(default: sim)",
     )
     parser.add_argument(
+        "--film",
+        action="store_true",
+        help="also film run 0's roll-outs offscreen into rollouts.gif (world sim; its run is unchanged)",
+    )
+    parser.add_argument(
         "--out",
         type=path_of,
         default=DEFAULT_OUT,
@@ -65,7 +71,8 @@ def add_parser(subparsers: Any) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from takeapart.experiments.disassembly_learning import learn_task, summary_from_results
+    from takeapart.errors import InputError
+    from takeapart.experiments.disassembly_learning import FILM_FILE, learn_task, summary_from_results
     from takeapart.experiments.learning_plots import plot_learning_curve, plot_state_graph
     from takeapart.io import check_writable_dir, figure_bytes, json_bytes, write_files_atomic
     from takeapart.progress import Progress
@@ -82,7 +89,11 @@ def run(args: argparse.Namespace) -> int:
     )
     require_at_least(0, {"--seed": seed})
     require_at_most({"--seed": (seed, MAX_SEED)})
-    check_writable_dir(args.out, files=OUT_FILES)
+    if args.film and args.world != "sim":
+        raise InputError(
+            f"--film: the film is made on the simulated Panda; expected --world sim, not {args.world}"
+        )
+    check_writable_dir(args.out, files=(*OUT_FILES, FILM_FILE) if args.film else OUT_FILES)
     runs_bar = Progress(args.runs, f"learn {task.name}", "run")
     episodes_bar = Progress(args.runs * episodes, f"learn {task.name}", "roll-out")
     try:
@@ -95,6 +106,7 @@ def run(args: argparse.Namespace) -> int:
             world=args.world,
             progress=lambda _r: runs_bar.update(1),
             on_episode=lambda _i, _st: episodes_bar.update(1),
+            film=args.film,
         )
     finally:
         episodes_bar.close()
@@ -105,9 +117,17 @@ def run(args: argparse.Namespace) -> int:
     files = {} if first.skill is None else {out / "skill.json": skill_bytes(first.skill)}
     files[out / "learning.png"] = figure_bytes(plot_learning_curve(results), dpi=120)
     files[out / "graph.png"] = figure_bytes(plot_state_graph(results), dpi=120)
+    if first.film is not None:
+        files[out / FILM_FILE] = first.film
+        summary["film"] = {"file": FILM_FILE, "run": 0, "speed": first.film_speed}
     files[out / "summary.json"] = json_bytes(summary)
     write_files_atomic(files)  # all or nothing: never a new skill beside an old summary
+    stale = out / FILM_FILE
+    if first.film is None and stale.is_file() and not stale.is_symlink():  # it showed an earlier run
+        stale.unlink()
     _print_table(summary, out)
+    if first.film is not None:
+        print(f"wrote {out / FILM_FILE}: run 0's roll-outs at {first.film_speed:g}x the robot's speed")
     if first.skill is not None and first.success and not first.skill.greedy_path:
         print(
             f"note: run 0's greedy policy does not reach the target yet, so 'takeapart assemble {out}' "

@@ -14,9 +14,8 @@
 from __future__ import annotations
 
 import dataclasses
-import math
 import re
-from collections.abc import Callable, Iterable
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -37,17 +36,15 @@ ANIMATION_SPEED = 2.0
 ``SNAPSHOT_EVERY / ANIMATION_SPEED`` seconds (20 a second)."""
 
 MAX_ANIMATION_IMAGES = 160
-"""Images of an animation at most (8 s): a longer motion plays faster, every second snapshot (4×) or
-every third (6×), .... The maze's motions of 30 s made GIFs of 4 MB at 2×."""
+"""Images of an animation at most (8 s): a longer motion is snapshot half as often and plays twice as
+fast (4×), and so on (:class:`~takeapart.worlds.sim.render.Film`). The maze's motions of 30 s made GIFs
+of 4 MB at 2×."""
+
+FRAME_PERIOD = SNAPSHOT_EVERY / ANIMATION_SPEED
+"""[s] an animation's image is shown for (20 images a second)."""
 
 ANIMATION_WIDTH = 320
 """[px] width of the animations (the frames are 480 px wide; a GIF that wide is five times larger)."""
-
-
-def animation_stride(snapshots: int) -> int:
-    """Every how many snapshots an animation takes one, so that it has at most
-    :data:`MAX_ANIMATION_IMAGES` images (1 for a short motion); it plays that many times faster."""
-    return max(1, math.ceil(snapshots / MAX_ANIMATION_IMAGES))
 
 
 def animation_file(motion: str) -> str:
@@ -85,25 +82,6 @@ class DemoResult:
         return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
 
 
-class _Snapshots:
-    """Pictures every ``every`` seconds of robot time (an executor observer), first and last included."""
-
-    def __init__(self, grab: Callable[[], np.ndarray], every: float) -> None:
-        self.grab = grab
-        self.every = every
-        self.next = every
-        self.shots = [grab()]
-
-    def observe(self, time: float, _state: object) -> None:
-        if time >= self.next:
-            self.shots.append(self.grab())
-            self.next += self.every
-
-    def finish(self) -> list[np.ndarray]:
-        self.shots.append(self.grab())
-        return self.shots
-
-
 def render_run(
     scene_name: str,
     params: Any,
@@ -113,15 +91,14 @@ def render_run(
     *,
     execution: Any = None,
     frames: int = 5,
-    every: float = SNAPSHOT_EVERY,
 ) -> tuple[dict[str, list[str]], dict[str, dict[str, Any]], dict[str, dict[str, Any]]]:
     """Render one disassembly replay and one assembly of ``policy`` into ``folder``, run as the reported
     trials are (``execution``: their monitoring and safety settings; a failed replay hands the part over
-    at the disassembled pose). Each motion is snapshot every ``every`` seconds of robot time, first and
+    at the disassembled pose). Each motion is snapshot every :data:`SNAPSHOT_EVERY` of robot time, first and
     last pose included; of the snapshots, ``frames`` evenly spaced ones become pictures
     (``frames/<motion>_<k>.png``) and all of them an animation (:func:`animation_file`) that plays at
     :data:`ANIMATION_SPEED` times the robot's speed, faster for a motion too long for
-    :data:`MAX_ANIMATION_IMAGES` (every k-th snapshot, k × the speed).
+    :data:`MAX_ANIMATION_IMAGES` (snapshots half as often, twice the speed, ...).
 
     Frames of an earlier run that this one did not draw (fewer ``frames``, no assembly after a blocked
     replay) are removed, so that ``frames/`` holds what the report shows. Returns the pictures written,
@@ -132,7 +109,7 @@ def render_run(
     from takeapart.experiments.assembly_ilc import take_apart
     from takeapart.scenes import build_scene
     from takeapart.worlds.sim.panda import PandaRobot
-    from takeapart.worlds.sim.render import gif_bytes, png_bytes, scene_renderer
+    from takeapart.worlds.sim.render import Film, gif_bytes, png_bytes, scene_renderer
 
     exe = execution if execution is not None else ExecutionConfig()
     scene = build_scene(scene_name, params)
@@ -144,29 +121,30 @@ def render_run(
     outcome: dict[str, dict[str, Any]] = {}
     try:
         for name in MOTIONS:
-            snap = _Snapshots(lambda: renderer.frame(robot.data), every)
-            observe = snap.observe
+            film = Film(lambda: renderer.frame(robot.data), SNAPSHOT_EVERY, MAX_ANIMATION_IMAGES)
+
+            def observe(time: float, _state: object, film: Film = film) -> None:
+                film.offer(time)
+
             if name == "disassembly":
                 result, blocked = take_apart(robot, policy, exe, observer=observe)
                 reason = result.reason + (f"; {blocked}" if blocked else "")
                 outcome[name] = {"success": result.success, "reason": reason}
                 if blocked:
-                    snap.finish()
+                    film.finish()
                     break
             else:
                 result = assemble(robot, policy, exe, corrections, observer=observe)
                 outcome[name] = {"success": result.success, "reason": result.reason}
-            shots = snap.finish()
+            shots = film.finish()
             pick = np.unique(np.linspace(0, len(shots) - 1, frames).round().astype(int))
             written[name] = [f"frames/{name}_{k}.png" for k in range(len(pick))]
             pictures.update(
                 {folder / rel: png_bytes(shots[int(i)]) for rel, i in zip(written[name], pick, strict=True)}
             )
-            stride = animation_stride(len(shots))
-            animations[name] = {"file": animation_file(name), "speed": ANIMATION_SPEED * stride}
-            pictures[folder / animation_file(name)] = gif_bytes(
-                shots[::stride], every / ANIMATION_SPEED, width=ANIMATION_WIDTH
-            )
+            speed = round(film.every / FRAME_PERIOD, 6)
+            animations[name] = {"file": animation_file(name), "speed": speed}
+            pictures[folder / animation_file(name)] = gif_bytes(shots, FRAME_PERIOD, width=ANIMATION_WIDTH)
     finally:
         renderer.close()
     write_files_atomic(pictures)
@@ -258,7 +236,7 @@ def _run_demo_into(
 
     from takeapart.errors import InputError
     from takeapart.experiments.assembly_ilc import run_assembly_from_skill, scene_params_of
-    from takeapart.experiments.disassembly_learning import learn_task, summary_from_results
+    from takeapart.experiments.disassembly_learning import FILM_FILE, learn_task, summary_from_results
     from takeapart.experiments.learning_plots import plot_learning_curve, plot_state_graph
     from takeapart.io import figure_bytes
     from takeapart.progress import Progress
@@ -273,7 +251,7 @@ def _run_demo_into(
         bar.update(1)
 
     try:
-        results = learn_task(task, runs=1, episodes=n_episodes, seed=seed, on_episode=on_episode)
+        results = learn_task(task, runs=1, episodes=n_episodes, seed=seed, on_episode=on_episode, film=True)
     finally:
         bar.close()
     run = results.runs[0]
@@ -292,6 +270,7 @@ def _run_demo_into(
             folder / "learn" / "learning.png": figure_bytes(plot_learning_curve(results), dpi=110),
             folder / "learn" / "graph.png": figure_bytes(plot_state_graph(results), dpi=110),
             folder / "learn" / "summary.json": json_bytes(summary_from_results(results)),
+            **({folder / "learn" / FILM_FILE: run.film} if run.film is not None else {}),
         }
     )
     learning = {
@@ -305,6 +284,7 @@ def _run_demo_into(
         "peak_force_N": round(run.peak_force, 3),
         "sim_time_s": round(run.sim_time, 3),
         "wall_time_s": round(run.wall_time, 3),
+        "film": None if run.film is None else {"file": f"learn/{FILM_FILE}", "speed": run.film_speed},
     }
     assembly = run_assembly_from_skill(
         str(folder / "learn"),
@@ -400,6 +380,7 @@ def _index_html(folder: Path, summary: dict[str, Any]) -> str:
             ("wall time [s]", f"{summary['wall_time_s']:.0f}"),
         ),
     )
+    film = lrn.get("film")
     learning_images = tuple(p for p in ("learn/learning.png", "learn/graph.png") if (folder / p).is_file())
     report = Report(
         f"takeapart demo: {summary['task']}",
@@ -409,6 +390,18 @@ def _index_html(folder: Path, summary: dict[str, Any]) -> str:
         (
             Section("Results", tables=(results,)),
             Section("Disassembly learning", images=learning_images, image_width=520),
+            *(
+                ()
+                if film is None
+                else (
+                    Section(
+                        "Disassembly learning, filmed",
+                        text=f"Every roll-out of the learning, at {film['speed']:g}× the robot's speed.",
+                        images=(film["file"],),
+                        image_width=480,
+                    ),
+                )
+            ),
             Section("Assembly forces (Fig. 6) and ILC", images=("assemble/forces.png",), image_width=900),
             Section("Force monitoring", images=("assemble/exceptions.png",), image_width=700),
             _motion_section(summary, "disassembly", "Disassembly replay"),

@@ -102,6 +102,10 @@ class RunResult:
     """The first roll-out from which the greedy path is a shortest one and stays so to the last; -1 if
     the final greedy path is not (optimism, Q0 above the returns, can lose it while untried actions
     are tried: see docs/learning.md)."""
+    film: bytes | None = field(default=None, repr=False, compare=False)
+    """The run's roll-outs as an animated GIF, when asked for (:data:`FILM_FILE`)."""
+    film_speed: float | None = None
+    """How many times faster than the simulated robot :attr:`film` plays."""
 
     @property
     def success(self) -> bool:
@@ -169,6 +173,24 @@ def greedy_length(learner: HierarchicalLearner[Any, Any, Any]) -> int:
 def _has_start_cell(params: Any) -> bool:
     """Whether a scene's parameters have the ``start_cell`` field a run's start is given in."""
     return "start_cell" in {f.name for f in dataclasses.fields(params)}
+
+
+FILM_FILE = "rollouts.gif"
+"""The learning film's file in a ``learn`` or ``demo`` output folder: run 0's roll-outs, animated."""
+
+FILM_EVERY = 1.0
+"""[s] of simulated time between two pictures of the learning film at first (a long run's film takes
+them less often: :class:`~takeapart.worlds.sim.render.Film`). A picture costs about 30 ms here, so the
+bulb's run of 154 s takes 5 s longer filmed (at 0.25 s and 240 pictures, 17 s)."""
+
+FILM_IMAGES = 160
+"""The most pictures in a learning film (8 s at 20 a second)."""
+
+FILM_FRAME_PERIOD = 0.05
+"""[s] each picture of the learning film is shown for."""
+
+FILM_SIZE = (320, 240)
+"""(width, height) [px] of the learning film."""
 
 
 def build_robot(task: Any, world: str, *, start_cell: tuple[int, int] | None, seed: int) -> tuple[Robot, Any]:
@@ -287,9 +309,13 @@ def learn_run(
     on_episode: Callable[[int, EpisodeStats], None] | None = None,
     experiment_seed: int | None = None,
     scene_entry: SceneKind | None = None,
+    film: bool = False,
 ) -> RunResult:
     """One learning run of ``task`` (a :class:`~takeapart.tasks.Task`): Algorithm 1 for ``episodes``
     roll-outs on a fresh robot; the same seed gives the same run.
+
+    ``film``: also film the run's roll-outs, offscreen, into :attr:`RunResult.film` (the simulated
+    Panda only; the pictures are taken between steps and change nothing of the run).
 
     ``scene_entry``: the task's scene as registered where the run was asked for, registered here too
     (a worker process knows only the bundled scenes and those of entry points, not one registered by
@@ -307,14 +333,22 @@ def learn_run(
     )
     greedy_lengths: list[int] = []
     shortest: list[int] = []
+    camera = _FilmCamera(robot, task.name, episodes) if film else None
 
     def after(i: int, st: EpisodeStats) -> None:
         greedy_lengths.append(greedy_length(learner))
         shortest.append(shortest_path_length(learner.graph))
+        if camera is not None:
+            camera.roll_out = min(i + 2, episodes)
         if on_episode is not None:
             on_episode(i, st)
 
-    stats = learner.learn(episodes, callback=after)
+    try:
+        stats = learner.learn(episodes, callback=after)
+        film_gif, film_speed = camera.gif() if camera is not None else (None, None)
+    finally:
+        if camera is not None:
+            camera.close()
     graph = learner.graph
     final_short = shortest_path_length(graph)
     optimal_after, stable_after = optimal_roll_outs(greedy_lengths, shortest)
@@ -375,7 +409,49 @@ def learn_run(
         states=states,
         edges=tuple(edges),
         skill=skill,
+        film=film_gif,
+        film_speed=film_speed,
     )
+
+
+class _FilmCamera:
+    """Films a run on the simulated Panda: a picture every so often of simulated time, captioned with
+    the roll-out and the simulated time (the robot's :meth:`~takeapart.worlds.sim.panda.PandaRobot.watch`)."""
+
+    def __init__(self, robot: Robot, task: str, episodes: int) -> None:
+        from takeapart.worlds.sim.panda import PandaRobot
+        from takeapart.worlds.sim.render import Film, scene_renderer
+
+        if not isinstance(robot, PandaRobot):
+            raise InputError(f"a film of {task!r} is made on the simulated Panda only (world 'sim')")
+        self.robot = robot
+        self.episodes = episodes
+        self.roll_out = 1
+        self.clock = 0.0
+        self.renderer = scene_renderer(robot.scene, *FILM_SIZE)
+        self.film = Film(self._picture, FILM_EVERY, FILM_IMAGES)
+        robot.watch(self._watch)
+
+    def _watch(self, clock: float) -> None:
+        self.clock = clock
+        self.film.offer(clock)
+
+    def _picture(self) -> NDArray[np.uint8]:
+        from takeapart.worlds.sim.render import captioned
+
+        text = f"roll-out {self.roll_out}/{self.episodes}   {self.clock:6.1f} s"
+        return captioned(self.renderer.frame(self.robot.data), text)
+
+    def gif(self) -> tuple[bytes, float]:
+        """The film (GIF) and how many times faster than the robot it plays."""
+        from takeapart.worlds.sim.render import gif_bytes
+
+        images = self.film.finish()
+        return gif_bytes(images, FILM_FRAME_PERIOD), round(self.film.every / FILM_FRAME_PERIOD, 6)
+
+    def close(self) -> None:
+        self.robot.watch(None)
+        self.renderer.close()
 
 
 class _QueueReporter:
@@ -426,8 +502,11 @@ def learn_task(
     world: str = "sim",
     progress: Callable[[RunResult], None] | None = None,
     on_episode: Callable[[int, EpisodeStats], None] | None = None,
+    film: bool = False,
 ) -> LearningResults:
     """``runs`` independent learning runs of ``task``, ``jobs`` processes at a time (joblib).
+
+    ``film``: film run 0's roll-outs (:attr:`RunResult.film`; the simulated Panda only).
 
     ``progress`` is called with each finished run (in order); ``on_episode`` after each roll-out of any
     run (with ``jobs > 1`` from a thread of this process, as the workers report them, in no set order).
@@ -442,6 +521,10 @@ def learn_task(
             raise InputError(f"{name} = {value!r}: expected an integer >= {low}")
     if world not in WORLDS:
         raise InputError(f"world {world!r}: expected one of {', '.join(WORLDS)}")
+    if film and world != "sim":
+        raise InputError(
+            f"a film of {task.name!r} is made on the simulated Panda only (world 'sim'), not {world!r}"
+        )
     seeds = [int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(runs)]
     starts: list[tuple[int, int] | None] = [None] * runs
     kind = scene_kind(task.task.scene)
@@ -476,6 +559,7 @@ def learn_task(
             world=world,
             start_cell=starts[i],
             keep_skill=i == 0,
+            film=film and i == 0,
             experiment_seed=seed,
             scene_entry=kind,
         )

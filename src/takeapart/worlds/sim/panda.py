@@ -36,6 +36,7 @@ Where the simulation is kinder than a real Panda (say so when quoting its figure
 from __future__ import annotations
 
 import importlib.util
+from collections.abc import Callable
 from pathlib import Path
 
 import mujoco
@@ -352,6 +353,8 @@ class PandaRobot:
         self._push: Push | None = None
         """The push scheduled or under way, see :meth:`push`."""
         self._command: ImpedanceCommand | None = None
+        self._watcher: Callable[[float], None] | None = None
+        self._clock = 0.0
         self.reset()
 
     # -- the Robot protocol ------------------------------------------------------------------------
@@ -441,7 +444,17 @@ class PandaRobot:
         mujoco.mj_jacSite(m, d, self._jacp, self._jacr, self._tcp)
         np.dot(self._jac, self._v_qvel, out=self._twist)
         self._state = self._make_state()
+        if self._watcher is not None:
+            self._clock += self._dt
+            self._watcher(self._clock)
         return self._state
+
+    def watch(self, watcher: Callable[[float], None] | None) -> None:
+        """Call ``watcher(clock)`` after every step from now on (None: stop), ``clock`` the seconds
+        stepped since this call, which go on across resets (for a film of a whole learning run:
+        :class:`~takeapart.worlds.sim.render.Film`). The watcher may read :attr:`data`, not change it."""
+        self._watcher = watcher
+        self._clock = 0.0
 
     # -- extras ------------------------------------------------------------------------------------
 

@@ -12,7 +12,7 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import mujoco
@@ -112,6 +112,63 @@ def render_scene(scene: Scene, out_png: str | Path, width: int = 640, height: in
     finally:
         renderer.close()
     return write_bytes_atomic(out_png, png_bytes(image))
+
+
+class Film:
+    """Snapshots of a run at a steady pace of robot time, in bounded memory.
+
+    :meth:`offer` is called with a clock that only goes forward (every control period, say); a picture
+    is taken whenever the clock has passed the next snapshot time, the first at the first offer. When
+    the film holds more than ``max_images``, every second picture is dropped and the pace halves, so the
+    pictures stay evenly spaced in time however long the run: played back at a fixed frame rate, a
+    longer run plays faster (:attr:`every` says at what pace it ended).
+
+    Args:
+        grab: takes a picture of the current state.
+        every: [s] of the clock between two pictures at first.
+        max_images: the most pictures kept (≥ 2).
+    """
+
+    def __init__(self, grab: Callable[[], NDArray[np.uint8]], every: float, max_images: int = 160) -> None:
+        if not (math.isfinite(every) and every > 0):
+            raise ValueError(f"Film: every = {every!r}; expected a finite time [s] > 0")
+        if max_images < 2:
+            raise ValueError(f"Film: max_images = {max_images!r}; expected at least 2")
+        self.grab = grab
+        self.every = float(every)
+        self.max_images = int(max_images)
+        self.images: list[NDArray[np.uint8]] = []
+        self._start = 0.0
+        self._next = -math.inf
+
+    def offer(self, clock: float) -> None:
+        """Take a picture if the clock [s] has reached the next snapshot time."""
+        if clock < self._next:
+            return
+        if not self.images:
+            self._start = clock
+        self.images.append(self.grab())
+        if len(self.images) > self.max_images:
+            self.images = self.images[::2]
+            self.every *= 2.0
+        self._next = self._start + len(self.images) * self.every
+
+    def finish(self) -> list[NDArray[np.uint8]]:
+        """The pictures, with one of the state now appended (the run's last pose)."""
+        self.images.append(self.grab())
+        return self.images
+
+
+def captioned(image: NDArray[np.uint8], text: str) -> NDArray[np.uint8]:
+    """A copy of an (H, W, 3) image with ``text`` in white on a dark band at its top left."""
+    from PIL import Image, ImageDraw
+
+    picture = Image.fromarray(np.asarray(image, dtype=np.uint8))
+    draw = ImageDraw.Draw(picture)
+    _, _, right, bottom = draw.textbbox((6, 4), text)
+    draw.rectangle((2, 2, right + 4, bottom + 3), fill=(30, 30, 30))
+    draw.text((6, 4), text, fill=(255, 255, 255))
+    return np.asarray(picture)
 
 
 def gif_bytes(
