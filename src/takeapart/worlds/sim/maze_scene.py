@@ -190,8 +190,9 @@ def build_maze_scene(params: MazeSceneParams | None = None) -> Scene:
         start_qpos=q0,
         free_space=fmap,
         key_states=key,
-        # looking at the middle of the plate, from its south side
-        camera=(180.0, -65.0, 0.50, (layout.shape[1] * s / 2, layout.shape[0] * s / 2, 0.0)),
+        # looking at the middle of the plate from its south side, 45° down: from higher up (65°) the
+        # hand above the pin hid it, and the corridor around it, wherever it was on the plate
+        camera=(180.0, -45.0, 0.55, (layout.shape[1] * s / 2, layout.shape[0] * s / 2, 0.0)),
     )
 
 

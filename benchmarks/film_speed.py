@@ -1,0 +1,111 @@
+"""What filming costs: one bulb learning run with and without ``--film``, side by side, and one picture.
+
+Runs the bundled bulb task (run 0 of seed 0, 6 roll-outs, on the simulated Panda) unfilmed and filmed,
+alternating, ``--repeats`` times each, and keeps the best of each (the machine is shared); then times
+the pictures themselves (render and caption at the film's 320 × 240, render at the demo's 480 × 360)
+and the GIF encoding. Checks that the filmed run learned exactly what the unfilmed one did. Prints a
+table; the last line is one JSON object with the same figures.
+
+    python benchmarks/film_speed.py [--repeats 1] [--episodes 6]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from takeapart.experiments.disassembly_learning import FILM_FRAME_PERIOD, FILM_SIZE, RunResult, learn_task
+from takeapart.skill import skill_bytes
+from takeapart.tasks import load_task
+from takeapart.worlds.sim.bulb_scene import build_bulb_scene
+from takeapart.worlds.sim.panda import PandaRobot
+from takeapart.worlds.sim.render import captioned, gif_bytes, scene_renderer
+
+
+def _learn(episodes: int, film: bool) -> tuple[float, RunResult]:
+    task = load_task("bulb")
+    t0 = time.perf_counter()
+    result = learn_task(task, runs=1, episodes=episodes, seed=0, jobs=1, film=film)
+    return time.perf_counter() - t0, result.runs[0]
+
+
+def _picture_ms(width: int, height: int, caption: bool, n: int = 40) -> float:
+    scene = build_bulb_scene()
+    robot = PandaRobot(scene)
+    renderer = scene_renderer(scene, width, height)
+    try:
+        renderer.frame(robot.data)  # the first frame sets up the GL buffers
+        t0 = time.perf_counter()
+        for _ in range(n):
+            image = renderer.frame(robot.data)
+            if caption:
+                captioned(image, "roll-out 1/6   12.0 s")
+        return (time.perf_counter() - t0) / n * 1e3
+    finally:
+        renderer.close()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--repeats", type=int, default=1, help="runs of each; the best is kept")
+    parser.add_argument("--episodes", type=int, default=6, help="roll-outs of the bulb run")
+    args = parser.parse_args()
+
+    plain_s = filmed_s = float("inf")
+    plain: RunResult | None = None
+    filmed: RunResult | None = None
+    for _ in range(args.repeats):  # alternate, so both meet the same load
+        wall, plain = _learn(args.episodes, film=False)
+        plain_s = min(plain_s, wall)
+        wall, filmed = _learn(args.episodes, film=True)
+        filmed_s = min(filmed_s, wall)
+    assert plain is not None
+    assert filmed is not None
+    same = skill_bytes(plain.skill) == skill_bytes(filmed.skill)
+    film = filmed.film
+    sim_s = filmed.sim_time
+
+    film_ms = _picture_ms(*FILM_SIZE, caption=True)
+    demo_ms = _picture_ms(480, 360, caption=False)
+    scene = build_bulb_scene()
+    renderer = scene_renderer(scene, *FILM_SIZE)
+    image = renderer.frame(PandaRobot(scene).data)
+    renderer.close()
+    t0 = time.perf_counter()
+    gif_bytes([image] * 160, FILM_FRAME_PERIOD)
+    encode_ms = (time.perf_counter() - t0) / 160 * 1e3
+
+    figures = {
+        "task": "bulb",
+        "episodes": args.episodes,
+        "repeats": args.repeats,
+        "sim_s": round(sim_s, 2),
+        "unfilmed_wall_s": round(plain_s, 2),
+        "filmed_wall_s": round(filmed_s, 2),
+        "ratio_filmed_to_unfilmed": round(filmed_s / plain_s, 3),
+        "same_skill": same,
+        "film_bytes": len(film) if film is not None else 0,
+        "film_speed": filmed.film_speed,
+        "ms_per_film_picture_320x240_captioned": round(film_ms, 1),
+        "ms_per_demo_picture_480x360": round(demo_ms, 1),
+        "ms_per_gif_image_encoded": round(encode_ms, 2),
+    }
+    print(f"bulb, {args.episodes} roll-outs, {sim_s:.1f} s simulated (best of {args.repeats})")
+    print(f"{'':34s} {'wall s':>8s}")
+    print(f"{'learn':34s} {plain_s:8.2f}")
+    print(f"{'learn --film':34s} {filmed_s:8.2f}   ratio {filmed_s / plain_s:.2f}")
+    print(f"the same skill filmed and unfilmed: {same}")
+    print(f"film: {figures['film_bytes'] / 1e6:.2f} MB at {filmed.film_speed:g}x")
+    print(
+        f"one picture: {film_ms:.1f} ms at 320x240 with its caption, {demo_ms:.1f} ms at 480x360; "
+        f"GIF encoding {encode_ms:.2f} ms an image"
+    )
+    print(json.dumps(figures))
+
+
+if __name__ == "__main__":
+    main()
