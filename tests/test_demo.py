@@ -94,6 +94,8 @@ def test_demo_writes_a_report_with_its_figures(demo: Path) -> None:
             assert np.abs(first.astype(int) - np.asarray(im.convert("RGB"))).max() > 0  # it moves
     # and the learning is filmed: every roll-out, one picture a simulated second
     assert summary["learning"]["film"] == {"file": "learn/rollouts.gif", "speed": 20.0}
+    learn_summary = json.loads((demo / "learn" / "summary.json").read_text())
+    assert learn_summary["film"] == {"file": "rollouts.gif", "run": 0, "speed": 20.0}
     assert 'src="learn/rollouts.gif"' in page
     with Image.open(demo / "learn" / "rollouts.gif") as im:
         assert abs(im.n_frames - 1 - summary["learning"]["sim_time_s"]) <= 2

@@ -114,6 +114,56 @@ def test_files_written_together_are_all_written(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.rglob("*")) == ["skill.json", "sub", "summary.json"]
 
 
+def test_a_file_that_no_longer_belongs_is_removed_with_the_group(tmp_path: Path) -> None:
+    skill, film, other = tmp_path / "skill.json", tmp_path / "rollouts.gif", tmp_path / "mine.gif"
+    skill.write_bytes(b"old skill")
+    film.write_bytes(b"old film")
+    other.write_bytes(b"mine")
+    missing = tmp_path / "never.gif"
+    assert write_files_atomic({skill: b"new skill"}, remove=(film, missing)) == [skill]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.gif", "skill.json"]
+    assert skill.read_bytes() == b"new skill"
+
+
+def test_a_removal_that_fails_undoes_the_whole_group(tmp_path: Path, monkeypatch) -> None:
+    """The old film cannot be removed (an immutable file): the new skill is undone too, so the folder
+    never holds new results beside another run's film; and the other way round, a write that fails
+    puts a removed file back."""
+    skill, summary, film = tmp_path / "skill.json", tmp_path / "summary.json", tmp_path / "rollouts.gif"
+    skill.write_bytes(b"old skill")
+    film.write_bytes(b"old film")
+    real_unlink = Path.unlink
+
+    def unlink(self: Path, missing_ok: bool = False) -> None:
+        if self == film:
+            raise PermissionError(1, "Operation not permitted", str(self))
+        real_unlink(self, missing_ok=missing_ok)
+
+    monkeypatch.setattr(Path, "unlink", unlink)
+    with pytest.raises(
+        WriteError, match=r"rollouts\.gif: cannot remove its old content \(Operation not permitted\)"
+    ):
+        write_files_atomic({skill: b"new skill", summary: b"new summary"}, remove=(film,))
+    monkeypatch.setattr(Path, "unlink", real_unlink)
+    assert (skill.read_bytes(), film.read_bytes()) == (b"old skill", b"old film")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rollouts.gif", "skill.json"]
+    # the removal done, the folder's flush fails: the film is put back, and the skill's old content
+    import takeapart.io as io_module
+
+    real_sync = io_module._sync_folder
+
+    def sync(folder: Path) -> None:
+        if not film.exists():
+            raise OSError(5, "Input/output error", str(folder))
+        real_sync(folder)
+
+    monkeypatch.setattr(io_module, "_sync_folder", sync)
+    with pytest.raises(WriteError, match=r"rollouts\.gif"):
+        write_files_atomic({skill: b"new skill"}, remove=(film,))
+    assert (skill.read_bytes(), film.read_bytes()) == (b"old skill", b"old film")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rollouts.gif", "skill.json"]
+
+
 def test_a_group_that_cannot_all_be_written_leaves_every_file_as_it_was(tmp_path: Path) -> None:
     skill, summary, folder = tmp_path / "skill.json", tmp_path / "summary.json", tmp_path / "graph.png"
     skill.write_bytes(b"old skill")

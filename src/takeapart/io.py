@@ -23,7 +23,7 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import IO, Any
 
@@ -94,6 +94,19 @@ def _commit(tmp: Path, dest: Path, renamed: list[Path]) -> None:
         raise WriteError(exc.errno, exc.strerror or str(exc), str(dest)) from exc
 
 
+def _remove(dest: Path, renamed: list[Path]) -> None:
+    """Remove ``dest`` (its content kept aside) and flush the folder's entry; it joins ``renamed``, so
+    that an undo puts it back."""
+    try:
+        dest.unlink()
+        renamed.append(dest)
+        _sync_folder(dest.parent)
+    except OSError as exc:
+        raise WriteError(
+            exc.errno, f"cannot remove its old content ({exc.strerror or exc})", str(dest)
+        ) from exc
+
+
 def write_atomic(path: str | os.PathLike[str], writer: Callable[[IO[bytes]], None]) -> Path:
     """Call ``writer`` on a temporary binary file beside ``path``, then rename it to ``path``; on any
     failure ``path`` keeps its old content (a failed folder sync after the rename undoes it, as in
@@ -103,34 +116,42 @@ def write_atomic(path: str | os.PathLike[str], writer: Callable[[IO[bytes]], Non
     return dest
 
 
-def write_files_atomic(files: Mapping[Path, bytes]) -> list[Path]:
+def write_files_atomic(files: Mapping[Path, bytes], *, remove: Iterable[Path] = ()) -> list[Path]:
     """Write several files that belong together, all or none: every content is staged (on disk, in
     temporary files) and every existing destination kept aside (a hard link, or a copy) before the
     first rename; the renames then go in the given order, and if one fails the destinations already
     renamed get their old content back (or are removed, if they are new) before the error is raised.
+    ``remove``: files of an earlier result that no longer belong with these (those that exist), removed
+    after the renames as part of the group: kept aside like the others, and put back if any step fails.
 
     So a failure (a full disk, a destination that refuses to be replaced) leaves every destination as
     it was, not a new skill beside an old summary. Only a crash of the machine between two renames, or an
     undo that fails too, could leave some renamed; each file is whole either way, and an old content
     that could not be put back stays beside it (``.NAME.*.old``), never deleted.
     """
-    return _write_group([(dest, _bytes_writer(data)) for dest, data in files.items()])
+    gone = [Path(p) for p in remove if Path(p) not in files and Path(p).is_file()]
+    return _write_group([(dest, _bytes_writer(data)) for dest, data in files.items()], gone)
 
 
-def _write_group(writers: list[tuple[Path, Callable[[IO[bytes]], None]]]) -> list[Path]:
-    """The all-or-none write of :func:`write_files_atomic`, each file's content written by its writer."""
+def _write_group(
+    writers: list[tuple[Path, Callable[[IO[bytes]], None]]], remove: Sequence[Path] = ()
+) -> list[Path]:
+    """The all-or-none write of :func:`write_files_atomic`, each file's content written by its writer,
+    and the files ``remove`` removed."""
     staged: list[tuple[Path, Path]] = []
     kept: dict[Path, Path] = {}  # destination -> its old content, kept aside
-    renamed: list[Path] = []  # destinations holding new content (until undone)
+    renamed: list[Path] = []  # destinations holding new content, or removed (until undone)
     try:
         for dest, writer in writers:
             staged.append((_stage(dest, writer), dest))
-        for _, dest in staged:
+        for dest in [d for _, d in staged] + list(remove):
             if dest.exists():
                 kept[dest] = _keep_aside(dest)
         try:
             for tmp, dest in staged:
                 _commit(tmp, dest, renamed)
+            for dest in remove:
+                _remove(dest, renamed)
         except BaseException:
             _undo(renamed, kept)
             raise

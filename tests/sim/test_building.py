@@ -24,6 +24,18 @@ def test_contact_settings_refuses_a_bit_that_is_not_one_power_of_two(bit):
         building.contact_settings(0.3, part=False, bit=bit)
 
 
+def test_numpy_numbers_are_numbers():
+    settings = building.contact_settings(np.float32(0.3), part=True, bit=np.int64(4))
+    assert (settings["contype"], type(settings["contype"])) == (4, int)
+    assert type(settings["friction"][0]) is float
+    assert settings["friction"][0] == pytest.approx(0.3)
+    spec, gripper = panda.panda_spec()
+    building.add_part(gripper, np.array(0.02))
+    building.add_fixed(spec, np.zeros(3), (np.float32(0.0), 0, 0.0, np.array(1.0)))
+    building.add_stand(spec, np.float64(0.5), 0, 0.1, 0.05)
+    spec.compile()
+
+
 def test_contact_settings_pairs_part_and_fixed_by_the_bit():
     part = building.contact_settings(0.3, part=True, bit=4)
     fixed = building.contact_settings(0.3, part=False, bit=4)
@@ -41,18 +53,32 @@ def test_add_part_refuses_a_bad_length(held):
         building.add_part(gripper, held)
 
 
-@pytest.mark.parametrize("offset", [(0.0, 0.0, 0.0), (0.0, 0.0, 0.0, math.nan), (0, 0, 0, "1")])
+@pytest.mark.parametrize("offset", [(0.0, 0.0, 0.0), (0.0, 0.0, 0.0, math.nan), (0, 0, 0, "1"), None, 3.0])
 def test_add_fixed_refuses_a_bad_offset(offset):
     spec, _ = panda.panda_spec()
     with pytest.raises(ValueError, match=r"add_fixed: offset = .*expected four finite numbers"):
         building.add_fixed(spec, np.zeros(3), offset)
 
 
-@pytest.mark.parametrize(("top", "half_width", "name"), [(0.0, 0.05, "top"), (0.1, -1.0, "half_width")])
-def test_add_stand_refuses_a_bad_size(top, half_width, name):
+@pytest.mark.parametrize("origin", [(0.0, 0.0), np.array([0.0, math.nan, 0.0]), None])
+def test_add_fixed_refuses_a_bad_origin(origin):
     spec, _ = panda.panda_spec()
-    with pytest.raises(ValueError, match=rf"add_stand: {name} = .*expected a finite length"):
-        building.add_stand(spec, 0.5, 0.0, top, half_width)
+    with pytest.raises(ValueError, match=r"add_fixed: origin = .*expected three finite numbers"):
+        building.add_fixed(spec, origin, (0.0, 0.0, 0.0, 0.0))
+
+
+@pytest.mark.parametrize(
+    ("x", "top", "half_width", "name", "what"),
+    [
+        (0.5, 0.0, 0.05, "top", "length"),
+        (0.5, 0.1, -1.0, "half_width", "length"),
+        (math.nan, 0.1, 0.05, "x", "position"),
+    ],
+)
+def test_add_stand_refuses_a_bad_size_or_place(x, top, half_width, name, what):
+    spec, _ = panda.panda_spec()
+    with pytest.raises(ValueError, match=rf"add_stand: {name} = .*expected a finite {what}"):
+        building.add_stand(spec, x, 0.0, top, half_width)
 
 
 def test_the_part_holds_the_tcp_where_add_part_says_and_the_fixed_part_sits_at_its_offset():

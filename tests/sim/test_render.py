@@ -72,15 +72,42 @@ def test_an_animation_holds_every_image_at_its_pace_in_one_palette() -> None:
         assert (im.size, im.info["duration"]) == ((60, 45), 200)
 
 
+_RGB = np.zeros((8, 8, 3), dtype=np.uint8)
+
+
 @pytest.mark.parametrize(
-    ("images", "seconds", "match"), [([], 0.1, "no images"), (None, 0.0, "0.01 to 10 s")]
+    ("images", "seconds", "width", "match"),
+    [
+        ([], 0.1, None, "no images"),
+        (np.zeros((0, 8, 8, 3), dtype=np.uint8), 0.1, None, "no images"),
+        ([_RGB], 0.0, None, "whole number of centiseconds"),
+        ([_RGB], 0.01, None, "whole number of centiseconds"),  # browsers show 1 cs as 10
+        ([_RGB], 0.033, None, "whole number of centiseconds"),  # would be stored as 0.03
+        ([_RGB], math.nan, None, "whole number of centiseconds"),
+        ([_RGB, np.zeros((4, 8, 3), dtype=np.uint8)], 0.1, None, "one size"),
+        ([np.zeros((8, 8, 3))], 0.1, None, "image 0: expected an .H, W, 3. uint8 image.*float64"),
+        ([np.zeros((8, 8, 4), dtype=np.uint8)], 0.1, None, "image 0: expected"),
+        ([np.zeros((8, 8), dtype=np.uint8)], 0.1, None, "image 0: expected"),
+        ([_RGB], 0.1, 0, "width = 0"),
+        ([_RGB], 0.1, 2.5, "width = 2.5"),
+        ([_RGB], 0.1, True, "width = True"),
+    ],
 )
-def test_an_animation_refuses_nothing_to_show_and_a_bad_pace(images, seconds, match) -> None:
+def test_an_animation_refuses_what_it_cannot_show_as_asked(images, seconds, width, match) -> None:
     from takeapart.worlds.sim.render import gif_bytes
 
-    frames = [np.zeros((8, 8, 3), dtype=np.uint8)] if images is None else images
     with pytest.raises(ValueError, match=match):
-        gif_bytes(frames, seconds)
+        gif_bytes(images, seconds, width=width)
+
+
+def test_a_caption_wants_a_colour_image() -> None:
+    from takeapart.worlds.sim.render import captioned
+
+    out = captioned(np.zeros((20, 200, 3), dtype=np.uint8), "roll-out 1/6")
+    assert out.shape == (20, 200, 3)
+    assert out.max() > 200  # white text (anti-aliased) on black
+    with pytest.raises(ValueError, match=r"captioned: expected an \(H, W, 3\) uint8 image"):
+        captioned(np.zeros((20, 200), dtype=np.uint8), "x")
 
 
 def test_a_film_keeps_evenly_spaced_pictures_within_its_budget() -> None:
@@ -88,21 +115,31 @@ def test_a_film_keeps_evenly_spaced_pictures_within_its_budget() -> None:
 
     clock = [0.0]
     film = Film(lambda: np.full((2, 2, 3), round(clock[0] * 1e3) % 256, dtype=np.uint8), 0.1, max_images=8)
-    taken = []
     for k in range(1, 3001):  # 3 s of 1 ms periods
         clock[0] = k * 1e-3
-        before = len(film.images)
         film.offer(clock[0])
-        if len(film.images) != before:
-            taken.append(k)
-        assert len(film.images) <= 8
+        assert len(film.images) < 8  # room for the last pose
     times = [int(im[0, 0, 0]) for im in film.images]  # ms mod 256 of each kept picture
-    # 3 s at 0.1 s would be 30 pictures: halved twice, every 0.4 s from the first offer (1 ms)
-    assert film.every == pytest.approx(0.4)
-    assert times == [(1 + 400 * j) % 256 for j in range(8)]
+    # 3 s at 0.1 s would be 30 pictures: halved three times, every 0.8 s from the first offer (1 ms)
+    assert film.every == pytest.approx(0.8)
+    assert times == [(1 + 800 * j) % 256 for j in range(4)]
     last = film.finish()
-    assert len(last) == 9
+    assert len(last) == 5
     assert int(last[-1][0, 0, 0]) == 3000 % 256
+    assert film.finish() == last  # the same pictures again, no second last pose
+    with pytest.raises(ValueError, match="finished"):
+        film.offer(3.5)
+
+
+def test_a_film_takes_one_picture_a_slot_even_when_the_clock_jumps() -> None:
+    from takeapart.worlds.sim.render import Film
+
+    clock = [0.0]
+    film = Film(lambda: np.full((1, 1, 3), round(clock[0] * 1e3) % 256, dtype=np.uint8), 1.0)
+    for t in (0.0, 0.001, 10.0, *(10.0 + 1e-3 * k for k in range(1, 12)), 11.0, 11.5):
+        clock[0] = t
+        film.offer(t)
+    assert [int(im[0, 0, 0]) for im in film.images] == [0, 10000 % 256, 11000 % 256]
 
 
 def test_a_film_starts_at_the_first_offer_and_refuses_a_bad_pace() -> None:
@@ -113,6 +150,8 @@ def test_a_film_starts_at_the_first_offer_and_refuses_a_bad_pace() -> None:
     film.offer(10.4)
     film.offer(10.5)
     assert len(film.images) == 2
-    for every, most in ((0.0, 10), (math.nan, 10), (0.1, 1)):
+    with pytest.raises(ValueError, match="clock = nan"):
+        film.offer(math.nan)
+    for every, most in ((0.0, 10), (math.nan, 10), (0.1, 2), (0.1, 3.0)):
         with pytest.raises(ValueError, match="Film"):
-            Film(lambda: np.zeros((1, 1, 3), dtype=np.uint8), every, most)
+            Film(lambda: np.zeros((1, 1, 3), dtype=np.uint8), every, most)  # type: ignore[arg-type]

@@ -119,12 +119,9 @@ def run(args: argparse.Namespace) -> int:
     files[out / "graph.png"] = figure_bytes(plot_state_graph(results), dpi=120)
     if first.film is not None:
         files[out / FILM_FILE] = first.film
-        summary["film"] = {"file": FILM_FILE, "run": 0, "speed": first.film_speed}
     files[out / "summary.json"] = json_bytes(summary)
-    write_files_atomic(files)  # all or nothing: never a new skill beside an old summary
-    stale = out / FILM_FILE
-    if first.film is None and stale.is_file() and not stale.is_symlink():  # it showed an earlier run
-        stale.unlink()
+    # all or nothing: never a new skill beside an old summary, nor an earlier run's film
+    write_files_atomic(files, remove=() if first.film is not None else (out / FILM_FILE,))
     _print_table(summary, out)
     if first.film is not None:
         print(f"wrote {out / FILM_FILE}: run 0's roll-outs at {first.film_speed:g}x the robot's speed")

@@ -398,7 +398,7 @@ def _index_html(folder: Path, summary: dict[str, Any]) -> str:
                         "Disassembly learning, filmed",
                         text=f"Every roll-out of the learning, at {film['speed']:g}× the robot's speed.",
                         images=(film["file"],),
-                        image_width=480,
+                        image_width=320,
                     ),
                 )
             ),

@@ -180,8 +180,9 @@ FILM_FILE = "rollouts.gif"
 
 FILM_EVERY = 1.0
 """[s] of simulated time between two pictures of the learning film at first (a long run's film takes
-them less often: :class:`~takeapart.worlds.sim.render.Film`). A picture costs about 30 ms here, so the
-bulb's run of 154 s takes 5 s longer filmed (at 0.25 s and 240 pictures, 17 s)."""
+them less often: :class:`~takeapart.worlds.sim.render.Film`). A picture costs about 27 ms here, so the
+bulb's run of 154 s takes 1.05-1.13 times as long filmed (``benchmarks/film_speed.py``); at 0.25 s
+and 240 pictures it took 17 s longer."""
 
 FILM_IMAGES = 160
 """The most pictures in a learning film (8 s at 20 a second)."""
@@ -614,4 +615,5 @@ def summary_from_results(results: LearningResults) -> dict[str, Any]:
         "retraced_returns": [r.retraced_returns for r in runs],
         "start": [list(r.start) for r in runs],
         "statements": [r.statement for r in runs],
+        **({"film": {"file": FILM_FILE, "run": 0, "speed": runs[0].film_speed}} if runs[0].film else {}),
     }

@@ -24,14 +24,26 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from takeapart.geometry import is_real
 from takeapart.worlds.sim import panda
 
 FloatArray = NDArray[np.float64]
 
 
 def _finite(value: object) -> bool:
-    return is_real(value) and math.isfinite(value)  # type: ignore[arg-type]
+    """A finite real number: a Python or numpy number, or a 0-d array of one (not a boolean)."""
+    try:
+        a = np.asarray(value)
+    except (TypeError, ValueError):
+        return False
+    return a.ndim == 0 and a.dtype.kind in "iuf" and bool(np.isfinite(a))
+
+
+def _point(value: object, n: int) -> bool:
+    """``n`` finite real numbers."""
+    try:
+        return len(value) == n and all(_finite(v) for v in value)  # type: ignore[arg-type, attr-defined]
+    except TypeError:
+        return False
 
 
 def contact_settings(friction: float, *, part: bool, bit: int | None = None) -> dict[str, Any]:
@@ -45,13 +57,15 @@ def contact_settings(friction: float, *, part: bool, bit: int | None = None) -> 
     if not (_finite(friction) and friction > 0):
         raise ValueError(f"contact_settings: friction = {friction!r}; expected a finite number > 0")
     b = panda.PART_CONTYPE if bit is None else bit
-    if isinstance(b, bool) or not isinstance(b, int) or not 0 < b < 2**31 or b & (b - 1):
+    kind = np.asarray(b).dtype.kind if np.ndim(b) == 0 else ""
+    if kind not in ("i", "u") or not 0 < int(b) < 2**31 or int(b) & (int(b) - 1):
         raise ValueError(f"contact_settings: bit = {bit!r}; expected one collision bit, a power of 2")
+    b = int(b)
     return {
         "contype": b if part else 0,
         "conaffinity": 0 if part else b,
         "condim": 3,
-        "friction": [friction, 0.005, 0.0001],
+        "friction": [float(friction), 0.005, 0.0001],
         "solref": list(panda.CONTACT_SOLREF),
         "solimp": list(panda.CONTACT_SOLIMP),
         "margin": 0.0,
@@ -100,17 +114,24 @@ def add_fixed(
 ) -> mujoco.MjsBody:
     """The fixed part's body ``fixed``: at the object frame's ``origin`` (world) moved by ``offset``
     (dx, dy, dz [m], rz [deg]: where it really is, which the robot is not told)."""
-    if len(offset) != 4 or not all(_finite(v) for v in offset):
+    if not _point(origin, 3):
+        raise ValueError(f"add_fixed: origin = {origin!r}; expected three finite numbers (x, y, z) [m]")
+    if not _point(offset, 4):
         raise ValueError(f"add_fixed: offset = {offset!r}; expected four finite numbers (dx, dy, dz, rz_deg)")
-    dx, dy, dz, rz = offset
+    dx, dy, dz, rz = (float(v) for v in offset)
     return spec.worldbody.add_body(
-        name="fixed", pos=(origin + np.array([dx, dy, dz])).tolist(), quat=quat_z(math.radians(rz)).tolist()
+        name="fixed",
+        pos=(np.asarray(origin, dtype=float) + np.array([dx, dy, dz])).tolist(),
+        quat=quat_z(math.radians(rz)).tolist(),
     )
 
 
 def add_stand(spec: mujoco.MjSpec, x: float, y: float, top: float, half_width: float) -> None:
     """A grey box from the floor up to ``top`` [m] under the fixed part, centred at (``x``, ``y``): what
     it stands on in the pictures (it collides with nothing)."""
+    for name, value in (("x", x), ("y", y)):
+        if not _finite(value):
+            raise ValueError(f"add_stand: {name} = {value!r}; expected a finite position [m]")
     for name, value in (("top", top), ("half_width", half_width)):
         if not (_finite(value) and value > 0):
             raise ValueError(f"add_stand: {name} = {value!r}; expected a finite length [m] > 0")

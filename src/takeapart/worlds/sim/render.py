@@ -117,53 +117,78 @@ def render_scene(scene: Scene, out_png: str | Path, width: int = 640, height: in
 class Film:
     """Snapshots of a run at a steady pace of robot time, in bounded memory.
 
-    :meth:`offer` is called with a clock that only goes forward (every control period, say); a picture
-    is taken whenever the clock has passed the next snapshot time, the first at the first offer. When
-    the film holds more than ``max_images``, every second picture is dropped and the pace halves, so the
-    pictures stay evenly spaced in time however long the run: played back at a fixed frame rate, a
-    longer run plays faster (:attr:`every` says at what pace it ended).
+    :meth:`offer` is called with a clock that only goes forward (every control period, say). The clock
+    is divided into slots of :attr:`every` seconds from the first offer, and the first offer in each
+    slot takes a picture (a clock that jumps over slots leaves them empty). When the film would hold
+    ``max_images`` pictures, only those of every second slot are kept and the slots double, so the
+    pictures stay evenly spaced in time however long the run: played back at a fixed frame rate, a longer
+    run plays faster (:attr:`every` says at what pace it ended). :meth:`finish` adds the last pose; a
+    film never holds more than ``max_images`` pictures.
 
     Args:
         grab: takes a picture of the current state.
         every: [s] of the clock between two pictures at first.
-        max_images: the most pictures kept (≥ 2).
+        max_images: the most pictures (≥ 3).
     """
 
     def __init__(self, grab: Callable[[], NDArray[np.uint8]], every: float, max_images: int = 160) -> None:
-        if not (math.isfinite(every) and every > 0):
+        if not (isinstance(every, int | float) and math.isfinite(every) and every > 0):
             raise ValueError(f"Film: every = {every!r}; expected a finite time [s] > 0")
-        if max_images < 2:
-            raise ValueError(f"Film: max_images = {max_images!r}; expected at least 2")
+        if isinstance(max_images, bool) or not isinstance(max_images, int) or max_images < 3:
+            raise ValueError(f"Film: max_images = {max_images!r}; expected an integer ≥ 3")
         self.grab = grab
         self.every = float(every)
-        self.max_images = int(max_images)
+        self.max_images = max_images
         self.images: list[NDArray[np.uint8]] = []
+        self._slots: list[int] = []
         self._start = 0.0
         self._next = -math.inf
+        self._final: list[NDArray[np.uint8]] | None = None
 
     def offer(self, clock: float) -> None:
-        """Take a picture if the clock [s] has reached the next snapshot time."""
-        if clock < self._next:
+        """Take a picture if the clock [s] has reached a slot that has none yet."""
+        if clock < self._next:  # the fast path of nearly every call
             return
-        if not self.images:
-            self._start = clock
+        if not math.isfinite(clock):
+            raise ValueError(f"Film.offer: clock = {clock!r}; expected a finite time [s]")
+        if self._final is not None:
+            raise ValueError("Film.offer: the film is finished")
+        if self._slots:
+            slot = max(self._slots[-1] + 1, math.floor((clock - self._start) / self.every))
+        else:
+            self._start, slot = clock, 0
         self.images.append(self.grab())
-        if len(self.images) > self.max_images:
-            self.images = self.images[::2]
+        self._slots.append(slot)
+        if len(self.images) >= self.max_images:  # room for finish()'s last pose
+            kept = [i for i, s in enumerate(self._slots) if s % 2 == 0]
+            self.images = [self.images[i] for i in kept]
+            self._slots = [self._slots[i] // 2 for i in kept]
             self.every *= 2.0
-        self._next = self._start + len(self.images) * self.every
+        self._next = self._start + (self._slots[-1] + 1) * self.every
 
     def finish(self) -> list[NDArray[np.uint8]]:
-        """The pictures, with one of the state now appended (the run's last pose)."""
-        self.images.append(self.grab())
-        return self.images
+        """The pictures, the last one of the state now (the run's last pose); the same list again if
+        called twice."""
+        if self._final is None:
+            self._final = [*self.images, self.grab()]
+        return list(self._final)
+
+
+def _rgb_image(image: object, where: str) -> NDArray[np.uint8]:
+    """``image`` as an (H, W, 3) uint8 array; ValueError naming ``where`` otherwise."""
+    a = np.asarray(image)
+    if a.dtype != np.uint8 or a.ndim != 3 or a.shape[2] != 3 or 0 in a.shape:
+        raise ValueError(
+            f"{where}: expected an (H, W, 3) uint8 image (a rendered frame), got {a.dtype} of shape {a.shape}"
+        )
+    return a
 
 
 def captioned(image: NDArray[np.uint8], text: str) -> NDArray[np.uint8]:
-    """A copy of an (H, W, 3) image with ``text`` in white on a dark band at its top left."""
+    """A copy of an (H, W, 3) uint8 image with ``text`` in white on a dark band at its top left."""
     from PIL import Image, ImageDraw
 
-    picture = Image.fromarray(np.asarray(image, dtype=np.uint8))
+    picture = Image.fromarray(_rgb_image(image, "captioned"))
     draw = ImageDraw.Draw(picture)
     _, _, right, bottom = draw.textbbox((6, 4), text)
     draw.rectangle((2, 2, right + 4, bottom + 3), fill=(30, 30, 30))
@@ -174,7 +199,9 @@ def captioned(image: NDArray[np.uint8], text: str) -> NDArray[np.uint8]:
 def gif_bytes(
     images: Sequence[NDArray[np.uint8]], frame_seconds: float, *, width: int | None = None
 ) -> bytes:
-    """Encode (H, W, 3) uint8 images as an animated GIF that loops, ``frame_seconds`` [s] per image.
+    """Encode (H, W, 3) uint8 images, all of one size, as an animated GIF that loops,
+    ``frame_seconds`` [s] per image: a whole number of centiseconds from 0.02 s (a GIF stores
+    centiseconds, and browsers show 0.01 s and less as 0.1 s).
 
     One palette of 255 colours for the whole animation, taken from its first, middle and last images
     (a palette per image made the bulb's 40 % larger), no dithering. ``width`` scales the images
@@ -183,11 +210,22 @@ def gif_bytes(
     """
     from PIL import Image
 
-    if not images:
+    if len(images) == 0:
         raise ValueError("gif_bytes: no images")
-    if not (math.isfinite(frame_seconds) and 0.01 <= frame_seconds <= 10.0):
-        raise ValueError(f"gif_bytes: frame_seconds = {frame_seconds!r}; expected 0.01 to 10 s")
-    frames = [Image.fromarray(np.asarray(a, dtype=np.uint8)) for a in images]
+    arrays = [_rgb_image(a, f"gif_bytes: image {i}") for i, a in enumerate(images)]
+    shapes = {a.shape for a in arrays}
+    if len(shapes) > 1:
+        raise ValueError(f"gif_bytes: expected images of one size, got {sorted(shapes)}")
+    real = isinstance(frame_seconds, int | float) and math.isfinite(frame_seconds)
+    centis = round(100 * frame_seconds) if real else None
+    if centis is None or not 2 <= centis <= 1000 or abs(100 * frame_seconds - centis) > 1e-6:
+        raise ValueError(
+            f"gif_bytes: frame_seconds = {frame_seconds!r}; expected a whole number of centiseconds "
+            "from 0.02 to 10 s"
+        )
+    if width is not None and (isinstance(width, bool) or not isinstance(width, int) or width < 1):
+        raise ValueError(f"gif_bytes: width = {width!r}; expected a whole number of pixels ≥ 1")
+    frames = [Image.fromarray(a) for a in arrays]
     if width is not None and width < frames[0].width:
         size = (width, max(1, round(frames[0].height * width / frames[0].width)))
         frames = [f.resize(size, Image.Resampling.LANCZOS) for f in frames]
@@ -203,7 +241,7 @@ def gif_bytes(
         format="GIF",
         save_all=True,
         append_images=indexed[1:],
-        duration=round(1e3 * frame_seconds),
+        duration=10 * centis,
         loop=0,
     )
     return buf.getvalue()
