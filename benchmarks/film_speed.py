@@ -18,12 +18,12 @@ import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from takeapart.experiments.disassembly_learning import FILM_FRAME_PERIOD, FILM_SIZE, RunResult, learn_task
+from takeapart.experiments.disassembly_learning import RunResult, learn_task
 from takeapart.skill import skill_bytes
 from takeapart.tasks import load_task
 from takeapart.worlds.sim.bulb_scene import build_bulb_scene
 from takeapart.worlds.sim.panda import PandaRobot
-from takeapart.worlds.sim.render import captioned, gif_bytes, scene_renderer
+from takeapart.worlds.sim.render import LEARNING_FILM, MOTION_FILM, captioned, gif_bytes, scene_renderer
 
 
 def _learn(episodes: int, film: bool) -> tuple[float, RunResult]:
@@ -69,14 +69,14 @@ def main() -> None:
     film = filmed.film
     sim_s = filmed.sim_time
 
-    film_ms = _picture_ms(*FILM_SIZE, caption=True)
-    demo_ms = _picture_ms(480, 360, caption=False)
+    film_ms = _picture_ms(*LEARNING_FILM.size, caption=True)
+    demo_ms = _picture_ms(*MOTION_FILM.size, caption=False)
     scene = build_bulb_scene()
-    renderer = scene_renderer(scene, *FILM_SIZE)
+    renderer = scene_renderer(scene, *LEARNING_FILM.size)
     image = renderer.frame(PandaRobot(scene).data)
     renderer.close()
     t0 = time.perf_counter()
-    gif_bytes([image] * 160, FILM_FRAME_PERIOD)
+    gif_bytes([image] * 160, LEARNING_FILM.frame_period)
     encode_ms = (time.perf_counter() - t0) / 160 * 1e3
 
     figures = {

@@ -176,10 +176,14 @@ def test_assemble_refuses_a_skill_that_never_learned(demo: Path, tmp_path: Path)
 
 
 def test_assemble_is_reproducible_from_its_seed(demo: Path, tmp_path: Path) -> None:
-    def summary(seed: int, name: str) -> str:
+    """The same seed gives the same trials, filmed or not (--film renders trial 0's assembly between
+    steps); another seed other trials; an unfilmed run takes an earlier film away."""
+    from PIL import Image
+
+    def summary(seed: int, name: str, *film: str) -> str:
         out = tmp_path / name
         args = ["assemble", str(demo / "learn"), "--trials", "1", "--ilc-cycles", "0", "--seed", str(seed)]
-        args += ["--perturb", "grasp=0.0005", "casing_deg=1", "friction=0.3:0.9", "sensor=0.5"]
+        args += ["--perturb", "grasp=0.0005", "casing_deg=1", "friction=0.3:0.9", "sensor=0.5", *film]
         proc = takeapart(*args, "--out", str(out), cwd=tmp_path)
         assert proc.returncode == 0, proc.stderr[-2000:]
         # without ILC cycles the table gives the uncorrected run's error, and says that no ILC ran
@@ -188,8 +192,15 @@ def test_assemble_is_reproducible_from_its_seed(demo: Path, tmp_path: Path) -> N
         return (out / "summary.json").read_text()
 
     first = summary(5, "a")
-    assert summary(5, "b") == first
-    assert summary(6, "c") != first
+    filmed = json.loads(summary(5, "b", "--film"))
+    assert filmed.pop("film") == {"file": "assembly.gif", "trial": 0, "speed": 2.0}
+    assert filmed == json.loads(first)
+    with Image.open(tmp_path / "b" / "assembly.gif") as im:
+        assert (im.size, im.info["duration"]) == ((320, 240), 50)
+        assert im.n_frames > 20  # seconds of assembly at 0.1 s a picture
+    assert not (tmp_path / "a" / "assembly.gif").exists()
+    assert summary(6, "b") != first
+    assert not (tmp_path / "b" / "assembly.gif").exists()
 
 
 # A T: the start at the west end, a junction under the exit, a dead end east of it (the bulb's graph).

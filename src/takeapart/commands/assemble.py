@@ -72,6 +72,11 @@ def add_parser(subparsers: Any) -> None:
     )
     p.add_argument("--seed", type=int, default=0, help="seed of the random perturbations (default 0)")
     p.add_argument(
+        "--film",
+        action="store_true",
+        help="also film trial 0's assembly offscreen into assembly.gif (its trial is unchanged)",
+    )
+    p.add_argument(
         "--out", type=path_text, default="runs/assemble", help="results folder (default runs/assemble)"
     )
     p.set_defaults(run=run)
@@ -115,8 +120,12 @@ def run(args: argparse.Namespace) -> int:
         progress=True,
         jobs=default_jobs(args.trials) if args.jobs is None else args.jobs,
         config=config,
+        film=args.film,
     )
     print(result.table())
+    if args.film and "film" not in result.summary:
+        why = "--trials 0" if args.trials == 0 else "its replay could not place the part"
+        print(f"note: --film: trial 0 made no assembly to film ({why})")
     if config is not None:  # what a task file holds beyond the assembly's settings changes nothing here
         unused = [f"[{name}]" for name in ("scene", "learning", "explorer") if name in config.raw]
         if "search" in config.raw.get("task", {}):

@@ -44,6 +44,10 @@ that assembly, such as a push (:func:`sim_disturbance`), described for ``summary
 the start of the assembly). Like the factory, it must depend on the trial alone."""
 
 
+FILM_FILE = "assembly.gif"
+"""The filmed assembly (trial 0) in an ``assemble`` output folder."""
+
+
 class StartError(InputError):
     """The deterministic scene of the ILC cycles cannot even begin an assembly (the part can be neither
     taken out nor placed at the disassembled pose)."""
@@ -73,6 +77,11 @@ class TrialResult:
     truth: tuple[float, float | None] | None = None
     """(m, deg) from where the assembly ended to the truly assembled pose, where the world knows it
     (:func:`true_error`), or None."""
+    film: bytes | None = dataclasses.field(default=None, repr=False, compare=False)
+    """The assembly filmed (a GIF at the pace of :data:`~takeapart.worlds.sim.render.MOTION_FILM`, 320 ×
+    240), when asked for."""
+    film_speed: float | None = None
+    """How many times faster than the robot :attr:`film` plays."""
 
     @property
     def success(self) -> bool:
@@ -202,6 +211,7 @@ def run_experiment(
     progress: Callable[[str], None] | None = None,
     jobs: int = 1,
     disturbance: Disturbance | None = None,
+    film: bool = False,
 ) -> AssemblyExperiment:
     """ILC cycles on the deterministic scene, then ``trials`` perturbed trials with the correction.
 
@@ -212,6 +222,8 @@ def run_experiment(
         disturbance: acts on each trial's assembly (not on the ILC cycles, nor on the replays).
         ilc: a correction learned before (from the skill file): the cycles continue from it.
         progress: called with a short label after every cycle and trial (trials in order).
+        film: film trial 0's assembly (:attr:`TrialResult.film`; the factory's robots must be the
+            simulated Panda). The pictures read the simulation only: the trial is the same.
         jobs: processes for the trials (joblib; the ILC cycles, each learning from the last, run here).
             With ``jobs > 1`` the factory is sent to the workers, so it must make trial i's robot from
             i alone (as :func:`sim_factory` does), not from a state it changes: then the results do not
@@ -259,14 +271,16 @@ def run_experiment(
     corrections = learner.edges
     if jobs == 1 or trials < 2:
         done: Iterable[TrialResult] = (
-            _trial(factory, t, policy, exe, corrections, n, disturbance) for t in range(trials)
+            _trial(factory, t, policy, exe, corrections, n, disturbance, film and t == 0)
+            for t in range(trials)
         )
     else:
         from joblib import Parallel, delayed
 
         parallel = Parallel(n_jobs=min(jobs, trials), return_as="generator")
         done = parallel(
-            delayed(_trial)(factory, t, policy, exe, corrections, n, disturbance) for t in range(trials)
+            delayed(_trial)(factory, t, policy, exe, corrections, n, disturbance, film and t == 0)
+            for t in range(trials)
         )
     for trial, outcome in enumerate(done):
         results.append(outcome)
@@ -298,8 +312,10 @@ def _trial(
     corrections: Sequence[EdgeCorrection],
     samples: int,
     disturbance: Disturbance | None = None,
+    film: bool = False,
 ) -> TrialResult:
-    """One trial of :func:`run_experiment`: replay the disassembly on ``factory(trial)``, then assemble."""
+    """One trial of :func:`run_experiment`: replay the disassembly on ``factory(trial)``, then assemble
+    (filmed, with ``film``)."""
     robot = factory(trial)
     replay, blocked = take_apart(robot, policy, exe)
     replayed = path_profile(replay, policy, samples)
@@ -307,7 +323,13 @@ def _trial(
         return TrialResult(replay, None, replayed, None, blocked)
     disturbed = disturbance(robot, trial, policy.duration) if disturbance is not None else None
     trace = _ForceTrace(max(1, round(TRACE_PERIOD / robot.dt)))
-    result = assemble(robot, policy, exe, corrections, observer=trace.observe)
+    camera = _trial_camera(robot, trial) if film else None
+    try:
+        result = assemble(robot, policy, exe, corrections, observer=trace.observe)
+        gif, speed = camera.gif() if camera is not None else (None, None)
+    finally:
+        if camera is not None:
+            camera.close()
     profile = path_profile(result, policy, samples)
     return TrialResult(
         replay,
@@ -318,7 +340,28 @@ def _trial(
         force_trace=trace.array(),
         end_error=result.goal_error,
         truth=true_error(robot, result, policy.search),
+        film=gif,
+        film_speed=speed,
     )
+
+
+def _trial_camera(robot: Robot, trial: int) -> Any:
+    """A :class:`~takeapart.worlds.sim.render.FilmCamera` on a trial's robot, its pictures captioned with
+    the time and the contact force; InputError if the robot is not the simulated Panda."""
+    from takeapart.worlds.sim.panda import PandaRobot
+    from takeapart.worlds.sim.render import MOTION_FILM, FilmCamera
+
+    if not isinstance(robot, PandaRobot):
+        raise InputError(
+            f"trial {trial}: a film is made on the simulated Panda only, not {type(robot).__name__}"
+        )
+
+    def caption(clock: float) -> str:
+        force = float(np.linalg.norm(robot.state().force))
+        return f"assembly, trial {trial}   {clock:5.1f} s   |F| {force:5.1f} N"
+
+    # pictures at the GIF's own size, not scaled down from the demo's frames: the caption stays legible
+    return FilmCamera(robot, dataclasses.replace(MOTION_FILM, size=(320, 240), width=None), caption)
 
 
 TRACE_PERIOD = 0.02
@@ -712,6 +755,11 @@ class AssemblyRun:
             (rms_label, " → ".join(f"{v:.2f}" for v in rms) + " N"),
             *_end_rows(s),
             ("results", self.out),
+            *(
+                [("film of trial 0", f"{s['film']['file']} ({s['film']['speed']:g}x the robot's speed)")]
+                if "film" in s
+                else []
+            ),
         ]
         width = max(len(r[0]) for r in rows)
         return "\n".join(f"{k:<{width}}  {v}" for k, v in rows)
@@ -774,6 +822,7 @@ def run_assembly_from_skill(
     progress: bool = False,
     jobs: int = 1,
     reported_skill: str | None = None,
+    film: bool = False,
 ) -> AssemblyRun:
     """Load a skill, run ILC cycles and trials in its MuJoCo scene, write the results into ``out``:
     ``summary.json``, ``forces.png`` and ``skill.json`` (the skill with its ILC correction). The trials
@@ -788,6 +837,7 @@ def run_assembly_from_skill(
             must be the skill's.
         reported_skill: the skill's path as the summary and the messages name it (default: the file
             read; the demo reads it from its staging folder).
+        film: also write ``assembly.gif`` (:data:`FILM_FILE`), trial 0's assembly filmed.
     """
     from pathlib import Path
 
@@ -804,7 +854,8 @@ def run_assembly_from_skill(
             f"--out {out}: is the folder of the skill {source}, whose {' and '.join(overwritten)} the "
             f"results would overwrite; give another folder (e.g. {Path(out) / 'assemble'})"
         )
-    check_writable_dir(out, files=("summary.json", "forces.png", "exceptions.png", "skill.json"))
+    files = ("summary.json", "forces.png", "exceptions.png", "skill.json")
+    check_writable_dir(out, files=(*files, FILM_FILE) if film else files)
     skill = load_skill(skill_file)
     source = reported_skill if reported_skill is not None else source
     if task is not None:
@@ -864,6 +915,7 @@ def run_assembly_from_skill(
             progress=tick,
             jobs=jobs,
             disturbance=sim_disturbance(perturb, seed),
+            film=film and trials > 0,
         )
     except StartError as exc:  # the part cannot be placed: say which skill and which casing
         where = [round(a + b, 6) for a, b in zip(params.offset, offset, strict=True)]
@@ -884,15 +936,20 @@ def run_assembly_from_skill(
         "path_length": policy.path_length,
         **summary_of(experiment),
     }
+    filmed = next((t for t in experiment.trials[:1] if t.film is not None), None)
+    if filmed is not None:
+        summary["film"] = {"file": FILM_FILE, "trial": 0, "speed": filmed.film_speed}
     folder = Path(out)
     forces = plot_assembly_forces(summary, title=f"{skill.task}: assembly after ILC")
     exceptions = plot_exceptions(summary, title=f"{skill.task}: force monitoring during the assembly trials")
-    write_files_atomic(  # all or nothing: never a new summary beside an old skill
+    write_files_atomic(  # all or nothing: never a new summary beside an old skill, or an old film
         {
             folder / "skill.json": skill_bytes(skill.with_ilc(experiment.ilc.to_dict())),
             folder / "forces.png": figure_bytes(forces, dpi=110),
             folder / "exceptions.png": figure_bytes(exceptions, dpi=110),
             folder / "summary.json": json_bytes(summary),
-        }
+            **({folder / FILM_FILE: filmed.film} if filmed is not None and filmed.film is not None else {}),
+        },
+        remove=() if filmed is not None else (folder / FILM_FILE,),
     )
     return AssemblyRun(summary, str(folder), experiment, exe)

@@ -28,24 +28,6 @@ from takeapart.io import json_bytes, write_files_atomic
 MOTIONS = ("disassembly", "assembly")
 """The motions the demo draws: frames ``frames/<motion>_<k>.png``, animations ``frames/<motion>.gif``."""
 
-SNAPSHOT_EVERY = 0.1
-"""[s] of robot time between two rendered snapshots of a motion (the animation's images)."""
-
-ANIMATION_SPEED = 2.0
-"""How much faster than the robot the animations play, at least: one snapshot every
-``SNAPSHOT_EVERY / ANIMATION_SPEED`` seconds (20 a second)."""
-
-MAX_ANIMATION_IMAGES = 160
-"""Images of an animation at most (8 s): a longer motion is snapshot half as often and plays twice as
-fast (4×), and so on (:class:`~takeapart.worlds.sim.render.Film`). The maze's motions of 30 s made GIFs
-of 4 MB at 2×."""
-
-FRAME_PERIOD = SNAPSHOT_EVERY / ANIMATION_SPEED
-"""[s] an animation's image is shown for (20 images a second)."""
-
-ANIMATION_WIDTH = 320
-"""[px] width of the animations (the frames are 480 px wide; a GIF that wide is five times larger)."""
-
 
 def animation_file(motion: str) -> str:
     """Where the demo writes a motion's animation, relative to its folder."""
@@ -94,11 +76,10 @@ def render_run(
 ) -> tuple[dict[str, list[str]], dict[str, dict[str, Any]], dict[str, dict[str, Any]]]:
     """Render one disassembly replay and one assembly of ``policy`` into ``folder``, run as the reported
     trials are (``execution``: their monitoring and safety settings; a failed replay hands the part over
-    at the disassembled pose). Each motion is snapshot every :data:`SNAPSHOT_EVERY` of robot time, first and
-    last pose included; of the snapshots, ``frames`` evenly spaced ones become pictures
-    (``frames/<motion>_<k>.png``) and all of them an animation (:func:`animation_file`) that plays at
-    :data:`ANIMATION_SPEED` times the robot's speed, faster for a motion too long for
-    :data:`MAX_ANIMATION_IMAGES` (snapshots half as often, twice the speed, ...).
+    at the disassembled pose). Each motion is filmed (:data:`~takeapart.worlds.sim.render.MOTION_FILM`:
+    twice the robot's speed, a long motion faster), last pose included; of its pictures, ``frames``
+    evenly spaced ones become ``frames/<motion>_<k>.png`` and all of them the animation
+    :func:`animation_file`.
 
     Frames of an earlier run that this one did not draw (fewer ``frames``, no assembly after a blocked
     replay) are removed, so that ``frames/`` holds what the report shows. Returns the pictures written,
@@ -109,44 +90,34 @@ def render_run(
     from takeapart.experiments.assembly_ilc import take_apart
     from takeapart.scenes import build_scene
     from takeapart.worlds.sim.panda import PandaRobot
-    from takeapart.worlds.sim.render import Film, gif_bytes, png_bytes, scene_renderer
+    from takeapart.worlds.sim.render import MOTION_FILM, FilmCamera, png_bytes
 
     exe = execution if execution is not None else ExecutionConfig()
-    scene = build_scene(scene_name, params)
-    robot = PandaRobot(scene)
-    renderer = scene_renderer(scene, 480, 360)
+    robot = PandaRobot(build_scene(scene_name, params))
     written: dict[str, list[str]] = {}
     animations: dict[str, dict[str, Any]] = {}
     pictures: dict[Path, bytes] = {}
     outcome: dict[str, dict[str, Any]] = {}
-    try:
-        for name in MOTIONS:
-            film = Film(lambda: renderer.frame(robot.data), SNAPSHOT_EVERY, MAX_ANIMATION_IMAGES)
-
-            def observe(time: float, _state: object, film: Film = film) -> None:
-                film.offer(time)
-
+    for name in MOTIONS:
+        with FilmCamera(robot, MOTION_FILM) as camera:
             if name == "disassembly":
-                result, blocked = take_apart(robot, policy, exe, observer=observe)
+                result, blocked = take_apart(robot, policy, exe)
                 reason = result.reason + (f"; {blocked}" if blocked else "")
                 outcome[name] = {"success": result.success, "reason": reason}
                 if blocked:
-                    film.finish()
                     break
             else:
-                result = assemble(robot, policy, exe, corrections, observer=observe)
+                result = assemble(robot, policy, exe, corrections)
                 outcome[name] = {"success": result.success, "reason": result.reason}
-            shots = film.finish()
-            pick = np.unique(np.linspace(0, len(shots) - 1, frames).round().astype(int))
-            written[name] = [f"frames/{name}_{k}.png" for k in range(len(pick))]
-            pictures.update(
-                {folder / rel: png_bytes(shots[int(i)]) for rel, i in zip(written[name], pick, strict=True)}
-            )
-            speed = round(film.every / FRAME_PERIOD, 6)
-            animations[name] = {"file": animation_file(name), "speed": speed}
-            pictures[folder / animation_file(name)] = gif_bytes(shots, FRAME_PERIOD, width=ANIMATION_WIDTH)
-    finally:
-        renderer.close()
+            shots = camera.pictures()
+            animation, speed = camera.gif()
+        pick = np.unique(np.linspace(0, len(shots) - 1, frames).round().astype(int))
+        written[name] = [f"frames/{name}_{k}.png" for k in range(len(pick))]
+        pictures.update(
+            {folder / rel: png_bytes(shots[int(i)]) for rel, i in zip(written[name], pick, strict=True)}
+        )
+        animations[name] = {"file": animation_file(name), "speed": speed}
+        pictures[folder / animation_file(name)] = animation
     write_files_atomic(pictures)
     remove_stale_frames(folder, pictures)
     return written, animations, outcome

@@ -178,21 +178,6 @@ def _has_start_cell(params: Any) -> bool:
 FILM_FILE = "rollouts.gif"
 """The learning film's file in a ``learn`` or ``demo`` output folder: run 0's roll-outs, animated."""
 
-FILM_EVERY = 1.0
-"""[s] of simulated time between two pictures of the learning film at first (a long run's film takes
-them less often: :class:`~takeapart.worlds.sim.render.Film`). A picture costs about 27 ms here, so the
-bulb's run of 154 s takes 1.05-1.13 times as long filmed (``benchmarks/film_speed.py``); at 0.25 s
-and 240 pictures it took 17 s longer."""
-
-FILM_IMAGES = 160
-"""The most pictures in a learning film (8 s at 20 a second)."""
-
-FILM_FRAME_PERIOD = 0.05
-"""[s] each picture of the learning film is shown for."""
-
-FILM_SIZE = (320, 240)
-"""(width, height) [px] of the learning film."""
-
 
 def build_robot(task: Any, world: str, *, start_cell: tuple[int, int] | None, seed: int) -> tuple[Robot, Any]:
     """The robot of one run and the free-space description of its scene (for pictures).
@@ -334,13 +319,17 @@ def learn_run(
     )
     greedy_lengths: list[int] = []
     shortest: list[int] = []
-    camera = _FilmCamera(robot, task.name, episodes) if film else None
+    roll_out = [1]  # the roll-out under way, for the film's captions
+    camera = (
+        _film_camera(robot, task.name, lambda t: f"roll-out {roll_out[0]}/{episodes}   {t:6.1f} s")
+        if film
+        else None
+    )
 
     def after(i: int, st: EpisodeStats) -> None:
         greedy_lengths.append(greedy_length(learner))
         shortest.append(shortest_path_length(learner.graph))
-        if camera is not None:
-            camera.roll_out = min(i + 2, episodes)
+        roll_out[0] = min(i + 2, episodes)
         if on_episode is not None:
             on_episode(i, st)
 
@@ -415,44 +404,15 @@ def learn_run(
     )
 
 
-class _FilmCamera:
-    """Films a run on the simulated Panda: a picture every so often of simulated time, captioned with
-    the roll-out and the simulated time (the robot's :meth:`~takeapart.worlds.sim.panda.PandaRobot.watch`)."""
+def _film_camera(robot: Robot, task: str, caption: Callable[[float], str]) -> Any:
+    """A :class:`~takeapart.worlds.sim.render.FilmCamera` on ``robot`` at the learning's pace;
+    InputError if it is not the simulated Panda."""
+    from takeapart.worlds.sim.panda import PandaRobot
+    from takeapart.worlds.sim.render import LEARNING_FILM, FilmCamera
 
-    def __init__(self, robot: Robot, task: str, episodes: int) -> None:
-        from takeapart.worlds.sim.panda import PandaRobot
-        from takeapart.worlds.sim.render import Film, scene_renderer
-
-        if not isinstance(robot, PandaRobot):
-            raise InputError(f"a film of {task!r} is made on the simulated Panda only (world 'sim')")
-        self.robot = robot
-        self.episodes = episodes
-        self.roll_out = 1
-        self.clock = 0.0
-        self.renderer = scene_renderer(robot.scene, *FILM_SIZE)
-        self.film = Film(self._picture, FILM_EVERY, FILM_IMAGES)
-        robot.watch(self._watch)
-
-    def _watch(self, clock: float) -> None:
-        self.clock = clock
-        self.film.offer(clock)
-
-    def _picture(self) -> NDArray[np.uint8]:
-        from takeapart.worlds.sim.render import captioned
-
-        text = f"roll-out {self.roll_out}/{self.episodes}   {self.clock:6.1f} s"
-        return captioned(self.renderer.frame(self.robot.data), text)
-
-    def gif(self) -> tuple[bytes, float]:
-        """The film (GIF) and how many times faster than the robot it plays."""
-        from takeapart.worlds.sim.render import gif_bytes
-
-        images = self.film.finish()
-        return gif_bytes(images, FILM_FRAME_PERIOD), round(self.film.every / FILM_FRAME_PERIOD, 6)
-
-    def close(self) -> None:
-        self.robot.watch(None)
-        self.renderer.close()
+    if not isinstance(robot, PandaRobot):
+        raise InputError(f"a film of {task!r} is made on the simulated Panda only (world 'sim')")
+    return FilmCamera(robot, LEARNING_FILM, caption)
 
 
 class _QueueReporter:

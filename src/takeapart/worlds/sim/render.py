@@ -13,7 +13,9 @@ import os
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import mujoco
 import numpy as np
@@ -22,6 +24,9 @@ from numpy.typing import NDArray
 from takeapart.errors import InputError
 from takeapart.io import write_bytes_atomic
 from takeapart.worlds.sim.scene import Scene
+
+if TYPE_CHECKING:
+    from takeapart.worlds.sim.panda import PandaRobot
 
 MIN_SIZE = 16
 """Smallest image width and height [px]."""
@@ -182,6 +187,89 @@ def _rgb_image(image: object, where: str) -> NDArray[np.uint8]:
             f"{where}: expected an (H, W, 3) uint8 image (a rendered frame), got {a.dtype} of shape {a.shape}"
         )
     return a
+
+
+@dataclass(frozen=True)
+class FilmSettings:
+    """How a run is filmed: the pace of its pictures, how many at most, and how it plays."""
+
+    every: float
+    """[s] of robot time between two pictures at first (a long run's film takes them less often)."""
+    max_images: int = 160
+    """The most pictures (8 s at 20 a second)."""
+    frame_period: float = 0.05
+    """[s] each picture is shown for (a whole number of centiseconds, as GIF stores them)."""
+    size: tuple[int, int] = (320, 240)
+    """(width, height) [px] of the pictures."""
+    width: int | None = None
+    """[px] width of the GIF, if smaller than the pictures' (scaled down)."""
+
+    @property
+    def speed(self) -> float:
+        """How many times faster than the robot a film that was never thinned out plays."""
+        return round(self.every / self.frame_period, 6)
+
+
+MOTION_FILM = FilmSettings(every=0.1, size=(480, 360), width=320)
+"""A motion (an assembly, a replay): twice the robot's speed; pictures at the frames' 480 × 360, the GIF
+320 px wide (a GIF of 480 px was five times larger)."""
+
+LEARNING_FILM = FilmSettings(every=1.0)
+"""A learning run: 20 times the robot's speed (the bulb's 154 s run, 156 pictures, 8 s). A picture
+costs about 27 ms here, so the bulb's run takes 1.05-1.13 times as long filmed
+(``benchmarks/film_speed.py``); at 0.25 s and 240 pictures it took 17 s longer."""
+
+
+class FilmCamera:
+    """Films the simulated Panda from now on, a picture at the pace of ``settings`` (its
+    :meth:`~takeapart.worlds.sim.panda.PandaRobot.watch`): use it in a ``with`` block, or call
+    :meth:`close`.
+
+    Args:
+        robot: the simulated Panda (it is read, never changed: a filmed run is the same run).
+        settings: the pace and the size.
+        caption: ``caption(clock)`` the text at each picture's top left, ``clock`` the seconds since
+            filming began (None: no caption).
+    """
+
+    def __init__(
+        self, robot: PandaRobot, settings: FilmSettings, caption: Callable[[float], str] | None = None
+    ) -> None:
+        self.robot = robot
+        self.settings = settings
+        self.caption = caption
+        self.clock = 0.0
+        self.renderer = scene_renderer(robot.scene, *settings.size)
+        self.film = Film(self._picture, settings.every, settings.max_images)
+        robot.watch(self._watch)  # the first picture at the first step
+
+    def _watch(self, clock: float) -> None:
+        self.clock = clock
+        self.film.offer(clock)
+
+    def _picture(self) -> NDArray[np.uint8]:
+        image = self.renderer.frame(self.robot.data)
+        return image if self.caption is None else captioned(image, self.caption(self.clock))
+
+    def pictures(self) -> list[NDArray[np.uint8]]:
+        """The film's pictures, the last of the pose now (:meth:`Film.finish`)."""
+        return self.film.finish()
+
+    def gif(self) -> tuple[bytes, float]:
+        """The film as a GIF, and how many times faster than the robot it plays."""
+        data = gif_bytes(self.pictures(), self.settings.frame_period, width=self.settings.width)
+        return data, round(self.film.every / self.settings.frame_period, 6)
+
+    def close(self) -> None:
+        """Stop filming and release the renderer."""
+        self.robot.watch(None)
+        self.renderer.close()
+
+    def __enter__(self) -> FilmCamera:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
 
 def captioned(image: NDArray[np.uint8], text: str) -> NDArray[np.uint8]:
