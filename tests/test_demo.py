@@ -195,6 +195,7 @@ def test_assemble_is_reproducible_from_its_seed(demo: Path, tmp_path: Path) -> N
     filmed = json.loads(summary(5, "b", "--film"))
     assert filmed.pop("film") == {"file": "assembly.gif", "trial": 0, "speed": 2.0}
     assert filmed == json.loads(first)
+    assert (tmp_path / "b" / "skill.json").read_bytes() == (tmp_path / "a" / "skill.json").read_bytes()
     with Image.open(tmp_path / "b" / "assembly.gif") as im:
         assert (im.size, im.info["duration"]) == ((320, 240), 50)
         assert im.n_frames > 20  # seconds of assembly at 0.1 s a picture

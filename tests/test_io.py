@@ -120,8 +120,10 @@ def test_a_file_that_no_longer_belongs_is_removed_with_the_group(tmp_path: Path)
     film.write_bytes(b"old film")
     other.write_bytes(b"mine")
     missing = tmp_path / "never.gif"
-    assert write_files_atomic({skill: b"new skill"}, remove=(film, missing)) == [skill]
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["mine.gif", "skill.json"]
+    link = tmp_path / "link.gif"
+    link.symlink_to(other)
+    assert write_files_atomic({skill: b"new skill"}, remove=(film, missing, film, link)) == [skill]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link.gif", "mine.gif", "skill.json"]
     assert skill.read_bytes() == b"new skill"
 
 

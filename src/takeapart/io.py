@@ -121,15 +121,20 @@ def write_files_atomic(files: Mapping[Path, bytes], *, remove: Iterable[Path] = 
     temporary files) and every existing destination kept aside (a hard link, or a copy) before the
     first rename; the renames then go in the given order, and if one fails the destinations already
     renamed get their old content back (or are removed, if they are new) before the error is raised.
-    ``remove``: files of an earlier result that no longer belong with these (those that exist), removed
-    after the renames as part of the group: kept aside like the others, and put back if any step fails.
+    ``remove``: files of an earlier result that no longer belong with these (those that are regular
+    files; not links), removed after the renames as part of the group: kept aside like the others, and
+    put back if any step fails.
 
     So a failure (a full disk, a destination that refuses to be replaced) leaves every destination as
     it was, not a new skill beside an old summary. Only a crash of the machine between two renames, or an
     undo that fails too, could leave some renamed; each file is whole either way, and an old content
     that could not be put back stays beside it (``.NAME.*.old``), never deleted.
     """
-    gone = [Path(p) for p in remove if Path(p) not in files and Path(p).is_file()]
+    gone = [
+        p
+        for p in dict.fromkeys(Path(r) for r in remove)  # each once, in order
+        if p not in files and p.is_file() and not p.is_symlink()
+    ]
     return _write_group([(dest, _bytes_writer(data)) for dest, data in files.items()], gone)
 
 

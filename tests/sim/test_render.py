@@ -155,3 +155,53 @@ def test_a_film_starts_at_the_first_offer_and_refuses_a_bad_pace() -> None:
     for every, most in ((0.0, 10), (math.nan, 10), (0.1, 2), (0.1, 3.0)):
         with pytest.raises(ValueError, match="Film"):
             Film(lambda: np.zeros((1, 1, 3), dtype=np.uint8), every, most)  # type: ignore[arg-type]
+
+
+def test_a_film_camera_films_every_step_once_and_lets_go() -> None:
+    from takeapart.worlds.sim.panda import PandaRobot
+    from takeapart.worlds.sim.render import MOTION_FILM, FilmCamera
+
+    robot = PandaRobot(build_bulb_scene())
+    with FilmCamera(robot, MOTION_FILM, caption=lambda t: f"{t:.1f} s") as camera:
+        with pytest.raises(ValueError, match="watched already"):
+            FilmCamera(robot, MOTION_FILM)
+        for _ in range(250):
+            robot.step()
+        pictures = camera.pictures()
+    # a picture at 1 ms, 101 ms, 201 ms, and the last pose
+    assert [p.shape for p in pictures] == [(360, 480, 3)] * 4
+    assert robot.watcher is None
+    camera.close()  # again: nothing
+    assert len(camera.pictures()) == 4  # the pictures stay
+    gif, speed = camera.gif()
+    assert gif.startswith(b"GIF89a")
+    assert speed == 2.0
+    # a camera closed before its pictures were taken says so
+    late = FilmCamera(robot, MOTION_FILM)
+    robot.step()
+    late.close()
+    with pytest.raises(ValueError, match="closed before its pictures were taken"):
+        late.pictures()
+    # closing leaves a watcher that is not its own in place
+    other = FilmCamera(robot, MOTION_FILM)
+    robot.watch(None)
+    robot.watch(print)
+    other.close()
+    assert robot.watcher is print
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"every": 0.0}, "every"),
+        ({"max_images": 2}, "max_images"),
+        ({"frame_period": 0.033}, "centiseconds"),
+        ({"width": 0}, "width"),
+        ({"size": (320, 8)}, "size"),
+    ],
+)
+def test_film_settings_are_refused_when_made_not_when_a_run_ends(changes, match) -> None:
+    from takeapart.worlds.sim.render import FilmSettings
+
+    with pytest.raises(ValueError, match=match):
+        FilmSettings(**{"every": 0.1, **changes})

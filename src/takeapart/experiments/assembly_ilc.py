@@ -80,7 +80,7 @@ class TrialResult:
     film: bytes | None = dataclasses.field(default=None, repr=False, compare=False)
     """The assembly filmed (a GIF at the pace of :data:`~takeapart.worlds.sim.render.MOTION_FILM`, 320 ×
     240), when asked for."""
-    film_speed: float | None = None
+    film_speed: float | None = dataclasses.field(default=None, compare=False)
     """How many times faster than the robot :attr:`film` plays."""
 
     @property

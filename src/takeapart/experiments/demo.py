@@ -77,7 +77,8 @@ def render_run(
     """Render one disassembly replay and one assembly of ``policy`` into ``folder``, run as the reported
     trials are (``execution``: their monitoring and safety settings; a failed replay hands the part over
     at the disassembled pose). Each motion is filmed (:data:`~takeapart.worlds.sim.render.MOTION_FILM`:
-    twice the robot's speed, a long motion faster), last pose included; of its pictures, ``frames``
+    twice the robot's speed, a long motion faster; every step the robot takes, an assembly's probing for
+    home too), last pose included; of its pictures, ``frames``
     evenly spaced ones become ``frames/<motion>_<k>.png`` and all of them the animation
     :func:`animation_file`.
 

@@ -104,7 +104,7 @@ class RunResult:
     are tried: see docs/learning.md)."""
     film: bytes | None = field(default=None, repr=False, compare=False)
     """The run's roll-outs as an animated GIF, when asked for (:data:`FILM_FILE`)."""
-    film_speed: float | None = None
+    film_speed: float | None = field(default=None, compare=False)
     """How many times faster than the simulated robot :attr:`film` plays."""
 
     @property

@@ -450,11 +450,17 @@ class PandaRobot:
         return self._state
 
     def watch(self, watcher: Callable[[float], None] | None) -> None:
-        """Call ``watcher(clock)`` after every step from now on (None: stop), ``clock`` the seconds
-        stepped since this call, which go on across resets (for a film of a whole learning run:
-        :class:`~takeapart.worlds.sim.render.Film`). The watcher may read :attr:`data`, not change it."""
+        """Call ``watcher(clock)`` after every step from now on, instead of the watcher before (None:
+        stop), ``clock`` the seconds stepped since this call, which go on across resets (for a film of a
+        whole learning run: :class:`~takeapart.worlds.sim.render.FilmCamera`). The watcher may read
+        :attr:`data`, not change it."""
         self._watcher = watcher
         self._clock = 0.0
+
+    @property
+    def watcher(self) -> Callable[[float], None] | None:
+        """The watcher of :meth:`watch`, or None."""
+        return self._watcher
 
     # -- extras ------------------------------------------------------------------------------------
 

@@ -178,6 +178,11 @@ class Film:
             self._final = [*self.images, self.grab()]
         return list(self._final)
 
+    @property
+    def finished(self) -> list[NDArray[np.uint8]] | None:
+        """The pictures :meth:`finish` gave, or None before."""
+        return None if self._final is None else list(self._final)
+
 
 def _rgb_image(image: object, where: str) -> NDArray[np.uint8]:
     """``image`` as an (H, W, 3) uint8 array; ValueError naming ``where`` otherwise."""
@@ -187,6 +192,23 @@ def _rgb_image(image: object, where: str) -> NDArray[np.uint8]:
             f"{where}: expected an (H, W, 3) uint8 image (a rendered frame), got {a.dtype} of shape {a.shape}"
         )
     return a
+
+
+def _centiseconds(seconds: object, where: str) -> int:
+    """``seconds`` as a whole number of centiseconds from 2 to 1000 (a GIF frame's delay)."""
+    real = isinstance(seconds, int | float) and math.isfinite(seconds)
+    centis = round(100 * seconds) if real else None  # type: ignore[operator]
+    if centis is None or not 2 <= centis <= 1000 or abs(100 * seconds - centis) > 1e-6:  # type: ignore[operator]
+        raise ValueError(
+            f"{where} = {seconds!r}; expected a whole number of centiseconds from 0.02 to 10 s (a GIF "
+            "stores centiseconds, and browsers show 0.01 s as 0.1 s)"
+        )
+    return centis
+
+
+def _check_width(width: object, where: str) -> None:
+    if width is not None and (isinstance(width, bool) or not isinstance(width, int) or width < 1):
+        raise ValueError(f"{where} = {width!r}; expected a whole number of pixels ≥ 1")
 
 
 @dataclass(frozen=True)
@@ -204,10 +226,14 @@ class FilmSettings:
     width: int | None = None
     """[px] width of the GIF, if smaller than the pictures' (scaled down)."""
 
-    @property
-    def speed(self) -> float:
-        """How many times faster than the robot a film that was never thinned out plays."""
-        return round(self.every / self.frame_period, 6)
+    def __post_init__(self) -> None:
+        """Refuse, by name, settings a film or its GIF would refuse only at the end of a run."""
+        Film(lambda: np.zeros((1, 1, 3), dtype=np.uint8), self.every, self.max_images)
+        _centiseconds(self.frame_period, "FilmSettings: frame_period")
+        _check_width(self.width, "FilmSettings: width")
+        w, h = self.size
+        if not all(isinstance(v, int) and MIN_SIZE <= v <= MAX_SIZE for v in (w, h)):
+            raise ValueError(f"FilmSettings: size = {self.size!r}; expected {MIN_SIZE} to {MAX_SIZE} px each")
 
 
 MOTION_FILM = FilmSettings(every=0.1, size=(480, 360), width=320)
@@ -221,9 +247,10 @@ costs about 27 ms here, so the bulb's run takes 1.05-1.13 times as long filmed
 
 
 class FilmCamera:
-    """Films the simulated Panda from now on, a picture at the pace of ``settings`` (its
-    :meth:`~takeapart.worlds.sim.panda.PandaRobot.watch`): use it in a ``with`` block, or call
-    :meth:`close`.
+    """Films the simulated Panda from now on, a picture at the pace of ``settings``: every step the
+    robot takes (its :meth:`~takeapart.worlds.sim.panda.PandaRobot.watch`), whoever steps it (an
+    assembly's probing for home too). Use it in a ``with`` block, or call :meth:`close`; the pictures
+    (:meth:`pictures`, :meth:`gif`) are taken before it closes. One camera a robot at a time.
 
     Args:
         robot: the simulated Panda (it is read, never changed: a filmed run is the same run).
@@ -235,12 +262,15 @@ class FilmCamera:
     def __init__(
         self, robot: PandaRobot, settings: FilmSettings, caption: Callable[[float], str] | None = None
     ) -> None:
+        if robot.watcher is not None:
+            raise ValueError("FilmCamera: the robot is watched already (one camera a robot at a time)")
         self.robot = robot
         self.settings = settings
         self.caption = caption
         self.clock = 0.0
-        self.renderer = scene_renderer(robot.scene, *settings.size)
         self.film = Film(self._picture, settings.every, settings.max_images)
+        self.renderer = scene_renderer(robot.scene, *settings.size)
+        self._closed = False
         robot.watch(self._watch)  # the first picture at the first step
 
     def _watch(self, clock: float) -> None:
@@ -252,7 +282,10 @@ class FilmCamera:
         return image if self.caption is None else captioned(image, self.caption(self.clock))
 
     def pictures(self) -> list[NDArray[np.uint8]]:
-        """The film's pictures, the last of the pose now (:meth:`Film.finish`)."""
+        """The film's pictures, the last of the pose now (:meth:`Film.finish`; the same ones when asked
+        again, after :meth:`close` too)."""
+        if self._closed and self.film.finished is None:
+            raise ValueError("FilmCamera: closed before its pictures were taken; take them before it closes")
         return self.film.finish()
 
     def gif(self) -> tuple[bytes, float]:
@@ -261,8 +294,12 @@ class FilmCamera:
         return data, round(self.film.every / self.settings.frame_period, 6)
 
     def close(self) -> None:
-        """Stop filming and release the renderer."""
-        self.robot.watch(None)
+        """Stop filming and release the renderer (again: nothing)."""
+        if self._closed:
+            return
+        self._closed = True
+        if self.robot.watcher == self._watch:
+            self.robot.watch(None)
         self.renderer.close()
 
     def __enter__(self) -> FilmCamera:
@@ -304,15 +341,8 @@ def gif_bytes(
     shapes = {a.shape for a in arrays}
     if len(shapes) > 1:
         raise ValueError(f"gif_bytes: expected images of one size, got {sorted(shapes)}")
-    real = isinstance(frame_seconds, int | float) and math.isfinite(frame_seconds)
-    centis = round(100 * frame_seconds) if real else None
-    if centis is None or not 2 <= centis <= 1000 or abs(100 * frame_seconds - centis) > 1e-6:
-        raise ValueError(
-            f"gif_bytes: frame_seconds = {frame_seconds!r}; expected a whole number of centiseconds "
-            "from 0.02 to 10 s"
-        )
-    if width is not None and (isinstance(width, bool) or not isinstance(width, int) or width < 1):
-        raise ValueError(f"gif_bytes: width = {width!r}; expected a whole number of pixels ≥ 1")
+    centis = _centiseconds(frame_seconds, "gif_bytes: frame_seconds")
+    _check_width(width, "gif_bytes: width")
     frames = [Image.fromarray(a) for a in arrays]
     if width is not None and width < frames[0].width:
         size = (width, max(1, round(frames[0].height * width / frames[0].width)))
