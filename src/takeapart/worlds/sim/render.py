@@ -242,7 +242,7 @@ MOTION_FILM = FilmSettings(every=0.1, size=(480, 360), width=320)
 
 LEARNING_FILM = FilmSettings(every=1.0)
 """A learning run: 20 times the robot's speed (the bulb's 154 s run, 156 pictures, 8 s). A picture
-costs about 27 ms here, so the bulb's run takes 1.05-1.13 times as long filmed
+costs 20-27 ms here, so the bulb's run took 1.4-3.1 s longer filmed, 1.05-1.17 times as long
 (``benchmarks/film_speed.py``); at 0.25 s and 240 pictures it took 17 s longer."""
 
 
