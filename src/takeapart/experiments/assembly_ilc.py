@@ -348,20 +348,15 @@ def _trial(
 def _trial_camera(robot: Robot, trial: int) -> Any:
     """A :class:`~takeapart.worlds.sim.render.FilmCamera` on a trial's robot, its pictures captioned with
     the time and the contact force; InputError if the robot is not the simulated Panda."""
-    from takeapart.worlds.sim.panda import PandaRobot
     from takeapart.worlds.sim.render import MOTION_FILM, FilmCamera
-
-    if not isinstance(robot, PandaRobot):
-        raise InputError(
-            f"trial {trial}: a film is made on the simulated Panda only, not {type(robot).__name__}"
-        )
 
     def caption(clock: float) -> str:
         force = float(np.linalg.norm(robot.state().force))
         return f"assembly, trial {trial}   {clock:5.1f} s   |F| {force:5.1f} N"
 
     # pictures at the GIF's own size, not scaled down from the demo's frames: the caption stays legible
-    return FilmCamera(robot, dataclasses.replace(MOTION_FILM, size=(320, 240), width=None), caption)
+    settings = dataclasses.replace(MOTION_FILM, size=(320, 240), width=None)
+    return FilmCamera(robot, settings, caption)  # type: ignore[arg-type]  # checked there
 
 
 TRACE_PERIOD = 0.02

@@ -320,11 +320,14 @@ def learn_run(
     greedy_lengths: list[int] = []
     shortest: list[int] = []
     roll_out = [1]  # the roll-out under way, for the film's captions
-    camera = (
-        _film_camera(robot, task.name, lambda t: f"roll-out {roll_out[0]}/{episodes}   {t:6.1f} s")
-        if film
-        else None
-    )
+    camera = None
+    if film:
+        from takeapart.worlds.sim.render import LEARNING_FILM, FilmCamera
+
+        def caption(clock: float) -> str:
+            return f"roll-out {roll_out[0]}/{episodes}   {clock:6.1f} s"
+
+        camera = FilmCamera(robot, LEARNING_FILM, caption)  # type: ignore[arg-type]  # checked there
 
     def after(i: int, st: EpisodeStats) -> None:
         greedy_lengths.append(greedy_length(learner))
@@ -402,17 +405,6 @@ def learn_run(
         film=film_gif,
         film_speed=film_speed,
     )
-
-
-def _film_camera(robot: Robot, task: str, caption: Callable[[float], str]) -> Any:
-    """A :class:`~takeapart.worlds.sim.render.FilmCamera` on ``robot`` at the learning's pace;
-    InputError if it is not the simulated Panda."""
-    from takeapart.worlds.sim.panda import PandaRobot
-    from takeapart.worlds.sim.render import LEARNING_FILM, FilmCamera
-
-    if not isinstance(robot, PandaRobot):
-        raise InputError(f"a film of {task!r} is made on the simulated Panda only (world 'sim')")
-    return FilmCamera(robot, LEARNING_FILM, caption)
 
 
 class _QueueReporter:

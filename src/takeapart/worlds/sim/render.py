@@ -262,6 +262,12 @@ class FilmCamera:
     def __init__(
         self, robot: PandaRobot, settings: FilmSettings, caption: Callable[[float], str] | None = None
     ) -> None:
+        from takeapart.worlds.sim.panda import PandaRobot
+
+        if not isinstance(robot, PandaRobot):
+            raise InputError(
+                f"a film is made on the simulated Panda only (PandaRobot), not {type(robot).__name__}"
+            )
         if robot.watcher is not None:
             raise ValueError("FilmCamera: the robot is watched already (one camera a robot at a time)")
         self.robot = robot
