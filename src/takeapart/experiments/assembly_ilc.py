@@ -943,7 +943,7 @@ def run_assembly_from_skill(
             folder / "forces.png": figure_bytes(forces, dpi=110),
             folder / "exceptions.png": figure_bytes(exceptions, dpi=110),
             folder / "summary.json": json_bytes(summary),
-            **({folder / FILM_FILE: filmed.film} if filmed is not None and filmed.film is not None else {}),
+            **({folder / FILM_FILE: filmed.film} if filmed is not None and filmed.film else {}),
         },
         remove=() if filmed is not None else (folder / FILM_FILE,),
     )

@@ -179,9 +179,9 @@ class Film:
         return list(self._final)
 
     @property
-    def finished(self) -> list[NDArray[np.uint8]] | None:
-        """The pictures :meth:`finish` gave, or None before."""
-        return None if self._final is None else list(self._final)
+    def finished(self) -> bool:
+        """Whether :meth:`finish` has taken the last picture."""
+        return self._final is not None
 
 
 def _rgb_image(image: object, where: str) -> NDArray[np.uint8]:
@@ -290,7 +290,7 @@ class FilmCamera:
     def pictures(self) -> list[NDArray[np.uint8]]:
         """The film's pictures, the last of the pose now (:meth:`Film.finish`; the same ones when asked
         again, after :meth:`close` too)."""
-        if self._closed and self.film.finished is None:
+        if self._closed and not self.film.finished:
             raise ValueError("FilmCamera: closed before its pictures were taken; take them before it closes")
         return self.film.finish()
 
