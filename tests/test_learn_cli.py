@@ -156,6 +156,37 @@ def test_a_filmed_run_is_the_same_run_with_its_film(panda_run: Path, tmp_path: P
     assert not (tmp_path / "rollouts.gif").exists()
 
 
+def test_a_run_resumed_from_its_skill_is_the_run_gone_on(panda_run: Path, tmp_path: Path) -> None:
+    """One roll-out, then --resume for one more: the skill and summary of the two-roll-out run."""
+    first, second = tmp_path / "first", tmp_path / "second"
+    proc = _learn("bulb", "--runs", "1", "--episodes", "1", "--seed", "3", "--out", str(first))
+    assert proc.returncode == 0, proc.stderr
+    proc = _learn("bulb", "--resume", str(first), "--episodes", "1", "--out", str(second))
+    assert proc.returncode == 0, proc.stderr
+    assert "1 runs x 2 roll-outs, seed 3, went on after roll-out 1" in proc.stdout
+    assert (second / "skill.json").read_bytes() == (panda_run / "skill.json").read_bytes()
+    summary = json.loads((second / "summary.json").read_text())
+    plain = json.loads((panda_run / "summary.json").read_text())
+    assert summary.pop("resumed_after") == 1
+    del summary["wall_time_s"], plain["wall_time_s"]
+    assert summary == plain
+    # going on in place replaces the folder's results, all together
+    proc = _learn("bulb", "--resume", str(second), "--episodes", "1", "--out", str(second))
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads((second / "summary.json").read_text())["episodes"] == 3
+    assert len(load_skill(second).run.roll_outs) == 3
+    refusals = {
+        "--runs": "--runs 2: --resume goes on with the skill's one run; expected --runs 1",
+        "--seed": "--seed 4: --resume goes on with the skill's random streams (seed 3); leave --seed out",
+        "--world": "--world pointmass: the skill was learned in world 'sim'; expected --world sim",
+    }
+    for flag, value in (("--runs", "2"), ("--seed", "4"), ("--world", "pointmass")):
+        proc = _learn("bulb", "--resume", str(first), flag, value, "--out", str(tmp_path / "refused"))
+        assert proc.returncode == 2
+        assert proc.stderr.strip() == f"takeapart learn: error: {refusals[flag]}"
+    assert not (tmp_path / "refused").exists()
+
+
 def test_a_film_is_refused_off_the_simulated_panda(tmp_path: Path) -> None:
     proc = _learn("bulb", "--world", "pointmass", "--film", "--out", str(tmp_path))
     assert proc.returncode == 2

@@ -114,3 +114,22 @@ def test_show_tells_the_assembly_settings_kept_from_the_task_file(
     assert printed["ilc_config"] == {"gain": 0.3}
     assert main(["show", str(skill_file)]) == 0
     assert "of its task file" not in capsys.readouterr().out
+
+
+def test_show_tells_the_roll_outs_of_a_run_that_can_go_on(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from takeapart.experiments.disassembly_learning import learn_task
+    from takeapart.tasks import load_task
+
+    results = learn_task(load_task("bulb"), runs=1, episodes=2, seed=0, world="pointmass")
+    path = save_skill(results.runs[0].skill, tmp_path)
+    assert main(["show", str(path)]) == 0
+    actions = " ".join(str(n) for n in results.runs[0].actions)
+    sim_time = results.runs[0].sim_time
+    assert capsys.readouterr().out.splitlines()[-1] == (
+        f"learned in 2 roll-outs ({actions} actions; {sim_time:.1f} s of robot time); "
+        "'takeapart learn TASK --resume SKILL' goes on with them"
+    )
+    assert main(["show", str(path), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["run"]["roll_outs"] == 2

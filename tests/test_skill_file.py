@@ -69,8 +69,8 @@ def test_assembly_settings_are_kept(skill: Skill, tmp_path: Path) -> None:
     assert back.ilc_config == {"gain": 0.3}
     assert isinstance(back.assembly_config["max_retries"], int)
     document = json.loads(path.read_text())
-    assert document["version"] == VERSION == 2
-    del document["skill"]["assembly_config"], document["skill"]["ilc_config"]
+    assert document["version"] == VERSION == 3
+    del document["skill"]["assembly_config"], document["skill"]["ilc_config"], document["skill"]["run"]
     document["version"] = 1
     document["sha256"] = _checksum(document["skill"])
     old = tmp_path / "version1.json"

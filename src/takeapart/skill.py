@@ -38,7 +38,7 @@ from takeapart.errors import InputError, SkillFileError
 from takeapart.geometry import Pose
 from takeapart.io import write_bytes_atomic
 from takeapart.learning.graph import Codec, DisassemblyGraph
-from takeapart.learning.hierarchical import MAX_Q
+from takeapart.learning.hierarchical import MAX_Q, EpisodeStats
 from takeapart.learning.protocol import StateKind
 from takeapart.learning.sarsa import QTable
 from takeapart.primitives import PrimitiveInputError
@@ -51,9 +51,10 @@ if TYPE_CHECKING:
 
 FORMAT = "takeapart-skill"
 """The ``format`` field of every skill file."""
-VERSION = 2
+VERSION = 3
 """The newest format version this code writes and reads. Version 2 added the assembly settings of the
-task (``assembly_config``, ``ilc_config``); a version-1 file is read with none."""
+task (``assembly_config``, ``ilc_config``), version 3 the learning run's state (``run``, for ``takeapart
+learn --resume``); an older file is read with none."""
 SKILL_FILE = "skill.json"
 """The skill's file name inside a results folder (``takeapart learn --out DIR``)."""
 
@@ -70,6 +71,12 @@ def _encode_arrays(obj: Any) -> Any:
     if isinstance(obj, np.generic):
         return obj.item()
     return obj
+
+
+def plain_data(value: Any) -> Any:
+    """``value`` as a skill file holds it and gives it back: tuples as lists, arrays encoded, numpy
+    numbers as Python ones (for comparing settings with a skill's)."""
+    return json.loads(json.dumps(_encode_arrays(value)))
 
 
 _DTYPES = ("float64", "int64", "bool")
@@ -108,6 +115,116 @@ EDGE_CODEC: Codec[Pose, Direction, RecordedEdge] = Codec(
 """Plain data for a graph learned by the compliant explorer."""
 
 
+def random_stream_data(rng: np.random.Generator) -> dict[str, Any]:
+    """The state of a random stream (numpy's default PCG64) as plain data: its 128-bit numbers as
+    decimal strings, which JSON readers of every language keep exactly."""
+    state = rng.bit_generator.state
+    if state.get("bit_generator") != "PCG64":
+        raise InputError(
+            f"a random stream of {state.get('bit_generator')!r}: expected numpy's default PCG64 "
+            "(np.random.default_rng)"
+        )
+    inner = state["state"]
+    return {
+        "bit_generator": "PCG64",
+        "state": str(inner["state"]),
+        "inc": str(inner["inc"]),
+        "has_uint32": int(state["has_uint32"]),
+        "uinteger": str(state["uinteger"]),
+    }
+
+
+def restore_random_stream(rng: np.random.Generator, data: Any, where: str = "random stream") -> None:
+    """Set ``rng`` (a PCG64 generator) to the state of :func:`random_stream_data`; InputError naming
+    ``where`` if ``data`` is not one."""
+    keys = ("bit_generator", "state", "inc", "has_uint32", "uinteger")
+    if not isinstance(data, Mapping) or sorted(data) != sorted(keys) or data["bit_generator"] != "PCG64":
+        raise InputError(f"{where}: {data!r:.80}, expected a PCG64 state with keys {', '.join(keys)}")
+    try:
+        numbers = {k: int(data[k]) for k in ("state", "inc", "uinteger")}
+    except (TypeError, ValueError):
+        raise InputError(f"{where}: state, inc and uinteger must be integers written as strings") from None
+    if not all(isinstance(data[k], str) for k in numbers) or data["has_uint32"] not in (0, 1):
+        raise InputError(f"{where}: expected state, inc, uinteger as strings and has_uint32 0 or 1")
+    if not all(0 <= v < 2**128 for v in numbers.values()) or numbers["inc"] % 2 == 0:
+        raise InputError(f"{where}: expected 128-bit numbers and an odd increment (a PCG64 state)")
+    rng.bit_generator.state = {
+        "bit_generator": "PCG64",
+        "state": {"state": numbers["state"], "inc": numbers["inc"]},
+        "has_uint32": int(data["has_uint32"]),
+        "uinteger": numbers["uinteger"],
+    }
+
+
+RANDOM_STREAMS = ("learner", "explorer", "robot")
+"""The random streams of a learning run: the learner's ε-greedy choices, the explorer's probe
+directions and the robot's sensor noise (None for a robot that has no ``noise_rng``)."""
+
+
+@dataclass(frozen=True)
+class RunState:
+    """Where the learning run of a skill stood after its last roll-out: with the skill's graph and Q
+    table, all it takes to go on learning exactly as the run would have gone on (``takeapart learn
+    --resume``: three roll-outs and then three more give the skill of six at once)."""
+
+    roll_outs: tuple[EpisodeStats, ...]
+    """Every roll-out so far, the first first."""
+    greedy_path_lengths: tuple[int, ...]
+    """The greedy path's steps after each roll-out (-1: not to the target)."""
+    shortest_path_lengths: tuple[int, ...]
+    """A shortest path's steps in the graph known after each roll-out (-1: no target known)."""
+    explorer: dict[str, Any]
+    """The explorer's tallies and filter (:meth:`~takeapart.control.explorer.CompliantExplorer.
+    run_state`)."""
+    random_streams: dict[str, dict[str, Any] | None]
+    """The state of each of :data:`RANDOM_STREAMS` (:func:`random_stream_data`)."""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "roll_outs": [st.to_dict() for st in self.roll_outs],
+            "greedy_path_lengths": list(self.greedy_path_lengths),
+            "shortest_path_lengths": list(self.shortest_path_lengths),
+            "explorer": dict(self.explorer),
+            "random_streams": dict(self.random_streams),
+        }
+
+    @classmethod
+    def from_dict(cls, data: Any) -> RunState:
+        """Inverse of :meth:`to_dict`; InputError naming the entry (``entry 'run': ...``)."""
+        from takeapart.control.explorer import check_run_state
+
+        where = "entry 'run'"
+        keys = ("roll_outs", "greedy_path_lengths", "shortest_path_lengths", "explorer", "random_streams")
+        if not isinstance(data, Mapping) or sorted(data) != sorted(keys):
+            got = sorted(data) if isinstance(data, Mapping) else type(data).__name__
+            raise InputError(f"{where}: {got}, expected a mapping with keys {', '.join(keys)}")
+        roll_outs = data["roll_outs"]
+        if not isinstance(roll_outs, list) or not roll_outs:
+            raise InputError(f"{where}.roll_outs: expected a list of the run's roll-outs")
+        stats = tuple(EpisodeStats.from_dict(d, f"{where}.roll_outs[{i}]") for i, d in enumerate(roll_outs))
+        lengths = []
+        for name in ("greedy_path_lengths", "shortest_path_lengths"):
+            value = data[name]
+            ok = isinstance(value, list) and all(
+                isinstance(v, int) and not isinstance(v, bool) and v >= -1 for v in value
+            )
+            if not ok or len(value) != len(stats):
+                raise InputError(f"{where}.{name}: expected {len(stats)} integers >= -1, one per roll-out")
+            lengths.append(tuple(value))
+        try:
+            check_run_state(data["explorer"])
+        except InputError as exc:
+            raise InputError(f"{where}: {exc}") from None
+        streams = data["random_streams"]
+        if not isinstance(streams, Mapping) or sorted(streams) != sorted(RANDOM_STREAMS):
+            raise InputError(f"{where}.random_streams: expected the keys {', '.join(RANDOM_STREAMS)}")
+        for name in RANDOM_STREAMS:  # each checked by setting a scratch generator to it
+            if streams[name] is not None or name != "robot":
+                scratch = np.random.default_rng()
+                restore_random_stream(scratch, streams[name], f"{where}.random_streams.{name}")
+        return cls(stats, lengths[0], lengths[1], dict(data["explorer"]), dict(streams))
+
+
 @dataclass(frozen=True)
 class Skill:
     """A learned disassembly (and, once assembled, its ILC correction)."""
@@ -137,6 +254,9 @@ class Skill:
     ilc_config: dict[str, Any] = field(default_factory=dict)
     """The ``[ilc]`` keys of that task file (``ILCConfig``): the settings of its first ILC correction,
     changed from the defaults (a stored correction keeps its own)."""
+    run: RunState | None = field(default=None, repr=False)
+    """The learning run's state after its last roll-out, to go on learning from (None in a skill of
+    format 2 or older, and in one that was assembled: its ILC correction belongs to this graph)."""
 
     def greedy_edges(self) -> list[RecordedEdge]:
         """The edges of the greedy disassembly path, start → target.
@@ -172,8 +292,9 @@ class Skill:
         )
 
     def with_ilc(self, ilc: dict[str, Any]) -> Skill:
-        """A copy holding the ILC correction ``ilc``."""
-        return dataclasses.replace(self, ilc=ilc)
+        """A copy holding the ILC correction ``ilc``, without the run state: the correction belongs to
+        this greedy path, which learning on could change."""
+        return dataclasses.replace(self, ilc=ilc, run=None)
 
     def to_dict(self) -> dict[str, Any]:
         """The file's content (without format header and checksum)."""
@@ -191,6 +312,7 @@ class Skill:
             "assembly_config": dict(self.assembly_config),
             "ilc_config": dict(self.ilc_config),
             "states": {kind.value: sum(s.kind is kind for s in self.graph.states) for kind in StateKind},
+            "run": None if self.run is None else self.run.to_dict(),
         }
 
     @classmethod
@@ -222,6 +344,7 @@ class Skill:
         except (TypeError, ValueError, AttributeError, PrimitiveInputError) as exc:
             raise InputError(f"entry 'graph': {exc}") from None
         q = QTable.from_dict(_entry(body, "q"))
+        run = None if body.get("run") is None else RunState.from_dict(body["run"])
         greedy = _greedy_path(_entry(body, "greedy_path"))
         if len(q) != len(graph):
             raise InputError("the Q table does not match the graph")
@@ -241,6 +364,7 @@ class Skill:
             ilc=ilc,
             assembly_config=assembly_config,
             ilc_config=ilc_config,
+            run=run,
         )
 
 
@@ -536,8 +660,8 @@ def load_skill(path: str | Path) -> Skill:
 def skill_overview(skill: Skill) -> dict[str, Any]:
     """What a skill holds, as plain data (``takeapart show``): its states with their places in the
     searched DOFs, their actions (direction, where they lead, Q, and the recorded edge's duration and
-    peak wrench), the greedy disassembly, whether an ILC correction is stored, and the assembly
-    settings kept from the task file.
+    peak wrench), the greedy disassembly, whether an ILC correction is stored, the assembly
+    settings kept from the task file, and the run's roll-outs when it can be resumed.
 
     Places are in the object frame: positions in mm, rotations as the rotation vector's components in
     degrees (the bulb's assembled start is the origin, turned by 0°).
@@ -589,6 +713,13 @@ def skill_overview(skill: Skill) -> dict[str, Any]:
         "ilc": None if skill.ilc is None else _ilc_overview(skill.ilc),
         "assembly_config": dict(skill.assembly_config),
         "ilc_config": dict(skill.ilc_config),
+        "run": None
+        if skill.run is None
+        else {
+            "roll_outs": len(skill.run.roll_outs),
+            "actions": [st.actions for st in skill.run.roll_outs],
+            "sim_time_s": round(float(skill.run.explorer["sim_time"]), 3),
+        },
     }
 
 
@@ -613,11 +744,12 @@ def skill_from_learner(
     explorer: ExplorerConfig,
     extra: Mapping[str, Any] | None = None,
     scene_params: Any = None,
+    run: RunState | None = None,
 ) -> Skill:
     """The skill a :class:`~takeapart.learning.hierarchical.HierarchicalLearner` over the compliant
     explorer has learned on ``task`` (a :class:`~takeapart.tasks.Task`); ``scene_params`` are the
     parameters of the scene the run really used (e.g. with the maze's drawn start cell), by default
-    the task's.
+    the task's; ``run`` the run's state, to resume it from the skill.
 
     A snapshot: the graph and Q table are copied, so a learner that learns on does not change the
     skill. The task's safety limits (``force_limit``, ``torque_limit``) go into its ``learning``
@@ -658,4 +790,5 @@ def skill_from_learner(
         learning=learning,
         assembly_config={k: v for k, v in task.assembly.items() if k not in SAFETY_LIMITS},
         ilc_config=dict(task.ilc),
+        run=run,
     )

@@ -5,6 +5,10 @@ writes into ``--out``: ``skill.json`` (the first run's skill, for ``takeapart as
 ``summary.json`` (keys in :func:`takeapart.experiments.disassembly_learning.summary_from_results`),
 ``learning.png`` (Fig. 5 bottom) and ``graph.png`` (Fig. 5 top / Fig. 4), with ``--film`` also
 ``rollouts.gif`` (run 0's roll-outs, animated), and prints a short table.
+
+``--resume SKILL`` goes on with the one run of a skill ``learn`` wrote, for ``--episodes`` more
+roll-outs, from the graph, Q table, random streams and tallies the skill keeps: the results are those
+the run would have given had it gone on (a real robot's learning, stopped and taken up again).
 """
 
 from __future__ import annotations
@@ -61,6 +65,14 @@ def add_parser(subparsers: Any) -> None:
         help="also film run 0's roll-outs offscreen into rollouts.gif (world sim; its run is unchanged)",
     )
     parser.add_argument(
+        "--resume",
+        type=path_text,
+        default=None,
+        metavar="SKILL",
+        help="go on learning the run of SKILL (a skill file or a learn --out folder) for --episodes more "
+        "roll-outs: as if its run had gone on (its seed, start and random streams; TASK must be its task)",
+    )
+    parser.add_argument(
         "--out",
         type=path_of,
         default=DEFAULT_OUT,
@@ -83,6 +95,27 @@ def run(args: argparse.Namespace) -> int:
     episodes = task.run.episodes if args.episodes is None else args.episodes
     seed = task.run.seed if args.seed is None else args.seed
     jobs = default_jobs(args.runs) if args.jobs is None else args.jobs
+    resume, source = None, None
+    if args.resume is not None:
+        from takeapart.experiments.disassembly_learning import check_resumable
+        from takeapart.skill import load_skill, skill_path
+
+        source = str(skill_path(args.resume))
+        resume = load_skill(args.resume)
+        check_resumable(task, resume, args.world, source)
+        if args.runs != 1:
+            raise InputError(
+                f"--runs {args.runs}: --resume goes on with the skill's one run; expected --runs 1"
+            )
+        if args.seed is not None and args.seed != resume.learning["seed"]:
+            raise InputError(
+                f"--seed {args.seed}: --resume goes on with the skill's random streams (seed "
+                f"{resume.learning['seed']}); leave --seed out"
+            )
+        seed, jobs = resume.learning["seed"], 1
+        assert resume.run is not None  # check_resumable
+        done = len(resume.run.roll_outs)
+        require_at_most({"--episodes (with the skill's roll-outs)": (done + episodes, MAX_EPISODES)})
     require_at_least(1, {"--episodes": episodes, "--runs": args.runs, "--jobs": jobs})
     require_at_most(
         {"--episodes": (episodes, MAX_EPISODES), "--runs": (args.runs, MAX_RUNS), "--jobs": (jobs, MAX_JOBS)}
@@ -107,6 +140,8 @@ def run(args: argparse.Namespace) -> int:
             progress=lambda _r: runs_bar.update(1),
             on_episode=lambda _i, _st: episodes_bar.update(1),
             film=args.film,
+            resume=resume,
+            resume_source=source or "",
         )
     finally:
         episodes_bar.close()
@@ -141,9 +176,10 @@ def run(args: argparse.Namespace) -> int:
 
 def _print_table(summary: dict[str, Any], out: Path) -> None:
     runs = summary["runs"]
+    resumed = f", went on after roll-out {summary['resumed_after']}" if "resumed_after" in summary else ""
     print(
         f"{summary['task']} ({summary['world']}): {runs} runs x {summary['episodes']} roll-outs, "
-        f"seed {summary['seed']}"
+        f"seed {summary['seed']}{resumed}"
     )
     print(
         "run  states  kinds                              success  greedy  optimal-after  peak N"

@@ -92,6 +92,13 @@ def overview_lines(o: dict[str, Any]) -> list[str]:
         )
     else:
         lines.append("greedy disassembly: none (the greedy policy does not reach the target)")
+    run = o.get("run")
+    if run is not None:
+        actions = " ".join(str(n) for n in run["actions"])
+        lines.append(
+            f"learned in {run['roll_outs']} roll-outs ({actions} actions; {run['sim_time_s']:.1f} s of "
+            "robot time); 'takeapart learn TASK --resume SKILL' goes on with them"
+        )
     for table in ("assembly", "ilc"):
         given = o[f"{table}_config"]
         if given:

@@ -59,9 +59,10 @@ filters 3-D positions; here the filtered vector mixes metres and radians (the bu
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -97,6 +98,7 @@ __all__ = [
     "CompliantExplorer",
     "ExplorerConfig",
     "SafetyLimitError",
+    "check_run_state",
     "describe_direction",
     "filter_tangent",
     "probe_directions",
@@ -202,6 +204,31 @@ class _Plan:
     frames_p: list[FloatArray]
     frames_o: list[FloatArray]
     stiffness: list[FloatArray]
+
+
+_RUN_COUNTS = ("resets", "retraced_returns", "steps")
+_RUN_NUMBERS = ("peak_force", "peak_torque", "sim_time")
+_RUN_VECTORS = ("filtered_force", "filtered_torque")
+
+
+def check_run_state(state: Any) -> None:
+    """Refuse what is not a :meth:`CompliantExplorer.run_state` (InputError naming the key)."""
+    if not isinstance(state, Mapping):
+        raise InputError(f"explorer run state: {type(state).__name__}, expected a mapping")
+    keys = (*_RUN_COUNTS, *_RUN_NUMBERS, *_RUN_VECTORS)
+    if sorted(state) != sorted(keys):
+        raise InputError(f"explorer run state: keys {sorted(state)}, expected {sorted(keys)}")
+    for k in _RUN_COUNTS:
+        if isinstance(state[k], bool) or not isinstance(state[k], int) or state[k] < 0:
+            raise InputError(f"explorer run state: {k} = {state[k]!r}, expected a count >= 0")
+    for k in _RUN_NUMBERS:
+        if not (is_real(state[k]) and 0.0 <= state[k] < math.inf):
+            raise InputError(f"explorer run state: {k} = {state[k]!r}, expected a finite number >= 0")
+    for k in _RUN_VECTORS:
+        v = state[k]
+        finite = isinstance(v, list | tuple) and all(is_real(x) and math.isfinite(x) for x in v)
+        if not (finite and len(v) == 3):
+            raise InputError(f"explorer run state: {k} = {v!r:.60}, expected 3 finite numbers")
 
 
 class CompliantExplorer:
@@ -438,6 +465,37 @@ class CompliantExplorer:
             return None
         dirs, _, _ = self._probe(None)
         return dirs
+
+    def run_state(self) -> dict[str, Any]:
+        """What the explorer carries from one roll-out into the next, as plain data: its tallies
+        (resets, returns, peaks, time stepped) and the wrench filter's state. With :attr:`rng`'s
+        state and the learned graph it is all a run needs to go on later exactly as it would have
+        gone on now (``takeapart learn --resume``): a roll-out begins at the start, where
+        :meth:`reset` (or the return along the path) sets everything else afresh. The explorer's
+        random stream is not in it (the caller keeps every stream of a run the same way)."""
+        return {
+            "resets": self.resets,
+            "retraced_returns": self.retraced_returns,
+            "peak_force": self.peak_force,
+            "peak_torque": self.peak_torque,
+            "sim_time": self.sim_time,
+            "steps": self._steps,
+            "filtered_force": self._lp_f.tolist(),
+            "filtered_torque": self._lp_m.tolist(),
+        }
+
+    def restore_run_state(self, state: Mapping[str, Any]) -> None:
+        """Go on from a :meth:`run_state` (before the first :meth:`reset` of a resumed run).
+
+        Raises:
+            InputError: a key is missing or its value is not what :meth:`run_state` gives
+                (:func:`check_run_state`).
+        """
+        check_run_state(state)
+        self.resets, self.retraced_returns, self._steps = (int(state[k]) for k in _RUN_COUNTS)
+        self.peak_force, self.peak_torque, self.sim_time = (float(state[k]) for k in _RUN_NUMBERS)
+        self._lp_f[:] = state["filtered_force"]
+        self._lp_m[:] = state["filtered_torque"]
 
     def same_place(self, a: Pose, b: Pose) -> bool:
         """Whether two poses are one key state (method.md §2: within the place tolerances)."""

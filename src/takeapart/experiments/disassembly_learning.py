@@ -17,6 +17,7 @@ Everything returned is data; :mod:`takeapart.experiments.learning_plots` draws i
 from __future__ import annotations
 
 import contextlib
+import copy
 import dataclasses
 import time
 from collections import deque
@@ -36,6 +37,7 @@ from takeapart.learning.graph import DisassemblyGraph
 from takeapart.learning.hierarchical import EpisodeStats, HierarchicalLearner
 from takeapart.learning.protocol import StateKind
 from takeapart.scenes import SceneKind, register_scene, scene_kind
+from takeapart.tasks import SAFETY_LIMITS
 
 __all__ = [
     "WORLDS",
@@ -130,6 +132,8 @@ class LearningResults:
     runs: tuple[RunResult, ...]
     free_space: Any = field(default=None, repr=False, compare=False)
     """The scene's free-space description of the first run (for the picture)."""
+    resumed_after: int = 0
+    """Roll-outs the run had made before this call, when it went on from a skill (``resume``)."""
 
     def actions(self) -> NDArray[np.float64]:
         """(runs, episodes) high-level actions per roll-out."""
@@ -296,9 +300,15 @@ def learn_run(
     experiment_seed: int | None = None,
     scene_entry: SceneKind | None = None,
     film: bool = False,
+    resume: Any = None,
 ) -> RunResult:
     """One learning run of ``task`` (a :class:`~takeapart.tasks.Task`): Algorithm 1 for ``episodes``
     roll-outs on a fresh robot; the same seed gives the same run.
+
+    ``resume``: a :class:`~takeapart.skill.Skill` with its run state (:attr:`~takeapart.skill.Skill.
+    run`, checked by :func:`check_resumable`) to go on from: its graph, Q table, random streams and
+    tallies, for ``episodes`` more roll-outs. The result is that of one run of all the roll-outs (the
+    seed and start cell are the skill's; the wall time is this call's).
 
     ``film``: also film the run's roll-outs, offscreen, into :attr:`RunResult.film` (the simulated
     Panda only; the pictures are taken between steps and change nothing of the run).
@@ -308,36 +318,59 @@ def learn_run(
     :func:`~takeapart.scenes.register_scene` in the process that started it)."""
     if scene_entry is not None:
         register_scene(task.task.scene, scene_entry, replace=True)
+    if resume is not None:
+        check_resumable(task, resume, world, "the skill")
     wall0 = time.perf_counter()
     robot_seed, explorer_seed, learner_seed = (
         int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(3)
     )
     robot, _ = build_robot(task, world, start_cell=start_cell, seed=robot_seed)
     explorer = build_explorer(task, robot, np.random.default_rng(explorer_seed))
-    learner: HierarchicalLearner[Pose, tuple[float, ...], RecordedEdge] = HierarchicalLearner(
-        explorer, task.learning, np.random.default_rng(learner_seed)
-    )
+    learner: HierarchicalLearner[Pose, tuple[float, ...], RecordedEdge]
+    previous: tuple[EpisodeStats, ...] = ()
     greedy_lengths: list[int] = []
     shortest: list[int] = []
-    roll_out = [1]  # the roll-out under way, for the film's captions
+    if resume is None:
+        learner = HierarchicalLearner(explorer, task.learning, np.random.default_rng(learner_seed))
+    else:
+        from takeapart.skill import restore_random_stream
+
+        run_state = resume.run
+        learner = HierarchicalLearner(
+            explorer,
+            task.learning,
+            np.random.default_rng(learner_seed),
+            graph=copy.deepcopy(resume.graph),
+            q=copy.deepcopy(resume.q),
+        )
+        explorer.restore_run_state(run_state.explorer)
+        noise = getattr(robot, "noise_rng", None)
+        for rng, name in ((learner.rng, "learner"), (explorer.rng, "explorer"), (noise, "robot")):
+            if rng is not None and run_state.random_streams[name] is not None:
+                restore_random_stream(rng, run_state.random_streams[name], f"run state: {name}")
+        previous = run_state.roll_outs
+        greedy_lengths = list(run_state.greedy_path_lengths)
+        shortest = list(run_state.shortest_path_lengths)
+    total = len(previous) + episodes
+    roll_out = [len(previous) + 1]  # the roll-out under way, for the film's captions
     camera = None
     if film:
         from takeapart.worlds.sim.render import LEARNING_FILM, FilmCamera
 
         def caption(clock: float) -> str:
-            return f"roll-out {roll_out[0]}/{episodes}   {clock:6.1f} s"
+            return f"roll-out {roll_out[0]}/{total}   {clock:6.1f} s"
 
         camera = FilmCamera(robot, LEARNING_FILM, caption)  # type: ignore[arg-type]  # checked there
 
     def after(i: int, st: EpisodeStats) -> None:
         greedy_lengths.append(greedy_length(learner))
         shortest.append(shortest_path_length(learner.graph))
-        roll_out[0] = min(i + 2, episodes)
+        roll_out[0] = min(len(previous) + i + 2, total)
         if on_episode is not None:
             on_episode(i, st)
 
     try:
-        stats = learner.learn(episodes, callback=after)
+        stats = (*previous, *learner.learn(episodes, callback=after))
         film_gif, film_speed = camera.gif() if camera is not None else (None, None)
     finally:
         if camera is not None:
@@ -367,19 +400,33 @@ def learn_run(
             edges.append((s.id, a.destination, pts))
     skill = None
     if keep_skill:
-        from takeapart.skill import skill_from_learner
+        from takeapart.skill import RunState, random_stream_data, skill_from_learner
 
         extra = {
             "world": world,
             "run_seed": seed,
-            "episodes": episodes,  # what ran, not the task file's default
+            "episodes": total,  # what ran, not the task file's default
         }
         if experiment_seed is not None:
             extra["seed"] = experiment_seed
         params = task.scene
         if start_cell is not None:
             params = dataclasses.replace(params, start_cell=tuple(start_cell))
-        skill = skill_from_learner(task, learner, explorer=task.explorer, extra=extra, scene_params=params)
+        noise = getattr(robot, "noise_rng", None)
+        run_state = RunState(
+            roll_outs=tuple(stats),
+            greedy_path_lengths=tuple(greedy_lengths),
+            shortest_path_lengths=tuple(shortest),
+            explorer=explorer.run_state(),
+            random_streams={
+                "learner": random_stream_data(learner.rng),
+                "explorer": random_stream_data(explorer.rng),
+                "robot": None if noise is None else random_stream_data(noise),
+            },
+        )
+        skill = skill_from_learner(
+            task, learner, explorer=task.explorer, extra=extra, scene_params=params, run=run_state
+        )
     return RunResult(
         index=index,
         seed=seed,
@@ -445,6 +492,57 @@ def _episode_relay(
             thread.join()
 
 
+def check_resumable(task: Any, skill: Any, world: str, source: str) -> None:
+    """Refuse (InputError, naming ``source``, the skill's file) to go on learning ``skill`` with
+    ``task`` in ``world`` unless the run can go on as it began: the skill holds its run state, and the
+    task gives the scene, search, explorer and learning settings it was learned with (a start cell the
+    task leaves open is the skill's). The task's ``[assembly]`` and ``[ilc]`` may differ."""
+    from takeapart.skill import plain_data as _plain
+
+    if skill.run is None:
+        raise InputError(
+            f"{source}: the skill holds no run state to go on from (it was assembled, or written by a "
+            "takeapart older than skill format 3); learn anew, or resume the skill 'takeapart learn' wrote"
+        )
+    learned_in = skill.learning.get("world")
+    if learned_in != world:
+        raise InputError(
+            f"--world {world}: the skill was learned in world {learned_in!r}; expected --world {learned_in}"
+        )
+    differences = []
+    if skill.scene != task.task.scene:
+        differences.append(f"[task] scene = {task.task.scene!r}, the skill's {skill.scene!r}")
+    if tuple(skill.search) != tuple(task.task.search):
+        differences.append(f"[task] search = {list(task.task.search)}, the skill's {list(skill.search)}")
+    for name in SAFETY_LIMITS:
+        given, learned = getattr(task.task, name), skill.learning.get(name)
+        if _plain(given) != _plain(learned):
+            differences.append(f"[task] {name} = {given!r}, the skill's {learned!r}")
+    if not differences:
+        tables = (
+            ("scene", dataclasses.asdict(task.scene), skill.scene_params),
+            ("explorer", dataclasses.asdict(task.explorer), dataclasses.asdict(skill.explorer)),
+            ("learning", dataclasses.asdict(task.learning), skill.learning),
+        )
+        for table, given_table, learned_table in tables:
+            for name, given in given_table.items():
+                learned = learned_table.get(name)
+                if table == "scene" and name == "start_cell" and given is None:
+                    continue  # the run's drawn start, kept in the skill
+                if _plain(given) != _plain(learned):
+                    differences.append(f"[{table}] {name} = {given!r}, the skill's {learned!r}")
+    if differences:
+        more = f" (and {len(differences) - 1} more)" if len(differences) > 1 else ""
+        raise InputError(
+            f"{source}: learned with other settings than {task.source} gives: {differences[0]}{more}; "
+            "expected the task the skill was learned on"
+        )
+    for name in ("run_seed", "seed"):
+        value = skill.learning.get(name)
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise InputError(f"{source}: entry 'learning': {name} = {value!r}, expected an integer >= 0")
+
+
 def learn_task(
     task: Any,
     *,
@@ -456,10 +554,16 @@ def learn_task(
     progress: Callable[[RunResult], None] | None = None,
     on_episode: Callable[[int, EpisodeStats], None] | None = None,
     film: bool = False,
+    resume: Any = None,
+    resume_source: str = "the skill",
 ) -> LearningResults:
     """``runs`` independent learning runs of ``task``, ``jobs`` processes at a time (joblib).
 
     ``film``: film run 0's roll-outs (:attr:`RunResult.film`; the simulated Panda only).
+
+    ``resume``: a skill (from ``resume_source``) whose run goes on for ``episodes`` more roll-outs, as
+    one run (``runs`` 1) of its own seed (``seed`` must be the skill's experiment seed) from its start
+    cell; refused unless :func:`check_resumable`. The results are those of the whole run.
 
     ``progress`` is called with each finished run (in order); ``on_episode`` after each roll-out of any
     run (with ``jobs > 1`` from a thread of this process, as the workers report them, in no set order).
@@ -478,7 +582,16 @@ def learn_task(
         raise InputError(
             f"a film of {task.name!r} is made on the simulated Panda only (world 'sim'), not {world!r}"
         )
+    if resume is not None:
+        check_resumable(task, resume, world, resume_source)
+        if runs != 1 or seed != resume.learning["seed"]:
+            raise InputError(
+                f"resuming {resume_source}: runs = {runs}, seed = {seed}; expected the one run of the skill, "
+                f"runs = 1 and its seed, {resume.learning['seed']}"
+            )
     seeds = [int(s.generate_state(1)[0]) for s in np.random.SeedSequence(seed).spawn(runs)]
+    if resume is not None:
+        seeds = [resume.learning["run_seed"]]
     starts: list[tuple[int, int] | None] = [None] * runs
     kind = scene_kind(task.task.scene)
     if world == "pointmass":  # refused here, not in each worker
@@ -491,7 +604,10 @@ def learn_task(
             f"scene {task.task.scene!r} draws its runs' start cells (SceneKind.start_cells), but its "
             f"parameters {type(task.scene).__name__} have no start_cell field; expected one"
         )
-    if start_cells is not None:
+    if start_cells is not None and resume is not None:
+        cell = resume.scene_params.get("start_cell")
+        starts = [None if cell is None else (int(cell[0]), int(cell[1]))]
+    elif start_cells is not None:
         # The task's start cell for every run, else a random one of the scene's per run (the maze: a
         # corridor cell; the layout's S is not used, as `takeapart maze`, whose --start defaults to
         # random). Every such run knows its cell.
@@ -515,13 +631,14 @@ def learn_task(
             film=film and i == 0,
             experiment_seed=seed,
             scene_entry=kind,
+            resume=resume,
         )
         for i in range(runs)
     ]
     results: list[RunResult] = []
     if jobs == 1:
         for kw in calls:
-            r = learn_run(task, on_episode=on_episode, **kw)  # type: ignore[arg-type]
+            r = learn_run(task, on_episode=on_episode, **kw)
             results.append(r)
             if progress is not None:
                 progress(r)
@@ -535,7 +652,10 @@ def learn_task(
                 if progress is not None:
                     progress(r)
     _, free_space = build_robot(task, world, start_cell=starts[0], seed=0)
-    return LearningResults(task.name, task.task.scene, world, episodes, seed, tuple(results), free_space)
+    before = 0 if resume is None else len(resume.run.roll_outs)
+    return LearningResults(
+        task.name, task.task.scene, world, before + episodes, seed, tuple(results), free_space, before
+    )
 
 
 def summary_from_results(results: LearningResults) -> dict[str, Any]:
@@ -568,4 +688,5 @@ def summary_from_results(results: LearningResults) -> dict[str, Any]:
         "start": [list(r.start) for r in runs],
         "statements": [r.statement for r in runs],
         **({"film": {"file": FILM_FILE, "run": 0, "speed": runs[0].film_speed}} if runs[0].film else {}),
+        **({"resumed_after": results.resumed_after} if results.resumed_after else {}),
     }

@@ -26,6 +26,7 @@ brings it back to a known state.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -160,6 +161,36 @@ class EpisodeStats:
     """States discovered during the episode."""
     failures: int
     """Failed motions during the episode."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """The fields as plain data (a skill keeps its run's episodes, to resume it)."""
+        return {**asdict(self), "path": list(self.path)}
+
+    @classmethod
+    def from_dict(cls, data: Any, where: str = "episode") -> EpisodeStats:
+        """Inverse of :meth:`to_dict`; InputError naming ``where`` and the field that is wrong."""
+        if not isinstance(data, dict):
+            raise InputError(f"{where}: {type(data).__name__}, expected a mapping")
+        names = [f.name for f in dataclasses.fields(cls)]
+        if sorted(data) != sorted(names):
+            raise InputError(f"{where}: keys {sorted(data)}, expected {sorted(names)}")
+
+        def count(value: Any) -> bool:
+            return isinstance(value, int) and not isinstance(value, bool) and value >= 0
+
+        for name in ("actions", "moves", "new_states", "failures"):
+            if not count(data[name]):
+                raise InputError(f"{where}.{name}: {data[name]!r}, expected a count >= 0")
+        duration = data["duration"]
+        number = isinstance(duration, int | float) and not isinstance(duration, bool)
+        if not (number and 0 <= duration < math.inf):
+            raise InputError(f"{where}.duration: {duration!r}, expected a finite number >= 0")
+        if not isinstance(data["reached_target"], bool):
+            raise InputError(f"{where}.reached_target: {data['reached_target']!r}, expected true or false")
+        path = data["path"]
+        if not isinstance(path, list) or not all(count(s) for s in path):
+            raise InputError(f"{where}.path: {path!r:.60}, expected a list of state ids")
+        return cls(**{**data, "duration": float(duration), "path": tuple(path)})
 
 
 def _equal(a: object, b: object) -> bool:

@@ -205,6 +205,11 @@ class PointMassRobot:
         """Control period [s]."""
         return self.params.dt
 
+    @property
+    def noise_rng(self) -> np.random.Generator:
+        """The sensor noise's random stream (its state is saved with a run, to resume it exactly)."""
+        return self._rng
+
     def reset(self) -> RobotState:
         """Put the part at the geometry's start, at rest, holding it there stiffly."""
         g = self.geometry

@@ -364,6 +364,11 @@ class PandaRobot:
         """Control period [s] (= the physics step, 1 ms)."""
         return self._dt
 
+    @property
+    def noise_rng(self) -> np.random.Generator:
+        """The sensor noise's random stream (its state is saved with a run, to resume it exactly)."""
+        return self._rng
+
     def place(self, tcp_pose: Pose) -> RobotState:
         """Reset with the TCP at ``tcp_pose`` (:class:`~takeapart.control.robot.Placeable`)."""
         return self.reset(tcp_pose)

@@ -1,0 +1,290 @@
+"""Going on with a learning run from its skill (``learn --resume``): the same run as one that never
+stopped, and clear refusals of what cannot go on (on the point mass: fast, no MuJoCo)."""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from takeapart.control.explorer import check_run_state
+from takeapart.errors import InputError, SkillFileError
+from takeapart.experiments.disassembly_learning import check_resumable, learn_task, summary_from_results
+from takeapart.skill import (
+    Skill,
+    load_skill,
+    random_stream_data,
+    restore_random_stream,
+    save_skill,
+    skill_bytes,
+)
+from takeapart.tasks import task_from_dict
+from takeapart.worlds import pointmass
+
+NOISY_BULB = {
+    "task": {"scene": "bulb", "search": ["z", "rz"]},
+    "learning": {"max_actions": 30},
+    # the state a run carries from one roll-out into the next besides graph, Q and tallies: the wrench
+    # filter's, and (below) the sensor noise's stream
+    "explorer": {"wrench_filter_time": 0.02},
+}
+
+
+def _noisy_point_mass(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The point mass of every run with 0.3 N of sensor noise (its own random stream)."""
+    monkeypatch.setattr(
+        pointmass, "PointMassParams", functools.partial(pointmass.PointMassParams, force_noise=0.3)
+    )
+
+
+def _through_the_file(skill: Skill, folder: Path) -> Skill:
+    return load_skill(save_skill(skill, folder / "skill.json"))
+
+
+def _without_wall_time(results: Any) -> dict[str, Any]:
+    summary = summary_from_results(results)
+    del summary["wall_time_s"]
+    summary.pop("resumed_after", None)
+    return summary
+
+
+@pytest.fixture(scope="module")
+def noisy_runs() -> tuple[Any, Any]:
+    """(3 roll-outs at once, the first 2 of them) of the noisy bulb, seed 5."""
+    with pytest.MonkeyPatch.context() as mp:
+        _noisy_point_mass(mp)
+        task = task_from_dict(NOISY_BULB)
+        whole = learn_task(task, runs=1, episodes=3, seed=5, world="pointmass")
+        part = learn_task(task, runs=1, episodes=2, seed=5, world="pointmass")
+    return whole, part
+
+
+def test_a_resumed_run_is_the_run_that_never_stopped(
+    noisy_runs: tuple[Any, Any], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    whole, part = noisy_runs
+    _noisy_point_mass(monkeypatch)
+    skill = _through_the_file(part.runs[0].skill, tmp_path)
+    assert skill.run is not None
+    assert len(skill.run.roll_outs) == 2
+    rest = learn_task(task_from_dict(NOISY_BULB), runs=1, episodes=1, seed=5, world="pointmass", resume=skill)
+    assert skill_bytes(rest.runs[0].skill) == skill_bytes(whole.runs[0].skill)
+    assert _without_wall_time(rest) == _without_wall_time(whole)
+    assert (rest.episodes, rest.resumed_after) == (3, 2)
+    assert summary_from_results(rest)["resumed_after"] == 2
+    assert "resumed_after" not in summary_from_results(whole)
+
+
+def test_without_the_noise_stream_restored_the_run_would_differ(
+    noisy_runs: tuple[Any, Any], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The test above can fail: a run resumed with the robot's noise stream started afresh instead
+    gives another skill."""
+    whole, part = noisy_runs
+    _noisy_point_mass(monkeypatch)
+    run = part.runs[0].skill.run
+    fresh = random_stream_data(np.random.default_rng(12345))
+    streams = {**run.random_streams, "robot": fresh}
+    skill = dataclasses.replace(part.runs[0].skill, run=dataclasses.replace(run, random_streams=streams))
+    rest = learn_task(task_from_dict(NOISY_BULB), runs=1, episodes=1, seed=5, world="pointmass", resume=skill)
+    assert skill_bytes(rest.runs[0].skill) != skill_bytes(whole.runs[0].skill)
+
+
+def test_a_run_that_returns_along_its_path_begins_again_with_a_reset(tmp_path: Path) -> None:
+    """With ``retrace_to_start`` the part goes back along its path between roll-outs; a resumed run has
+    no path to go back along (the part is wherever the robot was left), so it begins with a reset of
+    the robot, as an operator would put the part back, and goes on from there: one return fewer, one
+    reset more, and the run learns on."""
+    task = task_from_dict({**NOISY_BULB, "explorer": {"retrace_to_start": True}})
+    whole = learn_task(task, runs=1, episodes=3, seed=5, world="pointmass")
+    part = learn_task(task, runs=1, episodes=2, seed=5, world="pointmass")
+    skill = _through_the_file(part.runs[0].skill, tmp_path)
+    rest = learn_task(task, runs=1, episodes=1, seed=5, world="pointmass", resume=skill)
+    w, r = whole.runs[0], rest.runs[0]
+    assert (w.robot_resets, w.retraced_returns) == (1, 2)
+    assert (r.robot_resets, r.retraced_returns) == (2, 1)
+    assert r.actions[:2] == w.actions[:2]
+    assert r.success
+    assert w.success
+
+
+def test_a_maze_run_goes_on_from_its_own_start_cell(tmp_path: Path) -> None:
+    maze = {"task": {"scene": "maze", "search": ["x", "y"]}, "learning": {"max_actions": 4}}
+    task = task_from_dict(maze)  # no start cell: each run draws one from the seed
+    whole = learn_task(task, runs=1, episodes=2, seed=7, world="pointmass")
+    part = learn_task(task, runs=1, episodes=1, seed=7, world="pointmass")
+    skill = _through_the_file(part.runs[0].skill, tmp_path)
+    rest = learn_task(task, runs=1, episodes=1, seed=7, world="pointmass", resume=skill)
+    assert (
+        rest.runs[0].start == whole.runs[0].start == tuple(float(c) for c in skill.scene_params["start_cell"])
+    )
+    assert skill_bytes(rest.runs[0].skill) == skill_bytes(whole.runs[0].skill)
+    assert _without_wall_time(rest) == _without_wall_time(whole)
+
+
+def test_what_cannot_go_on_is_refused_by_name(noisy_runs: tuple[Any, Any]) -> None:
+    _, part = noisy_runs
+    skill = part.runs[0].skill
+    task = task_from_dict(NOISY_BULB)
+    check_resumable(task, skill, "pointmass", "s.json")  # the task it was learned on: fine
+    cases = [
+        (task, skill.with_ilc({}), "pointmass", "s.json: the skill holds no run state to go on from"),
+        (
+            task,
+            skill,
+            "sim",
+            "--world sim: the skill was learned in world 'pointmass'; expected --world pointmass",
+        ),
+        (
+            task_from_dict({**NOISY_BULB, "explorer": {"retrace_to_start": True}}),
+            skill,
+            "pointmass",
+            "s.json: learned with other settings than <task> gives: [explorer] wrench_filter_time = 0.0, "
+            "the skill's 0.02 (and 1 more); expected the task the skill was learned on",
+        ),
+        (
+            task_from_dict({**NOISY_BULB, "learning": {"max_actions": 30, "epsilon": 0.1}}),
+            skill,
+            "pointmass",
+            "[learning] epsilon = 0.1, the skill's 0.05",
+        ),
+        (
+            task_from_dict({**NOISY_BULB, "scene": {"lock_angle_deg": -30.0}}),
+            skill,
+            "pointmass",
+            "[scene] lock_angle_deg = -30.0, the skill's 30.0",
+        ),
+        (
+            task_from_dict(
+                {**NOISY_BULB, "task": {"scene": "bulb", "search": ["z", "rz"], "force_limit": 20}}
+            ),
+            skill,
+            "pointmass",
+            "[task] force_limit = 20.0, the skill's 40.0",
+        ),
+    ]
+    for given, resumed, world, message in cases:
+        with pytest.raises(InputError) as exc:
+            check_resumable(given, resumed, world, "s.json")
+        assert message in str(exc.value)
+    with pytest.raises(InputError, match=r"runs = 2, seed = 5; expected the one run of the skill, runs = 1"):
+        learn_task(task, runs=2, episodes=1, seed=5, world="pointmass", resume=skill)
+    with pytest.raises(InputError, match=r"runs = 1, seed = 6; expected .* and its seed, 5"):
+        learn_task(task, runs=1, episodes=1, seed=6, world="pointmass", resume=skill)
+
+
+def _edited_run(skill: Skill, folder: Path, edit: Any) -> Path:
+    """The skill saved with its ``run`` entry edited in place by ``edit`` and a checksum that matches."""
+    from takeapart.skill import _checksum
+
+    path = save_skill(skill, folder / "edited.json")
+    document = json.loads(path.read_text())
+    edit(document["skill"]["run"])
+    document["sha256"] = _checksum(document["skill"])
+    path.write_text(json.dumps(document))
+    return path
+
+
+BAD_RUNS = [
+    (lambda r: r.pop("explorer"), "entry 'run': ['greedy_path_lengths', 'random_streams', 'roll_outs', "),
+    (lambda r: r.update(roll_outs=[]), "entry 'run'.roll_outs: expected a list of the run's roll-outs"),
+    (
+        lambda r: r["roll_outs"][0].update(actions=-1),
+        "entry 'run'.roll_outs[0].actions: -1, expected a count",
+    ),
+    (
+        lambda r: r["roll_outs"][1].update(reached_target="yes"),
+        "roll_outs[1].reached_target: 'yes', expected",
+    ),
+    (lambda r: r["roll_outs"][0].update(path="0 1"), "entry 'run'.roll_outs[0].path: '0 1', expected a list"),
+    (lambda r: r["greedy_path_lengths"].pop(), "greedy_path_lengths: expected 2 integers >= -1, one per"),
+    (lambda r: r["explorer"].update(sim_time=-1.0), "explorer run state: sim_time = -1.0, expected a finite"),
+    (
+        lambda r: r["explorer"].update(filtered_force=[0.0]),
+        "filtered_force = [0.0], expected 3 finite numbers",
+    ),
+    (
+        lambda r: r["random_streams"].pop("learner"),
+        "random_streams: expected the keys learner, explorer, robot",
+    ),
+    (
+        lambda r: r["random_streams"]["learner"].update(inc="2"),
+        "learner: expected 128-bit numbers and an odd",
+    ),
+    (lambda r: r["random_streams"]["explorer"].update(state=5), "explorer: expected state, inc, uinteger as"),
+    (lambda r: r["random_streams"].update(robot={"bit_generator": "MT19937"}), "robot: {'bit_generator': "),
+]
+
+
+@pytest.mark.parametrize(("edit", "message"), BAD_RUNS, ids=[m[:40] for _, m in BAD_RUNS])
+def test_a_bad_run_state_is_refused_at_load_naming_the_entry(
+    noisy_runs: tuple[Any, Any], tmp_path: Path, edit: Any, message: str
+) -> None:
+    path = _edited_run(noisy_runs[1].runs[0].skill, tmp_path, edit)
+    with pytest.raises(SkillFileError) as exc:
+        load_skill(path)
+    assert str(exc.value).startswith(f"{path}: ")
+    assert message in str(exc.value)
+
+
+def test_a_skill_of_format_2_loads_without_a_run_state_and_is_not_resumed(
+    noisy_runs: tuple[Any, Any], tmp_path: Path
+) -> None:
+    """A skill file of format 2 (no ``run`` entry) is read as before: it can be assembled, and going on
+    with it is refused in one line."""
+    from takeapart.skill import _checksum
+
+    path = save_skill(noisy_runs[1].runs[0].skill, tmp_path / "old.json")
+    document = json.loads(path.read_text())
+    del document["skill"]["run"]
+    document["version"] = 2
+    document["sha256"] = _checksum(document["skill"])
+    path.write_text(json.dumps(document))
+    back = load_skill(path)
+    assert back.run is None
+    assert back.greedy_path == noisy_runs[1].runs[0].skill.greedy_path
+    back.assembly_policy()  # what assembly takes from it
+    with pytest.raises(InputError, match="holds no run state to go on from"):
+        check_resumable(task_from_dict(NOISY_BULB), back, "pointmass", str(path))
+
+
+def test_random_streams_go_on_where_they_stood() -> None:
+    rng = np.random.default_rng(3)
+    rng.random(5)
+    rng.integers(10)  # leaves PCG64's spare 32-bit half (has_uint32) set
+    data = random_stream_data(rng)
+    assert json.loads(json.dumps(data)) == data  # plain data, 128-bit numbers as strings
+    other = np.random.default_rng(99)
+    restore_random_stream(other, data)
+    assert other.random(4).tolist() == rng.random(4).tolist()
+    with pytest.raises(InputError, match="expected numpy's default PCG64"):
+        random_stream_data(np.random.Generator(np.random.MT19937(0)))
+
+
+def test_the_explorer_run_state_is_checked_by_name() -> None:
+    good = {
+        "resets": 2,
+        "retraced_returns": 0,
+        "peak_force": 3.5,
+        "peak_torque": 0.1,
+        "sim_time": 12.0,
+        "steps": 12000,
+        "filtered_force": [0.0, 0.0, 0.0],
+        "filtered_torque": [0.0, 0.0, 0.0],
+    }
+    check_run_state(good)
+    for key, value, message in (
+        ("resets", True, "resets = True, expected a count >= 0"),
+        ("steps", 1.5, "steps = 1.5, expected a count >= 0"),
+        ("peak_force", float("nan"), "peak_force = nan, expected a finite number >= 0"),
+        ("filtered_torque", [0.0, 0.0, float("inf")], "expected 3 finite numbers"),
+    ):
+        with pytest.raises(InputError, match=message.replace("(", r"\(")):
+            check_run_state({**good, key: value})
+    with pytest.raises(InputError, match="keys"):
+        check_run_state({k: v for k, v in good.items() if k != "steps"})
