@@ -242,6 +242,53 @@ def test_an_interrupted_parallel_run_says_so_in_one_line_and_leaves_the_last_res
     assert interrupted  # two runs of 3 roll-outs take ~9 s here: the interrupts come well before
 
 
+def test_an_interrupted_single_run_keeps_its_finished_roll_outs_and_goes_on_from_them(tmp_path: Path) -> None:
+    """Ctrl-C during one run: the results of the roll-outs it finished, as a run of that many would
+    write them (the same skill), status 130 and one line saying how to go on; --resume then goes on
+    to the skill of the run that was never stopped."""
+    import signal
+    import time
+
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "takeapart.cli", "learn", "bulb", "--world", "pointmass"]
+    env = {**os.environ, "MPLBACKEND": "Agg"}
+    kept = 0
+    for delay in (6.0, 10.0, 16.0):  # until an interrupt comes after a roll-out or more (~1-3 s each)
+        proc = interruptible(
+            [*command, "--episodes", "40", "--out", str(out)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            env=env,
+        )
+        time.sleep(delay)
+        proc.send_signal(signal.SIGINT)
+        _, stderr = proc.communicate(timeout=120)
+        assert proc.returncode == 130, stderr
+        lines = [line for line in stderr.splitlines() if not line.startswith("learn bulb: ")]
+        if not (out / "summary.json").exists():  # no roll-out finished yet: nothing written
+            assert lines == ["takeapart learn: interrupted"]
+            continue
+        summary = json.loads((out / "summary.json").read_text())
+        kept = summary["episodes"]
+        assert summary["interrupted_during"] == kept + 1
+        assert lines == [
+            f"takeapart learn: interrupted during roll-out {kept + 1}; wrote the results of roll-outs "
+            f"1-{kept} (go on with 'takeapart learn bulb --resume {out}')"
+        ]
+        break
+    assert kept >= 1
+    same = _learn("bulb", "--world", "pointmass", "--episodes", str(kept), "--out", str(tmp_path / "same"))
+    assert same.returncode == 0, same.stderr
+    assert (out / "skill.json").read_bytes() == (tmp_path / "same" / "skill.json").read_bytes()
+    pointmass = ("--world", "pointmass")
+    gone_on = _learn("bulb", *pointmass, "--resume", str(out), "--episodes", "1", "--out", str(out))
+    assert gone_on.returncode == 0, gone_on.stderr
+    whole = _learn("bulb", *pointmass, "--episodes", str(kept + 1), "--out", str(tmp_path / "whole"))
+    assert whole.returncode == 0, whole.stderr
+    assert (out / "skill.json").read_bytes() == (tmp_path / "whole" / "skill.json").read_bytes()
+    assert "interrupted_during" not in json.loads((out / "summary.json").read_text())
+
+
 def test_a_skill_whose_greedy_policy_does_not_get_out_yet_is_pointed_out(tmp_path: Path) -> None:
     # One roll-out of the maze reaches the exit (success) but leaves ways at 0 beside the way out: the
     # greedy policy is undetermined and assemble refuses the skill; the table alone showed "-1". (Seed

@@ -8,7 +8,9 @@ writes into ``--out``: ``skill.json`` (the first run's skill, for ``takeapart as
 
 ``--resume SKILL`` goes on with the one run of a skill ``learn`` wrote, for ``--episodes`` more
 roll-outs, from the graph, Q table, random streams and tallies the skill keeps: the results are those
-the run would have given had it gone on (a real robot's learning, stopped and taken up again).
+the run would have given had it gone on (a real robot's learning, stopped and taken up again). Ctrl-C
+during a single run writes the results of its finished roll-outs (those of a run of that many) and
+exits with status 130; ``--resume`` goes on from them.
 """
 
 from __future__ import annotations
@@ -171,6 +173,16 @@ def run(args: argparse.Namespace) -> int:
             f"note: {' and '.join(tables)} of {task.source} are the assembly's; the skill keeps them "
             f"for 'takeapart assemble {out}'"
         )
+    if first.interrupted_during is not None:
+        import sys
+
+        k = first.interrupted_during
+        print(
+            f"takeapart learn: interrupted during roll-out {k}; wrote the results of roll-outs 1-{k - 1} "
+            f"(go on with 'takeapart learn {args.task} --resume {out}')",
+            file=sys.stderr,
+        )
+        return 130
     return 0
 
 

@@ -36,7 +36,9 @@ from takeapart.geometry import Pose
 from takeapart.learning.graph import DisassemblyGraph
 from takeapart.learning.hierarchical import EpisodeStats, HierarchicalLearner
 from takeapart.learning.protocol import StateKind
+from takeapart.learning.sarsa import QTable
 from takeapart.scenes import SceneKind, register_scene, scene_kind
+from takeapart.skill import RunState, random_stream_data, restore_random_stream
 from takeapart.tasks import SAFETY_LIMITS
 
 __all__ = [
@@ -108,6 +110,9 @@ class RunResult:
     """The run's roll-outs as an animated GIF, when asked for (:data:`FILM_FILE`)."""
     film_speed: float | None = field(default=None, compare=False)
     """How many times faster than the simulated robot :attr:`film` plays."""
+    interrupted_during: int | None = None
+    """The roll-out (1-based) that Ctrl-C stopped, when the run was given as it stood after the one
+    before (``learn_run(keep_on_interrupt=True)``); None for a run that went its course."""
 
     @property
     def success(self) -> bool:
@@ -287,6 +292,29 @@ def optimal_roll_outs(greedy_lengths: Sequence[int], shortest: Sequence[int]) ->
     return after, stable
 
 
+def run_state_of(
+    learner: HierarchicalLearner[Any, Any, Any],
+    explorer: CompliantExplorer,
+    noise: np.random.Generator | None,
+    roll_outs: Sequence[EpisodeStats],
+    greedy_lengths: Sequence[int],
+    shortest: Sequence[int],
+) -> RunState:
+    """Where a run stands between two roll-outs (:class:`~takeapart.skill.RunState`): its roll-outs so
+    far, the path lengths after each, the explorer's tallies and the three random streams."""
+    return RunState(
+        roll_outs=tuple(roll_outs),
+        greedy_path_lengths=tuple(greedy_lengths),
+        shortest_path_lengths=tuple(shortest),
+        explorer=explorer.run_state(),
+        random_streams={
+            "learner": random_stream_data(learner.rng),
+            "explorer": random_stream_data(explorer.rng),
+            "robot": None if noise is None else random_stream_data(noise),
+        },
+    )
+
+
 def learn_run(
     task: Any,
     *,
@@ -301,6 +329,7 @@ def learn_run(
     scene_entry: SceneKind | None = None,
     film: bool = False,
     resume: Any = None,
+    keep_on_interrupt: bool = False,
 ) -> RunResult:
     """One learning run of ``task`` (a :class:`~takeapart.tasks.Task`): Algorithm 1 for ``episodes``
     roll-outs on a fresh robot; the same seed gives the same run.
@@ -309,6 +338,11 @@ def learn_run(
     run`, checked by :func:`check_resumable`) to go on from: its graph, Q table, random streams and
     tallies, for ``episodes`` more roll-outs. The result is that of one run of all the roll-outs (the
     seed and start cell are the skill's; the wall time is this call's).
+
+    ``keep_on_interrupt``: Ctrl-C (KeyboardInterrupt) during a roll-out gives the run as it stood
+    after the roll-out before, the result (and skill) of a run of that many roll-outs, with
+    :attr:`RunResult.interrupted_during`, instead of the exception (which stays when no roll-out had
+    finished). A snapshot is kept after every roll-out for it.
 
     ``film``: also film the run's roll-outs, offscreen, into :attr:`RunResult.film` (the simulated
     Panda only; the pictures are taken between steps and change nothing of the run).
@@ -326,31 +360,31 @@ def learn_run(
     )
     robot, _ = build_robot(task, world, start_cell=start_cell, seed=robot_seed)
     explorer = build_explorer(task, robot, np.random.default_rng(explorer_seed))
+    noise = getattr(robot, "noise_rng", None)
     learner: HierarchicalLearner[Pose, tuple[float, ...], RecordedEdge]
     previous: tuple[EpisodeStats, ...] = ()
     greedy_lengths: list[int] = []
     shortest: list[int] = []
+
+    def go_on_from(graph: Graph, q: QTable, state: RunState) -> HierarchicalLearner[Any, Any, Any]:
+        """A learner over ``graph`` and ``q`` with the explorer's tallies and every random stream
+        set to ``state``: the run as it stood at the end of ``state``'s last roll-out."""
+        gone_on: HierarchicalLearner[Any, Any, Any] = HierarchicalLearner(
+            explorer, task.learning, np.random.default_rng(learner_seed), graph=graph, q=q
+        )
+        explorer.restore_run_state(state.explorer)
+        for rng, name in ((gone_on.rng, "learner"), (explorer.rng, "explorer"), (noise, "robot")):
+            if rng is not None and state.random_streams[name] is not None:
+                restore_random_stream(rng, state.random_streams[name], f"run state: {name}")
+        return gone_on
+
     if resume is None:
         learner = HierarchicalLearner(explorer, task.learning, np.random.default_rng(learner_seed))
     else:
-        from takeapart.skill import restore_random_stream
-
-        run_state = resume.run
-        learner = HierarchicalLearner(
-            explorer,
-            task.learning,
-            np.random.default_rng(learner_seed),
-            graph=copy.deepcopy(resume.graph),
-            q=copy.deepcopy(resume.q),
-        )
-        explorer.restore_run_state(run_state.explorer)
-        noise = getattr(robot, "noise_rng", None)
-        for rng, name in ((learner.rng, "learner"), (explorer.rng, "explorer"), (noise, "robot")):
-            if rng is not None and run_state.random_streams[name] is not None:
-                restore_random_stream(rng, run_state.random_streams[name], f"run state: {name}")
-        previous = run_state.roll_outs
-        greedy_lengths = list(run_state.greedy_path_lengths)
-        shortest = list(run_state.shortest_path_lengths)
+        learner = go_on_from(copy.deepcopy(resume.graph), copy.deepcopy(resume.q), resume.run)
+        previous = resume.run.roll_outs
+        greedy_lengths = list(resume.run.greedy_path_lengths)
+        shortest = list(resume.run.shortest_path_lengths)
     total = len(previous) + episodes
     roll_out = [len(previous) + 1]  # the roll-out under way, for the film's captions
     camera = None
@@ -362,15 +396,37 @@ def learn_run(
 
         camera = FilmCamera(robot, LEARNING_FILM, caption)  # type: ignore[arg-type]  # checked there
 
+    done: list[EpisodeStats] = list(previous)
+    # (graph, Q, run state) at the end of the last finished roll-out, for an interrupted run
+    last: list[tuple[Graph, QTable, RunState]] = []
+
     def after(i: int, st: EpisodeStats) -> None:
         greedy_lengths.append(greedy_length(learner))
         shortest.append(shortest_path_length(learner.graph))
+        done.append(st)
+        if keep_on_interrupt:  # one assignment: an interrupt finds the last snapshot whole
+            state = run_state_of(learner, explorer, noise, done, greedy_lengths, shortest)
+            last[:] = [(copy.deepcopy(learner.graph), copy.deepcopy(learner.q), state)]
         roll_out[0] = min(len(previous) + i + 2, total)
         if on_episode is not None:
             on_episode(i, st)
 
+    interrupted_during = None
     try:
-        stats = (*previous, *learner.learn(episodes, callback=after))
+        try:
+            learner.learn(episodes, callback=after)
+        except KeyboardInterrupt:
+            if not keep_on_interrupt or not last:
+                raise
+            # the run as it stood after its last finished roll-out: the results of a shorter run
+            interrupted_during = len(last[0][2].roll_outs) + 1
+            graph, q, state = last[0]
+            learner = go_on_from(graph, q, state)
+            done[:] = state.roll_outs
+            greedy_lengths[:] = state.greedy_path_lengths
+            shortest[:] = state.shortest_path_lengths
+            total = len(done)
+        stats = tuple(done)
         film_gif, film_speed = camera.gif() if camera is not None else (None, None)
     finally:
         if camera is not None:
@@ -400,7 +456,7 @@ def learn_run(
             edges.append((s.id, a.destination, pts))
     skill = None
     if keep_skill:
-        from takeapart.skill import RunState, random_stream_data, skill_from_learner
+        from takeapart.skill import skill_from_learner
 
         extra = {
             "world": world,
@@ -412,18 +468,7 @@ def learn_run(
         params = task.scene
         if start_cell is not None:
             params = dataclasses.replace(params, start_cell=tuple(start_cell))
-        noise = getattr(robot, "noise_rng", None)
-        run_state = RunState(
-            roll_outs=tuple(stats),
-            greedy_path_lengths=tuple(greedy_lengths),
-            shortest_path_lengths=tuple(shortest),
-            explorer=explorer.run_state(),
-            random_streams={
-                "learner": random_stream_data(learner.rng),
-                "explorer": random_stream_data(explorer.rng),
-                "robot": None if noise is None else random_stream_data(noise),
-            },
-        )
+        run_state = run_state_of(learner, explorer, noise, stats, greedy_lengths, shortest)
         skill = skill_from_learner(
             task, learner, explorer=task.explorer, extra=extra, scene_params=params, run=run_state
         )
@@ -451,6 +496,7 @@ def learn_run(
         skill=skill,
         film=film_gif,
         film_speed=film_speed,
+        interrupted_during=interrupted_during,
     )
 
 
@@ -638,7 +684,8 @@ def learn_task(
     results: list[RunResult] = []
     if jobs == 1:
         for kw in calls:
-            r = learn_run(task, on_episode=on_episode, **kw)
+            # one run in this process: Ctrl-C keeps its finished roll-outs (in a process pool it ends all)
+            r = learn_run(task, on_episode=on_episode, keep_on_interrupt=runs == 1, **kw)
             results.append(r)
             if progress is not None:
                 progress(r)
@@ -653,9 +700,8 @@ def learn_task(
                     progress(r)
     _, free_space = build_robot(task, world, start_cell=starts[0], seed=0)
     before = 0 if resume is None else len(resume.run.roll_outs)
-    return LearningResults(
-        task.name, task.task.scene, world, before + episodes, seed, tuple(results), free_space, before
-    )
+    ran = len(results[0].actions)  # episodes (and those before) unless Ctrl-C stopped the one run
+    return LearningResults(task.name, task.task.scene, world, ran, seed, tuple(results), free_space, before)
 
 
 def summary_from_results(results: LearningResults) -> dict[str, Any]:
@@ -689,4 +735,9 @@ def summary_from_results(results: LearningResults) -> dict[str, Any]:
         "statements": [r.statement for r in runs],
         **({"film": {"file": FILM_FILE, "run": 0, "speed": runs[0].film_speed}} if runs[0].film else {}),
         **({"resumed_after": results.resumed_after} if results.resumed_after else {}),
+        **(
+            {"interrupted_during": runs[0].interrupted_during}
+            if runs[0].interrupted_during is not None
+            else {}
+        ),
     }
