@@ -144,6 +144,7 @@ def run(args: argparse.Namespace) -> int:
             film=args.film,
             resume=resume,
             resume_source=source or "",
+            keep_on_interrupt=True,
         )
     finally:
         episodes_bar.close()

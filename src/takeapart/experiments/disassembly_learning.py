@@ -602,6 +602,7 @@ def learn_task(
     film: bool = False,
     resume: Any = None,
     resume_source: str = "the skill",
+    keep_on_interrupt: bool = False,
 ) -> LearningResults:
     """``runs`` independent learning runs of ``task``, ``jobs`` processes at a time (joblib).
 
@@ -610,6 +611,10 @@ def learn_task(
     ``resume``: a skill (from ``resume_source``) whose run goes on for ``episodes`` more roll-outs, as
     one run (``runs`` 1) of its own seed (``seed`` must be the skill's experiment seed) from its start
     cell; refused unless :func:`check_resumable`. The results are those of the whole run.
+
+    ``keep_on_interrupt``: with one run in this process (``runs`` and ``jobs`` 1), Ctrl-C gives the
+    run as it stood after its last finished roll-out (:func:`learn_run`); otherwise, and in a process
+    pool, KeyboardInterrupt ends everything.
 
     ``progress`` is called with each finished run (in order); ``on_episode`` after each roll-out of any
     run (with ``jobs > 1`` from a thread of this process, as the workers report them, in no set order).
@@ -628,6 +633,7 @@ def learn_task(
         raise InputError(
             f"a film of {task.name!r} is made on the simulated Panda only (world 'sim'), not {world!r}"
         )
+    keep_on_interrupt = keep_on_interrupt and runs == 1
     if resume is not None:
         check_resumable(task, resume, world, resume_source)
         if runs != 1 or seed != resume.learning["seed"]:
@@ -684,8 +690,7 @@ def learn_task(
     results: list[RunResult] = []
     if jobs == 1:
         for kw in calls:
-            # one run in this process: Ctrl-C keeps its finished roll-outs (in a process pool it ends all)
-            r = learn_run(task, on_episode=on_episode, keep_on_interrupt=runs == 1, **kw)
+            r = learn_run(task, on_episode=on_episode, keep_on_interrupt=keep_on_interrupt, **kw)
             results.append(r)
             if progress is not None:
                 progress(r)
