@@ -288,3 +288,35 @@ def test_the_explorer_run_state_is_checked_by_name() -> None:
             check_run_state({**good, key: value})
     with pytest.raises(InputError, match="keys"):
         check_run_state({k: v for k, v in good.items() if k != "steps"})
+
+
+def test_ctrl_c_keeps_the_finished_roll_outs_only_when_asked(noisy_runs: tuple[Any, Any]) -> None:
+    """A KeyboardInterrupt just after roll-out 2 (raised by the progress callback, where Ctrl-C may
+    land): with keep_on_interrupt the run of 2 roll-outs, its skill byte for byte; without, the
+    exception (the demo's Ctrl-C stops the demo)."""
+    _, part = noisy_runs
+
+    def ctrl_c_after_two(i: int, _stats: object) -> None:
+        if i == 1:
+            raise KeyboardInterrupt
+
+    with pytest.MonkeyPatch.context() as mp:
+        _noisy_point_mass(mp)
+        task = task_from_dict(NOISY_BULB)
+        kept = learn_task(
+            task,
+            runs=1,
+            episodes=5,
+            seed=5,
+            world="pointmass",
+            on_episode=ctrl_c_after_two,
+            keep_on_interrupt=True,
+        )
+        with pytest.raises(KeyboardInterrupt):
+            learn_task(task, runs=1, episodes=5, seed=5, world="pointmass", on_episode=ctrl_c_after_two)
+    run = kept.runs[0]
+    assert (kept.episodes, run.interrupted_during) == (2, 3)
+    assert skill_bytes(run.skill) == skill_bytes(part.runs[0].skill)
+    summary = summary_from_results(kept)
+    assert summary.pop("interrupted_during") == 3
+    assert _without_wall_time(part) == {k: v for k, v in summary.items() if k != "wall_time_s"}
