@@ -44,8 +44,9 @@ def _python_blocks() -> list[tuple[str, str]]:
 
 @pytest.mark.parametrize(("where", "code"), _python_blocks(), ids=[w for w, _ in _python_blocks()])
 def test_every_python_example_parses_and_imports_what_exists(where: str, code: str) -> None:
-    # The examples are not run (some learn for minutes), but what they import from takeapart must
-    # exist: a renamed or moved function leaves a document that no longer works.
+    # Not every example is run (some learn for minutes; the quick ones are, below), but what they
+    # import from takeapart must exist: a renamed or moved function leaves a document that no longer
+    # works.
     tree = ast.parse(code, filename=where)
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom) and (node.module or "").split(".")[0] == "takeapart":
@@ -56,3 +57,21 @@ def test_every_python_example_parses_and_imports_what_exists(where: str, code: s
             for alias in node.names:
                 if alias.name.split(".")[0] == "takeapart":
                     importlib.import_module(alias.name)
+
+
+RUN_AS_WRITTEN = ("docs/primitives.md#0", "docs/simulation.md#0", "docs/simulation.md#1")
+"""The examples that take seconds: run, as written, one after the other in one namespace (a document's
+later example may go on from its earlier one)."""
+
+
+def test_the_quick_examples_run_as_written(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    blocks = dict(_python_blocks())
+    monkeypatch.chdir(tmp_path)  # what they write goes here
+    namespaces: dict[str, dict[str, object]] = {}
+    for where in RUN_AS_WRITTEN:
+        namespace = namespaces.setdefault(where.split("#")[0], {"__name__": "__doc_example__"})
+        exec(compile(blocks[where], where, "exec"), namespace)
+    pulled = namespaces["docs/simulation.md"]["s"]  # what its comments say: blocked after 0.3 mm, −9.7 N
+    assert abs(pulled.position[2] - 3e-4) < 5e-5  # type: ignore[attr-defined]
+    assert abs(pulled.force[2] + 9.7) < 0.3  # type: ignore[attr-defined]
+    assert (tmp_path / "pull.gif").stat().st_size > 1000

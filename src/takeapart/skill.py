@@ -349,6 +349,11 @@ class Skill:
         if len(q) != len(graph):
             raise InputError("the Q table does not match the graph")
         _check_graph(graph, q, search)
+        counts = {kind.value: sum(s.kind is kind for s in graph.states) for kind in StateKind}
+        if "states" in body and body["states"] != counts:
+            raise InputError(
+                f"entry 'states' = {body['states']!r:.80}: expected the graph's states by kind, {counts}"
+            )
         if greedy is not None:
             _check_greedy_path(graph, greedy)
         return cls(
@@ -459,6 +464,17 @@ def _search(value: Any) -> tuple[str, ...]:
 def _learning(value: Any) -> dict[str, Any]:
     if not isinstance(value, Mapping):
         raise InputError(f"entry 'learning': expected a mapping, got {type(value).__name__}")
+    from takeapart.config import MAX_SEED
+
+    world = value.get("world", "sim")
+    if world not in ("sim", "pointmass"):
+        raise InputError(f"entry 'learning': world = {world!r}: expected 'sim' or 'pointmass'")
+    for name in ("seed", "run_seed", "episodes"):
+        if name not in value:
+            continue
+        n = value[name]
+        if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= MAX_SEED:
+            raise InputError(f"entry 'learning': {name} = {n!r:.40}: expected an integer from 0 to 2**64 - 1")
     for name in SAFETY_LIMITS:  # the task's, kept in the skill's ``learning`` entry
         if name not in value:
             continue
@@ -652,9 +668,20 @@ def load_skill(path: str | Path) -> Skill:
     if document.get("sha256") != _checksum(body):
         raise SkillFileError(f"{p}: corrupt: the content does not match its checksum")
     try:
-        return Skill.from_dict(body)
+        skill = Skill.from_dict(body)
     except InputError as exc:
         raise SkillFileError(f"{p}: {exc}") from None
+    # the scene's parameters as the assembly will build them (a layout path relative to the file)
+    from takeapart.config import dataclass_from_table
+    from takeapart.tasks import scene_params_class
+
+    try:
+        dataclass_from_table(
+            scene_params_class(skill.scene), skill.scene_params, source=str(p), section="scene_params"
+        )
+    except InputError as exc:
+        raise SkillFileError(str(exc)) from None
+    return skill
 
 
 def skill_overview(skill: Skill) -> dict[str, Any]:

@@ -169,3 +169,25 @@ def test_the_true_end_error_is_measured_against_the_worlds_own_assembled_pose() 
     assert angle is None
     assert true_error(SimpleNamespace(), result, ("z", "rz")) is None  # type: ignore[arg-type]
     assert true_error(SimpleNamespace(scene=SimpleNamespace(key_states={})), result, ("z", "rz")) is None  # type: ignore[arg-type]
+
+
+def test_a_skill_whose_start_is_not_the_scene_s_is_refused_before_any_replay() -> None:
+    """A skill in another frame (a maze learned on the point mass, whose cells are laid out from the
+    maze's corner) would replay its motions against the walls: refused up front, by name."""
+    from pointmass_skill import pointmass_bulb_skill
+    from takeapart.experiments.assembly_ilc import check_start_in_scene, scene_params_of
+    from takeapart.geometry import Pose
+
+    skill = pointmass_bulb_skill({"world": "pointmass"})
+    params = scene_params_of(skill, "s.json")
+    check_start_in_scene(skill, params, "s.json")  # the bulb's point mass shares the scene's frame
+    start = skill.graph.states[0]
+    x, y, z = start.place.position
+    start.place = Pose((x + 0.02, y, z), start.place.quaternion)
+    with pytest.raises(InputError) as exc:
+        check_start_in_scene(skill, params, "s.json")
+    message = str(exc.value)
+    assert message.startswith("s.json: the skill's start is at (20.0, 0.0, ")
+    assert ", 20.0 mm and 0." in message
+    assert "the bulb scene (0.0, 0.0, 0.0) mm (learned in world 'pointmass'" in message
+    assert message.endswith("on the simulated Panda (takeapart learn --world sim)")

@@ -47,7 +47,7 @@ def add_parser(subparsers: Any) -> None:
         "--frames",
         type=int,
         default=5,
-        help="rendered frames of each motion, besides its animation (default 5)",
+        help="rendered frames of each motion, besides its animation (default 5; at least 1)",
     )
     p.add_argument(
         "--offset",

@@ -194,14 +194,15 @@ def _print_table(summary: dict[str, Any], out: Path) -> None:
         f"{summary['task']} ({summary['world']}): {runs} runs x {summary['episodes']} roll-outs, "
         f"seed {summary['seed']}{resumed}"
     )
+    kinds = [" ".join(f"{k}={v}" for k, v in run_kinds.items() if v) for run_kinds in summary["state_kinds"]]
+    width = max(33, *(len(k) for k in kinds))  # the widest run's kinds, so the columns stay aligned
     print(
-        "run  states  kinds                              success  greedy  optimal-after  peak N"
+        f"run  states  {'kinds':<{width}}  success  greedy  optimal-after  peak N"
         "   sim s   wall s"
     )
     for i in range(runs):
-        kinds = " ".join(f"{k}={v}" for k, v in summary["state_kinds"][i].items() if v)
         print(
-            f"{i:>3}  {summary['states'][i]:>6}  {kinds:<33}  {summary['success'][i]!s:<7}  "
+            f"{i:>3}  {summary['states'][i]:>6}  {kinds[i]:<{width}}  {summary['success'][i]!s:<7}  "
             f"{summary['greedy_path_length'][i]:>6}  {summary['greedy_optimal_after'][i]:>13}  "
             f"{summary['peak_force_N'][i]:>6.1f}  {summary['sim_time_s'][i]:>6.1f}  "
             f"{summary['wall_time_s'][i]:>6.1f}"

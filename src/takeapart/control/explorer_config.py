@@ -190,6 +190,8 @@ class ExplorerConfig:
 
     def __post_init__(self) -> None:
         check_field_types(self)
+        if not 3 <= self.probe_count <= MAX_PROBES:  # before the positive numbers: 1 and 2 are refused too
+            raise ValueError(f"probe_count = {self.probe_count}: expected from 3 to {MAX_PROBES}")
         for f in fields(self):
             value = getattr(self, f.name)
             if isinstance(value, bool) or value is None:  # None: the robot's own (probe_duration)
@@ -219,8 +221,6 @@ class ExplorerConfig:
                 f"target_probe_angle_deg = {self.target_probe_angle_deg}: expected at most probe_angle_deg "
                 f"({self.probe_angle_deg}): only a probe that counts can be free"
             )
-        if not 3 <= self.probe_count <= MAX_PROBES:
-            raise ValueError(f"probe_count = {self.probe_count}: expected from 3 to {MAX_PROBES}")
         for names, most, unit in (
             (_STIFFNESSES, MAX_STIFFNESS, "N/m"),
             (_ROT_STIFFNESSES, MAX_ROT_STIFFNESS, "N·m/rad"),

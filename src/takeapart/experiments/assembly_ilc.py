@@ -803,6 +803,30 @@ def scene_params_of(skill: Any, source: str) -> Any:
     return dataclass_from_table(cls, skill.scene_params, source=source, section="scene_params")
 
 
+def check_start_in_scene(skill: Any, params: Any, source: str) -> None:
+    """Refuse (InputError naming ``source``) a skill whose start state is not where the part starts in
+    its MuJoCo scene (``params``), within the skill's place tolerances: its poses are then in another
+    frame (a maze learned on the point-mass analogue, ``--world pointmass``, whose cells are laid out
+    from the maze's corner) and its motions would be replayed against walls."""
+    from takeapart.scenes import scene_kind
+
+    scene = scene_kind(skill.scene).resolve("build")(params)
+    start = skill.graph.states[0].place
+    metres, degrees = start.distance(scene.start_tcp)
+    cfg = skill.explorer
+    if metres <= cfg.place_tolerance and degrees <= cfg.place_tolerance_deg:
+        return
+    world = skill.learning.get("world")
+    learned = f" (learned in world {world!r}, whose frame is its own)" if world not in (None, "sim") else ""
+    at = ", ".join(f"{1e3 * x:.1f}" for x in start.position)
+    there = ", ".join(f"{1e3 * x:.1f}" for x in scene.start_tcp.position)
+    raise InputError(
+        f"{source}: the skill's start is at ({at}) mm, {1e3 * metres:.1f} mm and {degrees:.1f}° from where "
+        f"the part starts in the {skill.scene} scene ({there}) mm{learned}; expected a skill learned in "
+        "this scene on the simulated Panda (takeapart learn --world sim)"
+    )
+
+
 def run_assembly_from_skill(
     skill_file: str,
     *,
@@ -885,6 +909,7 @@ def run_assembly_from_skill(
     except InputError as exc:
         raise InputError(f"{source}: {exc}") from None
     params = scene_params_of(skill, source)
+    check_start_in_scene(skill, params, source)
     perturb = perturbations or Perturbations()
     if ilc is not None and len(ilc.edges) != policy.path_length:
         raise InputError(f"{source}: the stored ILC correction does not match the skill's path")
