@@ -424,3 +424,73 @@ def test_step_refuses_what_would_corrupt_the_state(trajectory: tuple, kwargs: di
         dmp.step(state, args.pop("dt"), args.pop("nu"), **args)
     assert (state.x, state.time) == before[:2]
     np.testing.assert_array_equal(state.position, before[2])
+
+
+def _short_dmp() -> CartesianDMP:
+    """20 samples at 1 kHz: τ = 19 ms, so α_z h / τ = 2.5 at h = 1 ms (past the stability bound 1.657)."""
+    t = np.arange(20) * 1e-3
+    s = 0.5 - 0.5 * np.cos(np.pi * t / t[-1])
+    return CartesianDMP.fit(t, np.c_[0.01 * s, 0 * s, 0 * s], np.tile([1.0, 0.0, 0.0, 0.0], (20, 1)))
+
+
+def test_step_refuses_a_step_at_which_the_integration_diverges() -> None:
+    from takeapart.primitives.dmp import stable_step_ratio
+
+    d = _short_dmp()
+    assert stable_step_ratio(48.0, 12.0) == pytest.approx(4.0 / (1.0 + math.sqrt(2.0)))
+    with pytest.raises(PrimitiveInputError, match=r"dt, nu: .*use a smaller step"):
+        d.rollout(1e-3, duration=0.2)  # diverged to 1e81 m
+    state = d.start_state()
+    with pytest.raises(PrimitiveInputError, match="use a smaller step"):
+        d.step(state, 1e-3)
+    assert state.time == 0.0
+    assert state.x == 1.0
+    d.step(state, 1e-3, nu=0.25)  # the integrated step ν dt is what counts
+    end = d.rollout(1e-4, duration=0.2).positions[-1]
+    np.testing.assert_allclose(end, [0.01, 0.0, 0.0], atol=1e-6)
+    # the bound itself: just below it a step is taken, at it refused
+    h = stable_step_ratio(d.alpha_z, d.beta_z) * d.tau / d.alpha_z
+    d.step(d.start_state(), h * (1.0 - 1e-9))
+    with pytest.raises(PrimitiveInputError, match="use a smaller step"):
+        d.step(d.start_state(), h)
+
+
+def test_the_bound_holds_where_the_integration_stops_being_stable() -> None:
+    """Zero weights, p − g = 1 m: the error shrinks just below the bound and grows just above it."""
+    from takeapart.primitives.dmp import stable_step_ratio
+
+    for beta_z in (12.0, 48.0, 500.0):
+        d = CartesianDMP(
+            tau=1.0,
+            start_position=[1.0, 0.0, 0.0],
+            start_quaternion=[1.0, 0.0, 0.0, 0.0],
+            goal_position=[0.0, 0.0, 0.0],
+            goal_quaternion=[1.0, 0.0, 0.0, 0.0],
+            weights=np.zeros((20, 6)),
+            beta_z=beta_z,
+        )
+        u = stable_step_ratio(d.alpha_z, d.beta_z)
+        state = d.start_state()
+        for _ in range(3000):
+            d.step(state, 0.99 * u / d.alpha_z)
+        assert abs(state.position[0]) < 1e-3
+        # past it the same recursion grows (integrated here by hand: step refuses it)
+        c = 1.01 * u / d.alpha_z
+        p, z = 1.0, 0.0
+        for _ in range(3000):
+            z += c * (d.alpha_z * (d.beta_z * (0.0 - p) - z))
+            p += c * z
+        assert abs(p) > 1.0
+
+
+def test_reversed_refits_a_short_edge_on_a_stable_rollout() -> None:
+    """τ = 19 ms: at the old step τ/N = τ/20 the refit's rollout had α_z h / τ = 2.4 and diverged."""
+    d = _short_dmp()
+    rev = d.reversed()
+    roll = rev.rollout(1e-5)
+    assert np.all(np.isfinite(rev.weights))
+    np.testing.assert_allclose(roll.positions[0], d.goal_position, atol=1e-12)
+    np.testing.assert_allclose(roll.positions[-1], d.start_position, atol=1e-4)
+    forward = d.rollout(1e-5)
+    # it retraces the forward path backwards
+    assert np.max(np.abs(roll.positions[::-1, 0] - forward.positions[:, 0])) < 3e-4

@@ -80,6 +80,7 @@ __all__ = [
     "DMPState",
     "default_n_kernels",
     "reverse_phase",
+    "stable_step_ratio",
 ]
 
 
@@ -255,13 +256,28 @@ def _stored_quaternion(value: npt.ArrayLike, name: str) -> NDArray[np.float64]:
 
 
 MAX_ALPHA_Z = 1000.0
-"""Largest α_z (and β_z) taken: the usual are tens (the default 48); past this a DMP integrated at the
-control period diverges."""
+"""Largest α_z (and β_z) taken: the usual are tens (the default 48). Whether a DMP can be integrated at a
+given step depends on ``α_z h / τ``, not on α_z alone (:func:`stable_step_ratio`)."""
 MAX_ALPHA_X = 50.0
 """Largest α_x taken (the default 2): past this the phase is gone within a few percent of τ."""
 MIN_ALPHA_X = 0.01
 """Smallest α_x taken: below it the phase hardly decays over τ, and the kernel centres crowd into
 numbers a float no longer tells apart."""
+
+
+def stable_step_ratio(alpha_z: float, beta_z: float) -> float:
+    """Largest ``α_z h / τ`` at which :meth:`CartesianDMP.step` is stable: ``4 / (1 + √(1 + 4 β_z/α_z))``,
+    4/(1 + √2) ≈ 1.657 for the critically damped ``β_z = α_z/4``.
+
+    Semi-implicit Euler of ``τ ż = α_z (β_z (g − p) − z)``, ``τ ṗ = z`` with ``c = h/τ`` multiplies the
+    error ``(p − g, z)`` by a matrix of determinant ``1 − c α_z`` and trace ``2 − c α_z − c² α_z β_z``;
+    both of its eigenvalues lie inside the unit circle exactly when ``u = c α_z`` satisfies
+    ``(β_z/α_z) u² + 2u − 4 < 0`` (the determinant's own bound, ``u < 2``, is then met as well). The
+    orientation system has the same linearisation. At the bound an error oscillates undamped, past it it
+    grows (a DMP of τ = 19 ms stepped at 1 ms reached 1e81 m in 0.2 s); from ``u = 1`` on it already
+    alternates sign every step. The default α_z = 48 stepped at 1 ms needs τ > 29 ms.
+    """
+    return 4.0 / (1.0 + math.sqrt(1.0 + 4.0 * beta_z / alpha_z))
 
 
 def _gain(value: float, name: str, most: float = MAX_ALPHA_Z, least: float = 0.0) -> float:
@@ -331,6 +347,8 @@ class CartesianDMP:
         self.widths.setflags(write=False)
         self._forcing = _Evaluator(self.centers, self.widths, w.T)
         self._goal = (*self.goal_position.tolist(), *self.goal_quaternion.tolist())
+        self._ratio = stable_step_ratio(self.alpha_z, self.beta_z)
+        self._max_step = self._ratio * self.tau / self.alpha_z  # of the integrated step ν dt (after stopping)
 
     # ------------------------------------------------------------------ construction
 
@@ -473,7 +491,9 @@ class CartesianDMP:
 
         Raises:
             PrimitiveInputError: ``dt ≤ 0`` or ``nu < 0``, either infinite or NaN; a NaN measurement or
-                a negative phase-stopping gain (the step would leave [0, ν dt]).
+                a negative phase-stopping gain (the step would leave [0, ν dt]); an integrated step
+                (``ν dt`` after phase stopping) at which the integration is unstable, ``α_z h / τ`` at or
+                above :func:`stable_step_ratio` (1.657 for the default constants): use a smaller step.
         """
         if not (0.0 < dt < math.inf and 0.0 <= nu < math.inf):
             raise PrimitiveInputError(f"dt, nu: expected finite dt > 0 and nu ≥ 0, got dt={dt!r}, nu={nu!r}")
@@ -498,6 +518,13 @@ class CartesianDMP:
             raise PrimitiveInputError(
                 "actual_position, actual_quaternion, alpha_px, alpha_pq: expected finite measurements "
                 f"and gains ≥ 0 (the phase-stopped step is {h!r}, not within [0, ν dt])"
+            )
+        if h >= self._max_step:
+            raise PrimitiveInputError(
+                f"dt, nu: the integrated step ν dt = {h!r} s gives α_z h / τ = "
+                f"{self.alpha_z * h / self.tau:.4g} (α_z = {self.alpha_z:g}, τ = {self.tau:g} s); expected "
+                f"below {self._ratio:.4g}, where semi-implicit Euler is stable (stable_step_ratio): use a "
+                f"smaller step than {self._max_step:.4g} s"
             )
         state.time += dt
         if h == 0.0:
@@ -585,9 +612,16 @@ class CartesianDMP:
 
         Refits on this DMP's rollout over ``[0, τ]`` (step ≈ ``dt``, adjusted to divide τ) played
         backwards, unfiltered, with the same ``N``, ``α_z``, ``β_z``, ``α_x`` and τ, so that the phases map
-        by :func:`reverse_phase`. Its start is this DMP's goal, its goal this DMP's start.
+        by :func:`reverse_phase`. Its start is this DMP's goal, its goal this DMP's start. The rollout
+        takes at least ``α_z · max(2, 2/r)`` steps, ``r`` the :func:`stable_step_ratio` (96 steps for the
+        defaults), so that ``α_z h / τ`` is at most half of both 1 and ``r``, well inside the integration's
+        stability: a short edge (τ below 96 ms at ``dt`` = 1 ms) is rolled out finer than ``dt``.
         """
-        n = max(self.n_kernels, round(self.tau / _positive(dt, "dt")))
+        n = max(
+            self.n_kernels,
+            round(self.tau / _positive(dt, "dt")),
+            math.ceil(self.alpha_z * max(2.0, 2.0 / self._ratio)),
+        )
         roll = self.rollout(self.tau / n)
         times = np.linspace(0.0, self.tau, len(roll.times))
         rev = CartesianDMP.fit(
