@@ -494,3 +494,23 @@ def test_reversed_refits_a_short_edge_on_a_stable_rollout() -> None:
     forward = d.rollout(1e-5)
     # it retraces the forward path backwards
     assert np.max(np.abs(roll.positions[::-1, 0] - forward.positions[:, 0])) < 3e-4
+
+
+def test_a_start_in_the_other_hemisphere_from_the_goal_is_refused(dmp: CartesianDMP) -> None:
+    """−q is the rotation q, but the goal term takes no hemisphere choice: from −g a DMP turned by 360°."""
+    d = dmp.to_dict()
+    with pytest.raises(PrimitiveInputError, match=r"start_quaternion: .*flip the start's sign"):
+        CartesianDMP.from_dict({**d, "start_quaternion": -d["start_quaternion"]})
+    goal = np.array([1.0, 0.0, 0.0, 0.0])
+    kwargs = {
+        "tau": 1.0,
+        "start_position": [0.0, 0.0, 0.0],
+        "goal_position": [0.0, 0.0, 0.0],
+        "goal_quaternion": goal,
+        "weights": np.zeros((20, 6)),
+    }
+    with pytest.raises(PrimitiveInputError, match="start_quaternion"):
+        CartesianDMP(start_quaternion=-quat_exp([0.0, 0.0, 0.1]), **kwargs)  # type: ignore[arg-type]
+    # at the same rotation, with the goal's sign, it stays
+    stays = CartesianDMP(start_quaternion=goal, **kwargs)  # type: ignore[arg-type]
+    np.testing.assert_allclose(stays.rollout(1e-3).quaternions[-1], goal, atol=1e-12)

@@ -103,3 +103,11 @@ def test_sign_continuity() -> None:
     fixed = make_sign_continuous(q * flips)
     np.testing.assert_allclose(fixed, q * flips[0], atol=1e-15)
     assert np.all(np.einsum("ij,ij->i", fixed[1:], fixed[:-1]) > 0)
+
+
+def test_log_of_minus_one_is_zero_as_documented() -> None:
+    """w = −1 has half angle π and no axis: 0, as every ε = 0 (the docstring's one exception to π − θ/2);
+    next to it the norm is π."""
+    np.testing.assert_array_equal(quat_log([-1.0, 0.0, 0.0, 0.0]), np.zeros(3))
+    np.testing.assert_allclose(np.linalg.norm(quat_log([-1.0, 1e-9, 0.0, 0.0])), np.pi)
+    np.testing.assert_array_equal(quat_log([1.0, 0.0, 0.0, 0.0]), np.zeros(3))

@@ -301,7 +301,10 @@ def _positive(value: float, name: str) -> float:
 class CartesianDMP:
     """A Cartesian DMP of position and unit quaternion (see the module docstring for the equations).
 
-    Build one with :meth:`fit` (or :meth:`from_dict`); the constructor takes the parameters themselves.
+    Build one with :meth:`fit` (or :meth:`from_dict`); the constructor takes the parameters themselves,
+    and refuses (:class:`PrimitiveInputError`) a start quaternion in the other hemisphere from the goal
+    (``start · goal < 0``), which would turn by up to 360° to the same rotation, as :meth:`fit` refuses a
+    motion of more than 180° from its goal.
 
     Attributes:
         tau: duration τ of the recorded motion (s).
@@ -333,6 +336,14 @@ class CartesianDMP:
         self.goal_position = _vector(goal_position, "goal_position", 3)
         self.start_quaternion = _stored_quaternion(start_quaternion, "start_quaternion")
         self.goal_quaternion = _stored_quaternion(goal_quaternion, "goal_quaternion")
+        dot = float(self.start_quaternion @ self.goal_quaternion)
+        if dot < 0.0:
+            # the goal term takes no hemisphere choice: from −g it turns by 360° (what fit refuses)
+            raise PrimitiveInputError(
+                f"start_quaternion: start · goal = {dot:.6g}; expected ≥ 0 (within 180° of the goal, the "
+                "goal term taking no hemisphere choice would turn the long way round): flip the start's "
+                "sign: q and −q are the same rotation"
+            )
         # C order always: the BLAS summation order, hence the last bits of every rollout, follow the layout
         w = np.array(weights, dtype=np.float64, order="C")
         if w.ndim != 2 or w.shape[1] != 6 or w.shape[0] < 2:

@@ -5,7 +5,8 @@ Conventions (used by every module of ``primitives``):
 - ``quat_log(q)`` is the quaternion logarithm of Eq. 7 of the paper (as in Ude et al. 2014): for
   ``q = (cos θ/2, sin θ/2 · u)`` it returns ``θ/2 · u``, *half* the rotation vector. It is computed with
   ``atan2(‖ε‖, η)`` instead of Eq. 7's ``arccos(η)``, which loses half its digits near the identity, and it
-  makes **no** hemisphere choice: ``log(−q) ≠ log(q)`` (it has norm ``π − θ/2``). This is what the DMP's
+  makes **no** hemisphere choice: ``log(−q) ≠ log(q)`` (it has norm ``π − θ/2``, except at ``−1``, whose
+  half angle π has no axis: it returns 0 there, as for every ``ε = 0``). This is what the DMP's
   goal term needs: a DMP integrates its own sign-continuous quaternion, and a flip would send it the
   long way round. (The goal term is stable only within 180° of the goal, so
   :meth:`~takeapart.primitives.dmp.CartesianDMP.fit` refuses longer turns.) (Eq. 7 writes the zero
@@ -110,7 +111,11 @@ def quat_log(q: npt.ArrayLike) -> NDArray[np.float64]:
         q: unit quaternion(s), shape ``(..., 4)``.
 
     Returns:
-        Half rotation vector(s), shape ``(..., 3)``; zero for ``ε = 0``.
+        Half rotation vector(s), shape ``(..., 3)``; zero for ``ε = 0``, for ``w = 1`` and for ``w = −1``
+        alike. The latter is no half angle of 0 but of π, whose axis is undefined, so the result jumps
+        there: ``(−1, 10⁻⁹, 0, 0)`` gives ``(≈π, 0, 0)``, ``(−1, 0, 0, 0)`` gives 0. A DMP whose start
+        is the negated goal is refused (:class:`~.dmp.CartesianDMP`), and :func:`rotation_error` flips to
+        ``w ≥ 0`` first; a caller that may meet ``w = −1`` otherwise must check ``w`` itself.
     """
     q_arr = np.asarray(q, dtype=np.float64)
     vec = q_arr[..., 1:]
