@@ -514,3 +514,50 @@ def test_a_start_in_the_other_hemisphere_from_the_goal_is_refused(dmp: Cartesian
     # at the same rotation, with the goal's sign, it stays
     stays = CartesianDMP(start_quaternion=goal, **kwargs)  # type: ignore[arg-type]
     np.testing.assert_allclose(stays.rollout(1e-3).quaternions[-1], goal, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"alpha_px": -1e4}, "alpha_px = -10000.0: expected a finite phase-stopping gain ≥ 0"),
+        ({"alpha_px": -1e4, "actual_position": "start"}, "alpha_px"),  # was ZeroDivisionError
+        ({"alpha_pq": math.nan, "actual_quaternion": "start"}, "alpha_pq"),
+        ({"alpha_pq": math.inf}, "alpha_pq"),
+        ({"alpha_px": "4e4"}, "alpha_px"),
+        ({"actual_position": [0.0, 0.0]}, r"actual_position: expected shape \(3,\), got \(2,\)"),
+        ({"actual_position": np.zeros((3, 1))}, "actual_position"),
+        ({"actual_position": ["a", "b", "c"]}, "actual_position"),
+        ({"actual_position": [math.inf, 0.0, 0.0]}, "actual_position"),  # was a silent stop
+        ({"actual_quaternion": [1.0, 0.0, 0.0]}, r"actual_quaternion: expected shape \(4,\)"),
+        ({"dt": "0.001"}, "dt, nu"),  # was TypeError
+        ({"dt": None}, "dt, nu"),
+        ({"nu": "1"}, "dt, nu"),
+    ],
+)
+def test_step_refuses_bad_phase_stopping_arguments_by_name(
+    dmp: CartesianDMP, kwargs: dict, message: str
+) -> None:
+    state = dmp.start_state()
+    args = {"dt": 1e-3, "nu": 1.0, **kwargs}
+    for key in ("actual_position", "actual_quaternion"):
+        if isinstance(args.get(key), str):
+            args[key] = dmp.start_position if key == "actual_position" else dmp.start_quaternion
+    before = state._buf.copy()
+    with pytest.raises(PrimitiveInputError, match=message):
+        dmp.step(state, args.pop("dt"), args.pop("nu"), **args)
+    np.testing.assert_array_equal(state._buf, before)
+    assert state.time == 0.0
+
+
+def test_step_takes_gains_of_zero_and_measurements_as_lists(dmp: CartesianDMP) -> None:
+    """What the checks let through steps as before: lists and arrays alike, zero gains."""
+    a, b = dmp.start_state(), dmp.start_state()
+    off = [dmp.start_position[0] + 0.01, dmp.start_position[1], dmp.start_position[2]]
+    dmp.step(a, 1e-3, 0.8, actual_position=off, actual_quaternion=list(dmp.start_quaternion))
+    dmp.step(b, 1e-3, 0.8, actual_position=np.array(off), actual_quaternion=dmp.start_quaternion)
+    np.testing.assert_array_equal(a._buf, b._buf)
+    c = dmp.start_state()
+    dmp.step(c, 1e-3, 0.8, actual_position=off, alpha_px=0.0, alpha_pq=0.0)
+    d = dmp.start_state()
+    dmp.step(d, 1e-3, 0.8)
+    np.testing.assert_array_equal(c._buf, d._buf)

@@ -245,6 +245,30 @@ def _vector(value: npt.ArrayLike, name: str, size: int) -> NDArray[np.float64]:
     return arr
 
 
+def _measurement_error(value: object, name: str, size: int) -> PrimitiveInputError:
+    """The error of :meth:`CartesianDMP.step` for a measurement that is not ``size`` numbers."""
+    try:
+        shape = np.asarray(value, dtype=np.float64).shape
+    except (TypeError, ValueError):
+        return PrimitiveInputError(f"{name}: expected {size} numbers, got {value!r}")
+    return PrimitiveInputError(f"{name}: expected shape ({size},), got {shape}")
+
+
+def _step_argument_error(dt: object, nu: object, alpha_px: object, alpha_pq: object) -> PrimitiveInputError:
+    """The error of :meth:`CartesianDMP.step` for the first of its scalars that is bad."""
+
+    def bad(value: object, least: float, strict: bool) -> bool:
+        if isinstance(value, str | bytes | bool | np.bool_) or not isinstance(value, int | float | np.number):
+            return True
+        v = float(value)
+        return not (math.isfinite(v) and (v > least if strict else v >= least))
+
+    if bad(dt, 0.0, True) or bad(nu, 0.0, False):
+        return PrimitiveInputError(f"dt, nu: expected finite dt > 0 and nu ≥ 0, got dt={dt!r}, nu={nu!r}")
+    name, value = ("alpha_px", alpha_px) if bad(alpha_px, 0.0, False) else ("alpha_pq", alpha_pq)
+    return PrimitiveInputError(f"{name} = {value!r}: expected a finite phase-stopping gain ≥ 0")
+
+
 def _stored_quaternion(value: npt.ArrayLike, name: str) -> NDArray[np.float64]:
     """Validate; keep the bits of an already-unit quaternion (so that from_dict(to_dict()) is exact)."""
     q = np.array(value, dtype=np.float64)
@@ -501,31 +525,48 @@ class CartesianDMP:
             alpha_px, alpha_pq: phase-stopping gains (m⁻², rad⁻²); see :class:`DMPDefaults`.
 
         Raises:
-            PrimitiveInputError: ``dt ≤ 0`` or ``nu < 0``, either infinite or NaN; a NaN measurement or
-                a negative phase-stopping gain (the step would leave [0, ν dt]); an integrated step
+            PrimitiveInputError: ``dt ≤ 0`` or ``nu < 0``, either infinite, NaN or not a number; a
+                phase-stopping gain negative, infinite, NaN or not a number; a measurement of another
+                shape than ``(3,)``, ``(4,)``, or with NaN or infinite values; an integrated step
                 (``ν dt`` after phase stopping) at which the integration is unstable, ``α_z h / τ`` at or
                 above :func:`stable_step_ratio` (1.657 for the default constants): use a smaller step.
         """
-        if not (0.0 < dt < math.inf and 0.0 <= nu < math.inf):
-            raise PrimitiveInputError(f"dt, nu: expected finite dt > 0 and nu ≥ 0, got dt={dt!r}, nu={nu!r}")
+        try:  # scalar comparisons only: this runs at the control rate (a str or None raises TypeError)
+            good = (
+                0.0 < dt < math.inf
+                and 0.0 <= nu < math.inf
+                and 0.0 <= alpha_px < math.inf
+                and 0.0 <= alpha_pq < math.inf
+            )
+        except (TypeError, ValueError):
+            good = False
+        if not good:
+            raise _step_argument_error(dt, nu, alpha_px, alpha_pq)
         h = nu * dt
         buf = state._buf
         px, py, pz, qw, qx, qy, qz, zx, zy, zz, ex, ey, ez = buf.tolist()
         lag = 1.0  # the phase-stopping divisor 1 + α_px ‖p̃ − p‖² + α_pq ‖2 log(q̃ ∗ q̄)‖²
         if actual_position is not None:
-            ax_, ay_, az_ = np.asarray(actual_position, dtype=np.float64).tolist()
-            lag += alpha_px * ((ax_ - px) ** 2 + (ay_ - py) ** 2 + (az_ - pz) ** 2)
+            # no shape test to pay for: only shape (3,) unpacks into 3 floats (tolist nests any other)
+            try:
+                ax_, ay_, az_ = np.asarray(actual_position, dtype=np.float64).tolist()
+                lag += alpha_px * ((ax_ - px) ** 2 + (ay_ - py) ** 2 + (az_ - pz) ** 2)
+            except (TypeError, ValueError):
+                raise _measurement_error(actual_position, "actual_position", 3) from None
         if actual_quaternion is not None:
-            aw, ax_, ay_, az_ = np.asarray(actual_quaternion, dtype=np.float64).tolist()
-            # r = q̃ ∗ q̄: its angle is 2 atan2(‖r_vec‖, |r_w|) (hemisphere-flipped)
-            rw = aw * qw + ax_ * qx + ay_ * qy + az_ * qz
-            rx = -aw * qx + ax_ * qw - ay_ * qz + az_ * qy
-            ry = -aw * qy + ax_ * qz + ay_ * qw - az_ * qx
-            rz = -aw * qz - ax_ * qy + ay_ * qx + az_ * qw
-            angle = 2.0 * math.atan2(math.sqrt(rx * rx + ry * ry + rz * rz), abs(rw))
+            try:
+                aw, ax_, ay_, az_ = np.asarray(actual_quaternion, dtype=np.float64).tolist()
+                # r = q̃ ∗ q̄: its angle is 2 atan2(‖r_vec‖, |r_w|) (hemisphere-flipped)
+                rw = aw * qw + ax_ * qx + ay_ * qy + az_ * qz
+                rx = -aw * qx + ax_ * qw - ay_ * qz + az_ * qy
+                ry = -aw * qy + ax_ * qz + ay_ * qw - az_ * qx
+                rz = -aw * qz - ax_ * qy + ay_ * qx + az_ * qw
+                angle = 2.0 * math.atan2(math.sqrt(rx * rx + ry * ry + rz * rz), abs(rw))
+            except (TypeError, ValueError):
+                raise _measurement_error(actual_quaternion, "actual_quaternion", 4) from None
             lag += alpha_pq * angle * angle
         h /= lag
-        if not 0.0 <= h <= nu * dt:
+        if not (0.0 <= h <= nu * dt and lag < math.inf):
             raise PrimitiveInputError(
                 "actual_position, actual_quaternion, alpha_px, alpha_pq: expected finite measurements "
                 f"and gains ≥ 0 (the phase-stopped step is {h!r}, not within [0, ν dt])"
