@@ -181,3 +181,30 @@ def test_rotation_axis_within_2_degrees_flips_and_rests(seed: int) -> None:
     assert flipped_at < math.radians(3.0)
     assert worst_back < 2.0
     assert f.tangent == settled  # 2.5 s at rest with 0.1° of noise: no drift
+
+
+def test_frame_of_huge_and_infinite_tangents() -> None:
+    """Finite components whose squares overflow give the frame of their direction; infinite ones are
+    refused by name (fsum raised OverflowError and ValueError)."""
+    np.testing.assert_allclose(frame_from_tangent((1e308, 1e308, 0.0)), frame_from_tangent((1.0, 1.0, 0.0)))
+    np.testing.assert_allclose(frame_from_tangent((-1e308, 0.0, 0.0))[:, 0], [-1.0, 0.0, 0.0])
+    for bad in ((math.inf, -math.inf, 0.0), (math.inf, 0.0, 0.0), (1.0, 2.0), np.zeros((3, 1))):
+        with pytest.raises(PrimitiveInputError, match="tangent"):
+            frame_from_tangent(bad)  # type: ignore[arg-type]
+
+
+def test_rotation_filter_refuses_a_non_unit_quaternion() -> None:
+    from takeapart.primitives import frames, quaternion
+
+    assert frames._UNIT_NORM_TOLERANCE == quaternion.UNIT_NORM_TOLERANCE
+    for bad in ((0.0, 0.0, 0.0, 0.0), (2.0, 0.0, 0.0, 0.0), (0.5, 0.0, 0.0, 0.0)):
+        f = RotationDirectionFilter(DT)
+        with pytest.raises(PrimitiveInputError, match="quaternion: not a unit quaternion"):
+            f.update(bad)
+        f.update((1.0, 0.0, 0.0, 0.0))
+        with pytest.raises(PrimitiveInputError, match="quaternion"):
+            f.update(bad)  # after the first sample as well
+    f = RotationDirectionFilter(DT)
+    f.update((1.0 + 5e-4, 0.0, 0.0, 0.0))  # within the tolerance: normalised, as check_quaternion does
+    with pytest.raises(PrimitiveInputError, match="quaternion"):
+        f.update((1.0, math.inf, 0.0, 0.0))

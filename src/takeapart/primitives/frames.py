@@ -57,6 +57,9 @@ __all__ = [
     "spatial_filter_step",
 ]
 
+_UNIT_NORM_TOLERANCE = 1e-3
+""":data:`~.quaternion.UNIT_NORM_TOLERANCE`, not imported: that module loads pytransform3d."""
+
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
 Vec3Like = NDArray[np.float64] | Sequence[float]
@@ -153,6 +156,10 @@ def frame_from_tangent(tangent: Vec3Like) -> NDArray[np.float64]:
     """
     tx, ty, tz = _unpack(tangent, 3, "tangent")
     norm = math.sqrt(tx * tx + ty * ty + tz * tz)
+    if norm == math.inf:  # finite components whose squares overflow (1e308): scale them down first
+        big = max(abs(tx), abs(ty), abs(tz))
+        tx, ty, tz = tx / big, ty / big, tz / big
+        norm = math.sqrt(tx * tx + ty * ty + tz * tz)
     if not norm > 1e-12:  # also catches NaN
         raise PrimitiveInputError(f"tangent: expected a finite non-zero vector, got {(tx, ty, tz)!r}")
     tx, ty, tz = tx / norm, ty / norm, tz / norm
@@ -172,8 +179,13 @@ def frame_from_tangent(tangent: Vec3Like) -> NDArray[np.float64]:
 
 def _unpack(value: NDArray[np.float64] | Sequence[float], size: int, name: str) -> list[float]:
     """The floats of a short vector, cheaply (``tolist`` for arrays: numpy scalars are slow in math)."""
-    out = value.tolist() if isinstance(value, np.ndarray) else [float(v) for v in value]
-    if len(out) != size or not math.isfinite(math.fsum(out)):
+    try:
+        out = value.tolist() if isinstance(value, np.ndarray) else [float(v) for v in value]
+        # each one (a sum overflows for 1e308s, and is NaN, not inf, for inf and -inf)
+        good = len(out) == size and all(map(math.isfinite, out))
+    except (TypeError, ValueError):  # not numbers, or an array of another rank
+        good = False
+    if not good:
         raise PrimitiveInputError(f"{name}: expected {size} finite numbers, got {value!r}")
     return out
 
@@ -309,11 +321,20 @@ class RotationDirectionFilter(_AnchoredFilter):
         super().__init__(dt, settings, initial_tangent)
 
     def update(self, quaternion: Vec3Like) -> Vec3 | None:
-        """Feed one measured orientation (wxyz, 4 numbers); return the current axis (or ``None``)."""
+        """Feed one measured orientation (wxyz, 4 numbers); return the current axis (or ``None``).
+
+        Raises:
+            PrimitiveInputError: not 4 finite numbers, or a norm farther than ``UNIT_NORM_TOLERANCE`` from 1
+                (normalised within it), as :func:`~.quaternion.check_quaternion`.
+        """
         qw, qx, qy, qz = _unpack(quaternion, 4, "quaternion")
+        n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+        if not abs(n - 1.0) <= _UNIT_NORM_TOLERANCE:  # as quaternion.check_quaternion: zero, 2 refused
+            raise PrimitiveInputError(
+                f"quaternion: not a unit quaternion (norm {n:.6g}; tolerance {_UNIT_NORM_TOLERANCE:g})"
+            )
         b = self._gain_now()
         if b == 1.0:
-            n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
             s = (qw / n, qx / n, qy / n, qz / n)
         else:
             # slerp from s towards q by b: s ← exp(b · log(q ∗ s̄)) ∗ s
