@@ -94,7 +94,11 @@ def test_bin_by_progress_averages_and_fills_gaps() -> None:
     out = bin_by_progress(s, v, 10)
     assert out[0, 0] == pytest.approx(2.0)
     assert out[9, 0] == pytest.approx(15.0)
-    assert 2.0 < out[5, 0] < 15.0  # interpolated across the empty bins
+    # interpolated across the empty bins, linearly between the centres 0.05 (2.0) and 0.95 (15.0)
+    for j in range(1, 9):
+        centre = (j + 0.5) / 10
+        assert out[j, 0] == pytest.approx(2.0 + (centre - 0.05) / (0.95 - 0.05) * (15.0 - 2.0), rel=1e-12)
+    assert out[5, 0] == pytest.approx(9.2222222222222, rel=1e-12)
 
 
 def test_bin_by_progress_leaves_the_unreached_part_of_an_edge_unmeasured() -> None:
@@ -225,3 +229,97 @@ def test_new_settings_on_another_phase_grid_than_the_stored_correction_are_refus
         old.with_config(ILCConfig(samples=100))
     # without a stored correction any grid will do
     assert ForceILC.zeros(0, ILCConfig(samples=50)).with_config(ILCConfig(samples=100)).config.samples == 100
+
+
+def _ilc_arguments(n: int = 200) -> dict[str, np.ndarray]:
+    frames = np.repeat(np.eye(3)[None], n, axis=0)
+    error = np.tile([1.0, 0.0, 0.0], (n, 1))
+    return {
+        "force_error": error,
+        "torque_error": 0.1 * error,
+        "frames_position": frames,
+        "frames_orientation": frames,
+        "stiffness": np.array([1500.0, 400.0, 400.0, 30.0, 30.0, 30.0]),
+    }
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"force_error": np.ones((1, 3))}, r"force_error: shape \[1, 3\], expected \[200, 3\]"),
+        ({"force_error": np.zeros((199, 3))}, "force_error: shape"),
+        ({"torque_error": np.zeros((200, 2))}, "torque_error: shape"),
+        ({"frames_position": np.zeros((200, 3))}, r"frames_position: shape \[200, 3\], expected \[200, 3, 3"),
+        ({"frames_orientation": np.eye(3)}, "frames_orientation: shape"),
+        ({"stiffness": np.ones(3)}, r"stiffness: shape \[3\], expected \[200, 6\] or \[6\]"),
+        ({"stiffness": np.zeros(6)}, "stiffness: expected values > 0"),
+        ({"stiffness": -np.ones((200, 6))}, "stiffness: expected values > 0"),
+        ({"stiffness": np.array(["a"] * 6)}, "stiffness: expected a"),
+        ({"torque_error": np.where(np.arange(200)[:, None] == 7, np.nan, np.zeros(3))}, "torque_error: "),
+        ({"frames_position": np.full((200, 3, 3), np.inf)}, "frames_position: expected finite"),
+    ],
+)
+def test_update_refuses_bad_arguments_naming_them(change: dict, message: str) -> None:
+    from takeapart.errors import InputError
+
+    ilc = ForceILC.zeros(2)
+    with pytest.raises(InputError, match=message):
+        ilc.update(0, **{**_ilc_arguments(), **change})
+    assert not ilc.edges[0].position.any()  # nothing learned
+    assert not ilc.edges[0].rotation.any()
+
+
+def test_update_refuses_an_edge_it_does_not_hold() -> None:
+    from takeapart.errors import InputError
+
+    for edge in (2, -1, True, 0.5):
+        with pytest.raises(InputError, match="edge = "):
+            ForceILC.zeros(2).update(edge, **_ilc_arguments())  # type: ignore[arg-type]
+
+
+def test_update_learns_as_before_from_valid_arguments() -> None:
+    """The checks change nothing of a valid update: the same numbers as ilc_update on the raw inputs."""
+    args = _ilc_arguments()
+    k = np.tile(args["stiffness"], (200, 1))
+    for stiffness in (args["stiffness"], k, k.tolist()):
+        ilc = ForceILC.zeros(1)
+        ilc.update(0, **{**args, "stiffness": stiffness})
+        cfg = ilc.config
+        expected = ilc_update(
+            np.zeros((200, 3)),
+            args["force_error"],
+            args["frames_position"],
+            args["stiffness"][:3],
+            gain=cfg.gain,
+            deadband_width=cfg.force_deadband,
+            cutoff=cfg.cutoff,
+            order=cfg.order,
+            limit=cfg.max_offset,
+        )
+        np.testing.assert_array_equal(ilc.edges[0].position, expected)
+        assert ilc.edges[0].position[:, 0].min() < 0.0
+
+
+def test_ilc_update_refuses_bad_arguments_naming_them() -> None:
+    from takeapart.errors import InputError
+
+    n = 50
+    good = {
+        "offset": np.zeros((n, 3)),
+        "error": np.ones((n, 3)),
+        "frames": np.repeat(np.eye(3)[None], n, axis=0),
+        "stiffness": np.array([1.0, 2.0, 3.0]),
+    }
+    settings = {"gain": 0.5, "deadband_width": 0.1, "cutoff": 0.1, "order": 2, "limit": 1.0}
+    for name, bad in (
+        ("offset", np.zeros((n, 2))),
+        ("error", np.ones((1, 3))),  # was broadcast over the grid
+        ("error", np.where(np.arange(n)[:, None] == 3, np.nan, 1.0) + np.zeros(3)),  # was spread everywhere
+        ("frames", np.eye(3)),
+        ("stiffness", np.array([1.0, 0.0, 3.0])),
+        ("stiffness", np.ones((n, 6))),
+        ("stiffness", -1.0),
+    ):
+        with pytest.raises(InputError, match=f"{name}: "):
+            ilc_update(**{**good, name: bad}, **settings)  # type: ignore[arg-type]
+    assert np.isfinite(ilc_update(**good, **settings)).all()  # type: ignore[arg-type]

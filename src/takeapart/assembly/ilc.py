@@ -171,6 +171,32 @@ def compliance_times(frames: npt.ArrayLike, stiffness: npt.ArrayLike, error: npt
     return np.einsum("nij,nj->ni", r, local)
 
 
+def _checked(value: npt.ArrayLike, name: str, *shapes: tuple[int, ...], positive: bool = False) -> FloatArray:
+    """``value`` as a float array of one of ``shapes`` (−1: any size ≥ 1), finite (and > 0 if
+    ``positive``); else an :class:`~takeapart.errors.InputError` naming ``name``."""
+    from takeapart.errors import InputError
+
+    expected = " or ".join(str([d if d >= 0 else "n" for d in s]).replace("'", "") for s in shapes)
+    try:
+        raw = np.asarray(value)
+        if raw.dtype.kind not in "iuf":
+            raise TypeError
+        a = raw.astype(float, copy=False)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected a {expected} array of real numbers") from None
+    fits = (
+        len(a.shape) == len(s) and all(d == w or (w < 0 and d > 0) for d, w in zip(a.shape, s, strict=True))
+        for s in shapes
+    )
+    if not any(fits):
+        raise InputError(f"{name}: shape {list(a.shape)}, expected {expected}")
+    if not np.isfinite(a).all():
+        raise InputError(f"{name}: expected finite numbers (a NaN spreads over the whole correction)")
+    if positive and not (a > 0.0).all():
+        raise InputError(f"{name}: expected values > 0, got a smallest of {float(a.min()):g}")
+    return a
+
+
 def ilc_update(
     offset: npt.ArrayLike,
     error: npt.ArrayLike,
@@ -189,12 +215,22 @@ def ilc_update(
         offset: (n, 3) current pose offset δ_j (metres, or a rotation vector in radians).
         error: (n, 3) wrench error e_j = W_ref − W_j on the part (N or N·m).
         frames: (n, 3, 3) stiffness frames R_p (or R_o) on the grid.
-        stiffness: (n, 3) or (3,) stiffness along the frame axes (N/m or N·m/rad).
+        stiffness: (n, 3) or (3,) stiffness along the frame axes (N/m or N·m/rad), or one number for
+            all.
     Returns:
         (n, 3) the next offset δ_{j+1}.
+
+    Raises:
+        InputError: an argument of another shape than these (``n`` the offset's), not finite, or a
+            stiffness not > 0; the message names it.
     """
+    delta = _checked(offset, "offset", (-1, 3))
+    n = delta.shape[0]
+    error = _checked(error, "error", (n, 3))
+    frames = _checked(frames, "frames", (n, 3, 3))
+    stiffness = _checked(stiffness, "stiffness", (n, 3), (3,), (), positive=True)
     step = compliance_times(frames, stiffness, deadband(error, deadband_width))
-    return saturate(q_filter(np.asarray(offset, dtype=float) - gain * step, cutoff, order), limit)
+    return saturate(q_filter(delta - gain * step, cutoff, order), limit)
 
 
 def saturate(offset: npt.ArrayLike, limit: float) -> FloatArray:
@@ -254,10 +290,26 @@ class ForceILC:
         stiffness: npt.ArrayLike,
     ) -> None:
         """Learn from one trial of ``edge``: errors (n, 3) and frames (n, 3, 3) on the grid, stiffness
-        (n, 6) or (6,) along the frames' axes (translation then rotation)."""
+        (n, 6) or (6,) along the frames' axes (translation then rotation).
+
+        Raises:
+            InputError: an edge that is not one of :attr:`edges`; an argument of another shape (``n``
+                the stored grid's), not finite (an edge's unreached bins must be given as 0, not NaN),
+                or a stiffness not > 0; the message names it.
+        """
+        from takeapart.errors import InputError
+
+        whole = isinstance(edge, int | np.integer) and not isinstance(edge, bool)
+        if not (whole and 0 <= edge < len(self.edges)):
+            raise InputError(f"edge = {edge!r}: expected an index from 0 to {len(self.edges) - 1}")
         cfg = self.config
-        k = np.asarray(stiffness, dtype=float)
         corr = self.edges[edge]
+        n = corr.position.shape[0]
+        force_error = _checked(force_error, "force_error", (n, 3))
+        torque_error = _checked(torque_error, "torque_error", (n, 3))
+        frames_position = _checked(frames_position, "frames_position", (n, 3, 3))
+        frames_orientation = _checked(frames_orientation, "frames_orientation", (n, 3, 3))
+        k = _checked(stiffness, "stiffness", (n, 6), (6,), positive=True)
         corr.position = ilc_update(
             corr.position,
             force_error,
