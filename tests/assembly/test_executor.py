@@ -693,3 +693,33 @@ def test_a_retry_holds_the_edge_s_end_for_the_whole_settle_time() -> None:
     assert "retry" in kinds
     hold = list(itertools.takewhile(bool, reversed(robot.held)))
     assert len(hold) >= round(config.settle_time / robot.dt) - 1, len(hold)
+
+
+def test_policy_refuses_a_phase_grid_of_fewer_than_two_samples_or_not_whole(
+    learned: tuple[list[RecordedEdge], ExplorerConfig],
+) -> None:
+    edges, config = learned
+    for samples in (0, 1, -5, 2.5, True, "200", 10_001):
+        with pytest.raises(InputError, match=f"samples = {samples!r}: expected an integer from 2 to 10000"):
+            assembly_policy(edges, config, samples=samples)  # type: ignore[arg-type]
+    assert assembly_policy(edges, config, samples=2).edges[0].samples == 2
+
+
+def test_assemble_refuses_corrections_that_do_not_fit_the_policy(policy: AssemblyPolicy) -> None:
+    """Checked before the robot moves: an empty list was an IndexError, a wrong shape a broadcast error."""
+    n = policy.edges[0].samples
+    good = [EdgeCorrection(np.zeros((n, 3)), np.zeros((n, 3))) for _ in range(policy.path_length)]
+    short = EdgeCorrection(np.zeros((n - 1, 3)), np.zeros((n - 1, 3)))
+    flat = EdgeCorrection(np.zeros((n, 3)), np.zeros(3))
+    nan = EdgeCorrection(np.full((n, 3), np.nan), np.zeros((n, 3)))
+    for corrections, message in (
+        ([], rf"corrections: 0 given, expected one per edge of the policy \({policy.path_length}\)"),
+        ([*good, good[0]], f"corrections: {policy.path_length + 1} given"),
+        ([short, *good[1:]], rf"corrections\[0\].position: shape \[{n - 1}, 3\], expected \[{n}, 3\]"),
+        ([*good[:-1], flat], rf"corrections\[{policy.path_length - 1}\].rotation: shape \[3\]"),
+        ([nan, *good[1:]], r"corrections\[0\].position: expected finite numbers"),
+        ([np.zeros((n, 3)), *good[1:]], r"corrections\[0\]: expected an EdgeCorrection"),
+    ):
+        robot = PointMassRobot(GEOMETRY, seed=3)
+        with pytest.raises(InputError, match=message):
+            assemble(robot, policy, corrections=corrections)  # type: ignore[arg-type]

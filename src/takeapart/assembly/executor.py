@@ -32,6 +32,7 @@ from takeapart.assembly.policy import AssemblyEdge, AssemblyPolicy
 from takeapart.config import check_field_types
 from takeapart.control.explorer import CompliantExplorer, describe_direction
 from takeapart.control.robot import ImpedanceCommand, Robot, RobotState, check_safety_limit
+from takeapart.errors import InputError
 from takeapart.geometry import Pose
 from takeapart.primitives.dmp import CartesianDMP, DMPState
 
@@ -574,10 +575,41 @@ def assemble(
 ) -> ExecutionResult:
     """Run the assembly policy from the disassembled pose (where the part must be) to the assembled one,
     with force monitoring and the exception strategy; ``corrections`` are the ILC's pose offsets per
-    edge (indexed by the edge's position on the disassembly path)."""
+    edge (indexed by the edge's position on the disassembly path).
+
+    Raises:
+        InputError: ``corrections`` not one per edge of the policy, or one whose offsets are not
+            finite ``(samples, 3)`` arrays on that edge's grid.
+    """
+    if corrections is not None:
+        _check_corrections(policy, corrections)
     return _execute(
         robot, policy, config or ExecutionConfig(), reverse=True, corrections=corrections, observer=observer
     )
+
+
+def _check_corrections(policy: AssemblyPolicy, corrections: Sequence[EdgeCorrection]) -> None:
+    if len(corrections) != policy.path_length:
+        raise InputError(
+            f"corrections: {len(corrections)} given, expected one per edge of the policy "
+            f"({policy.path_length})"
+        )
+    for edge in policy.edges:
+        corr = corrections[edge.index]
+        if not isinstance(corr, EdgeCorrection):
+            raise InputError(
+                f"corrections[{edge.index}]: expected an EdgeCorrection, got {type(corr).__name__}"
+            )
+        for name in ("position", "rotation"):
+            a = getattr(corr, name)
+            shape = np.shape(a)
+            if shape != (edge.samples, 3):
+                raise InputError(
+                    f"corrections[{edge.index}].{name}: shape {list(shape)}, expected [{edge.samples}, 3] "
+                    "(the edge's phase grid)"
+                )
+            if not np.isfinite(np.asarray(a, dtype=float)).all():
+                raise InputError(f"corrections[{edge.index}].{name}: expected finite numbers")
 
 
 def disassemble(

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from takeapart.assembly.ilc import progress_grid
+from takeapart.assembly.ilc import MAX_SAMPLES, progress_grid
 from takeapart.control.compliance import edge_compliance
 from takeapart.control.edges import Direction, RecordedEdge
 from takeapart.control.explorer_config import ExplorerConfig
@@ -144,8 +144,12 @@ def assembly_policy(
         home: the admissible directions of the start state (:attr:`AssemblyPolicy.home`).
 
     Raises:
-        InputError: an empty path, a path that does not end at the target, or edges that do not chain.
+        InputError: an empty path, a path that does not end at the target, or edges that do not chain;
+            ``samples`` not an integer from 2 to :data:`~takeapart.assembly.ilc.MAX_SAMPLES`.
     """
+    whole = isinstance(samples, int | np.integer) and not isinstance(samples, bool)
+    if not (whole and 2 <= samples <= MAX_SAMPLES):
+        raise InputError(f"samples = {samples!r}: expected an integer from 2 to {MAX_SAMPLES}")
     if not path:
         raise InputError("assembly policy: the disassembly path is empty (was the skill ever learned?)")
     if path[-1].arrival_kind is not StateKind.TARGET:
