@@ -487,6 +487,8 @@ def test_a_bad_edge_entry_is_refused_naming_it(bulb_walk, key: str, value, expec
     [
         ({"tau": 1e-9}, "'dmp': tau = 1e-09 s; expected an explored edge's duration, 0.01 to 3600 s"),
         ({"tau": 1e7}, "'dmp': tau = 1e+07 s; expected"),  # its execution would run for months
+        # 20 ms: semi-implicit Euler at 1 ms diverges (alpha_z h / tau = 2.4 above the bound 1.657)
+        ({"tau": 0.02}, "'dmp': tau = 0.02 s with alpha_z = 48: expected a primitive that can be stepped at"),
         ({"alpha_z": 1e300}, "'dmp': alpha_z: expected at most 1000"),
         ({"beta_z": 1e300}, "'dmp': beta_z: expected at most 1000"),
         ({"alpha_x": 1e300}, "'dmp': alpha_x: expected at most 50"),

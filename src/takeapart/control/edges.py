@@ -22,7 +22,7 @@ from takeapart.control.compliance import AXES
 from takeapart.errors import InputError
 from takeapart.geometry import Pose, is_real
 from takeapart.learning.protocol import StateKind
-from takeapart.primitives.dmp import CartesianDMP, default_n_kernels
+from takeapart.primitives.dmp import CartesianDMP, default_n_kernels, stable_step_ratio
 from takeapart.primitives.rbf import PhaseSignal
 
 __all__ = ["SIGNALS", "Direction", "EdgeSamples", "RecordedEdge", "is_direction", "iter_edges"]
@@ -166,6 +166,8 @@ class RecordedEdge:
 
 MIN_EDGE_TIME = 0.01
 """[s] the shortest an edge can last (ten control periods; explored ones last a second or more)."""
+CONTROL_PERIOD = 1e-3
+"""[s] the control period a stored edge must be executable at (the Panda's 1 kHz, as the simulation's)."""
 MAX_EDGE_TIME = 3600.0
 """[s] the longest an edge can last: the bound of the explorer's ``edge_time_limit``, and of a stored
 edge's primitives (executing one takes up to ``time_factor`` times as long)."""
@@ -272,6 +274,14 @@ def _edge_dmp(value: Any, name: str) -> CartesianDMP:
         raise InputError(
             f"edge: entry {name!r}: tau = {dmp.tau:g} s; expected an explored edge's duration, "
             f"{MIN_EDGE_TIME:g} to {MAX_EDGE_TIME:g} s"
+        )
+    ratio = stable_step_ratio(dmp.alpha_z, dmp.beta_z)
+    shortest = dmp.alpha_z * CONTROL_PERIOD / ratio
+    if dmp.tau <= shortest:
+        raise InputError(
+            f"edge: entry {name!r}: tau = {dmp.tau:g} s with alpha_z = {dmp.alpha_z:g}: expected a primitive "
+            f"that can be stepped at the {CONTROL_PERIOD * 1e3:g} ms control period (alpha_z * "
+            f"{CONTROL_PERIOD:g} s / tau below {ratio:.4g}: tau above {shortest:.3g} s)"
         )
     most = max(100, 4 * default_n_kernels(dmp.tau))
     if dmp.n_kernels > most:
