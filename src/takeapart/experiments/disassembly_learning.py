@@ -34,7 +34,7 @@ from takeapart.control.robot import Robot
 from takeapart.errors import InputError
 from takeapart.geometry import Pose
 from takeapart.learning.graph import DisassemblyGraph
-from takeapart.learning.hierarchical import EpisodeStats, HierarchicalLearner
+from takeapart.learning.hierarchical import EpisodeStats, HierarchicalLearner, LearningConfig
 from takeapart.learning.protocol import StateKind
 from takeapart.learning.sarsa import QTable
 from takeapart.scenes import SceneKind, register_scene, scene_kind
@@ -46,10 +46,13 @@ __all__ = [
     "LearningResults",
     "RunResult",
     "build_robot",
+    "check_resumable",
     "greedy_length",
     "learn_run",
     "learn_task",
+    "learner_from_run_state",
     "plane_coordinates",
+    "run_state_of",
     "shortest_path_length",
     "summary_from_results",
 ]
@@ -315,6 +318,31 @@ def run_state_of(
     )
 
 
+def learner_from_run_state(
+    explorer: CompliantExplorer,
+    config: LearningConfig,
+    graph: Graph,
+    q: QTable,
+    state: RunState,
+    *,
+    noise_rng: np.random.Generator | None = None,
+) -> HierarchicalLearner[Any, Any, Any]:
+    """The learner of a run as it stood at the end of ``state``'s last roll-out, over ``graph`` and
+    ``q`` (used as they are: pass copies to keep the originals), with the explorer's tallies and every
+    random stream (the learner's, ``explorer.rng``, and ``noise_rng``, the robot's sensor noise, where
+    it has one) set to ``state``'s: ``learn()`` on it goes on as the run would have. For a robot of
+    one's own (``examples/your_own_robot.py``): a skill's :attr:`~takeapart.skill.Skill.run`, graph and
+    Q table, and :func:`run_state_of` to make a new one."""
+    learner: HierarchicalLearner[Any, Any, Any] = HierarchicalLearner(
+        explorer, config, np.random.default_rng(), graph=graph, q=q
+    )
+    explorer.restore_run_state(state.explorer)
+    for rng, name in ((learner.rng, "learner"), (explorer.rng, "explorer"), (noise_rng, "robot")):
+        if rng is not None and state.random_streams[name] is not None:
+            restore_random_stream(rng, state.random_streams[name], f"run state: {name}")
+    return learner
+
+
 def learn_run(
     task: Any,
     *,
@@ -367,16 +395,7 @@ def learn_run(
     shortest: list[int] = []
 
     def go_on_from(graph: Graph, q: QTable, state: RunState) -> HierarchicalLearner[Any, Any, Any]:
-        """A learner over ``graph`` and ``q`` with the explorer's tallies and every random stream
-        set to ``state``: the run as it stood at the end of ``state``'s last roll-out."""
-        gone_on: HierarchicalLearner[Any, Any, Any] = HierarchicalLearner(
-            explorer, task.learning, np.random.default_rng(learner_seed), graph=graph, q=q
-        )
-        explorer.restore_run_state(state.explorer)
-        for rng, name in ((gone_on.rng, "learner"), (explorer.rng, "explorer"), (noise, "robot")):
-            if rng is not None and state.random_streams[name] is not None:
-                restore_random_stream(rng, state.random_streams[name], f"run state: {name}")
-        return gone_on
+        return learner_from_run_state(explorer, task.learning, graph, q, state, noise_rng=noise)
 
     if resume is None:
         learner = HierarchicalLearner(explorer, task.learning, np.random.default_rng(learner_seed))
