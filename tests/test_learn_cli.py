@@ -73,6 +73,13 @@ def test_learn_with_returns_along_the_path_resets_the_robot_once(tmp_path: Path)
     assert summary["success"] == [True]
     assert (summary["robot_resets"], summary["retraced_returns"]) == ([1], [2])
     assert "returns to the start along the path: 2; robot resets: 1 (1 to begin the runs)" in proc.stdout
+    # resumed, such a run begins with a reset (it has no path to go back along), and says so
+    resumed = ("--resume", str(out), "--episodes", "1", "--out", str(out))
+    proc = _learn(str(task), "--world", "pointmass", *resumed)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("note: with [explorer] retrace_to_start the run went back along its path")
+    summary = json.loads((out / "summary.json").read_text())
+    assert (summary["robot_resets"], summary["retraced_returns"], summary["episodes"]) == ([2], [2], 4)
 
 
 def test_learn_keeps_a_tasks_assembly_tables_in_the_skill(tmp_path: Path) -> None:
@@ -273,7 +280,8 @@ def test_an_interrupted_single_run_keeps_its_finished_roll_outs_and_goes_on_from
         assert summary["interrupted_during"] == kept + 1
         assert lines == [
             f"takeapart learn: interrupted during roll-out {kept + 1}; wrote the results of roll-outs "
-            f"1-{kept} (go on with 'takeapart learn bulb --resume {out}')"
+            f"1-{kept} (go on with 'takeapart learn bulb --world pointmass --resume {out} --episodes "
+            f"{40 - kept}')"  # the roll-outs left of the 40 asked for
         ]
         break
     assert kept >= 1

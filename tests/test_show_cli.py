@@ -44,6 +44,7 @@ def test_show_json_is_the_overview(skill_file: Path, capsys: pytest.CaptureFixtu
     assert main(["show", str(skill_file), "--json"]) == 0
     printed = json.loads(capsys.readouterr().out)
     overview = skill_overview(load_skill(skill_file))
+    assert printed.pop("scene_params_problem") is None
     assert printed == json.loads(json.dumps(overview))
     start = printed["states"][0]
     assert start["kind"] == "start"
@@ -133,3 +134,28 @@ def test_show_tells_the_roll_outs_of_a_run_that_can_go_on(
     )
     assert main(["show", str(path), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["run"]["roll_outs"] == 2
+
+
+@pytest.mark.parametrize(
+    ("params", "message"),
+    [
+        ({"clearance": -1.0}, "[scene_params] clearance = -1.0: expected a positive gap"),
+        ({"zzz": 1}, "[scene_params] unknown key 'zzz'; expected one of:"),
+        ({"pins": 2.5}, "[scene_params] pins = 2.5: expected an integer"),
+    ],
+)
+def test_show_says_when_assemble_would_refuse_the_skills_scene(
+    skill_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], params: dict, message: str
+) -> None:
+    """A skill file whose scene parameters the assembly refuses (hand-edited, or a layout file gone) is
+    still shown, with a note of what assemble would say."""
+    import dataclasses
+
+    skill = load_skill(skill_file)
+    edited = save_skill(dataclasses.replace(skill, scene_params={**skill.scene_params, **params}), tmp_path)
+    assert main(["show", str(edited)]) == 0
+    last = capsys.readouterr().out.splitlines()[-1]
+    assert last.startswith(f"note: 'takeapart assemble' would refuse its scene: {edited}: ")
+    assert message in last
+    assert main(["show", str(edited), "--json"]) == 0
+    assert message in json.loads(capsys.readouterr().out)["scene_params_problem"]

@@ -73,6 +73,21 @@ def _encode_arrays(obj: Any) -> Any:
     return obj
 
 
+def scene_file_digests(params: Any) -> dict[str, str]:
+    """SHA-256 of every file a scene's parameters name (a maze's ``layout`` file; fields with
+    ``relative_path`` metadata, not a bundled name such as ``"paper"``), by field: what the scene was
+    built from, whatever the path it is found under later."""
+    digests = {}
+    for f in dataclasses.fields(params):
+        value = getattr(params, f.name)
+        if not (f.metadata.get("relative_path") and isinstance(value, str)):
+            continue
+        if value in f.metadata.get("names", ()) or not Path(value).is_file():
+            continue
+        digests[f.name] = hashlib.sha256(Path(value).read_bytes()).hexdigest()
+    return digests
+
+
 def plain_data(value: Any) -> Any:
     """``value`` as a skill file holds it and gives it back: tuples as lists, arrays encoded, numpy
     numbers as Python ones (for comparing settings with a skill's)."""
@@ -140,12 +155,15 @@ def restore_random_stream(rng: np.random.Generator, data: Any, where: str = "ran
     keys = ("bit_generator", "state", "inc", "has_uint32", "uinteger")
     if not isinstance(data, Mapping) or sorted(data) != sorted(keys) or data["bit_generator"] != "PCG64":
         raise InputError(f"{where}: {data!r:.80}, expected a PCG64 state with keys {', '.join(keys)}")
-    try:
-        numbers = {k: int(data[k]) for k in ("state", "inc", "uinteger")}
-    except (TypeError, ValueError):
-        raise InputError(f"{where}: state, inc and uinteger must be integers written as strings") from None
-    if not all(isinstance(data[k], str) for k in numbers) or data["has_uint32"] not in (0, 1):
-        raise InputError(f"{where}: expected state, inc, uinteger as strings and has_uint32 0 or 1")
+    texts = [data[k] for k in ("state", "inc", "uinteger")]
+    flag = data["has_uint32"]
+    if not all(isinstance(t, str) and t.isascii() and t.isdigit() for t in texts) or not (
+        type(flag) is int and flag in (0, 1)
+    ):
+        raise InputError(
+            f"{where}: expected state, inc, uinteger as strings of decimal digits and has_uint32 0 or 1"
+        )
+    numbers = {k: int(data[k]) for k in ("state", "inc", "uinteger")}
     if not all(0 <= v < 2**128 for v in numbers.values()) or numbers["inc"] % 2 == 0:
         raise InputError(f"{where}: expected 128-bit numbers and an odd increment (a PCG64 state)")
     rng.bit_generator.state = {
@@ -345,6 +363,8 @@ class Skill:
             raise InputError(f"entry 'graph': {exc}") from None
         q = QTable.from_dict(_entry(body, "q"))
         run = None if body.get("run") is None else RunState.from_dict(body["run"])
+        if run is not None:
+            _check_run(run, learning, len(graph))
         greedy = _greedy_path(_entry(body, "greedy_path"))
         if len(q) != len(graph):
             raise InputError("the Q table does not match the graph")
@@ -466,6 +486,13 @@ def _learning(value: Any) -> dict[str, Any]:
         raise InputError(f"entry 'learning': expected a mapping, got {type(value).__name__}")
     from takeapart.config import MAX_SEED
 
+    files = value.get("scene_files", {})
+
+    def digest(d: object) -> bool:
+        return isinstance(d, str) and len(d) == 64 and set(d) <= set("0123456789abcdef")
+
+    if not (isinstance(files, Mapping) and all(digest(d) for d in files.values())):
+        raise InputError(f"entry 'learning': scene_files = {files!r:.60}: expected SHA-256 digests by field")
     world = value.get("world", "sim")
     if world not in ("sim", "pointmass"):
         raise InputError(f"entry 'learning': world = {world!r}: expected 'sim' or 'pointmass'")
@@ -482,6 +509,22 @@ def _learning(value: Any) -> dict[str, Any]:
         if problem is not None:
             raise InputError(f"entry 'learning': {problem}")
     return dict(value)
+
+
+def _check_run(run: RunState, learning: Mapping[str, Any], n_states: int) -> None:
+    """The run state against the rest of the skill: one roll-out per episode that ran, paths through
+    states of the graph."""
+    episodes = learning.get("episodes", len(run.roll_outs))
+    if episodes != len(run.roll_outs):
+        raise InputError(
+            f"entry 'run': {len(run.roll_outs)} roll-outs, but entry 'learning' says episodes = {episodes}"
+        )
+    for i, st in enumerate(run.roll_outs):
+        beyond = [s for s in st.path if s >= n_states]
+        if beyond:
+            raise InputError(
+                f"entry 'run'.roll_outs[{i}].path: state {beyond[0]}, expected ids of the graph's {n_states}"
+            )
 
 
 def _ilc(value: Any) -> dict[str, Any] | None:
@@ -668,20 +711,25 @@ def load_skill(path: str | Path) -> Skill:
     if document.get("sha256") != _checksum(body):
         raise SkillFileError(f"{p}: corrupt: the content does not match its checksum")
     try:
-        skill = Skill.from_dict(body)
+        return Skill.from_dict(body)
     except InputError as exc:
         raise SkillFileError(f"{p}: {exc}") from None
-    # the scene's parameters as the assembly will build them (a layout path relative to the file)
+
+
+def scene_params_problem(skill: Skill, source: str) -> str | None:
+    """What is wrong with ``skill``'s scene parameters, as the assembly builds its scene from them (a
+    layout file that is gone, a negative clearance), or None. Not a check of :func:`load_skill`: a
+    skill whose layout file has moved can still be shown."""
     from takeapart.config import dataclass_from_table
     from takeapart.tasks import scene_params_class
 
     try:
         dataclass_from_table(
-            scene_params_class(skill.scene), skill.scene_params, source=str(p), section="scene_params"
+            scene_params_class(skill.scene), skill.scene_params, source=source, section="scene_params"
         )
     except InputError as exc:
-        raise SkillFileError(str(exc)) from None
-    return skill
+        return str(exc)
+    return None
 
 
 def skill_overview(skill: Skill) -> dict[str, Any]:
@@ -799,10 +847,12 @@ def skill_from_learner(
             )
     path = learner.greedy_path()
     limits = {k: getattr(task.task, k) for k in SAFETY_LIMITS}
+    files = scene_file_digests(task.scene if scene_params is None else scene_params)
     learning = {
         **dataclasses.asdict(task.learning),
         **dataclasses.asdict(task.run),
         **limits,
+        **({"scene_files": files} if files else {}),
         **dict(extra or {}),
     }
     return Skill(

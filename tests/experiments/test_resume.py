@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import json
+import re
 from pathlib import Path
 from typing import Any
 
@@ -203,7 +204,23 @@ BAD_RUNS = [
     ),
     (lambda r: r["roll_outs"][0].update(path="0 1"), "entry 'run'.roll_outs[0].path: '0 1', expected a list"),
     (lambda r: r["greedy_path_lengths"].pop(), "greedy_path_lengths: expected 2 integers >= -1, one per"),
-    (lambda r: r["explorer"].update(sim_time=-1.0), "explorer run state: sim_time = -1.0, expected a finite"),
+    (lambda r: r["explorer"].update(sim_time=-1.0), "explorer run state: sim_time = -1.0, expected a number"),
+    (lambda r: r["explorer"].update(sim_time=1e308), "sim_time = 1e+308, expected a number from 0 to 1e+12"),
+    (lambda r: r["explorer"].update(steps=10**13), "steps = 10000000000000, expected at most 1e+12"),
+    (
+        lambda r: r["roll_outs"][0].update(path=[0, 99]),
+        "roll_outs[0].path: state 99, expected ids of the graph",
+    ),
+    (
+        lambda r: (r["roll_outs"].pop(), r["greedy_path_lengths"].pop(), r["shortest_path_lengths"].pop()),
+        "entry 'run': 1 roll-outs, but entry 'learning' says episodes = 2",
+    ),
+    (
+        lambda r: r["random_streams"]["learner"].update(has_uint32=True),
+        "learner: expected state, inc, uinteger as strings of decimal digits and has_uint32 0 or 1",
+    ),
+    (lambda r: r["random_streams"]["learner"].update(state=" 12 "), "strings of decimal digits"),
+    (lambda r: r["random_streams"]["learner"].update(state="1_000"), "strings of decimal digits"),
     (
         lambda r: r["explorer"].update(filtered_force=[0.0]),
         "filtered_force = [0.0], expected 3 finite numbers",
@@ -230,6 +247,38 @@ def test_a_bad_run_state_is_refused_at_load_naming_the_entry(
         load_skill(path)
     assert str(exc.value).startswith(f"{path}: ")
     assert message in str(exc.value)
+
+
+def test_a_run_state_without_the_noise_stream_of_a_robot_that_has_one_is_refused(
+    noisy_runs: tuple[Any, Any],
+) -> None:
+    """Resumed without it the run would go on with other noise, silently."""
+    skill = noisy_runs[1].runs[0].skill
+    run = dataclasses.replace(skill.run, random_streams={**skill.run.random_streams, "robot": None})
+    with pytest.MonkeyPatch.context() as mp:
+        _noisy_point_mass(mp)
+        with pytest.raises(
+            InputError, match="no state of the robot's noise stream, though the robot has one"
+        ):
+            learn_task(
+                task_from_dict(NOISY_BULB),
+                runs=1,
+                episodes=1,
+                seed=5,
+                world="pointmass",
+                resume=dataclasses.replace(skill, run=run),
+            )
+
+
+def test_a_skill_without_a_world_is_the_simulated_panda_s_when_resumed_too(
+    noisy_runs: tuple[Any, Any],
+) -> None:
+    skill = noisy_runs[1].runs[0].skill
+    learning = {k: v for k, v in skill.learning.items() if k != "world"}
+    with pytest.raises(InputError, match="learned in world 'sim'; expected --world sim"):
+        check_resumable(
+            task_from_dict(NOISY_BULB), dataclasses.replace(skill, learning=learning), "pointmass", "s"
+        )
 
 
 def test_a_skill_of_format_2_loads_without_a_run_state_and_is_not_resumed(
@@ -281,10 +330,10 @@ def test_the_explorer_run_state_is_checked_by_name() -> None:
     for key, value, message in (
         ("resets", True, "resets = True, expected a count >= 0"),
         ("steps", 1.5, "steps = 1.5, expected a count >= 0"),
-        ("peak_force", float("nan"), "peak_force = nan, expected a finite number >= 0"),
+        ("peak_force", float("nan"), "peak_force = nan, expected a number from 0 to 1e+12"),
         ("filtered_torque", [0.0, 0.0, float("inf")], "expected 3 finite numbers"),
     ):
-        with pytest.raises(InputError, match=message.replace("(", r"\(")):
+        with pytest.raises(InputError, match=re.escape(message)):
             check_run_state({**good, key: value})
     with pytest.raises(InputError, match="keys"):
         check_run_state({k: v for k, v in good.items() if k != "steps"})
@@ -320,3 +369,32 @@ def test_ctrl_c_keeps_the_finished_roll_outs_only_when_asked(noisy_runs: tuple[A
     summary = summary_from_results(kept)
     assert summary.pop("interrupted_during") == 3
     assert _without_wall_time(part) == {k: v for k, v in summary.items() if k != "wall_time_s"}
+
+
+SMALL_MAZE = ".....E\n.#.#..\n......\n"
+
+
+def test_a_maze_layout_is_compared_by_content_not_by_path(tmp_path: Path) -> None:
+    """The task and its layout copied elsewhere is the same task; the same path holding another maze
+    is not (the run would go on, and the assembly replay, in a maze the skill never learned)."""
+    from takeapart.experiments.assembly_ilc import check_scene_files, scene_params_of
+    from takeapart.tasks import load_task
+
+    first, copy = tmp_path / "first", tmp_path / "copy"
+    for folder in (first, copy):
+        folder.mkdir()
+        (folder / "small.txt").write_text(SMALL_MAZE)
+        (folder / "maze.toml").write_text(
+            '[task]\nscene = "maze"\nsearch = ["x", "y"]\n[scene]\nlayout = "small.txt"\n'
+            "start_cell = [2, 0]\n[learning]\nmax_actions = 4\n"
+        )
+    task = load_task(first / "maze.toml")
+    skill = learn_task(task, runs=1, episodes=1, seed=0, world="pointmass").runs[0].skill
+    assert set(skill.learning["scene_files"]) == {"layout"}
+    check_resumable(load_task(copy / "maze.toml"), skill, "pointmass", "s.json")  # moved: the same maze
+    check_scene_files(skill, scene_params_of(skill, "s.json"), "s.json")
+    (first / "small.txt").write_text(SMALL_MAZE.replace(".#.#..", ".###.."))  # a wall more, same path
+    with pytest.raises(InputError, match=r"\[scene\] layout = .*: not the content the skill was learned on"):
+        check_resumable(load_task(first / "maze.toml"), skill, "pointmass", "s.json")
+    with pytest.raises(InputError, match=r"s.json: \[scene_params\] layout = .*: the file is not the one"):
+        check_scene_files(skill, scene_params_of(skill, "s.json"), "s.json")

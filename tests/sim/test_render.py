@@ -205,3 +205,20 @@ def test_film_settings_are_refused_when_made_not_when_a_run_ends(changes, match)
 
     with pytest.raises(ValueError, match=match):
         FilmSettings(**{"every": 0.1, **changes})
+
+
+def test_an_interrupted_filmed_run_keeps_its_finished_roll_outs_without_a_film() -> None:
+    """Ctrl-C during roll-out 2 of a filmed run (raised where the progress callback runs, after roll-out
+    1): the run of one roll-out, and no film, which would show the roll-out that did not finish."""
+    from takeapart.experiments.disassembly_learning import learn_task
+    from takeapart.tasks import load_task
+
+    def ctrl_c(i: int, _stats: object) -> None:
+        raise KeyboardInterrupt
+
+    results = learn_task(
+        load_task("bulb"), runs=1, episodes=2, seed=3, film=True, on_episode=ctrl_c, keep_on_interrupt=True
+    )
+    run = results.runs[0]
+    assert (results.episodes, run.interrupted_during, len(run.actions)) == (1, 2, 1)
+    assert (run.film, run.film_speed) == (None, None)

@@ -115,6 +115,12 @@ def run(args: argparse.Namespace) -> int:
                 f"{resume.learning['seed']}); leave --seed out"
             )
         seed, jobs = resume.learning["seed"], 1
+        if task.explorer.retrace_to_start:
+            print(
+                "note: with [explorer] retrace_to_start the run went back along its path between roll-outs; "
+                "resumed, it begins with a reset of the robot and probes the start anew, so it goes on as "
+                "another stretch of the learning, not exactly as the run that never stopped"
+            )
         assert resume.run is not None  # check_resumable
         done = len(resume.run.roll_outs)
         require_at_most({"--episodes (with the skill's roll-outs)": (done + episodes, MAX_EPISODES)})
@@ -175,12 +181,17 @@ def run(args: argparse.Namespace) -> int:
             f"for 'takeapart assemble {out}'"
         )
     if first.interrupted_during is not None:
+        import shlex
         import sys
 
         k = first.interrupted_during
+        left = results.resumed_after + episodes - (k - 1)  # of the roll-outs asked for
+        world = [] if args.world == "sim" else ["--world", args.world]
+        again = ["takeapart", "learn", args.task, *world, "--resume", str(out), "--episodes", str(left)]
+        unfilmed = "; no film" if args.film else ""
         print(
-            f"takeapart learn: interrupted during roll-out {k}; wrote the results of roll-outs 1-{k - 1} "
-            f"(go on with 'takeapart learn {args.task} --resume {out}')",
+            f"takeapart learn: interrupted during roll-out {k}; wrote the results of roll-outs 1-{k - 1}"
+            f"{unfilmed} (go on with '{shlex.join(again)}')",
             file=sys.stderr,
         )
         return 130

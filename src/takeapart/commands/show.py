@@ -16,7 +16,8 @@ def add_parser(subparsers: Any) -> None:
         description=(
             "Prints the key states of a skill (kind and place in the searched DOFs), every action with "
             "where it leads, its Q value and the recorded edge's duration and peak wrench, then the "
-            "greedy disassembly that 'assemble' runs backwards. Reads nothing but the skill file."
+            "greedy disassembly that 'assemble' runs backwards, and a note if 'assemble' would refuse the "
+            "skill's scene parameters. Reads nothing but the skill file (and a layout file it names)."
         ),
     )
     p.add_argument(
@@ -30,13 +31,17 @@ def run(args: argparse.Namespace) -> int:
     """Load the skill (refusing a bad one with one line) and print it."""
     import json
 
-    from takeapart.skill import load_skill, skill_overview
+    from takeapart.skill import load_skill, scene_params_problem, skill_overview, skill_path
 
-    overview = skill_overview(load_skill(args.skill))
+    skill = load_skill(args.skill)
+    overview = skill_overview(skill)
+    problem = scene_params_problem(skill, str(skill_path(args.skill)))
     if args.json:
-        print(json.dumps(overview, sort_keys=True))
+        print(json.dumps({**overview, "scene_params_problem": problem}, sort_keys=True))
     else:
         print("\n".join(overview_lines(overview)))
+        if problem is not None:
+            print(f"note: 'takeapart assemble' would refuse its scene: {problem}")
     return 0
 
 

@@ -206,6 +206,8 @@ class _Plan:
     stiffness: list[FloatArray]
 
 
+MAX_RUN_TALLY = 1e12
+"""The largest tally a run state may hold (steps, seconds, newtons): a year of steps at 1 kHz is 3e10."""
 _RUN_COUNTS = ("resets", "retraced_returns", "steps")
 _RUN_NUMBERS = ("peak_force", "peak_torque", "sim_time")
 _RUN_VECTORS = ("filtered_force", "filtered_torque")
@@ -221,9 +223,16 @@ def check_run_state(state: Any) -> None:
     for k in _RUN_COUNTS:
         if isinstance(state[k], bool) or not isinstance(state[k], int) or state[k] < 0:
             raise InputError(f"explorer run state: {k} = {state[k]!r}, expected a count >= 0")
+    for k in _RUN_COUNTS:
+        if state[k] > MAX_RUN_TALLY:
+            raise InputError(
+                f"explorer run state: {k} = {state[k]!r:.40}, expected at most {MAX_RUN_TALLY:g}"
+            )
     for k in _RUN_NUMBERS:
-        if not (is_real(state[k]) and 0.0 <= state[k] < math.inf):
-            raise InputError(f"explorer run state: {k} = {state[k]!r}, expected a finite number >= 0")
+        if not (is_real(state[k]) and 0.0 <= state[k] <= MAX_RUN_TALLY):
+            raise InputError(
+                f"explorer run state: {k} = {state[k]!r:.40}, expected a number from 0 to {MAX_RUN_TALLY:g}"
+            )
     for k in _RUN_VECTORS:
         v = state[k]
         finite = isinstance(v, list | tuple) and all(is_real(x) and math.isfinite(x) for x in v)

@@ -803,6 +803,20 @@ def scene_params_of(skill: Any, source: str) -> Any:
     return dataclass_from_table(cls, skill.scene_params, source=source, section="scene_params")
 
 
+def check_scene_files(skill: Any, params: Any, source: str) -> None:
+    """Refuse (InputError naming ``source``) a skill whose scene files (a maze's layout) no longer hold
+    what it was learned on: its edges would be replayed in another maze."""
+    from takeapart.skill import scene_file_digests
+
+    now = scene_file_digests(params)
+    for name, digest in skill.learning.get("scene_files", {}).items():
+        if now.get(name) != digest:
+            raise InputError(
+                f"{source}: [scene_params] {name} = {getattr(params, name)!r}: the file is not the one the "
+                "skill was learned on (its content changed); expected the scene the skill was learned in"
+            )
+
+
 def check_start_in_scene(skill: Any, params: Any, source: str) -> None:
     """Refuse (InputError naming ``source``) a skill whose start state is not where the part starts in
     its MuJoCo scene (``params``), within the skill's place tolerances: its poses are then in another
@@ -909,6 +923,7 @@ def run_assembly_from_skill(
     except InputError as exc:
         raise InputError(f"{source}: {exc}") from None
     params = scene_params_of(skill, source)
+    check_scene_files(skill, params, source)
     check_start_in_scene(skill, params, source)
     perturb = perturbations or Perturbations()
     if ilc is not None and len(ilc.edges) != policy.path_length:

@@ -337,8 +337,13 @@ def learner_from_run_state(
         explorer, config, np.random.default_rng(), graph=graph, q=q
     )
     explorer.restore_run_state(state.explorer)
+    if noise_rng is not None and state.random_streams["robot"] is None:
+        raise InputError(
+            "run state: no state of the robot's noise stream, though the robot has one (noise_rng); "
+            "expected the run's own (resumed without it, the run would go on with other noise)"
+        )
     for rng, name in ((learner.rng, "learner"), (explorer.rng, "explorer"), (noise_rng, "robot")):
-        if rng is not None and state.random_streams[name] is not None:
+        if rng is not None:
             restore_random_stream(rng, state.random_streams[name], f"run state: {name}")
     return learner
 
@@ -370,7 +375,8 @@ def learn_run(
     ``keep_on_interrupt``: Ctrl-C (KeyboardInterrupt) during a roll-out gives the run as it stood
     after the roll-out before, the result (and skill) of a run of that many roll-outs, with
     :attr:`RunResult.interrupted_during`, instead of the exception (which stays when no roll-out had
-    finished). A snapshot is kept after every roll-out for it.
+    finished); without a film (it would show the roll-out that did not finish). A snapshot is kept
+    after every roll-out for it.
 
     ``film``: also film the run's roll-outs, offscreen, into :attr:`RunResult.film` (the simulated
     Panda only; the pictures are taken between steps and change nothing of the run).
@@ -446,7 +452,10 @@ def learn_run(
             shortest[:] = state.shortest_path_lengths
             total = len(done)
         stats = tuple(done)
-        film_gif, film_speed = camera.gif() if camera is not None else (None, None)
+        # no film of an interrupted run: it would show the roll-out that did not finish
+        film_gif, film_speed = (
+            camera.gif() if camera is not None and interrupted_during is None else (None, None)
+        )
     finally:
         if camera is not None:
             camera.close()
@@ -465,7 +474,8 @@ def learn_run(
         for a in s.actions:
             if a.edge is None or a.destination is None:
                 continue
-            roll = a.edge.dmp.rollout(0.02)
+            dmp = a.edge.dmp
+            roll = dmp.rollout(min(0.02, dmp.tau / 100))  # 20 ms a point; finer for a short edge (stable)
             pts = np.array(
                 [
                     plane_coordinates(scene, Pose.of(p, q), start_pose)
@@ -563,13 +573,14 @@ def check_resumable(task: Any, skill: Any, world: str, source: str) -> None:
     task gives the scene, search, explorer and learning settings it was learned with (a start cell the
     task leaves open is the skill's). The task's ``[assembly]`` and ``[ilc]`` may differ."""
     from takeapart.skill import plain_data as _plain
+    from takeapart.skill import scene_file_digests
 
     if skill.run is None:
         raise InputError(
             f"{source}: the skill holds no run state to go on from (it was assembled, or written by a "
             "takeapart older than skill format 3); learn anew, or resume the skill 'takeapart learn' wrote"
         )
-    learned_in = skill.learning.get("world")
+    learned_in = skill.learning.get("world", "sim")  # as load_skill reads a skill without one
     if learned_in != world:
         raise InputError(
             f"--world {world}: the skill was learned in world {learned_in!r}; expected --world {learned_in}"
@@ -589,11 +600,21 @@ def check_resumable(task: Any, skill: Any, world: str, source: str) -> None:
             ("explorer", dataclasses.asdict(task.explorer), dataclasses.asdict(skill.explorer)),
             ("learning", dataclasses.asdict(task.learning), skill.learning),
         )
+        # a file the scene was built from (a maze's layout) by its content, wherever it is now
+        learned_files = skill.learning.get("scene_files", {})
+        given_files = scene_file_digests(task.scene)
         for table, given_table, learned_table in tables:
             for name, given in given_table.items():
                 learned = learned_table.get(name)
                 if table == "scene" and name == "start_cell" and given is None:
                     continue  # the run's drawn start, kept in the skill
+                if table == "scene" and name in learned_files:
+                    if given_files.get(name) != learned_files[name]:
+                        differences.append(
+                            f"[scene] {name} = {given!r}: not the content the skill was learned on "
+                            f"(from {learned!r})"
+                        )
+                    continue
                 if _plain(given) != _plain(learned):
                     differences.append(f"[{table}] {name} = {given!r}, the skill's {learned!r}")
     if differences:
