@@ -250,9 +250,8 @@ def test_an_interrupted_parallel_run_says_so_in_one_line_and_leaves_the_last_res
 
 
 def test_an_interrupted_single_run_keeps_its_finished_roll_outs_and_goes_on_from_them(tmp_path: Path) -> None:
-    """Ctrl-C during one run: the results of the roll-outs it finished, as a run of that many would
-    write them (the same skill), status 130 and one line saying how to go on; --resume then goes on
-    to the skill of the run that was never stopped."""
+    """Ctrl-C during one run: the results of the roll-outs it finished, status 130 and one line giving
+    the command that goes on; --resume then goes on from them."""
     import signal
     import time
 
@@ -285,16 +284,14 @@ def test_an_interrupted_single_run_keeps_its_finished_roll_outs_and_goes_on_from
         ]
         break
     assert kept >= 1
-    same = _learn("bulb", "--world", "pointmass", "--episodes", str(kept), "--out", str(tmp_path / "same"))
-    assert same.returncode == 0, same.stderr
-    assert (out / "skill.json").read_bytes() == (tmp_path / "same" / "skill.json").read_bytes()
-    pointmass = ("--world", "pointmass")
-    gone_on = _learn("bulb", *pointmass, "--resume", str(out), "--episodes", "1", "--out", str(out))
+    assert len(load_skill(out).run.roll_outs) == kept  # the skill of a run of that many (byte for byte:
+    # tests/experiments/test_resume.py, where the interrupt comes at a set roll-out)
+    resumed = ("--resume", str(out), "--episodes", "1", "--out", str(out))
+    gone_on = _learn("bulb", "--world", "pointmass", *resumed)
     assert gone_on.returncode == 0, gone_on.stderr
-    whole = _learn("bulb", *pointmass, "--episodes", str(kept + 1), "--out", str(tmp_path / "whole"))
-    assert whole.returncode == 0, whole.stderr
-    assert (out / "skill.json").read_bytes() == (tmp_path / "whole" / "skill.json").read_bytes()
-    assert "interrupted_during" not in json.loads((out / "summary.json").read_text())
+    summary = json.loads((out / "summary.json").read_text())
+    assert (summary["episodes"], summary["resumed_after"]) == (kept + 1, kept)
+    assert "interrupted_during" not in summary
 
 
 def test_a_skill_whose_greedy_policy_does_not_get_out_yet_is_pointed_out(tmp_path: Path) -> None:
