@@ -280,7 +280,7 @@ def test_an_interrupted_single_run_keeps_its_finished_roll_outs_and_goes_on_from
         assert lines == [
             f"takeapart learn: interrupted during roll-out {kept + 1}; wrote the results of roll-outs "
             f"1-{kept} (go on with 'takeapart learn bulb --world pointmass --resume {out} --episodes "
-            f"{40 - kept}')"  # the roll-outs left of the 40 asked for
+            f"{40 - kept} --out {out}')"  # the roll-outs left of the 40 asked for, into the same folder
         ]
         break
     assert kept >= 1

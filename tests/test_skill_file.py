@@ -152,6 +152,12 @@ BAD_CONTENTS = [
     ("explorer", 5, "entry 'explorer': must be a mapping, got int"),
     ("learning", 5, "entry 'learning': expected a mapping, got int"),
     ("learning", {"world": "mars"}, "entry 'learning': world = 'mars': expected 'sim' or 'pointmass'"),
+    (
+        "learning",
+        {"scene_files": {"bogus": "0" * 64}},
+        "entry 'learning': scene_files names 'bogus'; expected file fields of the bulb scene's parameters",
+    ),
+    ("learning", {"scene_files": {"layout": "abc"}}, "entry 'learning': scene_files = {'layout': 'abc'}"),
     ("learning", {"seed": 2**70}, "entry 'learning': seed = 1180591620717411303424: expected an integer"),
     ("learning", {"episodes": -1}, "entry 'learning': episodes = -1: expected an integer from 0 to 2**64"),
     ("states", {"start": 5}, "entry 'states' = {'start': 5}: expected the graph's states by kind, {'start'"),

@@ -88,6 +88,20 @@ def scene_file_digests(params: Any) -> dict[str, str]:
     return digests
 
 
+def scene_files_problem(skill: Skill, params: Any, source: str) -> str | None:
+    """The message (naming ``source``) for the first file of ``params`` (the skill's scene parameters,
+    built) that no longer holds what the skill was learned on (its SHA-256 in
+    ``learning.scene_files``), or None."""
+    now = scene_file_digests(params)
+    for name, digest in skill.learning.get("scene_files", {}).items():
+        if now.get(name) != digest:
+            return (
+                f"{source}: [scene_params] {name} = {getattr(params, name)!r}: the file is not the one the "
+                "skill was learned on (its content changed); expected the scene the skill was learned in"
+            )
+    return None
+
+
 def plain_data(value: Any) -> Any:
     """``value`` as a skill file holds it and gives it back: tuples as lists, arrays encoded, numpy
     numbers as Python ones (for comparing settings with a skill's)."""
@@ -351,6 +365,7 @@ class Skill:
         search = _search(_entry(body, "search"))
         explorer = dataclass_from_mapping(ExplorerConfig, _entry(body, "explorer"), where="entry 'explorer':")
         learning = _learning(_decoded(body.get("learning", {}), "learning"))
+        _check_scene_file_names(scene, learning)
         ilc = _ilc(body.get("ilc"))
         assembly_config, ilc_config = _assembly_settings(body)
         try:
@@ -509,6 +524,20 @@ def _learning(value: Any) -> dict[str, Any]:
         if problem is not None:
             raise InputError(f"entry 'learning': {problem}")
     return dict(value)
+
+
+def _check_scene_file_names(scene: str, learning: Mapping[str, Any]) -> None:
+    """``learning.scene_files`` names only file fields of the scene's parameters."""
+    from takeapart.tasks import scene_params_class
+
+    cls = scene_params_class(scene)
+    fields = [f.name for f in dataclasses.fields(cls) if f.metadata.get("relative_path")]
+    for name in learning.get("scene_files", {}):
+        if name not in fields:
+            raise InputError(
+                f"entry 'learning': scene_files names {name!r}; expected file fields of the {scene} scene's "
+                f"parameters ({', '.join(fields) or 'none'})"
+            )
 
 
 def _check_run(run: RunState, learning: Mapping[str, Any], n_states: int) -> None:
@@ -719,17 +748,18 @@ def load_skill(path: str | Path) -> Skill:
 def scene_params_problem(skill: Skill, source: str) -> str | None:
     """What is wrong with ``skill``'s scene parameters, as the assembly builds its scene from them (a
     layout file that is gone, a negative clearance), or None. Not a check of :func:`load_skill`: a
-    skill whose layout file has moved can still be shown."""
+    skill whose layout file has moved can still be shown. A file the scene was built from whose content
+    changed since (:func:`scene_files_problem`) is a problem too."""
     from takeapart.config import dataclass_from_table
     from takeapart.tasks import scene_params_class
 
     try:
-        dataclass_from_table(
+        params = dataclass_from_table(
             scene_params_class(skill.scene), skill.scene_params, source=source, section="scene_params"
         )
     except InputError as exc:
         return str(exc)
-    return None
+    return scene_files_problem(skill, params, source)
 
 
 def skill_overview(skill: Skill) -> dict[str, Any]:
@@ -854,6 +884,8 @@ def skill_from_learner(
         **limits,
         **({"scene_files": files} if files else {}),
         **dict(extra or {}),
+        # a run state holds the roll-outs that ran: the skill's episodes are those
+        **({"episodes": len(run.roll_outs)} if run is not None else {}),
     }
     return Skill(
         task=task.name,

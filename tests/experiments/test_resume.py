@@ -22,6 +22,7 @@ from takeapart.skill import (
     random_stream_data,
     restore_random_stream,
     save_skill,
+    scene_params_problem,
     skill_bytes,
 )
 from takeapart.tasks import task_from_dict
@@ -398,3 +399,60 @@ def test_a_maze_layout_is_compared_by_content_not_by_path(tmp_path: Path) -> Non
         check_resumable(load_task(first / "maze.toml"), skill, "pointmass", "s.json")
     with pytest.raises(InputError, match=r"s.json: \[scene_params\] layout = .*: the file is not the one"):
         check_scene_files(skill, scene_params_of(skill, "s.json"), "s.json")
+    problem = scene_params_problem(skill, "s.json")  # what show notes
+    assert problem is not None
+    assert "the file is not the one the skill was learned on" in problem
+
+
+def test_the_two_calls_for_a_robot_of_ones_own_go_on_as_learn_does(tmp_path: Path) -> None:
+    """docs/learning.md: run_state_of makes the state to keep, skill_from_learner(run=) stores it, and
+    learner_from_run_state goes on: two roll-outs, a save and a load, and one more give the skill of
+    three at once."""
+    import copy
+
+    from takeapart.control.explorer import CompliantExplorer, ExplorerConfig
+    from takeapart.experiments.disassembly_learning import (
+        greedy_length,
+        learner_from_run_state,
+        run_state_of,
+        shortest_path_length,
+    )
+    from takeapart.learning.hierarchical import HierarchicalLearner
+    from takeapart.skill import skill_from_learner
+    from takeapart.tasks import load_task
+    from takeapart.worlds.pointmass import PointMassRobot, bulb_slot
+
+    task = load_task("bulb")
+
+    def robot_and_explorer() -> tuple[PointMassRobot, CompliantExplorer]:
+        robot = PointMassRobot(bulb_slot())
+        return robot, CompliantExplorer(robot, task.task.search, ExplorerConfig(), np.random.default_rng(0))
+
+    def learn(learner: Any, episodes: int, before: Any = None) -> tuple[list[Any], list[int], list[int]]:
+        stats = [] if before is None else list(before.roll_outs)
+        lengths = [] if before is None else list(before.greedy_path_lengths)
+        shortest = [] if before is None else list(before.shortest_path_lengths)
+        for st in learner.learn(episodes):
+            stats.append(st)
+            lengths.append(greedy_length(learner))
+            shortest.append(shortest_path_length(learner.graph))
+        return stats, lengths, shortest
+
+    def skill_of(
+        learner: Any, explorer: Any, robot: Any, made: tuple[list[Any], list[int], list[int]]
+    ) -> Skill:
+        state = run_state_of(learner, explorer, robot.noise_rng, *made)
+        return skill_from_learner(task, learner, explorer=ExplorerConfig(), run=state)
+
+    robot, explorer = robot_and_explorer()
+    learner = HierarchicalLearner(explorer, task.learning, np.random.default_rng(1))
+    whole = skill_of(learner, explorer, robot, learn(learner, 3))
+    robot, explorer = robot_and_explorer()
+    learner = HierarchicalLearner(explorer, task.learning, np.random.default_rng(1))
+    saved = load_skill(save_skill(skill_of(learner, explorer, robot, learn(learner, 2)), tmp_path))
+    assert saved.learning["episodes"] == 2  # the roll-outs that ran, not the task's default of 6
+    robot, explorer = robot_and_explorer()
+    graph, q = copy.deepcopy(saved.graph), copy.deepcopy(saved.q)
+    learner = learner_from_run_state(explorer, task.learning, graph, q, saved.run, noise_rng=robot.noise_rng)
+    gone_on = skill_of(learner, explorer, robot, learn(learner, 1, saved.run))
+    assert skill_bytes(gone_on) == skill_bytes(whole)

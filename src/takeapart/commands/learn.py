@@ -188,6 +188,7 @@ def run(args: argparse.Namespace) -> int:
         left = results.resumed_after + episodes - (k - 1)  # of the roll-outs asked for
         world = [] if args.world == "sim" else ["--world", args.world]
         again = ["takeapart", "learn", args.task, *world, "--resume", str(out), "--episodes", str(left)]
+        again += ["--out", str(out)]  # into the same folder (without it: runs/learn)
         unfilmed = "; no film" if args.film else ""
         print(
             f"takeapart learn: interrupted during roll-out {k}; wrote the results of roll-outs 1-{k - 1}"

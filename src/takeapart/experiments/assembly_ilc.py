@@ -806,15 +806,11 @@ def scene_params_of(skill: Any, source: str) -> Any:
 def check_scene_files(skill: Any, params: Any, source: str) -> None:
     """Refuse (InputError naming ``source``) a skill whose scene files (a maze's layout) no longer hold
     what it was learned on: its edges would be replayed in another maze."""
-    from takeapart.skill import scene_file_digests
+    from takeapart.skill import scene_files_problem
 
-    now = scene_file_digests(params)
-    for name, digest in skill.learning.get("scene_files", {}).items():
-        if now.get(name) != digest:
-            raise InputError(
-                f"{source}: [scene_params] {name} = {getattr(params, name)!r}: the file is not the one the "
-                "skill was learned on (its content changed); expected the scene the skill was learned in"
-            )
+    problem = scene_files_problem(skill, params, source)
+    if problem is not None:
+        raise InputError(problem)
 
 
 def check_start_in_scene(skill: Any, params: Any, source: str) -> None:
