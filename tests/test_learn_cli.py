@@ -308,3 +308,22 @@ def test_a_skill_whose_greedy_policy_does_not_get_out_yet_is_pointed_out(tmp_pat
         f"note: run 0's greedy policy does not reach the target yet, so 'takeapart assemble {out}' would "
         "refuse its skill; use more --episodes"
     ) in proc.stdout.splitlines()
+
+
+def test_a_run_that_learns_nothing_says_which_skill_it_replaced(tmp_path: Path) -> None:
+    """Results go where --out says, but a skill that disassembled is not replaced by one that does not
+    without a word."""
+    out = tmp_path / "out"
+    good = _learn("bulb", "--world", "pointmass", "--episodes", "1", "--out", str(out))
+    assert good.returncode == 0, good.stderr
+    assert load_skill(out).greedy_path
+    stuck = tmp_path / "stuck.toml"  # a search that cannot free the bulb
+    stuck.write_text('[task]\nscene = "bulb"\nsearch = ["x"]\n')
+    proc = _learn(str(stuck), "--world", "pointmass", "--episodes", "1", "--out", str(out))
+    assert proc.returncode == 0, proc.stderr
+    assert (
+        f"note: {out / 'skill.json'} held a skill of task 'bulb' that disassembled; this run's, which does "
+        "not, replaced it (learn into another --out to keep a skill)"
+    ) in proc.stdout.splitlines()
+    again = _learn(str(stuck), "--world", "pointmass", "--episodes", "1", "--out", str(out))
+    assert "held a skill" not in again.stdout  # the skill it replaced did not disassemble either

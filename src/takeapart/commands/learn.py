@@ -164,9 +164,16 @@ def run(args: argparse.Namespace) -> int:
     if first.film is not None:
         files[out / FILM_FILE] = first.film
     files[out / "summary.json"] = json_bytes(summary)
+    undone = first.skill is not None and not first.skill.greedy_path
+    replaced = _disassembling_task(out / "skill.json") if undone else None
     # all or nothing: never a new skill beside an old summary, nor an earlier run's film
     write_files_atomic(files, remove=() if first.film is not None else (out / FILM_FILE,))
     _print_table(summary, out)
+    if replaced is not None:
+        print(
+            f"note: {out / 'skill.json'} held a skill of task {replaced!r} that disassembled; this run's, "
+            "which does not, replaced it (learn into another --out to keep a skill)"
+        )
     if first.film is not None:
         print(f"wrote {out / FILM_FILE}: run 0's roll-outs at {first.film_speed:g}x the robot's speed")
     if first.skill is not None and first.success and not first.skill.greedy_path:
@@ -197,6 +204,21 @@ def run(args: argparse.Namespace) -> int:
         )
         return 130
     return 0
+
+
+def _disassembling_task(path: Path) -> str | None:
+    """The task of the skill at ``path`` if its greedy policy disassembles, else None (no such file, or
+    not a skill)."""
+    from takeapart.errors import InputError
+    from takeapart.skill import load_skill
+
+    if not path.is_file():
+        return None
+    try:
+        old = load_skill(path)
+    except InputError:
+        return None
+    return old.task if old.greedy_path else None
 
 
 def _print_table(summary: dict[str, Any], out: Path) -> None:
