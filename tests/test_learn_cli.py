@@ -253,36 +253,33 @@ def test_an_interrupted_single_run_keeps_its_finished_roll_outs_and_goes_on_from
     """Ctrl-C during one run: the results of the roll-outs it finished, status 130 and one line giving
     the command that goes on; --resume then goes on from them."""
     import signal
-    import time
 
     out = tmp_path / "out"
     command = [sys.executable, "-m", "takeapart.cli", "learn", "bulb", "--world", "pointmass"]
-    env = {**os.environ, "MPLBACKEND": "Agg"}
-    kept = 0
-    for delay in (6.0, 10.0, 16.0):  # until an interrupt comes after a roll-out or more (~1-3 s each)
-        proc = interruptible(
-            [*command, "--episodes", "40", "--out", str(out)],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
-            env=env,
-        )
-        time.sleep(delay)
-        proc.send_signal(signal.SIGINT)
-        _, stderr = proc.communicate(timeout=120)
-        assert proc.returncode == 130, stderr
-        lines = [line for line in stderr.splitlines() if not line.startswith("learn bulb: ")]
-        if not (out / "summary.json").exists():  # no roll-out finished yet: nothing written
-            assert lines == ["takeapart learn: interrupted"]
-            continue
-        summary = json.loads((out / "summary.json").read_text())
-        kept = summary["episodes"]
-        assert summary["interrupted_during"] == kept + 1
-        assert lines == [
-            f"takeapart learn: interrupted during roll-out {kept + 1}; wrote the results of roll-outs "
-            f"1-{kept} (go on with 'takeapart learn bulb --world pointmass --resume {out} --episodes "
-            f"{40 - kept} --out {out}')"  # the roll-outs left of the 40 asked for, into the same folder
-        ]
-        break
+    proc = interruptible(
+        [*command, "--episodes", "10", "--out", str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env={**os.environ, "MPLBACKEND": "Agg"},
+    )
+    assert proc.stderr is not None
+    seen = []
+    for line in proc.stderr:  # in a pipe, a progress line per tenth of the work: one per roll-out here
+        seen.append(line.rstrip("\n"))
+        if line.startswith("learn bulb: 1/10 roll-outs"):
+            proc.send_signal(signal.SIGINT)  # during roll-out 2 (or a later one, on a slow signal)
+            break
+    _, rest = proc.communicate(timeout=120)
+    assert proc.returncode == 130, "\n".join([*seen, rest])
+    lines = [line for line in rest.splitlines() if not line.startswith("learn bulb: ")]
+    summary = json.loads((out / "summary.json").read_text())
+    kept = summary["episodes"]
+    assert summary["interrupted_during"] == kept + 1
+    assert lines == [
+        f"takeapart learn: interrupted during roll-out {kept + 1}; wrote the results of roll-outs "
+        f"1-{kept} (go on with 'takeapart learn bulb --world pointmass --resume {out} --episodes "
+        f"{10 - kept} --out {out}')"  # the roll-outs left of the 10 asked for, into the same folder
+    ]
     assert kept >= 1
     assert len(load_skill(out).run.roll_outs) == kept  # the skill of a run of that many (byte for byte:
     # tests/experiments/test_resume.py, where the interrupt comes at a set roll-out)

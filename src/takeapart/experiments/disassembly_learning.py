@@ -298,13 +298,14 @@ def optimal_roll_outs(greedy_lengths: Sequence[int], shortest: Sequence[int]) ->
 def run_state_of(
     learner: HierarchicalLearner[Any, Any, Any],
     explorer: CompliantExplorer,
-    noise: np.random.Generator | None,
+    noise_rng: np.random.Generator | None,
     roll_outs: Sequence[EpisodeStats],
     greedy_lengths: Sequence[int],
     shortest: Sequence[int],
 ) -> RunState:
     """Where a run stands between two roll-outs (:class:`~takeapart.skill.RunState`): its roll-outs so
-    far, the path lengths after each, the explorer's tallies and the three random streams."""
+    far, the path lengths after each, the explorer's tallies and the three random streams (``noise_rng``:
+    the robot's sensor noise, None for a robot that has none)."""
     return RunState(
         roll_outs=tuple(roll_outs),
         greedy_path_lengths=tuple(greedy_lengths),
@@ -313,7 +314,7 @@ def run_state_of(
         random_streams={
             "learner": random_stream_data(learner.rng),
             "explorer": random_stream_data(explorer.rng),
-            "robot": None if noise is None else random_stream_data(noise),
+            "robot": None if noise_rng is None else random_stream_data(noise_rng),
         },
     )
 
@@ -489,8 +490,7 @@ def learn_run(
 
         extra = {
             "world": world,
-            "run_seed": seed,
-            "episodes": total,  # what ran, not the task file's default
+            "run_seed": seed,  # and the episodes that ran, from the run state (skill_from_learner)
         }
         if experiment_seed is not None:
             extra["seed"] = experiment_seed
