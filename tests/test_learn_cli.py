@@ -177,11 +177,7 @@ def test_a_run_resumed_from_its_skill_is_the_run_gone_on(panda_run: Path, tmp_pa
     assert summary.pop("resumed_after") == 1
     del summary["wall_time_s"], plain["wall_time_s"]
     assert summary == plain
-    # going on in place replaces the folder's results, all together
-    proc = _learn("bulb", "--resume", str(second), "--episodes", "1", "--out", str(second))
-    assert proc.returncode == 0, proc.stderr
-    assert json.loads((second / "summary.json").read_text())["episodes"] == 3
-    assert len(load_skill(second).run.roll_outs) == 3
+    # (going on in place, into the skill's own folder: the interrupt test below)
     refusals = {
         "--runs": "--runs 2: --resume goes on with the skill's one run; expected --runs 1",
         "--seed": "--seed 4: --resume goes on with the skill's random streams (seed 3); leave --seed out",

@@ -28,6 +28,9 @@ from takeapart.skill import (
 from takeapart.tasks import task_from_dict
 from takeapart.worlds import pointmass
 
+SMALL_MAZE = ".....E\n.#.#..\n......\n"
+"""A maze of 3 × 6 cells, for runs of seconds."""
+
 NOISY_BULB = {
     "task": {"scene": "bulb", "search": ["z", "rz"]},
     "learning": {"max_actions": 30},
@@ -116,7 +119,13 @@ def test_a_run_that_returns_along_its_path_begins_again_with_a_reset(tmp_path: P
 
 
 def test_a_maze_run_goes_on_from_its_own_start_cell(tmp_path: Path) -> None:
-    maze = {"task": {"scene": "maze", "search": ["x", "y"]}, "learning": {"max_actions": 4}}
+    layout = tmp_path / "small.txt"
+    layout.write_text(SMALL_MAZE)
+    maze = {
+        "task": {"scene": "maze", "search": ["x", "y"]},
+        "scene": {"layout": str(layout)},
+        "learning": {"max_actions": 4},
+    }
     task = task_from_dict(maze)  # no start cell: each run draws one from the seed
     whole = learn_task(task, runs=1, episodes=2, seed=7, world="pointmass")
     part = learn_task(task, runs=1, episodes=1, seed=7, world="pointmass")
@@ -370,9 +379,6 @@ def test_ctrl_c_keeps_the_finished_roll_outs_only_when_asked(noisy_runs: tuple[A
     summary = summary_from_results(kept)
     assert summary.pop("interrupted_during") == 3
     assert _without_wall_time(part) == {k: v for k, v in summary.items() if k != "wall_time_s"}
-
-
-SMALL_MAZE = ".....E\n.#.#..\n......\n"
 
 
 def test_a_maze_layout_is_compared_by_content_not_by_path(tmp_path: Path) -> None:
