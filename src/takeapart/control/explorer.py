@@ -223,7 +223,6 @@ def check_run_state(state: Any) -> None:
     for k in _RUN_COUNTS:
         if isinstance(state[k], bool) or not isinstance(state[k], int) or state[k] < 0:
             raise InputError(f"explorer run state: {k} = {state[k]!r}, expected a count >= 0")
-    for k in _RUN_COUNTS:
         if state[k] > MAX_RUN_TALLY:
             raise InputError(
                 f"explorer run state: {k} = {state[k]!r:.40}, expected at most {MAX_RUN_TALLY:g}"
