@@ -529,6 +529,9 @@ def test_a_start_in_the_other_hemisphere_from_the_goal_is_refused(dmp: Cartesian
         ({"actual_position": ["a", "b", "c"]}, "actual_position"),
         ({"actual_position": [math.inf, 0.0, 0.0]}, "actual_position"),  # was a silent stop
         ({"actual_quaternion": [1.0, 0.0, 0.0]}, r"actual_quaternion: expected shape \(4,\)"),
+        ({"actual_quaternion": [0.0, 0.0, 0.0, 0.0]}, "actual_quaternion: not a unit quaternion"),  # no lag
+        ({"actual_quaternion": [2.0, 0.0, 0.0, 0.0]}, r"actual_quaternion: not a unit quaternion \(norm 2;"),
+        ({"actual_quaternion": [math.nan, 0.0, 0.0, 1.0]}, "actual_quaternion: not a unit"),
         ({"dt": "0.001"}, "dt, nu"),  # was TypeError
         ({"dt": None}, "dt, nu"),
         ({"nu": "1"}, "dt, nu"),

@@ -193,6 +193,26 @@ def test_frame_of_huge_and_infinite_tangents() -> None:
             frame_from_tangent(bad)  # type: ignore[arg-type]
 
 
+def test_filter_step_of_increments_whose_squares_overflow() -> None:
+    """An increment of 1e200 (its square overflows) or a gain times increment beyond the floats gives the
+    limit of Eq. 5, a unit tangent, not (0, 0, 0) or NaN."""
+    cos120 = math.cos(math.radians(120.0))
+    step = spatial_filter_step
+    assert step(None, (1e200, 0.0, 0.0), 300.0, 2e-4, 1e-3, cos120) == (1.0, 0.0, 0.0)
+    t = step((1.0, 0.0, 0.0), (1e200, 1e200, 0.0), 300.0, 2e-4, 1e-3, cos120)
+    assert t == (0.0, 1.0, 0.0)  # λ → ∞: the part of Δ normal to the tangent
+    assert step((1.0, 0.0, 0.0), (1e200, 0.0, 0.0), 300.0, 2e-4, 1e-3, cos120) == (1.0, 0.0, 0.0)
+    assert step((1.0, 0.0, 0.0), (-1e200, 1.0, 0.0), 300.0, 2e-4, 1e-3, cos120) == (-1.0, 1e-200, 0.0)
+    t = step((1.0, 0.0, 0.0), (1e150, 1e300, 0.0), 1e10, 2e-4, 1e-3, cos120)  # ‖Δ‖ fine, λ ‖Δ‖ not
+    assert t is not None
+    assert math.isclose(t[1], 1.0)
+    assert all(math.isfinite(c) for c in t)
+    f = DirectionFilter(DT, DirectionFilterSettings(smoothing_time=0.0))
+    for p in ((0.0, 0.0, 0.0), (0.0, 0.0, 1.0), (1e200, 0.0, 1.0)):
+        tangent = f.update(p)
+    assert tangent == (1.0, 0.0, 0.0)
+
+
 def test_rotation_filter_refuses_a_non_unit_quaternion() -> None:
     from takeapart.primitives import frames, quaternion
 

@@ -56,6 +56,7 @@ from numpy.typing import NDArray
 
 from takeapart.primitives._errors import PrimitiveInputError
 from takeapart.primitives.quaternion import (
+    UNIT_NORM_TOLERANCE,
     check_quaternion,
     check_quaternions,
     make_sign_continuous,
@@ -556,6 +557,7 @@ class CartesianDMP:
         if actual_quaternion is not None:
             try:
                 aw, ax_, ay_, az_ = np.asarray(actual_quaternion, dtype=np.float64).tolist()
+                norm = math.sqrt(aw * aw + ax_ * ax_ + ay_ * ay_ + az_ * az_)
                 # r = q̃ ∗ q̄: its angle is 2 atan2(‖r_vec‖, |r_w|) (hemisphere-flipped)
                 rw = aw * qw + ax_ * qx + ay_ * qy + az_ * qz
                 rx = -aw * qx + ax_ * qw - ay_ * qz + az_ * qy
@@ -564,6 +566,11 @@ class CartesianDMP:
                 angle = 2.0 * math.atan2(math.sqrt(rx * rx + ry * ry + rz * rz), abs(rw))
             except (TypeError, ValueError):
                 raise _measurement_error(actual_quaternion, "actual_quaternion", 4) from None
+            if not abs(norm - 1.0) <= UNIT_NORM_TOLERANCE:  # as check_quaternion: 0 or 2 refused
+                raise PrimitiveInputError(
+                    f"actual_quaternion: not a unit quaternion (norm {norm:.6g}; "
+                    f"tolerance {UNIT_NORM_TOLERANCE:g})"
+                )
             lag += alpha_pq * angle * angle
         h /= lag
         if not (0.0 <= h <= nu * dt and lag < math.inf):

@@ -129,6 +129,9 @@ def spatial_filter_step(
     """
     dx, dy, dz = increment
     norm = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if norm == math.inf:  # finite components whose squares overflow: hypot scales them
+        norm = math.hypot(dx, dy, dz)
+        return _huge_step_tangent(tangent, (dx / norm, dy / norm, dz / norm), reversal_cos)
     if norm < rest_threshold:
         return None
     if tangent is None:
@@ -140,8 +143,30 @@ def spatial_filter_step(
     ux = tx + gain * (dx - along * tx)
     uy = ty + gain * (dy - along * ty)
     uz = tz + gain * (dz - along * tz)
-    inv = 1.0 / math.sqrt(ux * ux + uy * uy + uz * uz)
+    squared = ux * ux + uy * uy + uz * uz
+    if not squared < math.inf:  # λ Δ beyond the floats
+        return _huge_step_tangent(tangent, (dx / norm, dy / norm, dz / norm), reversal_cos)
+    inv = 1.0 / math.sqrt(squared)
     return (ux * inv, uy * inv, uz * inv)
+
+
+def _huge_step_tangent(tangent: Vec3 | None, unit_increment: Vec3, reversal_cos: float) -> Vec3:
+    """:func:`spatial_filter_step` when ``‖Δ‖`` or ``λ ‖Δ‖`` overflows, worked on Δ's direction: a first or
+    reversed motion initialises the tangent to it; otherwise Eq. 5's limit of λ → ∞, the direction of Δ's
+    part normal to the tangent (the tangent's own term vanishes beside it), or the tangent when Δ lies
+    along it."""
+    if tangent is None:
+        return unit_increment
+    tx, ty, tz = tangent
+    ex, ey, ez = unit_increment
+    along = tx * ex + ty * ey + tz * ez
+    if along < reversal_cos:
+        return unit_increment
+    nx, ny, nz = ex - along * tx, ey - along * ty, ez - along * tz
+    norm = math.hypot(nx, ny, nz)
+    if not norm > 0.0:
+        return tangent
+    return (nx / norm, ny / norm, nz / norm)
 
 
 def frame_from_tangent(tangent: Vec3Like) -> NDArray[np.float64]:
