@@ -80,6 +80,8 @@ MALFORMED = [
     ("empty row", b"#E#\n\n#.#\n", 2, 1, "row of 0 characters"),
     ("binary NUL", b"#E#\n#.\x00\n", 2, 3, "binary data"),
     ("binary bytes", b"#E#\n\xff\xfe..\n", 2, 1, "binary data"),
+    ("binary after a BOM", b"\xef\xbb\xbf#E#\n#\xff#\n", 2, 2, "binary data"),
+    ("NUL after a BOM and bad bytes", b"\xef\xbb\xbf#E#\n#\x00\xff\n", 2, 2, "binary data"),
     ("too wide", b"E" + b"." * 100_000 + b"\n", 1, 201, "a row of 100001 cells; expected at most 200 cells"),
     ("too tall", b"E.\n" + b"..\n" * 300, 201, 1, "301 rows; expected at most 200 rows"),
 ]

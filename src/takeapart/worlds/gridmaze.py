@@ -217,7 +217,9 @@ def parse_layout(data: str | bytes, name: str = "<layout>") -> Layout:
         try:
             text = data.decode("utf-8-sig")  # tolerate the byte-order mark some editors write
         except UnicodeDecodeError as exc:
-            bad = exc.start if nul < 0 else min(nul, exc.start)
+            # exc.start counts in the bytes after a byte-order mark, ``nul`` in ``data``
+            bad = exc.start + len(data) - len(exc.object)
+            bad = bad if nul < 0 else min(nul, bad)
             prefix = data[:bad].decode("utf-8-sig")  # valid: nothing before ``bad`` failed to decode
             line, col = _position(prefix, len(prefix))
             raise fail(
