@@ -91,6 +91,15 @@ def test_missing_layout_file_is_one_line_and_exit_2(tmp_path: Path) -> None:
     assert proc.stderr.strip().splitlines() == [f"takeapart maze: error: {expected}"]
 
 
+def test_a_file_name_with_a_newline_is_named_on_one_line(tmp_path: Path) -> None:
+    layout = tmp_path / "two\nlines.txt"
+    layout.write_bytes(b"#E#\n#\xff#\n")
+    proc = takeapart("maze", "--layout", layout, "--out", tmp_path / "out")
+    assert proc.returncode == 2
+    [line] = proc.stderr.strip().splitlines()
+    assert line.startswith(f"takeapart maze: error: {tmp_path}/two\\nlines.txt:2:2: ")
+
+
 @pytest.mark.parametrize("out", ["file", "summary-dir", "/proc/takeapart-maze"])
 def test_an_unwritable_out_is_refused_before_the_runs(tmp_path: Path, out: str) -> None:
     if out == "file":

@@ -87,10 +87,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.run(args))
     except USER_ERRORS as exc:
-        sys.stderr.write(f"takeapart {args.command}: error: {exc}\n")
+        sys.stderr.write(f"takeapart {args.command}: error: {_one_line(str(exc))}\n")
         return EXIT_USAGE
     except OSError as exc:  # a file or folder the command cannot use (io.WriteError names the destination)
-        sys.stderr.write(f"takeapart {args.command}: error: {_os_error(exc)}\n")
+        sys.stderr.write(f"takeapart {args.command}: error: {_one_line(_os_error(exc))}\n")
         return EXIT_USAGE
     except RuntimeError as exc:
         if "MUJOCO_GL" not in str(exc):
@@ -109,6 +109,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write(f"takeapart {args.command}: interrupted\n")
         return 130
+
+
+def _one_line(message: str) -> str:
+    """``message`` on one line: a newline or carriage return in it (a file name may hold one) escaped."""
+    return message.replace("\r", "\\r").replace("\n", "\\n")
 
 
 def _joined_offsets(argv: Sequence[str]) -> list[str]:
