@@ -93,12 +93,15 @@ def test_demo_writes_a_report_with_its_figures(demo: Path) -> None:
             im.seek(im.n_frames - 1)
             assert np.abs(first.astype(int) - np.asarray(im.convert("RGB"))).max() > 0  # it moves
     # and the learning is filmed: every roll-out, one picture a simulated second
-    assert summary["learning"]["film"] == {"file": "learn/rollouts.gif", "speed": 20.0}
+    # (a roll-out a chapter, each ending with its last pose; two short roll-outs keep the first pace)
+    paces = {"speed": 20.0, "roll_out_speeds": [20.0, 20.0]}
+    assert summary["learning"]["film"] == {"file": "learn/rollouts.gif", **paces}
     learn_summary = json.loads((demo / "learn" / "summary.json").read_text())
-    assert learn_summary["film"] == {"file": "rollouts.gif", "run": 0, "speed": 20.0}
+    assert learn_summary["film"] == {"file": "rollouts.gif", "run": 0, **paces}
     assert 'src="learn/rollouts.gif"' in page
+    assert "Every roll-out of the learning, at 20× the robot&#x27;s speed." in page
     with Image.open(demo / "learn" / "rollouts.gif") as im:
-        assert abs(im.n_frames - 1 - summary["learning"]["sim_time_s"]) <= 2
+        assert abs(im.n_frames - 2 - summary["learning"]["sim_time_s"]) <= 2
     # the states read as on the terminal, not as JSON
     cell = page.split("<td>states found</td><td>", 1)[1].split("</td>", 1)[0]
     kinds = {f"{k} {n}" for k, n in summary["learning"]["state_kinds"].items() if n}

@@ -148,15 +148,16 @@ def test_a_filmed_run_is_the_same_run_with_its_film(panda_run: Path, tmp_path: P
     assert (tmp_path / "skill.json").read_bytes() == (panda_run / "skill.json").read_bytes()
     summary = json.loads((tmp_path / "summary.json").read_text())
     plain = json.loads((panda_run / "summary.json").read_text())
-    assert summary.pop("film") == {"file": "rollouts.gif", "run": 0, "speed": 20.0}
+    film = {"file": "rollouts.gif", "run": 0, "speed": 20.0, "roll_out_speeds": [20.0, 20.0]}
+    assert summary.pop("film") == film
     del summary["wall_time_s"], plain["wall_time_s"]
     assert summary == plain
     assert "film" not in json.loads((panda_run / "summary.json").read_text())
     with Image.open(tmp_path / "rollouts.gif") as im:
         # one picture a simulated second (the run lasts tens of seconds), shown 50 ms each
         assert (im.format, im.size, im.info["duration"], im.info["loop"]) == ("GIF", (320, 240), 50, 0)
-        assert abs(im.n_frames - 1 - plain["sim_time_s"][0]) <= 2
-    assert "rollouts.gif" in proc.stdout
+        assert abs(im.n_frames - 2 - plain["sim_time_s"][0]) <= 2  # and the end of each roll-out
+    assert "rollouts.gif: run 0's roll-outs at 20x the robot's speed" in proc.stdout
     # results without a film into the same folder take the old film away: it showed another run
     proc = _learn("bulb", "--world", "pointmass", "--episodes", "1", "--out", str(tmp_path))
     assert proc.returncode == 0, proc.stderr

@@ -157,6 +157,64 @@ def test_a_film_starts_at_the_first_offer_and_refuses_a_bad_pace() -> None:
             Film(lambda: np.zeros((1, 1, 3), dtype=np.uint8), every, most)  # type: ignore[arg-type]
 
 
+def test_a_film_in_chapters_thins_its_longest_chapter_first() -> None:
+    """A long first chapter and short ones after it (an exploring roll-out, then learned ones): when the
+    film is full, the chapter with the most pictures is halved, so the short ones keep the first pace;
+    each chapter ends with a picture of its end, and the film stays within its budget."""
+    from takeapart.worlds.sim.render import Film
+
+    clock = [0.0]
+    film = Film(lambda: round(clock[0], 3), 1.0, max_images=40)
+    t = 0.0
+    for length in (100.0, 10.0, 10.0):  # seconds of each chapter, a step of 0.25 s (exact in binary)
+        for _ in range(round(length / 0.25)):
+            t += 0.25
+            clock[0] = t
+            film.offer(t)
+            assert len(film.images) < 40  # room for the last pose
+        if t < 120.0:
+            film.chapter()
+    pictures = film.finish()
+    assert len(pictures) <= 40
+    assert film.paces == (8.0, 1.0, 1.0)  # 100 s halved three times; the 10 s chapters at the first pace
+    first, second, third = [], [], []
+    for p in pictures:
+        (first if p <= 100.0 else second if p <= 110.0 else third).append(p)
+    assert first == [0.25 + 8 * k for k in range(13)] + [100.0]  # and the end of the chapter
+    assert second == [100.25 + k for k in range(10)] + [110.0]
+    assert third == [110.25 + k for k in range(10)] + [120.0]  # the run's last pose
+
+
+def test_a_film_of_many_chapters_keeps_each_chapter_s_first_picture() -> None:
+    from takeapart.worlds.sim.render import Film
+
+    clock = [0.0]
+    film = Film(lambda: clock[0], 0.5, max_images=6)
+    for k in range(10):  # ten chapters of 2 s
+        for j in range(200):
+            clock[0] = 2.0 * k + 0.01 * (j + 1)
+            film.offer(clock[0])
+        if k < 9:
+            film.chapter()
+    pictures = film.finish()
+    assert len(film.paces) == 10
+    assert len(pictures) == 20  # a chapter's first picture and its end: more than 6, and no fewer
+    assert pictures[::2] == pytest.approx([2.0 * k + 0.01 for k in range(10)])
+    with pytest.raises(ValueError, match="finished"):
+        film.chapter()
+
+
+def test_a_chapter_without_pictures_adds_none() -> None:
+    from takeapart.worlds.sim.render import Film
+
+    film = Film(lambda: 0, 1.0)
+    film.chapter()
+    film.chapter()
+    film.offer(0.0)
+    assert film.finish() == [0, 0]
+    assert film.paces == (1.0, 1.0, 1.0)
+
+
 def test_a_film_camera_films_every_step_once_and_lets_go() -> None:
     from takeapart.worlds.sim.panda import PandaRobot
     from takeapart.worlds.sim.render import MOTION_FILM, FilmCamera
@@ -188,6 +246,38 @@ def test_a_film_camera_films_every_step_once_and_lets_go() -> None:
     robot.watch(print)
     other.close()
     assert robot.watcher is print
+
+
+def test_a_film_camera_in_chapters_captions_each_chapter_with_its_pace() -> None:
+    from takeapart.worlds.sim.panda import PandaRobot
+    from takeapart.worlds.sim.render import FilmCamera, FilmSettings
+
+    robot = PandaRobot(build_bulb_scene())
+    texts: list[str] = []
+
+    def caption(clock: float) -> str:
+        texts.append(f"{clock:.2f} s")
+        return texts[-1]
+
+    settings = FilmSettings(every=0.01, max_images=12, size=(160, 120))
+    with FilmCamera(robot, settings, caption) as camera:
+        for _ in range(200):  # 0.2 s at 0.01 s: thinned to 0.04 s
+            robot.step()
+        camera.chapter()
+        for _ in range(30):  # 0.03 s: at the first pace
+            robot.step()
+        assert camera.speeds == (0.8, 0.2)  # pace / 0.05 s a picture
+        pictures = camera.pictures()
+        gif, speed = camera.gif()
+    assert speed == 0.8
+    assert gif.startswith(b"GIF89a")
+    assert len(pictures) <= 12
+    plain = FilmCamera(robot, settings, caption)
+    robot.step()
+    alone = plain.pictures()[0]
+    plain.close()
+    # the captions are drawn at the end, with the pace: a film in chapters shows more caption than one
+    assert np.count_nonzero(pictures[0][:16] != alone[:16]) > 0
 
 
 @pytest.mark.parametrize(

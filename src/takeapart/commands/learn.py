@@ -86,7 +86,12 @@ def add_parser(subparsers: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from takeapart.errors import InputError
-    from takeapart.experiments.disassembly_learning import FILM_FILE, learn_task, summary_from_results
+    from takeapart.experiments.disassembly_learning import (
+        FILM_FILE,
+        film_pace,
+        learn_task,
+        summary_from_results,
+    )
     from takeapart.experiments.learning_plots import plot_learning_curve, plot_state_graph
     from takeapart.io import check_writable_dir, figure_bytes, json_bytes, write_files_atomic
     from takeapart.progress import Progress
@@ -175,7 +180,8 @@ def run(args: argparse.Namespace) -> int:
             "which does not, replaced it (learn into another --out to keep a skill)"
         )
     if first.film is not None:
-        print(f"wrote {out / FILM_FILE}: run 0's roll-outs at {first.film_speed:g}x the robot's speed")
+        pace = film_pace(first.film_speeds)
+        print(f"wrote {out / FILM_FILE}: run 0's roll-outs at {pace} the robot's speed")
     if first.skill is not None and first.success and not first.skill.greedy_path:
         print(
             f"note: run 0's greedy policy does not reach the target yet, so 'takeapart assemble {out}' "

@@ -208,7 +208,12 @@ def _run_demo_into(
 
     from takeapart.errors import InputError
     from takeapart.experiments.assembly_ilc import run_assembly_from_skill, scene_params_of
-    from takeapart.experiments.disassembly_learning import FILM_FILE, learn_task, summary_from_results
+    from takeapart.experiments.disassembly_learning import (
+        FILM_FILE,
+        film_entry,
+        learn_task,
+        summary_from_results,
+    )
     from takeapart.experiments.learning_plots import plot_learning_curve, plot_state_graph
     from takeapart.io import figure_bytes
     from takeapart.progress import Progress
@@ -256,7 +261,7 @@ def _run_demo_into(
         "peak_force_N": round(run.peak_force, 3),
         "sim_time_s": round(run.sim_time, 3),
         "wall_time_s": round(run.wall_time, 3),
-        "film": None if run.film is None else {"file": f"learn/{FILM_FILE}", "speed": run.film_speed},
+        "film": None if run.film is None else film_entry(run, f"learn/{FILM_FILE}"),
     }
     assembly = run_assembly_from_skill(
         str(folder / "learn"),
@@ -329,6 +334,8 @@ def _motion_section(summary: dict[str, Any], motion: str, title: str) -> Section
 
 
 def _index_html(folder: Path, summary: dict[str, Any]) -> str:
+    from takeapart.experiments.disassembly_learning import film_pace
+
     a = summary["assembly"]
     lrn = summary["learning"]
     results = Table(
@@ -368,7 +375,8 @@ def _index_html(folder: Path, summary: dict[str, Any]) -> str:
                 else (
                     Section(
                         "Disassembly learning, filmed",
-                        text=f"Every roll-out of the learning, at {film['speed']:g}× the robot's speed.",
+                        text=f"Every roll-out of the learning, at {film_pace(film['roll_out_speeds'], '×')} "
+                        "the robot's speed.",
                         images=(film["file"],),
                         image_width=320,
                     ),

@@ -112,7 +112,10 @@ class RunResult:
     film: bytes | None = field(default=None, repr=False, compare=False)
     """The run's roll-outs as an animated GIF, when asked for (:data:`FILM_FILE`)."""
     film_speed: float | None = field(default=None, compare=False)
-    """How many times faster than the simulated robot :attr:`film` plays."""
+    """How many times faster than the simulated robot :attr:`film` plays, where it plays fastest."""
+    film_speeds: tuple[float, ...] = field(default=(), compare=False)
+    """How many times faster than the robot each roll-out of :attr:`film` plays (a roll-out a chapter:
+    a long exploring roll-out is filmed less often than the short learned ones after it)."""
     interrupted_during: int | None = None
     """The roll-out (1-based) that Ctrl-C stopped, when the run was given as it stood after the one
     before (``learn_run(keep_on_interrupt=True)``); None for a run that went its course."""
@@ -189,6 +192,24 @@ def _has_start_cell(params: Any) -> bool:
 
 FILM_FILE = "rollouts.gif"
 """The learning film's file in a ``learn`` or ``demo`` output folder: run 0's roll-outs, animated."""
+
+
+def film_entry(result: RunResult, file: str, **where: int) -> dict[str, Any]:
+    """``summary.json``'s ``film``: its file, ``where`` (``run=0``), how many times faster than the
+    robot it plays where it plays fastest (``speed``), and each roll-out's (``roll_out_speeds``)."""
+    return {"file": file, **where, "speed": result.film_speed, "roll_out_speeds": list(result.film_speeds)}
+
+
+def film_pace(speeds: Sequence[float], sign: str = "x") -> str:
+    """How fast a learning film plays, in words: "20x", or "20x to 80x (roll-out by roll-out: 80x, …)"
+    (``sign`` "×" for a page)."""
+    if not speeds:
+        return "an unknown pace"
+    low, high = min(speeds), max(speeds)
+    if low == high:
+        return f"{high:g}{sign}"
+    each = ", ".join(f"{v:g}{sign}" for v in speeds)
+    return f"{low:g}{sign} to {high:g}{sign} (roll-out by roll-out: {each})"
 
 
 def build_robot(task: Any, world: str, *, start_cell: tuple[int, int] | None, seed: int) -> tuple[Robot, Any]:
@@ -434,6 +455,8 @@ def learn_run(
             state = run_state_of(learner, explorer, noise, done, greedy_lengths, shortest)
             last[:] = [(copy.deepcopy(learner.graph), copy.deepcopy(learner.q), state)]
         roll_out[0] = min(len(previous) + i + 2, total)
+        if camera is not None and i < episodes - 1:
+            camera.chapter()
         if on_episode is not None:
             on_episode(i, st)
 
@@ -457,6 +480,7 @@ def learn_run(
         film_gif, film_speed = (
             camera.gif() if camera is not None and interrupted_during is None else (None, None)
         )
+        film_speeds = camera.speeds if film_gif is not None and camera is not None else ()
     finally:
         if camera is not None:
             camera.close()
@@ -525,6 +549,7 @@ def learn_run(
         skill=skill,
         film=film_gif,
         film_speed=film_speed,
+        film_speeds=film_speeds,
         interrupted_during=interrupted_during,
     )
 
@@ -778,7 +803,7 @@ def summary_from_results(results: LearningResults) -> dict[str, Any]:
         "retraced_returns": [r.retraced_returns for r in runs],
         "start": [list(r.start) for r in runs],
         "statements": [r.statement for r in runs],
-        **({"film": {"file": FILM_FILE, "run": 0, "speed": runs[0].film_speed}} if runs[0].film else {}),
+        **({"film": film_entry(runs[0], FILM_FILE, run=0)} if runs[0].film else {}),
         **({"resumed_after": results.resumed_after} if results.resumed_after else {}),
         **(
             {"interrupted_during": runs[0].interrupted_during}

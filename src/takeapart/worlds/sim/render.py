@@ -15,7 +15,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Generic, TypeVar
 
 import mujoco
 import numpy as np
@@ -27,6 +27,9 @@ from takeapart.worlds.sim.scene import Scene
 
 if TYPE_CHECKING:
     from takeapart.worlds.sim.panda import PandaRobot
+
+P = TypeVar("P")
+"""A film's picture: an image, or anything its ``grab`` returns."""
 
 MIN_SIZE = 16
 """Smallest image width and height [px]."""
@@ -119,8 +122,42 @@ def render_scene(scene: Scene, out_png: str | Path, width: int = 640, height: in
     return write_bytes_atomic(out_png, png_bytes(image))
 
 
-class Film:
-    """Snapshots of a run at a steady pace of robot time, in bounded memory.
+class _Chapter(Generic[P]):
+    """The pictures of one chapter of a :class:`Film`: its slots of ``every`` seconds from ``start``."""
+
+    __slots__ = ("every", "images", "last", "next", "slots", "start")
+
+    def __init__(self, every: float) -> None:
+        self.every = every
+        self.images: list[P] = []
+        self.slots: list[int] = []
+        self.start = 0.0
+        self.next = -math.inf
+        self.last: P | None = None  # the picture of the pose at the chapter's end
+
+    def take(self, clock: float, picture: P) -> None:
+        if self.slots:
+            slot = max(self.slots[-1] + 1, math.floor((clock - self.start) / self.every))
+        else:
+            self.start, slot = clock, 0
+        self.images.append(picture)
+        self.slots.append(slot)
+        self.next = self.start + (slot + 1) * self.every
+
+    def halve(self) -> None:
+        """Keep the pictures of every second slot; the slots double."""
+        kept = [i for i, s in enumerate(self.slots) if s % 2 == 0]
+        self.images = [self.images[i] for i in kept]
+        self.slots = [self.slots[i] // 2 for i in kept]
+        self.every *= 2.0
+        self.next = self.start + (self.slots[-1] + 1) * self.every
+
+    def pictures(self) -> list[P]:
+        return self.images if self.last is None else [*self.images, self.last]
+
+
+class Film(Generic[P]):
+    """Snapshots of a run at a steady pace of robot time, in bounded memory, in chapters if asked.
 
     :meth:`offer` is called with a clock that only goes forward (every control period, say). The clock
     is divided into slots of :attr:`every` seconds from the first offer, and the first offer in each
@@ -130,25 +167,46 @@ class Film:
     run plays faster (:attr:`every` says at what pace it ended). :meth:`finish` adds the last pose; a
     film never holds more than ``max_images`` pictures.
 
+    :meth:`chapter` ends a chapter (a learning run's roll-out) with a picture of the pose then and
+    begins the next. Each chapter has its own pace: when the film is full, the chapter with the most
+    pictures is the one thinned, so a short chapter keeps the first pace after a long one has been
+    thinned out (a long exploring roll-out plays fast, the short learned ones after it at the robot's
+    pace times 20). With more than ``max_images // 2`` chapters, a film may hold two pictures a chapter
+    (its first and its end), more than ``max_images``.
+
     Args:
-        grab: takes a picture of the current state.
+        grab: takes a picture of the current state (any object: the film only keeps it).
         every: [s] of the clock between two pictures at first.
         max_images: the most pictures (≥ 3).
     """
 
-    def __init__(self, grab: Callable[[], NDArray[np.uint8]], every: float, max_images: int = 160) -> None:
+    def __init__(self, grab: Callable[[], P], every: float, max_images: int = 160) -> None:
         if not (isinstance(every, int | float) and math.isfinite(every) and every > 0):
             raise ValueError(f"Film: every = {every!r}; expected a finite time [s] > 0")
         if isinstance(max_images, bool) or not isinstance(max_images, int) or max_images < 3:
             raise ValueError(f"Film: max_images = {max_images!r}; expected an integer ≥ 3")
         self.grab = grab
-        self.every = float(every)
+        self.first_every = float(every)
         self.max_images = max_images
-        self.images: list[NDArray[np.uint8]] = []
-        self._slots: list[int] = []
-        self._start = 0.0
+        self._chapters: list[_Chapter[P]] = [_Chapter(self.first_every)]
+        self._count = 0  # pictures held, chapter ends included
         self._next = -math.inf
-        self._final: list[NDArray[np.uint8]] | None = None
+        self._final: list[P] | None = None
+
+    @property
+    def images(self) -> list[P]:
+        """The pictures kept so far, chapter by chapter (a chapter's end included)."""
+        return [p for c in self._chapters for p in c.pictures()]
+
+    @property
+    def every(self) -> float:
+        """[s] between two pictures of the chapter under way, now."""
+        return self._chapters[-1].every
+
+    @property
+    def paces(self) -> tuple[float, ...]:
+        """[s] between two pictures of each chapter, now."""
+        return tuple(c.every for c in self._chapters)
 
     def offer(self, clock: float) -> None:
         """Take a picture if the clock [s] has reached a slot that has none yet."""
@@ -158,24 +216,37 @@ class Film:
             raise ValueError(f"Film.offer: clock = {clock!r}; expected a finite time [s]")
         if self._final is not None:
             raise ValueError("Film.offer: the film is finished")
-        if self._slots:
-            slot = max(self._slots[-1] + 1, math.floor((clock - self._start) / self.every))
-        else:
-            self._start, slot = clock, 0
-        self.images.append(self.grab())
-        self._slots.append(slot)
-        if len(self.images) >= self.max_images:  # room for finish()'s last pose
-            kept = [i for i, s in enumerate(self._slots) if s % 2 == 0]
-            self.images = [self.images[i] for i in kept]
-            self._slots = [self._slots[i] // 2 for i in kept]
-            self.every *= 2.0
-        self._next = self._start + (self._slots[-1] + 1) * self.every
+        current = self._chapters[-1]
+        current.take(clock, self.grab())
+        self._count += 1
+        while self._count >= self.max_images:  # room for the last pose
+            thinnest = max(reversed(self._chapters), key=lambda c: len(c.images))  # the latest of a tie
+            if len(thinnest.images) < 2:
+                break
+            self._count -= len(thinnest.images)
+            thinnest.halve()
+            self._count += len(thinnest.images)
+        self._next = current.next
 
-    def finish(self) -> list[NDArray[np.uint8]]:
+    def chapter(self) -> None:
+        """End the chapter under way with a picture of the state now (none if it has no pictures) and
+        begin the next, at the first pace."""
+        if self._final is not None:
+            raise ValueError("Film.chapter: the film is finished")
+        current = self._chapters[-1]
+        if current.images:
+            current.last = self.grab()
+            self._count += 1
+        self._chapters.append(_Chapter(self.first_every))
+        self._next = -math.inf
+
+    def finish(self) -> list[P]:
         """The pictures, the last one of the state now (the run's last pose); the same list again if
         called twice."""
         if self._final is None:
-            self._final = [*self.images, self.grab()]
+            self._chapters[-1].last = self.grab()
+            self._count += 1
+            self._final = self.images
         return list(self._final)
 
     @property
@@ -240,10 +311,12 @@ MOTION_FILM = FilmSettings(every=0.1, size=(480, 360), width=320)
 """A motion (an assembly, a replay): twice the robot's speed; pictures at the frames' 480 × 360, the GIF
 320 px wide (a GIF of 480 px was five times larger)."""
 
-LEARNING_FILM = FilmSettings(every=1.0)
-"""A learning run: 20 times the robot's speed (the bulb's 154 s run, 156 pictures, 8 s). A picture
-costs 20-27 ms here, so the bulb's run took 1.4-3.1 s longer filmed, 1.05-1.17 times as long
-(``benchmarks/film_speed.py``); at 0.25 s and 240 pictures it took 17 s longer."""
+LEARNING_FILM = FilmSettings(every=1.0, max_images=180)
+"""A learning run, filmed a roll-out a chapter (:meth:`FilmCamera.chapter`): 20 times the robot's speed
+where it fits in 180 pictures (9 s; the bulb's 154 s run of 6 roll-outs, 160 pictures with the end of
+each), a long roll-out thinned to a faster pace first. A picture costs 20-27 ms here, so the bulb's
+run took 1.4-3.1 s longer filmed, 1.05-1.17 times as long (``benchmarks/film_speed.py``); at 0.25 s and
+240 pictures it took 17 s longer."""
 
 
 class FilmCamera:
@@ -252,11 +325,14 @@ class FilmCamera:
     assembly's probing for home too). Use it in a ``with`` block, or call :meth:`close`; the pictures
     (:meth:`pictures`, :meth:`gif`) are taken before it closes. One camera a robot at a time.
 
+    :meth:`chapter` begins a chapter of its own pace (:class:`Film`; a learning run's roll-outs): a
+    film of chapters adds each chapter's pace to its captions ("20x": the default font has no "×").
+
     Args:
         robot: the simulated Panda (it is read, never changed: a filmed run is the same run).
         settings: the pace and the size.
         caption: ``caption(clock)`` the text at each picture's top left, ``clock`` the seconds since
-            filming began (None: no caption).
+            filming began (None: no caption); it is asked when the picture is taken.
     """
 
     def __init__(
@@ -274,8 +350,12 @@ class FilmCamera:
         self.settings = settings
         self.caption = caption
         self.clock = 0.0
-        self.film = Film(self._picture, settings.every, settings.max_images)
+        self.film: Film[tuple[NDArray[np.uint8], str | None, int]] = Film(
+            self._picture, settings.every, settings.max_images
+        )
         self.renderer = scene_renderer(robot.scene, *settings.size)
+        self._chapter = 0
+        self._pictures: list[NDArray[np.uint8]] | None = None
         self._closed = False
         robot.watch(self._watch)  # the first picture at the first step
 
@@ -283,21 +363,43 @@ class FilmCamera:
         self.clock = clock
         self.film.offer(clock)
 
-    def _picture(self) -> NDArray[np.uint8]:
-        image = self.renderer.frame(self.robot.data)
-        return image if self.caption is None else captioned(image, self.caption(self.clock))
+    def _picture(self) -> tuple[NDArray[np.uint8], str | None, int]:
+        text = None if self.caption is None else self.caption(self.clock)
+        return self.renderer.frame(self.robot.data), text, self._chapter
+
+    def chapter(self) -> None:
+        """End the chapter under way with a picture of the pose now, and begin the next."""
+        self.film.chapter()
+        self._chapter += 1
+
+    @property
+    def speeds(self) -> tuple[float, ...]:
+        """How many times faster than the robot each chapter plays, now."""
+        return tuple(round(e / self.settings.frame_period, 6) for e in self.film.paces)
 
     def pictures(self) -> list[NDArray[np.uint8]]:
-        """The film's pictures, the last of the pose now (:meth:`Film.finish`; the same ones when asked
-        again, after :meth:`close` too)."""
-        if self._closed and not self.film.finished:
-            raise ValueError("FilmCamera: closed before its pictures were taken; take them before it closes")
-        return self.film.finish()
+        """The film's pictures, the last of the pose now (:meth:`Film.finish`), captioned (the same
+        ones when asked again, after :meth:`close` too)."""
+        if self._pictures is None:
+            if self._closed and not self.film.finished:
+                raise ValueError(
+                    "FilmCamera: closed before its pictures were taken; take them before it closes"
+                )
+            shots = self.film.finish()
+            speeds = self.speeds if len(self.film.paces) > 1 else None
+            self._pictures = [
+                image
+                if text is None
+                else captioned(image, text if speeds is None else f"{text}   {speeds[chapter]:g}x")
+                for image, text, chapter in shots
+            ]
+        return list(self._pictures)
 
     def gif(self) -> tuple[bytes, float]:
-        """The film as a GIF, and how many times faster than the robot it plays."""
+        """The film as a GIF, and how many times faster than the robot it plays (its fastest chapter:
+        :attr:`speeds` gives each)."""
         data = gif_bytes(self.pictures(), self.settings.frame_period, width=self.settings.width)
-        return data, round(self.film.every / self.settings.frame_period, 6)
+        return data, max(self.speeds)
 
     def close(self) -> None:
         """Stop filming and release the renderer (again: nothing)."""
