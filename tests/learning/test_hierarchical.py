@@ -407,6 +407,26 @@ def test_greedy_path_is_undetermined_through_a_tie_with_a_way_that_does_not_get_
     assert lrn.greedy_path() is None
 
 
+def test_greedy_routes_follow_a_route_longer_than_python_has_frames() -> None:
+    """A chain of 3000 states to the target (a long serpentine maze): the route is found, not a
+    RecursionError; an unexplored way at its far end still gives None."""
+    n = 3000
+    places = [f"s{k}" for k in range(n)] + ["T"]
+    kinds = {p: StateKind.DECISION for p in places}
+    kinds["s0"], kinds["T"] = StateKind.START, StateKind.TARGET
+    world = ToyWorld(start="s0", links={places[k]: {"on": (places[k + 1], 1)} for k in range(n)}, kinds=kinds)
+    graph, q = hand_set(
+        world, [(kinds[p], p, ["on"] if p != "T" else [], [1.0] if p != "T" else []) for p in places]
+    )
+    for k in range(n):
+        action = graph.states[k].actions[0]
+        action.edge, action.destination = ToyEdge(places[k], "on", places[k + 1], 1), k + 1
+    lrn = HierarchicalLearner(world, LearningConfig(epsilon=0.0), np.random.default_rng(0), graph=graph, q=q)
+    assert lrn.greedy_routes() == [[(k, 0) for k in range(n)]]
+    graph.states[n - 1].actions[0].edge = graph.states[n - 1].actions[0].destination = None
+    assert lrn.greedy_routes() is None
+
+
 def test_greedy_path_skips_dropped_actions_as_the_greedy_policy_does() -> None:
     # A's y has the best value but is dropped; the ε = 0 policy takes x, and so must greedy_path.
     world = ToyWorld(

@@ -486,26 +486,27 @@ def greedy_routes(graph: DisassemblyGraph[Any, Any, Any], q: QTable) -> list[lis
     An empty graph has no route either. Exact ties of positive values do occur, between equally short
     ways (a maze with a loop, two ways up a bayonet's junction).
     """
+    if not graph.states:
+        return None
     routes: list[list[tuple[int, int]]] = []
-
-    def branch(s: int, steps: list[tuple[int, int]], seen: frozenset[int]) -> bool:
+    # depth first, in action order, on a stack of its own (a route may pass more states than Python
+    # has frames): (state, the steps to it, the states before it)
+    stack: list[tuple[int, list[tuple[int, int]], frozenset[int]]] = [(0, [], frozenset())]
+    while stack:
+        s, steps, seen = stack.pop()
         state = graph.states[s]
         if state.kind is StateKind.TARGET:
             routes.append(steps)
-            return True
+            continue
         available = state.available()
         if s in seen or state.kind is StateKind.PENALTY or not available:
-            return False
+            return None
         row = q.row(s)
         best = max(row[i] for i in available)
-        for i in available:
-            if row[i] != best:
-                continue
+        ways = [i for i in available if row[i] == best]
+        for i in reversed(ways):  # popped in action order
             destination = state.actions[i].destination
-            if destination is None or not branch(destination, [*steps, (s, i)], seen | {s}):
-                return False
-        return True
-
-    if not graph.states or not branch(0, [], frozenset()):
-        return None
+            if destination is None:
+                return None
+            stack.append((destination, [*steps, (s, i)], seen | {s}))
     return routes
