@@ -865,3 +865,37 @@ def test_the_safety_limits_are_bounded_for_python_callers_too() -> None:
     ):
         ExecutionConfig(torque_limit=101.0)
     assert CompliantExplorer(robot, ("z",), force_limit=1000.0).force_limit == 1000.0
+
+
+class _BrokenSensor(PointMassRobot):
+    """The point mass whose force sensor reads NaN from ``broken_from`` [s] on."""
+
+    broken_from: float | None = None
+
+    def step(self):  # type: ignore[no-untyped-def]
+        st = super().step()
+        if self.broken_from is not None and st.time >= self.broken_from:
+            st = dataclasses.replace(st, force=np.array([np.nan, 0.0, 0.0]))
+        return st
+
+
+def test_a_wrench_that_is_no_number_stops_the_edge_as_beyond_the_safety_limits() -> None:
+    """A NaN reading is not within the safety limits (NaN > limit is False: the edge ran on for 17 s on
+    a dead sensor), and it stays out of the wrench filter (which held it for good: never quiet again,
+    and a run state that cannot be resumed)."""
+    from takeapart.control.explorer import check_run_state
+
+    robot = _BrokenSensor(bulb_slot())
+    ex = CompliantExplorer(
+        robot, ("z", "rz"), ExplorerConfig(wrench_filter_time=0.02), np.random.default_rng(0)
+    )
+    start = ex.reset()
+    robot.broken_from = robot.state().time + 0.2
+    tr = ex.explore(start.place, start.directions[0])
+    assert not tr.ok
+    assert "safety limit" in tr.reason, tr.reason
+    assert "nan N" in tr.reason, tr.reason
+    assert tr.duration < 2.0  # stopped at the first NaN, then retraced
+    assert ex.same_place(ex._place(), start.place)
+    assert np.all(np.isfinite(ex._lp_f))
+    check_run_state(ex.run_state())

@@ -620,21 +620,23 @@ class CompliantExplorer:
         self.sim_time += self.robot.dt
         f = math.sqrt(float(st.force @ st.force))
         m = math.sqrt(float(st.torque @ st.torque))
-        if self._lp_gain < 1.0:
+        finite = math.isfinite(f) and math.isfinite(m)  # not: a broken sensor, a diverged simulation
+        if self._lp_gain < 1.0 and finite:  # a NaN let in would stay in the filter for good
             gain = self._lp_gain if self._steps > 1 else 1.0  # the first reading starts the filter
             self._lp_f += gain * (st.force - self._lp_f)
             self._lp_m += gain * (st.torque - self._lp_m)
             self._lp_force = math.sqrt(float(self._lp_f @ self._lp_f))
             self._lp_torque = math.sqrt(float(self._lp_m @ self._lp_m))
-        else:
+        elif self._lp_gain >= 1.0:
             self._lp_force, self._lp_torque = f, m
         self.peak_force = max(self.peak_force, f)
         self.peak_torque = max(self.peak_torque, m)
-        if f > self.force_limit or m > self.torque_limit:
+        if not (f <= self.force_limit and m <= self.torque_limit):  # a NaN wrench is not within them
             self._over_limit = True
             if self._check_limits:
                 raise _Abort(
-                    f"contact wrench {f:.1f} N / {m:.2f} N·m exceeded the safety limit "
+                    f"contact wrench {f:.1f} N / {m:.2f} N·m "
+                    f"{'exceeded' if finite else 'is no finite measurement within'} the safety limit "
                     f"{self.force_limit:g} N / {self.torque_limit:g} N·m"
                 )
         return st
