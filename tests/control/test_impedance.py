@@ -260,3 +260,20 @@ def test_a_command_is_a_value():
     softer = dataclasses.replace(cmd, damping_ratio=0.5)
     assert softer.damping_ratio == 0.5
     assert cmd.damping_ratio == 1.0
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("inertia_refresh", math.inf),
+        ("posture_stiffness", math.inf),
+        ("posture_damping", math.inf),
+        ("torque_limits", (87.0, 87.0, 87.0, math.nan, 12.0, 12.0, 12.0)),
+        ("torque_limits", (math.inf,) * 7),
+    ],
+)
+def test_a_controller_config_that_would_break_the_law_is_refused_naming_the_field(field: str, value) -> None:
+    """An infinite refresh was an OverflowError when the controller was made; an infinite posture gain
+    gave NaN torques (∞ · 0); a NaN torque limit clipped nothing."""
+    with pytest.raises(ValueError, match=rf"^{field} = .*expected (a )?finite"):
+        ControllerConfig(**{field: value})

@@ -30,6 +30,7 @@ import numpy.typing as npt
 from numpy.typing import NDArray
 
 from takeapart.control.robot import ImpedanceCommand
+from takeapart.geometry import is_real
 
 FloatArray = NDArray[np.float64]
 
@@ -58,16 +59,19 @@ class ControllerConfig:
     """[s] how often the task-space inertia used for the damping is re-read from the posture."""
 
     def __post_init__(self) -> None:
-        if not self.posture_stiffness >= 0:
-            raise ValueError(f"posture_stiffness = {self.posture_stiffness}: expected ≥ 0")
-        if not self.posture_damping >= 0:
-            raise ValueError(f"posture_damping = {self.posture_damping}: expected ≥ 0")
-        if not self.torque_limits or min(self.torque_limits) <= 0:
-            raise ValueError(f"torque_limits = {self.torque_limits}: expected positive numbers")
+        # Finite where an infinity breaks the law: K_n = ∞ gives ∞ · 0 = NaN torques, a refresh of ∞ s
+        # has no number of periods, and a NaN limit clips nothing (torque_rate_limit = ∞: no rate limit).
+        if not 0 <= self.posture_stiffness < math.inf:
+            raise ValueError(f"posture_stiffness = {self.posture_stiffness}: expected a finite number ≥ 0")
+        if not 0 <= self.posture_damping < math.inf:
+            raise ValueError(f"posture_damping = {self.posture_damping}: expected a finite number ≥ 0")
+        limits = self.torque_limits
+        if not limits or not all(is_real(x) and 0 < x < math.inf for x in limits):
+            raise ValueError(f"torque_limits = {limits}: expected finite positive numbers")
         if not self.torque_rate_limit > 0:
             raise ValueError(f"torque_rate_limit = {self.torque_rate_limit}: expected > 0")
-        if not self.inertia_refresh > 0:
-            raise ValueError(f"inertia_refresh = {self.inertia_refresh}: expected > 0")
+        if not 0 < self.inertia_refresh < math.inf:
+            raise ValueError(f"inertia_refresh = {self.inertia_refresh}: expected a finite number > 0")
 
 
 def quaternion_error(q_d: npt.ArrayLike, q: npt.ArrayLike) -> FloatArray:
