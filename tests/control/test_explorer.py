@@ -839,6 +839,8 @@ def test_the_pulse_lasts_as_long_as_the_task_says_else_as_the_robot_says() -> No
         ("move_threshold", 1e6, r"move_threshold = 1000000\.0: expected at most 0\.1 m"),
         ("place_tolerance", 0.5, r"place_tolerance = 0\.5: expected at most 0\.1 m"),
         ("depart_deg", 1e5, r"depart_deg = 100000\.0: expected at most 90 deg"),
+        # 1e200: the filter's step overflowed, the tangent became zero and every way passed for blocked
+        ("filter_gain", 1e200, r"filter_gain = 1e\+200: expected at most 100000 m⁻¹"),
     ],
 )
 def test_a_stiffness_or_a_distance_beyond_reason_is_refused(field: str, value: float, message: str) -> None:
@@ -847,6 +849,7 @@ def test_a_stiffness_or_a_distance_beyond_reason_is_refused(field: str, value: f
     with pytest.raises(ValueError, match=message):
         ExplorerConfig(**{field: value})
     ExplorerConfig(hold_stiffness=10_000.0, hold_rot_stiffness=200.0, place_tolerance=0.1)  # the bounds
+    ExplorerConfig(filter_gain=1e5)
 
 
 def test_the_safety_limits_are_bounded_for_python_callers_too() -> None:

@@ -13,6 +13,7 @@ from takeapart.config import check_field_types
 from takeapart.control.edges import MAX_EDGE_TIME
 
 __all__ = [
+    "MAX_FILTER_GAIN",
     "MAX_LENGTH",
     "MAX_PROBES",
     "MAX_ROT_STIFFNESS",
@@ -241,6 +242,11 @@ class ExplorerConfig:
         for name in _SHORT_TIMES:  # a typo here would stall a run on one probe or one stop
             if (getattr(self, name) or 0.0) > MAX_SHORT_TIME:
                 raise ValueError(f"{name} = {getattr(self, name)}: expected at most {MAX_SHORT_TIME:g} s")
+        if self.filter_gain > MAX_FILTER_GAIN:
+            raise ValueError(
+                f"filter_gain = {self.filter_gain}: expected at most {MAX_FILTER_GAIN:g} m⁻¹ (a memory of "
+                "10 µm; beyond, the filter's step overflows and the tangent vanishes)"
+            )
         if self.edge_time_limit > MAX_EDGE_TIME:
             raise ValueError(f"edge_time_limit = {self.edge_time_limit}: expected at most {MAX_EDGE_TIME:g}")
 
@@ -288,5 +294,7 @@ MAX_TURN_DEG = 90.0
 """[deg] the largest of their rotational counterparts (a few degrees by default)."""
 MAX_SHORT_TIME = 10.0
 """[s] most any of :data:`_SHORT_TIMES` may be."""
+MAX_FILTER_GAIN = 1e5
+"""[m⁻¹] the largest λ of the tangent's spatial filter (the default: 300, a few mm of memory)."""
 MAX_PROBES = 200
 """Most probes of one search (the defaults: 8 in a plane, at least 14 in three DOFs)."""
