@@ -664,6 +664,27 @@ def test_a_wrench_still_at_the_limit_after_a_back_off_is_never_retried_into() ->
     assert [e.kind for e in result.events if e.kind != "slowdown"] == ["backoff", "timeout"]
 
 
+@pytest.mark.parametrize("monitor", [True, False])
+def test_a_wrench_that_is_no_number_stops_the_edge(monitor: bool) -> None:
+    # A force sensor that reads NaN from 0.5 s on (a broken cable, on a real arm): NaN > limit is False,
+    # so it passed the safety limit, and the slow-down law turned it into ν = NaN, which the DMP
+    # refused with a message about dt and nu. Now the edge stops at once and says why.
+    from takeapart.assembly.executor import disassemble
+
+    robot = _ScriptedRobot(lambda t: 0.0 if t < 0.5 else math.nan)
+    robot.position = np.asarray(_line_policy().start.position, dtype=float)
+    config = ExecutionConfig(recognise_home=False)
+    if monitor:
+        result = assemble(robot, _line_policy(), config)  # type: ignore[arg-type]
+    else:
+        robot.position = np.asarray(_line_policy().edges[0].origin.position, dtype=float)
+        result = disassemble(robot, _line_policy(), config)  # type: ignore[arg-type]
+    assert not result.success
+    assert result.reason == "edge 0: stopped: the measured wrench is no finite number"
+    assert [e.kind for e in result.events] == ["giveup"]
+    assert robot.time == pytest.approx(0.501 + config.settle_time, abs=2e-3)  # the first NaN step, a hold
+
+
 @pytest.mark.parametrize("length", [0.4, 0.6, 0.8])
 def test_a_push_that_outlasts_the_back_off_is_waited_out(length: float) -> None:
     # 60 N for `length` s from t = 1 s: past the limit when the 0.5 s back-off ends (0.6, 0.8 s). A

@@ -348,6 +348,10 @@ def _run_edge(
         elapsed += dt
         f_mag = math.sqrt(float(st.force @ st.force))
         m_mag = math.sqrt(float(st.torque @ st.torque))
+        if not (math.isfinite(f_mag) and math.isfinite(m_mag)):  # a broken sensor: nothing to judge by
+            why = f"edge {edge.index}: stopped: the measured wrench is no finite number"
+            reason = _give_up(run, edge, i, why, "giveup", s)
+            break
         if not backing:
             progress.append(s)
             wrench.append(np.concatenate([st.force, st.torque]))
