@@ -157,10 +157,11 @@ def test_a_film_starts_at_the_first_offer_and_refuses_a_bad_pace() -> None:
             Film(lambda: np.zeros((1, 1, 3), dtype=np.uint8), every, most)  # type: ignore[arg-type]
 
 
-def test_a_film_in_chapters_thins_its_longest_chapter_first() -> None:
+def test_a_film_in_chapters_gives_each_chapter_pictures_as_the_root_of_its_length() -> None:
     """A long first chapter and short ones after it (an exploring roll-out, then learned ones): when the
-    film is full, the chapter with the most pictures is halved, so the short ones keep the first pace;
-    each chapter ends with a picture of its end, and the film stays within its budget."""
+    film is full, the chapter with the most pictures for its pace is halved, so the long one is thinned
+    first and the short ones keep a slower pace; each chapter ends with a picture of its end, and the
+    film stays within its budget."""
     from takeapart.worlds.sim.render import Film
 
     clock = [0.0]
@@ -176,13 +177,14 @@ def test_a_film_in_chapters_thins_its_longest_chapter_first() -> None:
             film.chapter()
     pictures = film.finish()
     assert len(pictures) <= 40
-    assert film.paces == (8.0, 1.0, 1.0)  # 100 s halved three times; the 10 s chapters at the first pace
+    # 100 s at 4 s (25 pictures), 10 s at 2 s (5): as √100 to √10, within a halving
+    assert film.paces == (4.0, 2.0, 2.0)
     first, second, third = [], [], []
     for p in pictures:
         (first if p <= 100.0 else second if p <= 110.0 else third).append(p)
-    assert first == [0.25 + 8 * k for k in range(13)] + [100.0]  # and the end of the chapter
-    assert second == [100.25 + k for k in range(10)] + [110.0]
-    assert third == [110.25 + k for k in range(10)] + [120.0]  # the run's last pose
+    assert first == [0.25 + 4 * k for k in range(25)] + [100.0]  # and the end of the chapter
+    assert second == [100.25 + 2 * k for k in range(5)] + [110.0]
+    assert third == [110.25 + 2 * k for k in range(5)] + [120.0]  # the run's last pose
 
 
 def test_a_film_of_many_chapters_keeps_each_chapter_s_first_picture() -> None:

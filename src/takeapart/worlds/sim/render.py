@@ -169,10 +169,12 @@ class Film(Generic[P]):
 
     :meth:`chapter` ends a chapter (a learning run's roll-out) with a picture of the pose then and
     begins the next. Each chapter has its own pace: when the film is full, the chapter with the most
-    pictures is the one thinned, so a short chapter keeps the first pace after a long one has been
-    thinned out (a long exploring roll-out plays fast, the short learned ones after it at the robot's
-    pace times 20). With more than ``max_images // 2`` chapters, a film may hold two pictures a chapter
-    (its first and its end), more than ``max_images``.
+    pictures for its pace (pictures / :attr:`every`) is the one thinned. So a chapter's pictures grow
+    with the square root of its length (one four times as long gets twice as many, at twice the pace):
+    a long exploring roll-out keeps a fair share of the film, and the short learned ones after it
+    play slower than it, not at a pace set by it. A film that fits plays at one pace. With more than
+    ``max_images // 2`` chapters, a film may hold two pictures a chapter (its first and its end), more
+    than ``max_images``.
 
     Args:
         grab: takes a picture of the current state (any object: the film only keeps it).
@@ -220,12 +222,13 @@ class Film(Generic[P]):
         current.take(clock, self.grab())
         self._count += 1
         while self._count >= self.max_images:  # room for the last pose
-            thinnest = max(reversed(self._chapters), key=lambda c: len(c.images))  # the latest of a tie
-            if len(thinnest.images) < 2:
+            # the chapter most pictures a pace: the latest of a tie
+            densest = max(reversed(self._chapters), key=lambda c: len(c.images) / c.every)
+            if len(densest.images) < 2:
                 break
-            self._count -= len(thinnest.images)
-            thinnest.halve()
-            self._count += len(thinnest.images)
+            self._count -= len(densest.images)
+            densest.halve()
+            self._count += len(densest.images)
         self._next = current.next
 
     def chapter(self) -> None:
