@@ -841,6 +841,9 @@ def test_the_pulse_lasts_as_long_as_the_task_says_else_as_the_robot_says() -> No
         ("depart_deg", 1e5, r"depart_deg = 100000\.0: expected at most 90 deg"),
         # 1e200: the filter's step overflowed, the tangent became zero and every way passed for blocked
         ("filter_gain", 1e200, r"filter_gain = 1e\+200: expected at most 100000 m⁻¹"),
+        # 1e-200: the scaled displacements' squares overflowed, and the start found no way
+        ("move_threshold", 1e-200, r"move_threshold = 1e-200: expected at least 1e-05 m"),
+        ("turn_threshold_deg", 1e-9, r"turn_threshold_deg = 1e-09: expected at least 0\.01 deg"),
     ],
 )
 def test_a_stiffness_or_a_distance_beyond_reason_is_refused(field: str, value: float, message: str) -> None:
@@ -850,6 +853,7 @@ def test_a_stiffness_or_a_distance_beyond_reason_is_refused(field: str, value: f
         ExplorerConfig(**{field: value})
     ExplorerConfig(hold_stiffness=10_000.0, hold_rot_stiffness=200.0, place_tolerance=0.1)  # the bounds
     ExplorerConfig(filter_gain=1e5)
+    ExplorerConfig(move_threshold=1e-5, turn_threshold_deg=0.01)
 
 
 def test_the_safety_limits_are_bounded_for_python_callers_too() -> None:

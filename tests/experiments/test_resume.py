@@ -347,6 +347,8 @@ def test_the_explorer_run_state_is_checked_by_name() -> None:
             check_run_state({**good, key: value})
     with pytest.raises(InputError, match="keys"):
         check_run_state({k: v for k, v in good.items() if k != "steps"})
+    with pytest.raises(InputError, match="keys"):  # keys that do not sort (was TypeError)
+        check_run_state({**good, 1: 0})
 
 
 def test_ctrl_c_keeps_the_finished_roll_outs_only_when_asked(noisy_runs: tuple[Any, Any]) -> None:

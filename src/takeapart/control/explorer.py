@@ -218,8 +218,8 @@ def check_run_state(state: Any) -> None:
     if not isinstance(state, Mapping):
         raise InputError(f"explorer run state: {type(state).__name__}, expected a mapping")
     keys = (*_RUN_COUNTS, *_RUN_NUMBERS, *_RUN_VECTORS)
-    if sorted(state) != sorted(keys):
-        raise InputError(f"explorer run state: keys {sorted(state)}, expected {sorted(keys)}")
+    if set(state) != set(keys):  # not sorted(): keys that are not all strings do not sort
+        raise InputError(f"explorer run state: keys {sorted(map(str, state))}, expected {sorted(keys)}")
     for k in _RUN_COUNTS:
         if isinstance(state[k], bool) or not isinstance(state[k], int) or state[k] < 0:
             raise InputError(f"explorer run state: {k} = {state[k]!r}, expected a count >= 0")

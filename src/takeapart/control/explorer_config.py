@@ -19,6 +19,8 @@ __all__ = [
     "MAX_ROT_STIFFNESS",
     "MAX_SHORT_TIME",
     "MAX_STIFFNESS",
+    "MIN_MOVE_THRESHOLD",
+    "MIN_TURN_THRESHOLD_DEG",
     "ExplorerConfig",
 ]
 
@@ -242,6 +244,15 @@ class ExplorerConfig:
         for name in _SHORT_TIMES:  # a typo here would stall a run on one probe or one stop
             if (getattr(self, name) or 0.0) > MAX_SHORT_TIME:
                 raise ValueError(f"{name} = {getattr(self, name)}: expected at most {MAX_SHORT_TIME:g} s")
+        for name, least, unit in (
+            ("move_threshold", MIN_MOVE_THRESHOLD, "m"),
+            ("turn_threshold_deg", MIN_TURN_THRESHOLD_DEG, "deg"),
+        ):
+            if getattr(self, name) < least:
+                raise ValueError(
+                    f"{name} = {getattr(self, name)}: expected at least {least:g} {unit} (δ is the unit of "
+                    "the search: a smaller one measures noise, and its squares overflow)"
+                )
         if self.filter_gain > MAX_FILTER_GAIN:
             raise ValueError(
                 f"filter_gain = {self.filter_gain}: expected at most {MAX_FILTER_GAIN:g} m⁻¹ (a memory of "
@@ -294,6 +305,10 @@ MAX_TURN_DEG = 90.0
 """[deg] the largest of their rotational counterparts (a few degrees by default)."""
 MAX_SHORT_TIME = 10.0
 """[s] most any of :data:`_SHORT_TIMES` may be."""
+MIN_MOVE_THRESHOLD = 1e-5
+"""[m] the smallest δ (the default: 2 mm; the Panda repeats a pose to 0.1 mm)."""
+MIN_TURN_THRESHOLD_DEG = 0.01
+"""[deg] the smallest δ_r (the default: 3°)."""
 MAX_FILTER_GAIN = 1e5
 """[m⁻¹] the largest λ of the tangent's spatial filter (the default: 300, a few mm of memory)."""
 MAX_PROBES = 200
