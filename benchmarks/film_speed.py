@@ -90,6 +90,7 @@ def main() -> None:
         "same_skill": same,
         "film_bytes": len(film) if film is not None else 0,
         "film_speed": filmed.film_speed,
+        "film_roll_out_speeds": list(filmed.film_speeds),
         "ms_per_film_picture_320x240_captioned": round(film_ms, 1),
         "ms_per_demo_picture_480x360": round(demo_ms, 1),
         "ms_per_gif_image_encoded": round(encode_ms, 2),
@@ -99,7 +100,8 @@ def main() -> None:
     print(f"{'learn':34s} {plain_s:8.2f}")
     print(f"{'learn --film':34s} {filmed_s:8.2f}   ratio {filmed_s / plain_s:.2f}")
     print(f"the same skill filmed and unfilmed: {same}")
-    print(f"film: {figures['film_bytes'] / 1e6:.2f} MB at {filmed.film_speed:g}x")
+    paces = " ".join(f"{v:g}x" for v in filmed.film_speeds)
+    print(f"film: {figures['film_bytes'] / 1e6:.2f} MB at {filmed.film_speed:g}x (roll-outs: {paces})")
     print(
         f"one picture: {film_ms:.1f} ms at 320x240 with its caption, {demo_ms:.1f} ms at 480x360; "
         f"GIF encoding {encode_ms:.2f} ms an image"
