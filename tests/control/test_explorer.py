@@ -906,3 +906,18 @@ def test_a_wrench_that_is_no_number_stops_the_edge_as_beyond_the_safety_limits()
     assert ex.same_place(ex._place(), start.place)
     assert np.all(np.isfinite(ex._lp_f))
     check_run_state(ex.run_state())
+
+
+def test_probing_where_the_part_is_leaves_the_start_s_frame_in_place() -> None:
+    """probe_here() holds the part where it is for its probe; the explorer's reference (the start, from
+    which the DOFs that are not searched are held) is the same after (it was left at the probe's
+    pose, for good)."""
+    robot = PointMassRobot(bulb_slot())
+    ex = CompliantExplorer(robot, ("z", "rz"), ExplorerConfig(), np.random.default_rng(0))
+    start = ex.reset()
+    reference = ex._ref_p.copy(), ex._ref_q
+    tr = ex.explore(start.place, start.directions[0])
+    assert tr.ok
+    assert ex.probe_here()
+    np.testing.assert_array_equal(ex._ref_p, reference[0])
+    assert ex._ref_q == reference[1]

@@ -462,16 +462,23 @@ class CompliantExplorer:
         defines a state, by what it allows. For recognising a state without being told its pose (an
         assembly that ended home but away from the pose learned, :func:`takeapart.assembly.executor.
         recognise_home`). None when the contact wrench exceeds the safety limits while merely holding.
+
+        The pose held is the reference of the probe only: the explorer's own (the start's) is the same
+        after. Meant outside a learning run (the probe's motion is no part of any edge or return path).
         """
         st = self.robot.state()
+        saved = self._ref_p, self._ref_q
         self._ref_p = np.array(st.position, dtype=np.float64)
         q = st.quaternion
         self._ref_q = (float(q[0]), float(q[1]), float(q[2]), float(q[3]))
         try:
-            self._settle(np.zeros(len(self.search)), self.config.settle_time)
-        except _Abort:
-            return None
-        dirs, _, _ = self._probe(None)
+            try:
+                self._settle(np.zeros(len(self.search)), self.config.settle_time)
+            except _Abort:
+                return None
+            dirs, _, _ = self._probe(None)
+        finally:
+            self._ref_p, self._ref_q = saved
         return dirs
 
     def run_state(self) -> dict[str, Any]:
