@@ -15,6 +15,7 @@ from takeapart.errors import ConfigError
 from takeapart.tasks import load_task
 from takeapart.worlds.sim.bulb_scene import BulbSceneParams, build_bulb_scene
 from takeapart.worlds.sim.maze_scene import MazeSceneParams
+from takeapart.worlds.sim.params import SlotGeometry
 
 
 def _task(tmp_path: Path, scene: str, lines: str) -> Path:
@@ -184,3 +185,26 @@ def test_non_finite_values_are_refused_by_the_scene_dataclasses(cls, kwargs, mes
     perturbation, does not pass through the task file's checks)."""
     with pytest.raises(ValueError, match=re.escape(message)):
         cls(**kwargs)
+
+
+def test_slots_packed_to_the_limit_leave_every_groove_free() -> None:
+    """The filler box at one slot's groove end reaches past its walls towards the next slot: grooves
+    packed as tightly as 2 × wall_angle allows put it into the neighbouring pin's start or dead end
+    (0.13 mm here), so the pin count is limited by the filler's reach too."""
+    tight = {"pins": 3, "pin_radius": 0.001, "lock_angle_deg": 16.3}
+    geo = SlotGeometry.of(BulbSceneParams(pin_radius=0.001))
+    old_limit = 120.0 - 2 * math.degrees(geo.wall_angle) - 16.3 - 1e-6  # accepted before
+    with pytest.raises(ValueError, match=r"pins = 3: .* do not fit around the casing"):
+        BulbSceneParams(**tight, dead_end_angle_deg=old_limit)
+    params = BulbSceneParams(**tight, dead_end_angle_deg=120.0 - math.degrees(geo.slot_gap) - 16.3 - 0.05)
+    scene = build_bulb_scene(params)
+    model = scene.model
+    data = mujoco.MjData(model)
+    data.qpos[:7] = scene.start_qpos
+    casing = model.body("fixed").id
+    pos0, quat0 = model.body_pos[casing].copy(), model.body_quat[casing].copy()
+    far = math.radians(params.lock_angle_deg + params.dead_end_angle_deg)
+    play = math.radians(scene.free_space.angular_play_deg)
+    for theta in (-0.7 * play, 0.0, far, far + 0.7 * play):
+        depth = _overlap(model, data, casing, pos0, quat0, theta, 0.0)
+        assert depth < 2e-5, f"groove blocked at {math.degrees(theta):.1f}° by {depth * 1e3:.3f} mm"

@@ -125,7 +125,7 @@ class BulbSceneParams(ScenePerturbations):
                 f"{self.dead_end_angle_deg}: "
                 f"the pins cannot reach {reach:.0f}° (the wrist turns at most {WRIST_RANGE_DEG:.0f}°)"
             )
-        per_slot = reach + 2 * math.degrees(geo.wall_angle)
+        per_slot = reach + math.degrees(geo.slot_gap)
         if per_slot * self.pins > 360.0 + 1e-9:
             raise ValueError(
                 f"pins = {self.pins}: {self.pins} slots of {per_slot:.0f}° each (groove {reach:.0f}° "
@@ -159,6 +159,10 @@ class SlotGeometry:
     """Tangential length of a filler box."""
     min_lock: float
     """Smallest |lock angle| at which the exit channel clears the pin's start."""
+    slot_gap: float
+    """Least angle from one slot's groove end to the next slot's: room for both walls, and the filler
+    box at a groove end clear of the neighbouring pin where its own slot face stops it (the clearance
+    past its end of its groove)."""
 
     @classmethod
     def of(cls, p: BulbSceneParams) -> SlotGeometry:
@@ -171,7 +175,46 @@ class SlotGeometry:
         wall = edge_inner + overreach + math.radians(2.0)
         filler = r_out * math.tan(wall + math.radians(3.0)) - t0
         min_lock = (t0 + p.pin_radius) / r_bore + math.radians(3.0)
-        return cls(r_bore, r_out, r_bore + p.wall_thickness / 2, t0, edge_inner, wall, filler, min_lock)
+        r_tip = r_bore + p.wall_thickness / 2
+        reach = _filler_reach(
+            (r_bore, r_out, t0, t0 + filler),
+            (p.bulb_radius - p.pin_radius, r_tip - p.pin_radius),
+            p.pin_radius + p.clearance,
+        )
+        gap = max(2 * wall, reach)
+        return cls(r_bore, r_out, r_tip, t0, edge_inner, wall, filler, min_lock, gap)
+
+
+def _filler_reach(box: tuple[float, float, float, float], pin: tuple[float, float], need: float) -> float:
+    """Least angle [rad] from a filler box to a neighbouring pin at which the pin's axis is ``need`` [m]
+    from the box (plan view; the box in the frame of its slot end, radial x from ``box[0]`` to ``box[1]``,
+    tangential y from ``box[2]`` to ``box[3]``; the pin's axis from radius ``pin[0]`` to ``pin[1]``).
+
+    Past the box's polar angle the distance grows with the angle, and is the least of the box corners'
+    distances to the axis and the axis ends' distances to the box (bisection)."""
+    x0, x1, y0, y1 = box
+    r0, r1 = pin
+
+    def distance(g: float) -> float:
+        ux, uy = math.cos(g), math.sin(g)
+        best = math.inf
+        for cx, cy in ((x0, y0), (x0, y1), (x1, y0), (x1, y1)):
+            s = min(max(cx * ux + cy * uy, r0), r1)
+            best = min(best, math.hypot(cx - s * ux, cy - s * uy))
+        for r in (r0, r1):
+            px, py = r * ux, r * uy
+            dx, dy = max(x0 - px, 0.0, px - x1), max(y0 - py, 0.0, py - y1)
+            best = min(best, math.hypot(dx, dy))
+        return best
+
+    lo = math.atan2(y1, x0)  # the box's largest polar angle: beyond it the axis cannot cross the box
+    hi = lo + math.pi / 2
+    if distance(lo) >= need:
+        return lo
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if distance(mid) < need else (lo, mid)
+    return hi
 
 
 MAX_EXTENT = 0.40
