@@ -42,6 +42,8 @@ def _task(tmp_path: Path, scene: str, lines: str) -> Path:
         ("maze", 'layout = "missing.txt"', "layout", "no such file"),
         ("maze", "start_cell = [0, 7]", "start_cell", "corridor cell"),
         ("maze", "pin_radius = 0.014", "pin_radius", "expected"),
+        ("bulb", "friction = 0.0", "friction", "above 0"),
+        ("maze", "friction = 0.0", "friction", "above 0"),
     ],
 )
 def test_bad_scene_values_are_refused_naming_file_and_key(

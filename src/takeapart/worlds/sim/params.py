@@ -80,8 +80,8 @@ class BulbSceneParams(ScenePerturbations):
                 f"clearance = {self.clearance}: expected at most pin_radius = {self.pin_radius} "
                 "(a looser fit no longer holds the pins in the groove)"
             )
-        if not 0 <= self.friction <= 2:
-            raise ValueError(f"friction = {self.friction}: expected a coefficient between 0 and 2")
+        if not 0 < self.friction <= 2:  # the scene's contacts take no 0 (building.contact_settings)
+            raise ValueError(f"friction = {self.friction}: expected a coefficient above 0 and at most 2")
         if isinstance(self.pins, bool) or self.pins < 1:
             raise ValueError(f"pins = {self.pins}: expected at least 1 pin")
         if self.pin_radius * 2 >= self.wall_thickness:
@@ -263,8 +263,8 @@ class MazeSceneParams(ScenePerturbations):
                 f"{2 * (self.pin_radius + self.clearance) * 1e3:.1f} mm wide leaves walls under 4 mm in a "
                 f"{self.cell_size * 1e3:.0f} mm cell; expected a smaller pin or a larger cell_size"
             )
-        if not 0 <= self.friction <= 2:
-            raise ValueError(f"friction = {self.friction}: expected a coefficient between 0 and 2")
+        if not 0 < self.friction <= 2:  # the scene's contacts take no 0 (building.contact_settings)
+            raise ValueError(f"friction = {self.friction}: expected a coefficient above 0 and at most 2")
         check_perturbations(self)
         if not self.layout.strip():
             raise ValueError(f"layout = {self.layout!r}: expected 'paper' or a layout file")
