@@ -50,6 +50,8 @@ def learned(tmp_path_factory: pytest.TempPathFactory) -> Path:
         (["--perturb", "grasp="], "--perturb 'grasp=': ''; expected a number"),
         (["--perturb", "grasp=1_0"], "--perturb 'grasp=1_0': '1_0'; expected a number"),  # not 10
         (["--perturb", "friction=0.3:0.9:1"], "'0.3:0.9:1'; expected LO:HI (two numbers) or one number"),
+        # a frictionless contact: the scene refuses it, once the trials had begun (was accepted here)
+        (["--perturb", "friction=0:0.5"], "--perturb 'friction=0:0.5': friction = 0.0:0.5: expected 0 < LO"),
         (
             ["--perturb", "grasp=0.001", "grasp=0.002"],
             "--perturb 'grasp=0.002': grasp is given twice; expected each NAME once",

@@ -530,8 +530,8 @@ class Perturbations:
                 raise ValueError(f"{name} = {value:g}: expected at most {limit:g}{unit} ({why})")
         if self.friction is not None:
             lo, hi = self.friction
-            if not 0 <= lo <= hi <= 2:
-                raise ValueError(f"friction = {lo}:{hi}: expected 0 ≤ LO ≤ HI ≤ 2")
+            if not 0 < lo <= hi <= 2:  # as the scenes' friction: a coefficient above 0
+                raise ValueError(f"friction = {lo}:{hi}: expected 0 < LO ≤ HI ≤ 2")
 
     @property
     def any_in_scene(self) -> bool:
