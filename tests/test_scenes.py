@@ -54,6 +54,9 @@ def test_a_turn_past_half_a_revolution_is_drawn_the_short_way() -> None:
         ({"plane": ("x", "y")}, "SceneKind.plane = .*: expected a takeapart.scenes.Plane"),
         ({"demo_offset": (0.0, 0.0, 0.0)}, r"SceneKind.demo_offset = .*: expected \(dx, dy, dz \[m\], rz"),
         ({"demo_offset": (0.0, 0.0, math.nan, 0.0)}, "SceneKind.demo_offset = .*: expected"),
+        # beyond what the scenes take: it failed only after the demo's learning (was accepted here)
+        ({"demo_offset": (1.0, 0.0, 0.0, 0.0)}, r"expected dx, dy, dz within ±0\.01 m and rz within ±10°"),
+        ({"demo_offset": (0.0, 0.0, 0.0, -11.0)}, r"and rz within ±10°"),
     ],
 )
 def test_a_wrong_scene_kind_is_refused_by_field(kwargs: dict[str, object], message: str) -> None:

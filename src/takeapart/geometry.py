@@ -15,6 +15,11 @@ import numpy.typing as npt
 from takeapart.errors import InputError
 from takeapart.primitives.quaternion import UNIT_NORM_TOLERANCE
 
+MAX_PART_DISPLACEMENT = 0.01
+"""[m] the largest displacement of a part the scenes take: an offset of the fixed part, a grasp error."""
+MAX_PART_TURN_DEG = 10.0
+"""[deg] the largest rotation of the fixed part about its axis the scenes take."""
+
 
 @dataclass(frozen=True)
 class Pose:

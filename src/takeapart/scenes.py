@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from takeapart.errors import ConfigError
-from takeapart.geometry import Pose, is_real
+from takeapart.geometry import MAX_PART_DISPLACEMENT, MAX_PART_TURN_DEG, Pose, is_real
 
 __all__ = [
     "ENTRY_POINT_GROUP",
@@ -152,6 +152,11 @@ class SceneKind:
             )
         ):
             raise ValueError(f"SceneKind.demo_offset = {offset!r}: expected (dx, dy, dz [m], rz [deg])")
+        if max(abs(v) for v in offset[:3]) > MAX_PART_DISPLACEMENT or abs(offset[3]) > MAX_PART_TURN_DEG:
+            raise ValueError(
+                f"SceneKind.demo_offset = {offset!r}: expected dx, dy, dz within "
+                f"±{MAX_PART_DISPLACEMENT:g} m and rz within ±{MAX_PART_TURN_DEG:g}° (what the scenes take)"
+            )
 
     def resolve(self, name: str) -> Any:
         """The object the field ``name`` refers to (imported now if a reference); None if unset.

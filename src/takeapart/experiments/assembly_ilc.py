@@ -26,7 +26,7 @@ from takeapart.assembly.ilc import EdgeCorrection, ForceILC, ILCConfig, bin_by_p
 from takeapart.assembly.policy import AssemblyPolicy
 from takeapart.control.robot import Placeable, Robot, RobotState, check_state
 from takeapart.errors import InputError
-from takeapart.geometry import Pose
+from takeapart.geometry import MAX_PART_DISPLACEMENT, MAX_PART_TURN_DEG, Pose
 from takeapart.tasks import SAFETY_LIMITS, Task, TaskSection
 from takeapart.worlds.sim import MAX_FORCE_NOISE
 
@@ -506,9 +506,9 @@ class Perturbations:
     random direction, starting at a random moment of the assembly's nominal duration (someone bumping
     the part; see :func:`sim_disturbance`)."""
 
-    MAX_M: ClassVar[float] = 0.01
+    MAX_M: ClassVar[float] = MAX_PART_DISPLACEMENT
     """[m] the largest displacement of a part the scenes take (their ``check_perturbations``)."""
-    MAX_DEG: ClassVar[float] = 10.0
+    MAX_DEG: ClassVar[float] = MAX_PART_TURN_DEG
     """[deg] the largest rotation of the fixed part the scenes take."""
     MAX_PUSH: ClassVar[float] = 100.0
     """[N] the strongest push (2.5 × the default safety limit)."""

@@ -229,7 +229,8 @@ class MazeSceneParams(ScenePerturbations):
     """The maze: ``"paper"`` (the reconstruction of the paper's 6×9 maze) or a layout file (method.md §7),
     relative to the task file."""
     cell_size: float = 0.030
-    """Side [m] of a grid cell: corridor width and wall block size."""
+    """Side [m] of a grid cell, the pitch of corridors and walls (a corridor is 2 (pin_radius +
+    clearance) wide, the walls fill the rest)."""
     clearance: float = 0.0005
     """Gap [m] between the pin and a corridor wall on each side (corridor width = 2 (pin_radius +
     clearance), centred on the cells; the walls fill the rest of the cell pitch)."""

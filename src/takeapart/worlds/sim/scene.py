@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from takeapart.config import MAX_SEED
-from takeapart.geometry import Pose
+from takeapart.geometry import MAX_PART_DISPLACEMENT, MAX_PART_TURN_DEG, Pose
 from takeapart.worlds.sim import MAX_FORCE_NOISE, MAX_TORQUE_NOISE
 
 if TYPE_CHECKING:
@@ -108,10 +108,13 @@ def check_perturbations(params: Any) -> None:
     for name, values in (("offset", offset), ("grasp_offset", grasp)):
         if not all(math.isfinite(v) for v in values):
             raise ValueError(f"{name} = {list(values)}: expected finite numbers")
-    if max(abs(v) for v in (*offset[:3], *grasp)) > 0.01 or abs(offset[3]) > 10:
+    if (
+        max(abs(v) for v in (*offset[:3], *grasp)) > MAX_PART_DISPLACEMENT
+        or abs(offset[3]) > MAX_PART_TURN_DEG
+    ):
         raise ValueError(
-            f"offset = {list(offset)}, grasp_offset = {list(grasp)}: expected perturbations within 10 mm "
-            "and 10°"
+            f"offset = {list(offset)}, grasp_offset = {list(grasp)}: expected perturbations within "
+            f"{MAX_PART_DISPLACEMENT * 1e3:g} mm and {MAX_PART_TURN_DEG:g}°"
         )
     check_sensor_noise(params.force_noise, params.torque_noise)
     if not 0 <= params.noise_seed <= MAX_SEED:
