@@ -364,7 +364,7 @@ def test_assemble_takes_its_monitoring_and_ilc_settings_from_a_config(demo: Path
     proc = takeapart(*args, "--config", str(config), "--out", str(out), cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert (  # a table that changes nothing here is said to, not silently dropped
-        f"note: [explorer] of {config} are not used by assemble: the scene, the search and what was "
+        f"note: [explorer] of {config} is not used by assemble: the scene, the search and what was "
         "learned are the skill's"
     ) in proc.stdout.splitlines()
     s = json.loads((out / "summary.json").read_text())

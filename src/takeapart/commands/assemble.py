@@ -132,7 +132,8 @@ def run(args: argparse.Namespace) -> int:
             unused.append("[task] search")
         if unused:
             print(
-                f"note: {', '.join(unused)} of {config.source} are not used by assemble: the scene, the "
+                f"note: {', '.join(unused)} of {config.source} {'is' if len(unused) == 1 else 'are'} not "
+                "used by assemble: the scene, the "
                 "search and what was learned are the skill's"
             )
     return 0
