@@ -13,7 +13,8 @@ def add_parser(subparsers: Any) -> None:
     parser = subparsers.add_parser(
         "render",
         help="draw a task's scene (the Panda holding the part, assembled) to a PNG",
-        description=__doc__,
+        description="Draw TASK's scene in its start state (the Panda holding the part, assembled) offscreen "
+        "to a PNG.",
     )
     parser.add_argument(
         "task", type=path_text, metavar="TASK", help="a bundled task (bulb, maze) or a task file"
