@@ -95,6 +95,22 @@ def test_plots_draw(results) -> None:
     assert plot_state_graph(results).axes
 
 
+def test_the_point_mass_free_space_goes_on_where_the_view_grows_to_a_state(results) -> None:
+    """The open half-space above the casing is drawn to the view's edge, also where the view grew to
+    keep the target in it: the target lies in the drawn free space (it was cut at the view's first
+    edge, 15.5 mm up, and the target at 21 mm stood on white)."""
+    from matplotlib.patches import Rectangle
+
+    ax = plot_state_graph(results).axes[0]
+    boxes = [p for p in ax.patches if isinstance(p, Rectangle)]
+    (_, _, (u, v)) = next(s for s in results.runs[0].states if s[1] == "target")
+    assert v < ax.get_ylim()[1]
+    assert any(
+        b.get_x() <= u <= b.get_x() + b.get_width() and b.get_y() <= v <= b.get_y() + b.get_height()
+        for b in boxes
+    )
+
+
 def test_bad_arguments() -> None:
     with pytest.raises(InputError, match="runs"):
         learn_task(task_from_dict(BULB), runs=0, episodes=1, seed=0, world="pointmass")

@@ -99,7 +99,10 @@ def _draw_boxes(ax: Any, geometry: Any, plane: Any) -> None:
     low, high = np.nanmin(finite, axis=0), np.nanmax(finite, axis=0)
     margin = 0.2 * (high - low) + 1.0
     low, high = low - margin, high + margin
-    for a, b in zip(np.clip(lo, low, high), np.clip(hi, low, high), strict=True):
+    # An unbounded box is cut far outside this view, not at its edge: the view grows later to keep
+    # every state in it (the target lies up in the open half-space), and the free space must go on there.
+    far = 100.0 * (high - low)
+    for a, b in zip(np.clip(lo, low - far, high + far), np.clip(hi, low - far, high + far), strict=True):
         ax.add_patch(Rectangle((a[0], a[1]), b[0] - a[0], b[1] - a[1], color="#e8e8e8", zorder=0, lw=0))
     ax.set_xlim(low[0], high[0])
     ax.set_ylim(low[1], high[1])
