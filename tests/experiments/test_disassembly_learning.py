@@ -111,6 +111,17 @@ def test_the_point_mass_free_space_goes_on_where_the_view_grows_to_a_state(resul
     )
 
 
+def test_the_learning_curve_marks_roll_outs_that_did_not_reach_the_target(results) -> None:
+    """A roll-out that stopped with nothing left to explore took 0 actions and did not reach the
+    target: drawn as a plain point it read as a run that had learned at once."""
+    task = task_from_dict({"task": {"scene": "bulb", "search": ["rz"]}})
+    stuck = learn_task(task, runs=2, episodes=3, seed=0, world="pointmass")
+    assert [r.actions[1:] for r in stuck.runs] == [(0, 0), (0, 0)]
+    texts = [t.get_text() for t in plot_learning_curve(stuck).axes[0].texts]
+    assert texts == ["0/2", "0/2", "0/2"]
+    assert not plot_learning_curve(results).axes[0].texts  # every roll-out reached it
+
+
 def test_bad_arguments() -> None:
     with pytest.raises(InputError, match="runs"):
         learn_task(task_from_dict(BULB), runs=0, episodes=1, seed=0, world="pointmass")

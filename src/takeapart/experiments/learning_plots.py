@@ -19,7 +19,8 @@ __all__ = ["plot_learning_curve", "plot_state_graph"]
 
 
 def plot_learning_curve(results: LearningResults) -> Any:
-    """Fig. 5 bottom: mean ± std (shaded) over runs of the high-level actions per roll-out."""
+    """Fig. 5 bottom: mean ± std (shaded) over runs of the high-level actions per roll-out; a roll-out
+    in which not every run reached the target is marked with how many did."""
     from matplotlib.figure import Figure
 
     actions = results.actions()
@@ -31,6 +32,31 @@ def plot_learning_curve(results: LearningResults) -> Any:
     ax.fill_between(
         episodes, np.maximum(mean - std, 0.0), mean + std, color="C0", alpha=0.25, lw=0, label="± 1 std"
     )
+    # A roll-out that did not reach the target has no steps to it: its actions (the cap, or 0 for one
+    # that stopped with nothing left to explore) are in the mean, so such roll-outs are marked, with
+    # how many runs reached the target there.
+    reached = np.array([r.reached for r in results.runs], dtype=bool).sum(axis=0)
+    short = reached < len(results.runs)
+    if short.any():
+        ax.plot(
+            episodes[short],
+            mean[short],
+            "o",
+            mfc="white",
+            mec="C3",
+            zorder=3,
+            label="not every run reached the target",
+        )
+        for e, m, n in zip(episodes[short], mean[short], reached[short], strict=True):
+            ax.annotate(
+                f"{n}/{len(results.runs)}",
+                (e, m),
+                xytext=(0, 6),
+                textcoords="offset points",
+                ha="center",
+                fontsize="x-small",
+                color="C3",
+            )
     ax.set_xlabel("roll-out")
     ax.set_ylabel("high-level actions to the target")
     ax.set_xticks(episodes)
