@@ -321,3 +321,34 @@ def test_a_run_that_learns_nothing_says_which_skill_it_replaced(tmp_path: Path) 
     ) in proc.stdout.splitlines()
     again = _learn(str(stuck), "--world", "pointmass", "--episodes", "1", "--out", str(out))
     assert "held a skill" not in again.stdout  # the skill it replaced did not disassemble either
+
+
+def test_the_table_s_headings_end_where_their_columns_do(capsys: pytest.CaptureFixture[str]) -> None:
+    """Each right-aligned column of the printed table ends under the end of its heading ("wall s" stood
+    one character beyond its numbers)."""
+    from takeapart.commands.learn import _print_table
+
+    summary = {
+        "task": "bulb",
+        "world": "pointmass",
+        "runs": 1,
+        "episodes": 2,
+        "seed": 0,
+        "state_kinds": [{"start": 1, "decision": 1, "penalty": 0, "target": 1}],
+        "states": [3],
+        "success": [True],
+        "greedy_path_length": [2],
+        "greedy_optimal_after": [1],
+        "peak_force_N": [21.3],
+        "sim_time_s": [201.2],
+        "wall_time_s": [1234.5],
+        "actions_mean": [3.0, 2.0],
+        "retraced_returns": [0],
+        "robot_resets": [2],
+        "statements": [""],
+    }
+    _print_table(summary, Path("out"))
+    header, row = capsys.readouterr().out.splitlines()[1:3]
+    for heading, value in (("greedy", "2"), ("peak N", "21.3"), ("sim s", "201.2"), ("wall s", "1234.5")):
+        assert header.index(heading) + len(heading) == row.index(value) + len(value), heading
+    assert len(header) == len(row)

@@ -238,7 +238,7 @@ def _print_table(summary: dict[str, Any], out: Path) -> None:
     width = max(33, *(len(k) for k in kinds))  # the widest run's kinds, so the columns stay aligned
     print(
         f"run  states  {'kinds':<{width}}  success  greedy  optimal-after  peak N"
-        "   sim s   wall s"
+        "   sim s  wall s"
     )
     for i in range(runs):
         print(
