@@ -171,7 +171,7 @@ def test_a_run_resumed_from_its_skill_is_the_run_gone_on(panda_run: Path, tmp_pa
     assert proc.returncode == 0, proc.stderr
     proc = _learn("bulb", "--resume", str(first), "--episodes", "1", "--out", str(second))
     assert proc.returncode == 0, proc.stderr
-    assert "1 runs x 2 roll-outs, seed 3, went on after roll-out 1" in proc.stdout
+    assert "1 run x 2 roll-outs, seed 3, went on after roll-out 1" in proc.stdout
     assert (second / "skill.json").read_bytes() == (panda_run / "skill.json").read_bytes()
     summary = json.loads((second / "summary.json").read_text())
     plain = json.loads((panda_run / "summary.json").read_text())

@@ -114,7 +114,8 @@ def format_table(summary: dict[str, Any]) -> str:
         f"{'ep ' + str(e):>15}" for e in episodes
     )
     lines = [
-        f"{summary['layout']}: {summary['runs']} runs x {summary['episodes']} episodes, "
+        f"{summary['layout']}: {summary['runs']} run{'s' if summary['runs'] != 1 else ''} x "
+        f"{summary['episodes']} episode{'s' if summary['episodes'] != 1 else ''}, "
         f"seed {summary['seed']}, start {summary['start']}; "
         f"shortest path {summary['optimal_moves_mean']:.1f} moves on average",
         "each episode column: mean high-level actions / mean cell moves / fraction greedy-optimal",
