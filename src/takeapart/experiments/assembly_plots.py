@@ -116,9 +116,11 @@ def plot_exceptions(summary: Mapping[str, Any], *, title: str = "") -> Figure:
             start = float(disturbance["start_s"])
             ax.axvspan(start, start + float(disturbance["duration_s"]), color="tab:blue", alpha=0.15, lw=0)
         events = summary["events"][i]
-        for back, retry in pairwise(events):
-            if back["kind"] == "backoff" and retry["kind"] == "retry":
-                ax.axvspan(back["time_s"], retry["time_s"], color="tab:red", alpha=0.12, lw=0)
+        # A back-off lasts until the next event: the retry, or the time-out or give-up that ends it (no
+        # other event is logged while backing off).
+        for back, end in pairwise(events):
+            if back["kind"] == "backoff":
+                ax.axvspan(back["time_s"], end["time_s"], color="tab:red", alpha=0.12, lw=0)
         ax.plot(rows[:, 0], rows[:, 1], color="0.25", lw=0.9)
         ax.axhline(limit, color="tab:red", ls="--", lw=0.8)
         for e in events:
