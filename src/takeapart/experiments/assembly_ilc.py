@@ -735,9 +735,17 @@ class AssemblyRun:
         ok = sum(bool(v) for v in s["success"])
         peaks = [v for v in s["peak_force_N"] if v is not None]
         rms = s["ilc_rms_force_error_N"]
-        # cycle 0 is the uncorrected run on the deterministic scene, against the disassembly's wrench
+        # cycle 0 is the first run on the deterministic scene, against the disassembly's wrench: uncorrected,
+        # unless the skill stored a correction (learned over `prior` cycles), which it then runs with
         cycles = len(rms) - 1
-        rms_label = f"ILC RMS force error, cycles 0 → {cycles}" if cycles else "RMS force error, no ILC"
+        prior = s["ilc_prior_cycles"]
+        if cycles:
+            stored = f" (cycle 0: the stored correction of {prior})" if prior else ""
+            rms_label = f"ILC RMS force error, cycles 0 → {cycles}{stored}"
+        elif prior:
+            rms_label = f"RMS force error, the stored correction of {prior} cycles"
+        else:
+            rms_label = "RMS force error, no ILC"
         # a push is measured as it is: its peak can pass the limit before the back-off it causes
         push = s["perturbations"]["push_N"]
         limit = f"limit {s['force_limit_N']:g} N" + (f"; a {push:g} N push included" if push else "")

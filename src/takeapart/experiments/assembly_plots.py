@@ -37,6 +37,9 @@ def plot_assembly_forces(summary: Mapping[str, Any], *, title: str = "") -> Figu
     after = np.asarray(summary["assembly_force_mean_after_ilc"], dtype=float).reshape(-1, 6)
     before = np.asarray(summary["assembly_force_mean_before_ilc"], dtype=float).reshape(-1, 6)
     rms = np.asarray(summary["ilc_rms_force_error_N"], dtype=float)
+    # a skill's stored correction, learned over `prior` cycles, is what this run's cycle 0 runs with
+    prior = int(summary.get("ilc_prior_cycles", 0))
+    first = f"−assembly, cycle 0 (stored correction of {prior} cycles)" if prior else "−assembly before ILC"
     fig = Figure(figsize=(11, 7.5), layout="constrained")
     grid = fig.add_gridspec(2, 3)
     axes = (fig.add_subplot(grid[0, :2]), fig.add_subplot(grid[1, :2]))
@@ -45,7 +48,7 @@ def plot_assembly_forces(summary: Mapping[str, Any], *, title: str = "") -> Figu
     styles = (
         (learned, 1.0, ":", 1.8, 1.0, "disassembly, learned (ILC target)"),
         (replay, 1.0, "-.", 0.7, 0.6, "disassembly, replays"),
-        (before, -1.0, "--", 0.8, 0.35, "−assembly before ILC"),
+        (before, -1.0, "--", 0.8, 0.35, first),
         (after, -1.0, "-", 1.3, 1.0, "−assembly after ILC"),
     )
     for row, ax in enumerate(axes):
@@ -69,7 +72,8 @@ def plot_assembly_forces(summary: Mapping[str, Any], *, title: str = "") -> Figu
     axes[0].set_title("Mean wrench on the disassembly path (assembly sign-flipped)")
     ax_rms = fig.add_subplot(grid[:, 2])
     ax_rms.plot(np.arange(rms.size), rms, "o-", color="k")
-    ax_rms.set_xlabel("ILC cycle (0 = before ILC)")
+    stored = f"ILC cycle of this run (0 = the stored correction of {prior} cycles)"
+    ax_rms.set_xlabel(stored if prior else "ILC cycle (0 = before ILC)")
     ax_rms.set_ylabel("RMS force error vs. the learned disassembly, sign-flipped [N]")
     ax_rms.set_ylim(bottom=0)
     ax_rms.grid(alpha=0.3)
