@@ -366,6 +366,7 @@ def test_entries_that_do_not_fit_together_are_refused(skill: Skill, tmp_path: Pa
         (state_direction([True, False]), unit),
         (state_direction([0.0, 0.0]), unit),
         (state_direction([5.0, 0.0]), unit),
+        (state_direction([1e300, 0.0]), unit),  # its squared length overflowed (OverflowError)
         (state_place(["0", 0, 0, 1, 0, 0, 0]), not_pose),
         (state_place([0, 0, 0, True, 0, 0, 0]), not_pose),
     ]

@@ -214,7 +214,7 @@ def is_direction(value: Any, k: int | None = None) -> bool:
     items = list(value)
     if not items or not all(is_real(x) and math.isfinite(float(x)) for x in items):
         return False
-    norm = math.sqrt(sum(float(x) ** 2 for x in items))
+    norm = math.hypot(*(float(x) for x in items))  # no overflow: 1e300 squared would raise
     return (k is None or len(items) == k) and math.isclose(norm, 1.0, abs_tol=1e-6)
 
 
