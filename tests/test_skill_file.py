@@ -152,6 +152,11 @@ BAD_CONTENTS = [
     ("explorer", 5, "entry 'explorer': must be a mapping, got int"),
     ("learning", 5, "entry 'learning': expected a mapping, got int"),
     ("learning", {"world": "mars"}, "entry 'learning': world = 'mars': expected 'sim' or 'pointmass'"),
+    (  # an array of two numbers: was a ValueError (the truth value of an array is ambiguous)
+        "learning",
+        {"world": {"__ndarray__": [2], "data": [1, 2]}},
+        "entry 'learning': world = array([1., 2.]): expected 'sim' or 'pointmass'",
+    ),
     (
         "learning",
         {"scene_files": {"bogus": "0" * 64}},

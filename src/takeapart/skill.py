@@ -509,7 +509,7 @@ def _learning(value: Any) -> dict[str, Any]:
     if not (isinstance(files, Mapping) and all(digest(d) for d in files.values())):
         raise InputError(f"entry 'learning': scene_files = {files!r:.60}: expected SHA-256 digests by field")
     world = value.get("world", "sim")
-    if world not in ("sim", "pointmass"):
+    if not (isinstance(world, str) and world in ("sim", "pointmass")):  # not ``in`` on an array
         raise InputError(f"entry 'learning': world = {world!r}: expected 'sim' or 'pointmass'")
     for name in ("seed", "run_seed", "episodes"):
         if name not in value:
