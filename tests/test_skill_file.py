@@ -157,6 +157,11 @@ BAD_CONTENTS = [
         {"world": {"__ndarray__": [2], "data": [1, 2]}},
         "entry 'learning': world = array([1., 2.]): expected 'sim' or 'pointmass'",
     ),
+    (  # an integer beyond int64 in an int64 array: was an OverflowError
+        "learning",
+        {"n": {"__ndarray__": [1], "dtype": "int64", "data": [2**63]}},
+        "entry 'learning': a malformed array",
+    ),
     (
         "learning",
         {"scene_files": {"bogus": "0" * 64}},

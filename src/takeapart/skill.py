@@ -118,7 +118,10 @@ def _decode_arrays(obj: Any) -> Any:
             dtype = obj.get("dtype", "float64")
             if dtype not in _DTYPES:
                 raise ValueError(f"an array of dtype {dtype!r}; expected one of {', '.join(_DTYPES)}")
-            return np.asarray(obj["data"], dtype=dtype).reshape(obj["__ndarray__"])
+            try:
+                return np.asarray(obj["data"], dtype=dtype).reshape(obj["__ndarray__"])
+            except OverflowError:  # an integer beyond int64 (an ArithmeticError, not a ValueError)
+                raise ValueError(f"a number beyond the range of an array of dtype {dtype}") from None
         return {k: _decode_arrays(v) for k, v in obj.items()}
     if isinstance(obj, list):
         return [_decode_arrays(v) for v in obj]
