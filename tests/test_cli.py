@@ -179,6 +179,25 @@ def test_a_pipe_given_as_the_task_is_not_a_regular_file(
     assert f"{pipe}: not a regular file; expected a TOML task file" in line  # it said "no such task file"
 
 
+def test_a_task_file_whose_name_is_not_utf8_is_refused_before_any_work(tmp_path: Path) -> None:
+    import os
+
+    task = tmp_path / os.fsdecode(b"\xff.toml")  # its stem named the task: the figures' titles crashed
+    task.write_text("")
+    out = tmp_path / "o"
+    proc = subprocess.run(
+        [sys.executable, "-m", "takeapart", "learn", str(task), "--world", "pointmass", "--out", str(out)],
+        capture_output=True,
+        check=False,
+    )
+    err = proc.stderr.decode("utf-8")
+    assert proc.returncode == 2, err
+    assert err.count("\n") == 1
+    assert "Traceback" not in err
+    assert f"{tmp_path}/\\xff.toml: its name is not UTF-8 text (it names the task)" in err
+    assert not out.exists()
+
+
 @pytest.mark.parametrize(
     ("command", "out", "expected"),
     [

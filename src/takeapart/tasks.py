@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import os
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -176,6 +177,14 @@ def load_task(name_or_path: str | Path) -> Task:
         raise ConfigError(
             f"{path}: no such task file (bundled tasks: {', '.join(bundled_tasks())}, or give a path)"
         )
+    try:
+        path.stem.encode("utf-8")  # the task's name, in the skill, the tables and the figures' titles
+    except UnicodeEncodeError:
+        shown = os.fsencode(path).decode("utf-8", "backslashreplace")  # its bytes as \xff, not \udcff
+        raise ConfigError(
+            f"{shown}: its name is not UTF-8 text (it names the task); expected a task file with a "
+            "name in UTF-8"
+        ) from None
     try:
         data = path.read_bytes()
     except OSError as exc:
