@@ -138,6 +138,8 @@ BAD_CONTENTS = [
     ("scene", "car", "entry 'scene' = 'car': expected one of bulb, maze"),
     ("scene", 5, "entry 'scene' = 5: expected one of bulb, maze"),
     ("task", 5, "entry 'task' = 5: expected the name of a task"),
+    # an escape of half a surrogate pair, valid JSON: 'show' crashed printing it
+    ("task", "bulb\ud800", "entry 'task' = 'bulb\\ud800': expected the name of a task"),
     ("search", ["q"], "entry 'search': 'q' is not a DOF; expected among x y z rx ry rz"),
     ("search", 5, "entry 'search' = 5: expected a non-empty list"),
     ("search", ["z", "z"], "entry 'search' = ['z', 'z']: a DOF is named twice"),
