@@ -136,6 +136,19 @@ def test_show_tells_the_roll_outs_of_a_run_that_can_go_on(
     assert json.loads(capsys.readouterr().out)["run"]["roll_outs"] == 2
 
 
+def test_show_tells_one_roll_out_in_the_singular(skill_file: Path) -> None:
+    from takeapart.commands.show import overview_lines
+
+    overview = {
+        **skill_overview(load_skill(skill_file)),
+        "run": {"roll_outs": 1, "actions": [4], "sim_time_s": 2},
+    }
+    assert overview_lines(overview)[-1] == (  # it said "1 roll-outs"
+        "learned in 1 roll-out (4 actions; 2.0 s of robot time); 'takeapart learn TASK --resume SKILL' "
+        "goes on with it"
+    )
+
+
 @pytest.mark.parametrize(
     ("params", "message"),
     [

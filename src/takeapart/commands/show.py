@@ -100,9 +100,11 @@ def overview_lines(o: dict[str, Any]) -> list[str]:
     run = o.get("run")
     if run is not None:
         actions = " ".join(str(n) for n in run["actions"])
+        one = run["roll_outs"] == 1
         lines.append(
-            f"learned in {run['roll_outs']} roll-outs ({actions} actions; {run['sim_time_s']:.1f} s of "
-            "robot time); 'takeapart learn TASK --resume SKILL' goes on with them"
+            f"learned in {run['roll_outs']} roll-out{'' if one else 's'} ({actions} actions; "
+            f"{run['sim_time_s']:.1f} s of robot time); 'takeapart learn TASK --resume SKILL' goes on "
+            f"with {'it' if one else 'them'}"
         )
     for table in ("assembly", "ilc"):
         given = o[f"{table}_config"]
