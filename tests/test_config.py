@@ -62,6 +62,30 @@ def test_wrong_types_are_refused(table: dict[str, object], pattern: str) -> None
         _load(table)
 
 
+def test_a_huge_value_or_key_is_cut_in_the_message() -> None:
+    """A wrong value, or an unknown key, of 100 000 characters made a message as long."""
+    from takeapart.tasks import task_from_dict
+
+    cases = [
+        (lambda: _load({"gain": "x" * 100_000}), "gain = 'xxxxxxxxxxx... (100002 characters): expected a"),
+        (lambda: _load({"count": [1] * 50_000}), "count = [1, 1, 1, 1,... (150000 characters): expected"),
+        (lambda: _load({"k" * 100_000: 1}), "unknown key 'kkkkkkkkkkk... (100002 characters); expected"),
+        (
+            lambda: task_from_dict({"learning": {"k" * 1000: 1}}),
+            "[learning] unknown key 'kkkkkkkkkkk... (1002 characters); expected one of",
+        ),
+        (
+            lambda: task_from_dict({"task": {"search": ["z"] * 50_000}}),
+            "[task] search = ['z', 'z', '... (250000 characters): a DOF is named twice",
+        ),
+    ]
+    for make, expected in cases:
+        with pytest.raises(ConfigError) as exc:
+            make()
+        assert expected in str(exc.value)
+        assert len(str(exc.value)) < 300
+
+
 def test_range_check_gets_file_and_table() -> None:
     with pytest.raises(ConfigError, match=r"t\.toml: \[scene\] gain = -1.0: expected a positive number"):
         _load({"gain": -1})

@@ -215,14 +215,16 @@ def _build(cls: type[T], table: Mapping[str, Any], *, where: str, kind: str, fol
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}  # type: ignore[arg-type]
     unknown = sorted(str(k) for k in set(table) - set(fields))
     if unknown:
-        raise ConfigError(f"{where} unknown key {unknown[0]!r}; expected one of: {', '.join(sorted(fields))}")
+        raise ConfigError(
+            f"{where} unknown key {shortened(unknown[0])}; expected one of: {', '.join(sorted(fields))}"
+        )
     kwargs: dict[str, Any] = {}
     for key, value in table.items():
         tp = hints[key]
         try:
             value = _coerce(value, tp)
         except TypeError:
-            raise ConfigError(f"{where} {key} = {_as_written(value)}: expected {_type_name(tp)}") from None
+            raise ConfigError(f"{where} {key} = {shortened(value)}: expected {_type_name(tp)}") from None
         except _NotFinite:
             finite = "finite numbers" if isinstance(value, list | tuple) else "a finite number"
             raise ConfigError(f"{where} {key} = {shortened(value)}: expected {finite}") from None

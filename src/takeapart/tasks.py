@@ -34,7 +34,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from takeapart.config import MAX_SEED, dataclass_from_table
+from takeapart.config import MAX_SEED, dataclass_from_table, shortened
 from takeapart.control.robot import check_safety_limit
 from takeapart.errors import ConfigError
 from takeapart.learning.hierarchical import LearningConfig
@@ -88,7 +88,7 @@ class TaskSection:
             if axis not in SEARCH_AXES:
                 raise ValueError(f"search: {axis!r} is not a DOF; expected among " + " ".join(SEARCH_AXES))
         if len(set(self.search)) != len(self.search):
-            raise ValueError(f"search = {list(self.search)}: a DOF is named twice")
+            raise ValueError(f"search = {shortened(list(self.search))}: a DOF is named twice")
         for name in SAFETY_LIMITS:
             problem = check_safety_limit(name, getattr(self, name))
             if problem is not None:
@@ -236,7 +236,8 @@ def task_from_dict(raw: dict[str, Any], *, source: str | Path = "<task>") -> Tas
     unknown = sorted(set(learning_raw) - known)
     if unknown:
         raise ConfigError(
-            f"{source}: [learning] unknown key {unknown[0]!r}; expected one of: {', '.join(sorted(known))}"
+            f"{source}: [learning] unknown key {shortened(unknown[0])}; expected one of: "
+            f"{', '.join(sorted(known))}"
         )
     learning_table = dict(learning_raw)
     run_table = {k: learning_table.pop(k) for k in sorted(run_keys) if k in learning_table}
