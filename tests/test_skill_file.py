@@ -368,6 +368,10 @@ def test_entries_that_do_not_fit_together_are_refused(skill: Skill, tmp_path: Pa
         (signal_data("centers", 1e200), r"'signals'\['force'\]: centers, widths: the kernels' exponents"),
         (edge_set("dmp", "alpha_x", value=1e-20), r"entry 'dmp': alpha_x: expected at least 0.01"),
         (edge_set("dmp", "tau", value="6"), r"entry 'dmp': tau: expected a number, got '6'"),
+        (  # was a ZeroDivisionError
+            edge_set("dmp", "alpha_z", value=5e-324),
+            r"entry 'dmp': alpha_z = 4.94066e-324 with beta_z = 12: expected gains whose ratio is a finite",
+        ),
         (many_kernels, r"entry 'dmp': 1000 kernels for [\d.]+ s; expected at most \d+"),
         (edge_set("duration", value=1e300), r"entry 'duration' = 1e\+300 s: expected at most 3600 s"),
         (no_states, r"entry 'graph': no states"),

@@ -276,6 +276,11 @@ def _edge_dmp(value: Any, name: str) -> CartesianDMP:
             f"{MIN_EDGE_TIME:g} to {MAX_EDGE_TIME:g} s"
         )
     ratio = stable_step_ratio(dmp.alpha_z, dmp.beta_z)
+    if not ratio > 0:  # beta_z / alpha_z beyond the floats (alpha_z = 5e-324): it divided by zero
+        raise InputError(
+            f"edge: entry {name!r}: alpha_z = {dmp.alpha_z:g} with beta_z = {dmp.beta_z:g}: expected "
+            "gains whose ratio is a finite number"
+        )
     shortest = dmp.alpha_z * CONTROL_PERIOD / ratio
     if dmp.tau <= shortest:
         raise InputError(
