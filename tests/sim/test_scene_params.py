@@ -76,6 +76,16 @@ def test_maze_layout_path_is_relative_to_the_task_file(tmp_path: Path) -> None:
         load_task(_task(tmp_path, "maze", 'layout = ""'))
 
 
+def _casing_at_start(params: BulbSceneParams):  # type: ignore[no-untyped-def]
+    """The bulb scene of ``params``, its model, data at the start, the casing's body id and its pose."""
+    scene = build_bulb_scene(params)
+    model = scene.model
+    data = mujoco.MjData(model)
+    data.qpos[:7] = scene.start_qpos
+    casing = model.body("fixed").id
+    return scene, model, data, casing, model.body_pos[casing].copy(), model.body_quat[casing].copy()
+
+
 def _overlap(
     model: mujoco.MjModel, data: mujoco.MjData, casing: int, pos0, quat0, theta: float, z: float
 ) -> float:  # type: ignore[no-untyped-def]
@@ -98,12 +108,7 @@ def _overlap(
     ids=["default", "ccw-3pins"],
 )
 def test_the_casing_free_space_is_the_slot(params: BulbSceneParams) -> None:
-    scene = build_bulb_scene(params)
-    model = scene.model
-    data = mujoco.MjData(model)
-    data.qpos[:7] = scene.start_qpos
-    casing = model.body("fixed").id
-    pos0, quat0 = model.body_pos[casing].copy(), model.body_quat[casing].copy()
+    scene, model, data, casing, pos0, quat0 = _casing_at_start(params)
     slot = scene.free_space
     lock = math.radians(params.lock_angle_deg)
     far = math.radians(slot.dead_end[0]) if slot.dead_end else lock
@@ -199,12 +204,7 @@ def test_slots_packed_to_the_limit_leave_every_groove_free() -> None:
     with pytest.raises(ValueError, match=r"pins = 3: .* do not fit around the casing"):
         BulbSceneParams(**tight, dead_end_angle_deg=old_limit)
     params = BulbSceneParams(**tight, dead_end_angle_deg=120.0 - math.degrees(geo.slot_gap) - 16.3 - 0.05)
-    scene = build_bulb_scene(params)
-    model = scene.model
-    data = mujoco.MjData(model)
-    data.qpos[:7] = scene.start_qpos
-    casing = model.body("fixed").id
-    pos0, quat0 = model.body_pos[casing].copy(), model.body_quat[casing].copy()
+    scene, model, data, casing, pos0, quat0 = _casing_at_start(params)
     far = math.radians(params.lock_angle_deg + params.dead_end_angle_deg)
     play = math.radians(scene.free_space.angular_play_deg)
     for theta in (-0.7 * play, 0.0, far, far + 0.7 * play):
