@@ -206,6 +206,30 @@ def test_a_film_of_many_chapters_keeps_each_chapter_s_first_picture() -> None:
         film.chapter()
 
 
+def test_a_long_chapter_after_many_short_ones_is_still_thinned() -> None:
+    """Chapters of one picture (and their ends) cannot be thinned: the long chapter after them is,
+    though they are the densest."""
+    from takeapart.worlds.sim.render import Film
+
+    clock = [0.0]
+    film = Film(lambda: clock[0], 1.0, max_images=10)
+    t = 0.0
+    for _ in range(6):  # six chapters of 0.5 s: one picture each, and its end
+        for _ in range(5):
+            t += 0.125
+            clock[0] = t
+            film.offer(t)
+        film.chapter()
+    for _ in range(8000):  # then 1000 s
+        t += 0.125
+        clock[0] = t
+        film.offer(t)
+    pictures = film.finish()
+    assert film.paces[:6] == (1.0,) * 6
+    assert film.paces[6] >= 512.0
+    assert len(pictures) <= 12 + 2  # two a short chapter, and the long one's first picture and end
+
+
 def test_a_chapter_without_pictures_adds_none() -> None:
     from takeapart.worlds.sim.render import Film
 

@@ -222,10 +222,11 @@ class Film(Generic[P]):
         current.take(clock, self.grab())
         self._count += 1
         while self._count >= self.max_images:  # room for the last pose
-            # the chapter most pictures a pace: the latest of a tie
-            densest = max(reversed(self._chapters), key=lambda c: len(c.images) / c.every)
-            if len(densest.images) < 2:
+            thinnable = [c for c in reversed(self._chapters) if len(c.images) >= 2]
+            if not thinnable:
                 break
+            # the chapter with the most pictures a pace: the latest of a tie
+            densest = max(thinnable, key=lambda c: len(c.images) / c.every)
             self._count -= len(densest.images)
             densest.halve()
             self._count += len(densest.images)
