@@ -458,6 +458,43 @@ def test_trials_in_parallel_give_the_same_results(policy: AssemblyPolicy) -> Non
     assert len(set(peaks)) == 3, peaks
 
 
+class _DeadSensorAfter(PointMassRobot):
+    """The point mass whose force sensor reads NaN once ``dead_from`` [s] of its time have passed."""
+
+    dead_from = math.inf
+
+    def state(self):  # type: ignore[no-untyped-def]
+        st = super().state()
+        if st.time < self.dead_from:
+            return st
+        return dataclasses.replace(st, force=np.full(3, np.nan))
+
+    def step(self):  # type: ignore[no-untyped-def]
+        super().step()
+        return self.state()
+
+
+def test_a_trial_whose_sensor_dies_is_reported_not_lost(policy: AssemblyPolicy) -> None:
+    """A sensor that reads NaN during a trial's assembly (a real arm's cable): the edge stops, and the
+    summary is still JSON, the figures no number was measured for null (JSON has no NaN: the whole
+    summary.json failed to write)."""
+
+    def factory(trial: int) -> PointMassRobot:
+        robot = _DeadSensorAfter(GEOMETRY, seed=trial + 10)
+        if trial == 1:
+            robot.dead_from = 6.0  # the replay takes 4.2 s, the assembly as long: half-way into it
+        return robot
+
+    summary = summary_of(run_experiment(policy, factory, trials=2, ilc_cycles=0))
+    text = json.dumps(summary, allow_nan=False)  # as io.json_bytes writes it
+    assert summary["success"][0] is True
+    assert summary["success"][1] is False
+    assert "the measured wrench is no finite number" in summary["failure_reasons"][1]
+    assert summary["final_force_N"][1] is None
+    assert [e["force_N"] for e in summary["events"][1] if e["kind"] == "giveup"] == [None]
+    plot_exceptions({**json.loads(text), "force_limit_N": 40.0})  # the give-up drawn without a force
+
+
 @pytest.mark.parametrize("jobs", [0, -1, 1.5, True])
 def test_run_experiment_refuses_bad_jobs(policy: AssemblyPolicy, jobs: object) -> None:
     with pytest.raises(InputError, match=r"^jobs = .*: expected an integer >= 1$"):

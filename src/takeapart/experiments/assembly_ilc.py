@@ -392,6 +392,12 @@ class _ForceTrace:
         return np.array(rows, dtype=float).reshape(-1, 2)
 
 
+def _measured(value: float, digits: int) -> float | None:
+    """A measured figure for ``summary.json``, rounded; None for one that is no number (a broken sensor
+    reads NaN: JSON has no NaN)."""
+    return round(value, digits) if math.isfinite(value) else None
+
+
 def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
     """The ``summary.json`` figures (issue 6): per-trial success, forces, exception counts, ILC curve."""
     trials = experiment.trials
@@ -418,9 +424,9 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
         "failure_reasons": [
             "" if t.success else (t.assembly.reason if t.assembly else t.blocked) for t in trials
         ],
-        "peak_force_N": [round(a.peak_force, 4) if a else None for a in assembled],
-        "peak_torque_Nm": [round(a.peak_torque, 5) if a else None for a in assembled],
-        "final_force_N": [round(a.final_force, 4) if a else None for a in assembled],
+        "peak_force_N": [_measured(a.peak_force, 4) if a else None for a in assembled],
+        "peak_torque_Nm": [_measured(a.peak_torque, 5) if a else None for a in assembled],
+        "final_force_N": [_measured(a.final_force, 4) if a else None for a in assembled],
         "slowdowns": [a.count("slowdown") if a else 0 for a in assembled],
         "backoffs": [a.count("backoff") if a else 0 for a in assembled],
         "retries": [a.count("retry") if a else 0 for a in assembled],
@@ -432,7 +438,7 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
                     "time_s": round(e.time, 4),
                     "edge": e.edge,
                     "phase": round(e.progress, 4),
-                    "force_N": round(e.force, 3),
+                    "force_N": _measured(e.force, 3),
                 }
                 for e in a.events
             ]

@@ -129,7 +129,8 @@ def plot_exceptions(summary: Mapping[str, Any], *, title: str = "") -> Figure:
         ax.axhline(limit, color="tab:red", ls="--", lw=0.8)
         for e in events:
             marker, colour, _ = _EVENT_STYLE.get(e["kind"], ("o", "tab:purple", e["kind"]))
-            ax.plot(e["time_s"], e["force_N"], marker, color=colour, ms=7, mec="k", mew=0.5)
+            force = e["force_N"] if e["force_N"] is not None else limit  # None: no number was measured
+            ax.plot(e["time_s"], force, marker, color=colour, ms=7, mec="k", mew=0.5)
         ok = summary["success"][i]
         ax.set_title(f"trial {i}: {'assembled' if ok else 'FAILED'}", fontsize=9, loc="left")
         ax.set_ylabel("|F| [N]")
