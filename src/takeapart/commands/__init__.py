@@ -23,6 +23,11 @@ MAX_JOBS = 256
 """Most --jobs (parallel processes) of ``learn`` and ``assemble``."""
 
 
+def counted(n: int, noun: str) -> str:
+    """``n`` and ``noun``, plural unless one: "1 run", "4 runs"."""
+    return f"{n} {noun}{'' if n == 1 else 's'}"
+
+
 def path_text(text: str) -> str:
     """argparse ``type`` of an argument that names a file or folder: refuses the empty string, which
     ``Path`` would silently read as the current folder."""

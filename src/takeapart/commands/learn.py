@@ -23,6 +23,7 @@ from takeapart.commands import (
     MAX_EPISODES,
     MAX_JOBS,
     MAX_SEED,
+    counted,
     default_jobs,
     path_of,
     path_text,
@@ -231,8 +232,8 @@ def _print_table(summary: dict[str, Any], out: Path) -> None:
     runs = summary["runs"]
     resumed = f", went on after roll-out {summary['resumed_after']}" if "resumed_after" in summary else ""
     print(
-        f"{summary['task']} ({summary['world']}): {runs} run{'s' if runs != 1 else ''} x "
-        f"{summary['episodes']} roll-out{'s' if summary['episodes'] != 1 else ''}, "
+        f"{summary['task']} ({summary['world']}): {counted(runs, 'run')} x "
+        f"{counted(summary['episodes'], 'roll-out')}, "
         f"seed {summary['seed']}{resumed}"
     )
     kinds = [" ".join(f"{k}={v}" for k, v in run_kinds.items() if v) for run_kinds in summary["state_kinds"]]

@@ -11,7 +11,15 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from takeapart.commands import MAX_EPISODES, MAX_SEED, path_of, path_text, require_at_least, require_at_most
+from takeapart.commands import (
+    MAX_EPISODES,
+    MAX_SEED,
+    counted,
+    path_of,
+    path_text,
+    require_at_least,
+    require_at_most,
+)
 
 DEFAULT_OUT = Path("runs") / "maze"
 _REPORTED_EPISODES = (1, 2, 5, 10)
@@ -114,8 +122,8 @@ def format_table(summary: dict[str, Any]) -> str:
         f"{'ep ' + str(e):>15}" for e in episodes
     )
     lines = [
-        f"{summary['layout']}: {summary['runs']} run{'s' if summary['runs'] != 1 else ''} x "
-        f"{summary['episodes']} episode{'s' if summary['episodes'] != 1 else ''}, "
+        f"{summary['layout']}: {counted(summary['runs'], 'run')} x "
+        f"{counted(summary['episodes'], 'episode')}, "
         f"seed {summary['seed']}, start {summary['start']}; "
         f"shortest path {summary['optimal_moves_mean']:.1f} moves on average",
         "each episode column: mean high-level actions / mean cell moves / fraction greedy-optimal",

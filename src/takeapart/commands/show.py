@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from takeapart.commands import path_text
+from takeapart.commands import counted, path_text
 
 
 def add_parser(subparsers: Any) -> None:
@@ -100,11 +100,11 @@ def overview_lines(o: dict[str, Any]) -> list[str]:
     run = o.get("run")
     if run is not None:
         actions = " ".join(str(n) for n in run["actions"])
-        one = run["roll_outs"] == 1
+        them = "it" if run["roll_outs"] == 1 else "them"
         lines.append(
-            f"learned in {run['roll_outs']} roll-out{'' if one else 's'} ({actions} actions; "
+            f"learned in {counted(run['roll_outs'], 'roll-out')} ({actions} actions; "
             f"{run['sim_time_s']:.1f} s of robot time); 'takeapart learn TASK --resume SKILL' goes on "
-            f"with {'it' if one else 'them'}"
+            f"with {them}"
         )
     for table in ("assembly", "ilc"):
         given = o[f"{table}_config"]

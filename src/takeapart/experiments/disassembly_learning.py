@@ -111,14 +111,17 @@ class RunResult:
     are tried: see docs/learning.md)."""
     film: bytes | None = field(default=None, repr=False, compare=False)
     """The run's roll-outs as an animated GIF, when asked for (:data:`FILM_FILE`)."""
-    film_speed: float | None = field(default=None, compare=False)
-    """How many times faster than the simulated robot :attr:`film` plays, where it plays fastest."""
     film_speeds: tuple[float, ...] = field(default=(), compare=False)
     """How many times faster than the robot each roll-out of :attr:`film` plays (a roll-out a chapter:
     a long exploring roll-out is filmed less often than the short learned ones after it)."""
     interrupted_during: int | None = None
     """The roll-out (1-based) that Ctrl-C stopped, when the run was given as it stood after the one
     before (``learn_run(keep_on_interrupt=True)``); None for a run that went its course."""
+
+    @property
+    def film_speed(self) -> float | None:
+        """How many times faster than the robot :attr:`film` plays where it plays fastest (None: no film)."""
+        return max(self.film_speeds) if self.film_speeds else None
 
     @property
     def success(self) -> bool:
@@ -477,10 +480,10 @@ def learn_run(
             total = len(done)
         stats = tuple(done)
         # no film of an interrupted run: it would show the roll-out that did not finish
-        film_gif, film_speed = (
-            camera.gif() if camera is not None and interrupted_during is None else (None, None)
-        )
-        film_speeds = camera.speeds if film_gif is not None and camera is not None else ()
+        film_gif: bytes | None = None
+        film_speeds: tuple[float, ...] = ()
+        if camera is not None and interrupted_during is None:
+            film_gif, film_speeds = camera.gif()[0], camera.speeds
     finally:
         if camera is not None:
             camera.close()
@@ -548,7 +551,6 @@ def learn_run(
         edges=tuple(edges),
         skill=skill,
         film=film_gif,
-        film_speed=film_speed,
         film_speeds=film_speeds,
         interrupted_during=interrupted_during,
     )
