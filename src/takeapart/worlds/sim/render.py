@@ -358,7 +358,6 @@ class FilmCamera:
             self._picture, settings.every, settings.max_images
         )
         self.renderer = scene_renderer(robot.scene, *settings.size)
-        self._chapter = 0
         self._pictures: list[NDArray[np.uint8]] | None = None
         self._closed = False
         robot.watch(self._watch)  # the first picture at the first step
@@ -369,12 +368,11 @@ class FilmCamera:
 
     def _picture(self) -> tuple[NDArray[np.uint8], str | None, int]:
         text = None if self.caption is None else self.caption(self.clock)
-        return self.renderer.frame(self.robot.data), text, self._chapter
+        return self.renderer.frame(self.robot.data), text, len(self.film.paces) - 1  # its chapter
 
     def chapter(self) -> None:
         """End the chapter under way with a picture of the pose now, and begin the next."""
         self.film.chapter()
-        self._chapter += 1
 
     @property
     def speeds(self) -> tuple[float, ...]:
