@@ -51,6 +51,16 @@ def _as_written(value: Any) -> str:
     return repr(value)
 
 
+def is_utf8_text(value: str) -> bool:
+    """Whether ``value`` can be written as UTF-8: a file name of other bytes reads as lone surrogates
+    (``\udcff``), as does JSON's ``"\ud800"``, and no output takes them."""
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError:
+        return False
+    return True
+
+
 def shortened(value: Any) -> str:
     """A value as a task file spells it (``true``, not ``True``) for a message; a number of hundreds of
     digits cut to its first ones and its length."""

@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from takeapart import __version__
-from takeapart.config import dataclass_from_mapping
+from takeapart.config import dataclass_from_mapping, is_utf8_text
 from takeapart.control.edges import Direction, RecordedEdge, is_direction
 from takeapart.control.explorer_config import ExplorerConfig
 from takeapart.control.probing import describe_direction
@@ -357,7 +357,7 @@ class Skill:
         if not isinstance(body, Mapping):
             raise InputError(f"expected a mapping of entries, got {type(body).__name__}")
         task = _entry(body, "task")
-        if not isinstance(task, str) or not task or not _is_text(task):
+        if not isinstance(task, str) or not task or not is_utf8_text(task):  # "\ud800": show crashed
             raise InputError(f"entry 'task' = {task!r}: expected the name of a task")
         scene = _entry(body, "scene")
         if not isinstance(scene, str) or scene not in scene_names():
@@ -478,16 +478,6 @@ def _decoded(value: Any, name: str) -> Any:
         return _decode_arrays(value)
     except (TypeError, ValueError, KeyError) as exc:
         raise InputError(f"entry {name!r}: a malformed array ({exc})") from None
-
-
-def _is_text(value: str) -> bool:
-    """Whether ``value`` can be printed as UTF-8: JSON's ``"\\ud800"`` escape reads as half a
-    surrogate pair, which no output takes (``show`` crashed printing such a task name)."""
-    try:
-        value.encode("utf-8")
-    except UnicodeEncodeError:
-        return False
-    return True
 
 
 def _entry(body: Mapping[str, Any], name: str) -> Any:

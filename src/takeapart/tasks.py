@@ -34,7 +34,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from takeapart.config import MAX_SEED, dataclass_from_table, shortened
+from takeapart.config import MAX_SEED, dataclass_from_table, is_utf8_text, shortened
 from takeapart.control.robot import check_safety_limit
 from takeapart.errors import ConfigError
 from takeapart.learning.hierarchical import LearningConfig
@@ -177,14 +177,12 @@ def load_task(name_or_path: str | Path) -> Task:
         raise ConfigError(
             f"{path}: no such task file (bundled tasks: {', '.join(bundled_tasks())}, or give a path)"
         )
-    try:
-        path.stem.encode("utf-8")  # the task's name, in the skill, the tables and the figures' titles
-    except UnicodeEncodeError:
+    if not is_utf8_text(path.stem):  # the task's name, in the skill, the tables and the figures' titles
         shown = os.fsencode(path).decode("utf-8", "backslashreplace")  # its bytes as \xff, not \udcff
         raise ConfigError(
             f"{shown}: its name is not UTF-8 text (it names the task); expected a task file with a "
             "name in UTF-8"
-        ) from None
+        )
     try:
         data = path.read_bytes()
     except OSError as exc:
