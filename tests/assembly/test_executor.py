@@ -24,7 +24,7 @@ from takeapart.control.edges import RecordedEdge
 from takeapart.control.explorer import CompliantExplorer, ExplorerConfig, describe_direction
 from takeapart.errors import InputError
 from takeapart.experiments.assembly_ilc import TRACE_PERIOD, run_experiment, summary_of
-from takeapart.experiments.assembly_plots import plot_exceptions
+from takeapart.experiments.assembly_plots import plot_assembly_forces, plot_exceptions
 from takeapart.geometry import Pose
 from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
 from takeapart.learning.protocol import StateKind
@@ -493,6 +493,32 @@ def test_a_trial_whose_sensor_dies_is_reported_not_lost(policy: AssemblyPolicy) 
     assert summary["final_force_N"][1] is None
     assert [e["force_N"] for e in summary["events"][1] if e["kind"] == "giveup"] == [None]
     plot_exceptions({**json.loads(text), "force_limit_N": 40.0})  # the give-up drawn without a force
+
+
+def test_a_mean_profile_is_null_where_no_assembly_measured(policy: AssemblyPolicy) -> None:
+    """The summary's mean wrench profiles leave out the phase bins a run never reached, and give null
+    where none reached them: no force was measured there, which is not 0 N (they read 0.0 before)."""
+
+    def factory(trial: int) -> PointMassRobot:
+        robot = _DeadSensorAfter(GEOMETRY, seed=3)
+        if trial == -1:  # ILC cycle 0, the only assembly run here: its sensor dies half-way into it
+            robot.dead_from = 6.0
+        return robot
+
+    summary = summary_of(run_experiment(policy, factory, trials=0, ilc_cycles=0))
+    json.dumps(summary, allow_nan=False)
+    for key in ("assembly_force_mean_before_ilc", "assembly_force_mean_after_ilc"):
+        rows = summary[key]
+        assert len(rows) == policy.path_length * 200  # type: ignore[arg-type]
+        unmeasured = [all(v is None for v in row) for row in rows]  # type: ignore[union-attr]
+        # the grid runs from the assembled state out, the assembly from the other end: it stopped once,
+        # so the bins it measured are the last ones, those nearest the assembled state the unmeasured
+        assert all(v is not None for v in rows[-1])  # type: ignore[index]
+        assert unmeasured[0], key
+        assert unmeasured == sorted(unmeasured, reverse=True), key
+        assert 0 < sum(unmeasured) < len(rows)  # type: ignore[arg-type]
+    figure = plot_assembly_forces(summary)
+    assert figure.axes
 
 
 @pytest.mark.parametrize("jobs", [0, -1, 1.5, True])

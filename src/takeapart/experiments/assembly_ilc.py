@@ -403,16 +403,20 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
     trials = experiment.trials
     assembled = [t.assembly for t in trials]
 
-    def mean_profile(profiles: list[FloatArray]) -> list[list[float]]:
+    def mean_profile(profiles: list[FloatArray]) -> list[list[float | None]]:
         if not profiles:
             return []
         stack = np.stack(profiles)
-        # Samples a trial never reached are NaN; a sample no trial reached is reported as 0.
+        # Samples a trial never reached are NaN and left out of the mean; a sample no trial reached
+        # is null (no force was measured there, which is not 0 N).
         reached = np.isfinite(stack)
         count = reached.sum(axis=0)
         mean = np.where(reached, stack, 0.0).sum(axis=0) / np.maximum(count, 1)
         # + 0.0: a tiny negative mean rounds to -0.0, which JSON would print as such
-        return [[round(float(v), 5) + 0.0 for v in row] for row in mean]
+        return [
+            [round(float(v), 5) + 0.0 if n else None for v, n in zip(row, counts, strict=True)]
+            for row, counts in zip(mean, count, strict=True)
+        ]
 
     ok_dis = [t.disassembly_wrench for t in trials if t.disassembly.success]
     ok_asm = [t.assembly_wrench for t in trials if t.success and t.assembly_wrench is not None]
