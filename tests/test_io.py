@@ -54,6 +54,28 @@ def test_written_files_get_the_usual_permissions(tmp_path: Path) -> None:
     assert target.stat().st_mode & 0o777 == 0o644
 
 
+def test_a_rewritten_file_keeps_its_permissions(tmp_path: Path) -> None:
+    """Writing over a file keeps the permissions its owner gave it (the new file replaced it with
+    0666 less the umask, so a skill made group-writable or private lost that on the next save)."""
+    import os
+
+    target = write_json_atomic(tmp_path / "skill.json", {"x": 1})
+    for mode in (0o600, 0o664, 0o444):
+        target.chmod(mode)
+        write_json_atomic(target, {"x": mode})
+        assert target.stat().st_mode & 0o777 == mode
+    target.chmod(0o640)
+    write_files_atomic({target: b"{}", tmp_path / "new.json": b"{}"})
+    assert target.stat().st_mode & 0o777 == 0o640
+    mask = os.umask(0o022)
+    try:
+        target.unlink()
+        write_json_atomic(target, {"x": 2})  # a new file again: the usual permissions
+    finally:
+        os.umask(mask)
+    assert target.stat().st_mode & 0o777 == 0o644
+
+
 def test_an_unwritable_destination_is_a_write_error_naming_it(tmp_path: Path) -> None:
     (tmp_path / "summary.json").mkdir()
     with pytest.raises(WriteError, match=r"could not write .*summary\.json: ") as exc:

@@ -22,6 +22,7 @@ import io
 import json
 import os
 import shutil
+import stat
 import tempfile
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
@@ -41,6 +42,15 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def _mode_of(dest: Path) -> int:
+    """The permission bits a new ``dest`` gets: those of the file there now, else 0666 less the umask."""
+    try:
+        st = dest.stat()
+    except OSError:
+        return 0o666 & ~_umask()
+    return stat.S_IMODE(st.st_mode) if stat.S_ISREG(st.st_mode) else 0o666 & ~_umask()
 
 
 def _sync_folder(folder: Path) -> None:
@@ -73,7 +83,9 @@ def _stage(dest: Path, writer: Callable[[IO[bytes]], None]) -> Path:
         raise WriteError(exc.errno, exc.strerror or str(exc), str(dest)) from exc
     try:
         with os.fdopen(fd, "wb") as fh:  # owns fd from here: closed on any failure below
-            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the file the usual permissions
+            # mkstemp makes 0600: give the file the permissions of the one it replaces (a skill file
+            # made group-readable stays so), or the usual ones
+            os.chmod(tmp, _mode_of(dest))
             writer(fh)
             fh.flush()
             os.fsync(fh.fileno())
