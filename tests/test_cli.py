@@ -124,6 +124,14 @@ def test_unknown_command_is_one_line_exit_2() -> None:
         ),
         ("[assembly]\nslowdown_gain = 1e9", "[assembly] slowdown_gain = 1000000000.0: expected at most 100"),
         ("[assembly]\nretry_slowdown = 0.01", "[assembly] retry_slowdown = 0.01: expected at least 0.1"),
+        (
+            "[assembly]\nslowdown_release_nu = 0.5",
+            "[assembly] slowdown_release_nu = 0.5: expected at least slowdown_nu (0.8) and below 1",
+        ),
+        (
+            "[assembly]\nslowdown_release_nu = 1.0",
+            "[assembly] slowdown_release_nu = 1.0: expected at least slowdown_nu (0.8) and below 1",
+        ),
         ("ilc = 3", "[ilc] must be a table, got int"),
     ],
     ids=lambda v: v.split("\n")[-1] if "\n" in v or "=" in v else None,

@@ -727,6 +727,31 @@ def test_a_wrench_still_at_the_limit_after_a_back_off_is_never_retried_into() ->
     assert [e.kind for e in result.events if e.kind != "slowdown"] == ["backoff", "timeout"]
 
 
+def test_a_slow_down_is_counted_once_while_noise_dithers_about_its_threshold() -> None:
+    # A deviation that puts the law's ν about slowdown_nu (0.8) with ±0.6 N of 20 Hz chatter, twice,
+    # apart: two slow-downs. Counted at every downward crossing (no hysteresis, as before 2026-12-18,
+    # and as slowdown_release_nu = slowdown_nu still gives), the chatter made 18 of them.
+    def force(t: float) -> float:
+        if not (0.3 <= t < 0.9 or 1.4 <= t < 1.8):
+            return 0.0
+        return 3.25 + (0.6 if math.sin(2.0 * math.pi * 20.0 * t) > 0.0 else -0.6)
+
+    counts = []
+    for release in (None, 0.8):
+        config = ExecutionConfig(recognise_home=False)
+        if release is not None:
+            config = dataclasses.replace(config, slowdown_release_nu=release)
+        robot = _ScriptedRobot(force)
+        robot.position = np.asarray(_line_policy().start.position, dtype=float)
+        result = assemble(robot, _line_policy(), config)  # type: ignore[arg-type]
+        assert result.success, result.reason
+        assert {e.kind for e in result.events} == {"slowdown"}
+        counts.append([round(e.time, 1) for e in result.events])
+    once, chatter = counts
+    assert once == [0.4, 1.5]  # each as the deviation set in (+ the law's low-pass)
+    assert len(chatter) > 10
+
+
 @pytest.mark.parametrize("monitor", [True, False])
 def test_a_wrench_that_is_no_number_stops_the_edge(monitor: bool) -> None:
     # A force sensor that reads NaN from 0.5 s on (a broken cable, on a real arm): NaN > limit is False,

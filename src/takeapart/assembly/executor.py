@@ -65,8 +65,12 @@ class ExecutionConfig:
     nu_time_constant: float = 0.03
     """[s] low-pass of ν (a step in force does not jerk the DMP)."""
     slowdown_nu: float = 0.8
-    """The law's ν below this counts as a slow-down (one event each time it is crossed downwards; the
-    cap a retry puts on the speed is not a slow-down)."""
+    """The law's ν below this counts as a slow-down (one event each time it falls below it after it was
+    back above ``slowdown_release_nu``; the cap a retry puts on the speed is not a slow-down)."""
+    slowdown_release_nu: float = 0.9
+    """A slow-down has ended when the law's ν is back above this: the counting's hysteresis (sensor noise
+    makes ν dither about ``slowdown_nu``, and one crossing a dither counted up to 106 slow-downs in one
+    trial of the bulb). Only the count and the log depend on it, not the motion."""
     backoff_nu: float = 0.25
     """Back off when the law has slowed below this and the deviation still rises ..."""
     rise_window: float = 0.1
@@ -128,6 +132,12 @@ class ExecutionConfig:
             )
         if self.slowdown_nu > 1.0 or self.backoff_nu >= self.slowdown_nu:
             raise ValueError("expected 0 < backoff_nu < slowdown_nu ≤ 1")
+        if not self.slowdown_nu <= self.slowdown_release_nu < 1.0:
+            # ν = 1 only without any deviation, which its low-pass approaches but never reaches
+            raise ValueError(
+                f"slowdown_release_nu = {self.slowdown_release_nu}: expected at least slowdown_nu "
+                f"({self.slowdown_nu:g}) and below 1"
+            )
         if self.retry_slowdown > 1.0:
             raise ValueError(f"retry_slowdown = {self.retry_slowdown}: expected at most 1")
 
@@ -382,7 +392,7 @@ def _run_edge(
             # caution, not a sign of contact (below backoff_nu it would make any deviation a back-off).
             if law < cfg.slowdown_nu and not slowed and not backing:
                 run.events.append(Event("slowdown", run.time, edge.index, s, f_mag))
-            slowed = law < cfg.slowdown_nu
+            slowed = law < (cfg.slowdown_release_nu if slowed else cfg.slowdown_nu)
             if not backing and (over or (law < cfg.backoff_nu and rising and dev > 0.0)):
                 retries += 1
                 if retries > cfg.max_retries:
