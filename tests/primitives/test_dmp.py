@@ -564,3 +564,30 @@ def test_step_takes_gains_of_zero_and_measurements_as_lists(dmp: CartesianDMP) -
     d = dmp.start_state()
     dmp.step(d, 1e-3, 0.8)
     np.testing.assert_array_equal(c._buf, d._buf)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"n_kernels": math.nan}, "n_kernels: expected an integer ≥ 2, got nan"),  # was ValueError, unnamed
+        ({"n_kernels": math.inf}, "n_kernels: expected an integer ≥ 2, got inf"),  # was OverflowError
+        ({"ridge": "0.1"}, "ridge: expected a finite value ≥ 0"),  # was TypeError
+        ({"ridge": None}, "ridge: expected a finite value ≥ 0"),
+        ({"alpha_z": None}, "alpha_z: expected a number"),  # was TypeError, unnamed
+    ],
+)
+def test_fit_refuses_scalars_that_are_no_numbers_by_name(
+    trajectory: tuple, kwargs: dict, message: str
+) -> None:
+    t, p, q = trajectory
+    with pytest.raises(PrimitiveInputError, match=message):
+        CartesianDMP.fit(t[:300], p[:300], q[:300], **kwargs)
+
+
+@pytest.mark.parametrize("key", ["tau", "alpha_z", "alpha_x"])
+@pytest.mark.parametrize("bad", [None, [1.0], {"a": 1}])
+def test_from_dict_names_a_scalar_that_is_no_number(dmp: CartesianDMP, key: str, bad: object) -> None:
+    """A skill file's null or list in place of a number: the error names the entry (it was a TypeError
+    'float() argument must be a string or a real number', naming none)."""
+    with pytest.raises(PrimitiveInputError, match=f"{key}: expected a number"):
+        CartesianDMP.from_dict({**dmp.to_dict(), key: bad})

@@ -249,3 +249,18 @@ def test_a_phase_signal_refuses_a_phase_that_is_not_finite() -> None:
         sig.signal(float("nan"))
     with pytest.raises(PrimitiveInputError, match="finite phase"):
         sig.signal(np.full((3, 1), 0.5))
+
+
+@pytest.mark.parametrize("n", [math.nan, math.inf, None, "20"])
+def test_kernel_centers_refuse_a_count_that_is_no_integer_by_name(n: object) -> None:
+    # NaN raised "cannot convert float NaN to integer", inf an OverflowError (no ValueError at all)
+    with pytest.raises(PrimitiveInputError, match="n_kernels: expected an integer ≥ 2"):
+        kernel_centers(n, 2.0)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("ridge", [None, "0.1", -1.0, math.nan])
+def test_phase_signal_fit_refuses_a_bad_ridge_by_name(ridge: object) -> None:
+    x = np.linspace(1.0, 0.05, 50)
+    c = kernel_centers(10, 3.0)
+    with pytest.raises(PrimitiveInputError, match="ridge: expected a finite value ≥ 0"):
+        PhaseSignal.fit(x, np.sin(x), centers=c, widths=kernel_widths(c), ridge=ridge)  # type: ignore[arg-type]

@@ -66,6 +66,8 @@ from takeapart.primitives.quaternion import (
 )
 from takeapart.primitives.rbf import (
     _check_dict,
+    _check_n_kernels,
+    _checked_ridge,
     _Evaluator,
     _least_squares,
     kernel_centers,
@@ -317,7 +319,10 @@ def _gain(value: float, name: str, most: float = MAX_ALPHA_Z, least: float = 0.0
 def _positive(value: float, name: str) -> float:
     if isinstance(value, str | bytes | bool | np.bool_):
         raise PrimitiveInputError(f"{name}: expected a number, got {value!r}")
-    v = float(value)
+    try:  # None or a list (a skill file's null or [1.0]) raised a TypeError naming no argument
+        v = float(value)
+    except (TypeError, ValueError):
+        raise PrimitiveInputError(f"{name}: expected a number, got {value!r:.60}") from None
     if not (math.isfinite(v) and v > 0.0):
         raise PrimitiveInputError(f"{name}: expected a finite value > 0, got {value!r}")
     return v
@@ -429,15 +434,13 @@ class CartesianDMP:
         t, p, q = _checked_recording(times, positions, quaternions)
         tau = float(t[-1] - t[0])
         n = default_n_kernels(tau) if n_kernels is None else n_kernels
-        if int(n) != n or n < 2:
-            raise PrimitiveInputError(f"n_kernels: expected an integer ≥ 2, got {n_kernels!r}")
+        _check_n_kernels(n)
         n = int(n)
         if len(t) < n:
             raise PrimitiveInputError(f"times: {len(t)} samples are fewer than the {n} kernels")
         if filter_cutoff is not None:
             _positive(filter_cutoff, "filter_cutoff")
-        if not (math.isfinite(ridge) and ridge >= 0.0):
-            raise PrimitiveInputError(f"ridge: expected a finite value ≥ 0, got {ridge!r}")
+        ridge = _checked_ridge(ridge)
         az = _gain(alpha_z, "alpha_z")
         bz = az / 4.0 if beta_z is None else _gain(beta_z, "beta_z")
         ax = _gain(alpha_x, "alpha_x", MAX_ALPHA_X)

@@ -57,11 +57,31 @@ slower here."""
 
 def kernel_centers(n_kernels: int, alpha_x: float) -> NDArray[np.float64]:
     """Centres ``c_i = exp(−α_x (i−1)/(N−1))``, shape ``(N,)``, decreasing from 1 to ``e^{−α_x}``."""
-    if int(n_kernels) != n_kernels or n_kernels < 2:
-        raise PrimitiveInputError(f"n_kernels: expected an integer ≥ 2, got {n_kernels!r}")
+    _check_n_kernels(n_kernels)
     if not (np.isfinite(alpha_x) and alpha_x > 0.0):
         raise PrimitiveInputError(f"alpha_x: expected a finite value > 0, got {alpha_x!r}")
     return np.exp(-alpha_x * np.arange(int(n_kernels), dtype=np.float64) / (int(n_kernels) - 1))
+
+
+def _check_n_kernels(n_kernels: float) -> None:
+    """Refuse anything but an integer ≥ 2 (NaN and inf raised ValueError and OverflowError unnamed)."""
+    try:
+        good = int(n_kernels) == n_kernels and n_kernels >= 2
+    except (TypeError, ValueError, OverflowError):
+        good = False
+    if not good:
+        raise PrimitiveInputError(f"n_kernels: expected an integer ≥ 2, got {n_kernels!r}")
+
+
+def _checked_ridge(ridge: float) -> float:
+    """``ridge`` as a float, or a PrimitiveInputError naming it (a str or None raised a TypeError)."""
+    try:
+        good = not isinstance(ridge, str | bytes) and math.isfinite(ridge) and ridge >= 0.0
+    except TypeError:
+        good = False
+    if not good:
+        raise PrimitiveInputError(f"ridge: expected a finite value ≥ 0, got {ridge!r:.60}")
+    return float(ridge)
 
 
 def kernel_widths(centers: npt.ArrayLike) -> NDArray[np.float64]:
@@ -248,8 +268,7 @@ class PhaseSignal:
         """
         c, h = _as_kernels(centers, widths)
         x, v = _validate_samples(phase, values, len(c))
-        if not (np.isfinite(ridge) and ridge >= 0.0):
-            raise PrimitiveInputError(f"ridge: expected a finite value ≥ 0, got {ridge!r}")
+        ridge = _checked_ridge(ridge)
         design = rbf_activations(x, c, h)
         return cls(_least_squares(design, v, ridge), c, h)
 
