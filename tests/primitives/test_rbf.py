@@ -264,3 +264,14 @@ def test_phase_signal_fit_refuses_a_bad_ridge_by_name(ridge: object) -> None:
     c = kernel_centers(10, 3.0)
     with pytest.raises(PrimitiveInputError, match="ridge: expected a finite value ≥ 0"):
         PhaseSignal.fit(x, np.sin(x), centers=c, widths=kernel_widths(c), ridge=ridge)  # type: ignore[arg-type]
+
+
+def test_a_stack_refuses_a_phase_that_is_not_finite_as_its_signals_do() -> None:
+    x = np.linspace(1.0, 0.05, 50)
+    c = kernel_centers(10, 3.0)
+    stack = PhaseSignalStack([PhaseSignal.fit(x, np.sin(x), centers=c, widths=kernel_widths(c))])
+    for bad in (math.nan, math.inf, -math.inf):  # were NaN signals, and the values at x = 1 or e^{−α_x}
+        with pytest.raises(PrimitiveInputError, match="finite phase"):
+            stack.signal(bad)
+        with pytest.raises(PrimitiveInputError, match="finite phase"):
+            stack.signals(bad)

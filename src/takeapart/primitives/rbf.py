@@ -346,8 +346,15 @@ class PhaseSignalStack:
         self._eval = _Evaluator(first.centers, first.widths, w_rows)
 
     def signal(self, x: float) -> NDArray[np.float64]:
-        """All signals at phase ``x``, concatenated: shape ``(Σ dim,)``."""
-        out = self._eval(float(x))
+        """All signals at phase ``x``, concatenated: shape ``(Σ dim,)``.
+
+        Raises:
+            PrimitiveInputError: ``x`` not finite, as :meth:`PhaseSignal.signal`.
+        """
+        xf = float(x)
+        if not math.isfinite(xf):  # NaN came out as NaN signals, inf as the values at x = 1
+            raise PrimitiveInputError(f"x: expected a finite phase, got {xf}")
+        out = self._eval(xf)
         value: NDArray[np.float64] = out[:-1] / out[-1]
         return value
 
