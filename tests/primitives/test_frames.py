@@ -228,3 +228,11 @@ def test_rotation_filter_refuses_a_non_unit_quaternion() -> None:
     f.update((1.0 + 5e-4, 0.0, 0.0, 0.0))  # within the tolerance: normalised, as check_quaternion does
     with pytest.raises(PrimitiveInputError, match="quaternion"):
         f.update((1.0, math.inf, 0.0, 0.0))
+
+
+def test_frame_refuses_a_tangent_of_length_below_its_threshold_saying_so() -> None:
+    """1e-13 is not zero: the message said 'expected a finite non-zero vector' and the docstring 'any
+    non-zero length'; the threshold (1e-12) is what the code applies."""
+    with pytest.raises(PrimitiveInputError, match=r"tangent: expected a finite vector of length > 1e-12"):
+        frame_from_tangent((1e-13, 0.0, 0.0))
+    np.testing.assert_allclose(frame_from_tangent((1e-11, 0.0, 0.0))[:, 0], [1.0, 0.0, 0.0])

@@ -174,10 +174,13 @@ def frame_from_tangent(tangent: Vec3Like) -> NDArray[np.float64]:
     and ``n = b × t`` (Eq. 4 with the paper's arbitrary binormal): orthonormal and right-handed.
 
     Args:
-        tangent: direction ``t``, shape ``(3,)``, any non-zero length (it is normalised).
+        tangent: direction ``t``, shape ``(3,)``, of any finite length above 1e-12 (it is normalised).
 
     Returns:
         Rotation matrix, shape ``(3, 3)``, columns ``t, n, b``.
+
+    Raises:
+        PrimitiveInputError: not 3 finite numbers, or a length of at most 1e-12 (no direction to trust).
     """
     tx, ty, tz = _unpack(tangent, 3, "tangent")
     norm = math.sqrt(tx * tx + ty * ty + tz * tz)
@@ -186,7 +189,9 @@ def frame_from_tangent(tangent: Vec3Like) -> NDArray[np.float64]:
         tx, ty, tz = tx / big, ty / big, tz / big
         norm = math.sqrt(tx * tx + ty * ty + tz * tz)
     if not norm > 1e-12:  # also catches NaN
-        raise PrimitiveInputError(f"tangent: expected a finite non-zero vector, got {(tx, ty, tz)!r}")
+        raise PrimitiveInputError(
+            f"tangent: expected a finite vector of length > 1e-12, got {(tx, ty, tz)!r} (length {norm:.3g})"
+        )
     tx, ty, tz = tx / norm, ty / norm, tz / norm
     ax, ay, az = abs(tx), abs(ty), abs(tz)
     # t × e_m for e_m = e_x, e_y, e_z respectively
