@@ -591,3 +591,23 @@ def test_from_dict_names_a_scalar_that_is_no_number(dmp: CartesianDMP, key: str,
     'float() argument must be a string or a real number', naming none)."""
     with pytest.raises(PrimitiveInputError, match=f"{key}: expected a number"):
         CartesianDMP.from_dict({**dmp.to_dict(), key: bad})
+
+
+@pytest.mark.parametrize("key", ["start_position", "goal_quaternion", "weights"])
+@pytest.mark.parametrize("bad", ["x", {"a": 1}, [[1.0, 2.0], [3.0]]])
+def test_from_dict_names_an_array_that_is_no_numbers(dmp: CartesianDMP, key: str, bad: object) -> None:
+    """A string, a dict or a ragged list was numpy's ValueError or TypeError ('could not convert string
+    to float', 'inhomogeneous shape'), naming no argument."""
+    with pytest.raises(PrimitiveInputError, match=rf"{key}.*: expected an array of numbers"):
+        CartesianDMP.from_dict({**dmp.to_dict(), key: bad})
+
+
+@pytest.mark.parametrize("argument", ["times", "positions", "quaternions"])
+def test_fit_names_a_recording_that_is_no_numbers(trajectory: tuple, argument: str) -> None:
+    t, p, q = (a[:300] for a in trajectory)
+    recording = {"times": t, "positions": p, "quaternions": q, argument: [["a"]] * 300}
+    with pytest.raises(PrimitiveInputError, match=f"{argument}: expected an array of numbers"):
+        CartesianDMP.fit(**recording)
+    with pytest.raises(PrimitiveInputError, match=f"{argument}: expected an array of numbers") as info:
+        CartesianDMP.fit(**{**recording, argument: "x" * 100_000})
+    assert len(str(info.value)) < 200  # numpy's message quotes the whole string: cut

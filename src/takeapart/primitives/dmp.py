@@ -48,7 +48,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -238,8 +238,18 @@ class DMPRollout:
     angular_velocities: NDArray[np.float64]
 
 
+def _numbers(value: object, name: str, order: Literal["K", "C"] = "K") -> NDArray[np.float64]:
+    """``value`` as a new float64 array, or a PrimitiveInputError naming it (a str, a dict or a ragged
+    list raised numpy's ValueError or TypeError, naming no argument)."""
+    try:
+        arr: NDArray[np.float64] = np.array(value, dtype=np.float64, order=order)
+    except (TypeError, ValueError) as exc:
+        raise PrimitiveInputError(f"{name}: expected an array of numbers ({exc!s:.100})") from None
+    return arr
+
+
 def _vector(value: npt.ArrayLike, name: str, size: int) -> NDArray[np.float64]:
-    arr = np.array(value, dtype=np.float64)
+    arr = _numbers(value, name)
     if arr.shape != (size,):
         raise PrimitiveInputError(f"{name}: expected shape ({size},), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
@@ -274,7 +284,7 @@ def _step_argument_error(dt: object, nu: object, alpha_px: object, alpha_pq: obj
 
 def _stored_quaternion(value: npt.ArrayLike, name: str) -> NDArray[np.float64]:
     """Validate; keep the bits of an already-unit quaternion (so that from_dict(to_dict()) is exact)."""
-    q = np.array(value, dtype=np.float64)
+    q = _numbers(value, name)
     unit = check_quaternion(q, name)
     if q.shape == (4,) and abs(float(np.linalg.norm(q)) - 1.0) > 1e-12:
         q = unit
@@ -375,7 +385,7 @@ class CartesianDMP:
                 "sign: q and −q are the same rotation"
             )
         # C order always: the BLAS summation order, hence the last bits of every rollout, follow the layout
-        w = np.array(weights, dtype=np.float64, order="C")
+        w = _numbers(weights, "weights", order="C")
         if w.ndim != 2 or w.shape[1] != 6 or w.shape[0] < 2:
             raise PrimitiveInputError(f"weights: expected shape (N, 6) with N ≥ 2, got {w.shape}")
         if not np.all(np.isfinite(w)):
@@ -772,7 +782,7 @@ class CartesianDMP:
         )
         keys += ("goal_position", "goal_quaternion", "weights")
         _check_dict(d, "CartesianDMP", keys)
-        weights = np.asarray(d["weights"], dtype=np.float64)
+        weights = _numbers(d["weights"], "d['weights']")
         if weights.ndim != 2 or len(weights) != d["n_kernels"]:
             raise PrimitiveInputError(
                 f"d['weights']: expected {d['n_kernels']} rows (n_kernels), got shape {weights.shape}"
@@ -797,7 +807,7 @@ def _checked_recording(
     times: npt.ArrayLike, positions: npt.ArrayLike, quaternions: npt.ArrayLike
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Validate a recorded pose trajectory; quaternions normalised and made sign-continuous."""
-    t = np.asarray(times, dtype=np.float64)
+    t = _numbers(times, "times")
     if t.ndim != 1 or len(t) < 3:
         raise PrimitiveInputError(f"times: expected shape (T,) with T ≥ 3, got {t.shape}")
     if not np.all(np.isfinite(t)):
@@ -809,12 +819,12 @@ def _checked_recording(
             f"times: expected strictly increasing values, but times[{k + 1}] = {t[k + 1]!r} ≤ "
             f"times[{k}] = {t[k]!r}"
         )
-    p = np.asarray(positions, dtype=np.float64)
+    p = _numbers(positions, "positions")
     if p.shape != (len(t), 3):
         raise PrimitiveInputError(f"positions: expected shape ({len(t)}, 3) to match times, got {p.shape}")
     if not np.all(np.isfinite(p)):
         raise PrimitiveInputError("positions: contains NaN or infinite values")
-    q = np.asarray(quaternions, dtype=np.float64)
+    q = _numbers(quaternions, "quaternions")
     if q.shape != (len(t), 4):
         raise PrimitiveInputError(f"quaternions: expected shape ({len(t)}, 4) to match times, got {q.shape}")
     return t, p, make_sign_continuous(check_quaternions(q, "quaternions"))
