@@ -275,3 +275,10 @@ def test_a_stack_refuses_a_phase_that_is_not_finite_as_its_signals_do() -> None:
             stack.signal(bad)
         with pytest.raises(PrimitiveInputError, match="finite phase"):
             stack.signals(bad)
+
+
+@pytest.mark.parametrize("centers", [[1.0], [1.0, 1.0, 0.5], [1.0, np.nan], [[1.0, 0.5]]])
+def test_kernel_widths_refuse_centres_that_give_no_finite_widths(centers: list) -> None:
+    # one centre was an IndexError; two equal gave an infinite width and NaN activations at the centre
+    with pytest.raises(PrimitiveInputError, match="centers: expected shape"):
+        kernel_widths(centers)

@@ -85,8 +85,18 @@ def _checked_ridge(ridge: float) -> float:
 
 
 def kernel_widths(centers: npt.ArrayLike) -> NDArray[np.float64]:
-    """Widths ``h_i = (c_{i+1} − c_i)^−2`` with ``h_N = h_{N−1}``; shape ``(N,)``."""
+    """Widths ``h_i = (c_{i+1} − c_i)^−2`` with ``h_N = h_{N−1}``; shape ``(N,)``.
+
+    Raises:
+        PrimitiveInputError: not a 1-D array of at least 2 finite centres, or two successive centres
+            equal (their width would be infinite).
+    """
     c = np.asarray(centers, dtype=np.float64)
+    # one centre was an IndexError; equal ones gave infinite widths, hence NaN activations
+    if c.ndim != 1 or len(c) < 2 or not np.all(np.isfinite(c)) or np.any(np.diff(c) == 0.0):
+        raise PrimitiveInputError(
+            f"centers: expected shape (N,), N ≥ 2, of finite values, no two successive equal; got {c!r:.80}"
+        )
     h = np.empty_like(c)
     h[:-1] = np.diff(c) ** -2
     h[-1] = h[-2]
