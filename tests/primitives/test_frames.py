@@ -236,3 +236,21 @@ def test_frame_refuses_a_tangent_of_length_below_its_threshold_saying_so() -> No
     with pytest.raises(PrimitiveInputError, match=r"tangent: expected a finite vector of length > 1e-12"):
         frame_from_tangent((1e-13, 0.0, 0.0))
     np.testing.assert_allclose(frame_from_tangent((1e-11, 0.0, 0.0))[:, 0], [1.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{"gain": "300"}, {"rest_threshold": None}, {"reversal_angle": "120"}, {"smoothing_time": None}],
+)
+def test_settings_name_a_value_that_is_no_number(kwargs: dict) -> None:
+    # a str or None raised TypeError ('must be real number, not str'), naming no setting
+    (name,) = kwargs
+    with pytest.raises(PrimitiveInputError, match=name):
+        DirectionFilterSettings(**kwargs)
+
+
+@pytest.mark.parametrize("dt", ["0.001", None])
+def test_filters_name_a_dt_that_is_no_number(dt: object) -> None:
+    for cls in (DirectionFilter, RotationDirectionFilter):
+        with pytest.raises(PrimitiveInputError, match="dt: expected a finite value > 0"):
+            cls(dt)  # type: ignore[arg-type]

@@ -66,6 +66,11 @@ Vec3Like = NDArray[np.float64] | Sequence[float]
 """A short vector: a numpy array or any sequence of floats (3 for a vector, 4 for a quaternion)."""
 
 
+def _is_number(value: object) -> bool:
+    """A real number (a str or None made the range checks raise TypeError, naming nothing)."""
+    return isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
+
+
 @dataclass(frozen=True)
 class DirectionFilterSettings:
     """Parameters of the spatial direction filter (the defaults of method.md §3)."""
@@ -86,11 +91,15 @@ class DirectionFilterSettings:
     def __post_init__(self) -> None:
         for name in ("gain", "rest_threshold", "initial_distance"):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
+            if not (_is_number(value) and math.isfinite(value) and value > 0.0):
                 raise PrimitiveInputError(f"{name}: expected a finite value > 0, got {value!r}")
-        if not 90.0 <= self.reversal_angle <= 180.0:
+        if not (_is_number(self.reversal_angle) and 90.0 <= self.reversal_angle <= 180.0):
             raise PrimitiveInputError(f"reversal_angle: expected 90…180 degrees, got {self.reversal_angle!r}")
-        if not (math.isfinite(self.smoothing_time) and self.smoothing_time >= 0.0):
+        if not (
+            _is_number(self.smoothing_time)
+            and math.isfinite(self.smoothing_time)
+            and self.smoothing_time >= 0.0
+        ):
             raise PrimitiveInputError(
                 f"smoothing_time: expected a finite value ≥ 0, got {self.smoothing_time!r}"
             )
@@ -243,7 +252,7 @@ class _AnchoredFilter:
     def __init__(
         self, dt: float, settings: DirectionFilterSettings, initial_tangent: npt.ArrayLike | None
     ) -> None:
-        if not (math.isfinite(dt) and dt > 0.0):
+        if not (_is_number(dt) and math.isfinite(dt) and dt > 0.0):
             raise PrimitiveInputError(f"dt: expected a finite value > 0, got {dt!r}")
         self.dt = float(dt)
         self.settings = settings
