@@ -77,15 +77,17 @@ def main() -> None:
     args = parser.parse_args()
 
     t, p, q = trajectory(10.0, 1000.0)
-    fit_s = best_of(args.repeats, lambda: CartesianDMP.fit(t, p, q))
+    # Fitted once before the timing: the first fit imports SciPy (about 2 s), which --repeats 1 timed.
     dmp = CartesianDMP.fit(t, p, q)
     x = np.exp(-dmp.alpha_x * t / dmp.tau)
     rng = np.random.default_rng(1)
     force = PhaseSignal.fit_on(dmp, x, rng.normal(size=(len(t), 3)))
+    fit_s = best_of(args.repeats, lambda: CartesianDMP.fit(t, p, q))
     torque = PhaseSignal.fit_on(dmp, x, rng.normal(size=(len(t), 3)))
     tangent = PhaseSignal.fit_on(dmp, x, rng.normal(size=(len(t), 3)))
     stack = PhaseSignalStack([force, torque, tangent])
-    fit_signal_s = best_of(args.repeats, lambda: PhaseSignal.fit_on(dmp, x, rng.normal(size=(len(t), 3))))
+    values = rng.normal(size=(len(t), 3))  # drawn outside the timing, which is of the fit alone
+    fit_signal_s = best_of(args.repeats, lambda: PhaseSignal.fit_on(dmp, x, values))
     dt = 1e-3
     steps = args.steps
 
