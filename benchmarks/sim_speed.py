@@ -2,8 +2,9 @@
 
 The full loop is :meth:`PandaRobot.step` (impedance law + wrist-sensor wrench + physics + state). The raw
 figure replays the very same torques with bare ``mj_step`` on a copy of the data, so both run the same
-contacts. The motion is the bulb turning in its groove to the junction and back (pins in contact), with
-a new command every period, as the explorer issues them.
+contacts (checked: both end in the same joint positions and velocities, bit for bit). The motion is the
+bulb turning in its groove to the junction and back (pins in contact), with a new command every period,
+as the explorer issues them.
 
     python benchmarks/sim_speed.py [--seconds 5] [--repeats 3]
 
@@ -75,6 +76,7 @@ def main() -> None:
         robot.reset()
         start_data = mujoco.MjData(m)
         mujoco.mj_copyData(start_data, m, robot.data)
+    same_motion = True
         torques = np.zeros((n, 7))
         contacts = 0
         t0 = _clock()
@@ -95,6 +97,7 @@ def main() -> None:
     # a command with new frames R_p, R_o (recomputes the gain matrices) and one that only moves the set point
     frames = [_frame_command(i) for i in range(2000)]
     t0 = _clock()
+        same_motion &= np.array_equal(d.qpos, robot.data.qpos) and np.array_equal(d.qvel, robot.data.qvel)
     for cmd in frames:
         robot.command(cmd)
     new_frame_us = (_clock() - t0) / len(frames) * 1e6
@@ -123,6 +126,7 @@ def main() -> None:
     print(
         f"bulb scene, {n} steps of {robot.dt * 1e3:.0f} ms (best of {args.repeats}), "
         f"{contacts / n:.1f} contacts per step on average"
+        "same_motion": same_motion,
     )
     print(f"{'':44s} {'steps/s':>10s} {'µs/step':>9s}")
     print(f"{'raw mj_step (the same torques)':44s} {raw_rate:10.0f} {1e6 / raw_rate:9.1f}")
@@ -133,6 +137,7 @@ def main() -> None:
     print(f"command(): {same_frame_us:.1f} µs moving the set point, {new_frame_us:.1f} µs with new R_p, R_o")
     print(json.dumps(figures))
 
+        f"; the same motion: {same_motion}"
 
 if __name__ == "__main__":
     main()
