@@ -3,8 +3,10 @@
 Runs the bundled bulb task (run 0 of seed 0, 6 roll-outs, on the simulated Panda) unfilmed and filmed,
 alternating, ``--repeats`` times each, and keeps the best of each (the machine is shared); then times
 the pictures themselves (render and caption at the film's 320 × 240, render at the demo's 480 × 360)
-and the GIF encoding. Checks that the filmed run learned exactly what the unfilmed one did. Prints a
-table; the last line is one JSON object with the same figures.
+and the GIF encoding of 160 distinct film pictures (the bulb turning in its groove: Pillow writes an
+image that repeats the one before as a longer pause of that one, so 160 copies of one picture timed
+the encoding of a single image). Checks that the filmed run learned exactly what the unfilmed one did.
+Prints a table; the last line is one JSON object with the same figures.
 
     python benchmarks/film_speed.py [--repeats 1] [--episodes 6]
 """
@@ -13,16 +15,21 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import numpy as np
+from numpy.typing import NDArray
+
+from takeapart.control.robot import ImpedanceCommand
 from takeapart.experiments.disassembly_learning import RunResult, learn_task
 from takeapart.skill import skill_bytes
 from takeapart.tasks import load_task
 from takeapart.worlds.sim.bulb_scene import build_bulb_scene
-from takeapart.worlds.sim.panda import PandaRobot
+from takeapart.worlds.sim.panda import DEFAULT_STIFFNESS, PandaRobot
 from takeapart.worlds.sim.render import LEARNING_FILM, MOTION_FILM, captioned, gif_bytes, scene_renderer
 
 
@@ -49,6 +56,31 @@ def _picture_ms(width: int, height: int, caption: bool, n: int = 40) -> float:
         renderer.close()
 
 
+def _turning_pictures(n: int) -> list[NDArray[np.uint8]]:
+    """``n`` distinct captioned film pictures, 20 ms apart: the bulb turning in its groove to the junction."""
+    scene = build_bulb_scene()
+    robot = PandaRobot(scene)
+    renderer = scene_renderer(scene, *LEARNING_FILM.size)
+    lock = math.radians(scene.params.lock_angle_deg)
+    images = []
+    try:
+        for i in range(n):
+            a = lock * (i + 1) / n
+            robot.command(
+                ImpedanceCommand(
+                    position=np.zeros(3),
+                    quaternion=np.array([math.cos(a / 2), 0.0, 0.0, math.sin(a / 2)]),
+                    stiffness=np.array(DEFAULT_STIFFNESS),
+                )
+            )
+            for _ in range(20):
+                robot.step()
+            images.append(captioned(renderer.frame(robot.data), f"roll-out 1/6   {0.02 * (i + 1):.2f} s"))
+    finally:
+        renderer.close()
+    return images
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=1, help="runs of each; the best is kept")
@@ -71,13 +103,10 @@ def main() -> None:
 
     film_ms = _picture_ms(*LEARNING_FILM.size, caption=True)
     demo_ms = _picture_ms(*MOTION_FILM.size, caption=False)
-    scene = build_bulb_scene()
-    renderer = scene_renderer(scene, *LEARNING_FILM.size)
-    image = renderer.frame(PandaRobot(scene).data)
-    renderer.close()
+    images = _turning_pictures(160)
     t0 = time.perf_counter()
-    gif_bytes([image] * 160, LEARNING_FILM.frame_period)
-    encode_ms = (time.perf_counter() - t0) / 160 * 1e3
+    gif_bytes(images, LEARNING_FILM.frame_period)
+    encode_ms = (time.perf_counter() - t0) / len(images) * 1e3
 
     figures = {
         "task": "bulb",
