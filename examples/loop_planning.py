@@ -5,8 +5,9 @@ is often not a shortest one. This measures a remedy that is not in the package: 
 ``--sweeps`` sweeps of model-based backups Q(s, a) <- r + g max Q(s', .) over the explored edges, where g
 is gamma per decision or, with ``--smdp``, gamma to the power of the cells moved (the semi-Markov option
 discount; flat SARSA moves one cell per decision, so it is unchanged). Both methods get the same remedy,
-on the paper maze, four generated mazes with loops and four perfect ones (those of
-tests/experiments/test_maze_learning.py).
+on the paper maze, four generated mazes with loops (one of each shape of
+tests/experiments/test_maze_learning.py, the maze seeds 6, 7, 9 and 10 it used until 2026-12-14; it now
+uses seeds 0-7 of each shape) and its four perfect ones.
 
     python examples/loop_planning.py [--sweeps 30] [--smdp] [--initial-q 0] [--runs 60]
 
