@@ -3,7 +3,7 @@
 Runs one bulb learning run of 6 roll-outs and one maze run of the maze task's roll-outs (the bundled
 tasks, run 0 of seed 0: the same start cell as run 0 of `takeapart learn maze`), both on the simulated
 Panda by default, one after the other in this process, and prints a table; the last line is one JSON
-object, for machines.
+object with the same figures, for machines.
 
     python benchmarks/learning_speed.py [--world sim|pointmass] [--maze-world sim|pointmass]
                                         [--maze-episodes N] [--seed S]
@@ -51,11 +51,11 @@ def main() -> None:
         measure("maze", maze_episodes, args.maze_world, args.seed),
     ]
     head = f"{'task':<6} {'world':<10} {'roll-outs':>9} {'wall s':>8} {'sim s':>8} {'sim/wall':>8}"
-    print(f"{head} {'states':>6}  success")
+    print(f"{head} {'states':>6} {'success':>7}  actions per roll-out")
     for r in rows:
         print(
             f"{r['task']:<6} {r['world']:<10} {r['episodes']:>9} {r['wall_s']:>8} {r['sim_s']:>8} "
-            f"{r['real_time_factor']:>8} {r['states']:>6}  {r['success']}"
+            f"{r['real_time_factor']:>8} {r['states']:>6} {r['success']!s:>7}  {r['actions']}"
         )
     print(json.dumps({"learning_speed": rows}))
 
