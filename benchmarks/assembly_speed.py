@@ -31,10 +31,21 @@ PERTURB = Perturbations(grasp=0.0002, casing=0.0002)
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=6)
-    parser.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="default: the CPU cores")
+    parser.add_argument(
+        "--jobs", type=int, default=max(2, os.cpu_count() or 1), help="default: the CPU cores, at least 2"
+    )
     parser.add_argument("--repeats", type=int, default=2, help="measurements of each; the best is kept")
     parser.add_argument("--episodes", type=int, default=3, help="roll-outs of the skill's learning run")
     args = parser.parse_args()
+    # --jobs 1 would time one process against itself
+    for option, value, low in (
+        ("--trials", args.trials, 1),
+        ("--jobs", args.jobs, 2),
+        ("--repeats", args.repeats, 1),
+        ("--episodes", args.episodes, 1),
+    ):
+        if value < low:
+            parser.error(f"{option} {value}: expected at least {low}")
 
     results = learn_task(load_task("bulb"), runs=1, episodes=args.episodes, seed=0)
     skill = results.runs[0].skill

@@ -86,6 +86,9 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=1, help="runs of each; the best is kept")
     parser.add_argument("--episodes", type=int, default=6, help="roll-outs of the bulb run")
     args = parser.parse_args()
+    for option, value, low in (("--repeats", args.repeats, 1), ("--episodes", args.episodes, 1)):
+        if value < low:
+            parser.error(f"{option} {value}: expected at least {low}")
 
     plain_s = filmed_s = float("inf")
     plain: RunResult | None = None

@@ -45,7 +45,10 @@ def main() -> None:
     parser.add_argument("--maze-episodes", type=int, default=None, help="default: the maze task's")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    maze_episodes = args.maze_episodes or load_task("maze").run.episodes
+    maze_episodes = load_task("maze").run.episodes if args.maze_episodes is None else args.maze_episodes
+    for option, value, low in (("--maze-episodes", maze_episodes, 1), ("--seed", args.seed, 0)):
+        if value < low:
+            parser.error(f"{option} {value}: expected at least {low}")
     rows = [
         measure("bulb", 6, args.world, args.seed),
         measure("maze", maze_episodes, args.maze_world, args.seed),

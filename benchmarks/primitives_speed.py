@@ -75,14 +75,17 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--steps", type=int, default=20000)
     args = parser.parse_args()
+    for option, value, low in (("--repeats", args.repeats, 1), ("--steps", args.steps, 1)):
+        if value < low:
+            parser.error(f"{option} {value}: expected at least {low}")
 
     t, p, q = trajectory(10.0, 1000.0)
     # Fitted once before the timing: the first fit imports SciPy (about 2 s), which --repeats 1 timed.
     dmp = CartesianDMP.fit(t, p, q)
+    fit_s = best_of(args.repeats, lambda: CartesianDMP.fit(t, p, q))
     x = np.exp(-dmp.alpha_x * t / dmp.tau)
     rng = np.random.default_rng(1)
     force = PhaseSignal.fit_on(dmp, x, rng.normal(size=(len(t), 3)))
-    fit_s = best_of(args.repeats, lambda: CartesianDMP.fit(t, p, q))
     torque = PhaseSignal.fit_on(dmp, x, rng.normal(size=(len(t), 3)))
     tangent = PhaseSignal.fit_on(dmp, x, rng.normal(size=(len(t), 3)))
     stack = PhaseSignalStack([force, torque, tangent])

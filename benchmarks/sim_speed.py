@@ -63,20 +63,24 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=5.0, help="simulated seconds per measurement")
     parser.add_argument("--repeats", type=int, default=3, help="measurements of each; the best is kept")
     args = parser.parse_args()
+    if args.repeats < 1:
+        parser.error(f"--repeats {args.repeats}: expected at least 1")
 
     scene = build_bulb_scene()
     robot = PandaRobot(scene)
+    if not (math.isfinite(args.seconds) and round(args.seconds / robot.dt) >= 1):
+        parser.error(f"--seconds {args.seconds}: expected at least one control period, {robot.dt:g} s")
     n = round(args.seconds / robot.dt)
     commands = _commands(n, scene.params.lock_angle_deg)
 
     m = robot.model
     best_loop = best_raw = math.inf
     contacts = 0
+    same_motion = True
     for _ in range(args.repeats):  # alternate, keep the best of each: the machine is shared
         robot.reset()
         start_data = mujoco.MjData(m)
         mujoco.mj_copyData(start_data, m, robot.data)
-    same_motion = True
         torques = np.zeros((n, 7))
         contacts = 0
         t0 = _clock()
@@ -93,11 +97,11 @@ def main() -> None:
             d.ctrl[:] = torques[i]
             mujoco.mj_step(m, d)
         best_raw = min(best_raw, _clock() - t0)
+        same_motion &= np.array_equal(d.qpos, robot.data.qpos) and np.array_equal(d.qvel, robot.data.qvel)
 
     # a command with new frames R_p, R_o (recomputes the gain matrices) and one that only moves the set point
     frames = [_frame_command(i) for i in range(2000)]
     t0 = _clock()
-        same_motion &= np.array_equal(d.qpos, robot.data.qpos) and np.array_equal(d.qvel, robot.data.qvel)
     for cmd in frames:
         robot.command(cmd)
     new_frame_us = (_clock() - t0) / len(frames) * 1e6
@@ -122,22 +126,22 @@ def main() -> None:
         "us_per_step_loop": round(1e6 / loop_rate, 1),
         "us_per_command_new_frames": round(new_frame_us, 1),
         "us_per_command_same_frames": round(same_frame_us, 1),
+        "same_motion": same_motion,
     }
     print(
         f"bulb scene, {n} steps of {robot.dt * 1e3:.0f} ms (best of {args.repeats}), "
         f"{contacts / n:.1f} contacts per step on average"
-        "same_motion": same_motion,
     )
     print(f"{'':44s} {'steps/s':>10s} {'µs/step':>9s}")
     print(f"{'raw mj_step (the same torques)':44s} {raw_rate:10.0f} {1e6 / raw_rate:9.1f}")
     print(f"{'full loop: command + law + sensor + mj_step':44s} {loop_rate:10.0f} {1e6 / loop_rate:9.1f}")
     print(
         f"ratio loop/raw {loop_rate / raw_rate:.2f}; real-time factor of the loop {loop_rate * robot.dt:.1f}×"
+        f"; the same motion: {same_motion}"
     )
     print(f"command(): {same_frame_us:.1f} µs moving the set point, {new_frame_us:.1f} µs with new R_p, R_o")
     print(json.dumps(figures))
 
-        f"; the same motion: {same_motion}"
 
 if __name__ == "__main__":
     main()

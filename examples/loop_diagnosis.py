@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from takeapart.errors import InputError
 from takeapart.experiments.maze_learning import MazeGraph, greedy_route_moves, run_seeds
 from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
 from takeapart.learning.protocol import StateKind
@@ -76,7 +77,12 @@ def main() -> None:
     parser.add_argument("--runs", type=int, default=60, help="runs per maze")
     parser.add_argument("--epsilon", type=float, default=LearningConfig().epsilon, help="ε of Eq. 3")
     args = parser.parse_args()
-    cfg = LearningConfig(epsilon=args.epsilon)
+    if args.runs < 1:
+        parser.error(f"--runs {args.runs}: expected at least 1")
+    try:
+        cfg = LearningConfig(epsilon=args.epsilon)
+    except InputError as exc:
+        parser.error(f"--epsilon: {exc}")
 
     rows: dict[str, Counter[str]] = {}
     for r, c, loops, side in LOOPY:

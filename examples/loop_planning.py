@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from takeapart.errors import InputError
 from takeapart.experiments.maze_learning import greedy_route_moves
 from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
 from takeapart.learning.protocol import StateKind
@@ -95,8 +96,14 @@ def main() -> None:
     parser.add_argument("--initial-q", type=float, default=0.0)
     parser.add_argument("--runs", type=int, default=60)
     args = parser.parse_args()
+    for option, value, low in (("--sweeps", args.sweeps, 0), ("--runs", args.runs, 1)):
+        if value < low:
+            parser.error(f"{option} {value}: expected at least {low}")
+    try:
+        cfg = LearningConfig(initial_q=args.initial_q)
+    except InputError as exc:
+        parser.error(f"--initial-q: {exc}")
     Planning.sweeps, Planning.smdp = args.sweeps, args.smdp
-    cfg = LearningConfig(initial_q=args.initial_q)
     mazes = [("paper", paper_layout())]
     mazes += [
         (f"{r}x{c}-{n}loops-{s}", generate_maze(r, c, np.random.default_rng(seed), loops=n, exit_side=s))

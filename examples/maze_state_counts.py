@@ -147,6 +147,12 @@ def main() -> None:
     parser.add_argument("--random-runs", type=int, default=1000)
     parser.add_argument("--per-cell", action="store_true")
     args = parser.parse_args()
+    for option, value, low in (
+        ("--runs-per-start", args.runs_per_start, 1),
+        ("--random-runs", args.random_runs, 1),
+    ):
+        if value < low:
+            parser.error(f"{option} {value}: expected at least {low}")
     if args.per_cell:
         print(json.dumps({"fraction_4_to_7_per_start_cell": per_cell(args.runs_per_start)}))
         return

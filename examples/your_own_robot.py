@@ -96,6 +96,13 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=None, help="where the skill goes (default: a temp dir)")
     args = parser.parse_args()
+    for option, value, low in (
+        ("--episodes", args.episodes, 1),
+        ("--ilc-cycles", args.ilc_cycles, 0),
+        ("--seed", args.seed, 0),
+    ):
+        if value < low:
+            parser.error(f"{option} {value}: expected at least {low}")
 
     task = load_task("bulb")
     # On hardware the part goes back along its path between roll-outs; reset() only to begin.

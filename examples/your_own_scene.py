@@ -207,6 +207,9 @@ def main() -> None:
     parser.add_argument("--episodes", type=int, default=2, help="learning roll-outs (default 2)")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
+    for option, value, low in (("--episodes", args.episodes, 1), ("--seed", args.seed, 0)):
+        if value < low:
+            parser.error(f"{option} {value}: expected at least {low}")
 
     register_scene("peg", PEG)
     task = task_from_dict(

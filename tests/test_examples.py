@@ -1,4 +1,4 @@
-"""The example of using the library on an arm of one's own runs, and does what its docstring says."""
+"""The examples run, do what their docstrings say, and refuse an impossible option with a usage error."""
 
 from __future__ import annotations
 
@@ -94,3 +94,67 @@ def test_your_own_scenes_parameters_refuse_bad_values_by_name(monkeypatch: pytes
     ):
         with pytest.raises(ValueError, match=message):
             params(**kwargs)
+
+
+def _run(script: str, *args: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, str(EXAMPLES / script), *args],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=False,
+    )
+
+
+def test_loop_planning_gives_each_maze_a_fraction_per_method_with_its_settings() -> None:
+    proc = _run("loop_planning.py", "--runs", "2", "--sweeps", "1", "--smdp")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    figures = json.loads(proc.stdout.strip().splitlines()[-1])["loop_planning"]
+    assert (figures["sweeps"], figures["smdp"], figures["initial_q"], figures["runs"]) == (1, True, 0.0, 2)
+    rows = figures["greedy_optimal_fraction_at_episode_5"]
+    assert [r["maze"] for r in rows][:2] == ["paper", "4x4-1loops-east"]
+    assert len(rows) == 9  # the paper maze, four with loops, four perfect
+    for r in rows:
+        assert r["hrl"] in (0.0, 0.5, 1.0)
+        assert r["sarsa"] in (0.0, 0.5, 1.0)
+
+
+def test_maze_state_counts_counts_every_run_once_per_variant() -> None:
+    proc = _run("maze_state_counts.py", "--runs-per-start", "1", "--random-runs", "3")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    rows = json.loads(proc.stdout.strip().splitlines()[-1])["maze_state_counts"]
+    assert [r["variant"] for r in rows] == [
+        "way back (default)",
+        "way back last",
+        "no way back",
+        "start passed",
+    ] * 2
+    assert [r["runs"] for r in rows] == [20] * 4 + [3] * 4  # the 20 starts of learn maze, then random ones
+    for r in rows:
+        assert sum(r["states"].values()) == pytest.approx(1.0, abs=0.01)
+        assert r["fraction_4_to_7"] + r["fraction_8_to_9"] <= 1.0 + 1e-9
+    proc = _run("maze_state_counts.py", "--per-cell", "--runs-per-start", "1")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    per_cell = json.loads(proc.stdout.strip().splitlines()[-1])["fraction_4_to_7_per_start_cell"]
+    assert len(per_cell) == 31  # the paper maze's start cells
+    assert set(per_cell.values()) <= {0.0, 1.0}
+
+
+@pytest.mark.parametrize(
+    ("script", "args", "message"),
+    [
+        ("loop_diagnosis.py", ["--runs", "0"], "--runs 0: expected at least 1"),
+        ("loop_diagnosis.py", ["--epsilon", "2"], "epsilon = 2.0: expected a number in [0, 1]"),
+        ("loop_planning.py", ["--sweeps", "-1"], "--sweeps -1: expected at least 0"),
+        ("maze_state_counts.py", ["--random-runs", "0"], "--random-runs 0: expected at least 1"),
+        ("your_own_robot.py", ["--episodes", "0"], "--episodes 0: expected at least 1"),
+        ("your_own_scene.py", ["--seed", "-1"], "--seed -1: expected at least 0"),
+    ],
+)
+def test_an_impossible_option_is_a_usage_error_not_a_traceback(
+    script: str, args: list[str], message: str
+) -> None:
+    proc = _run(script, *args, timeout=120)
+    assert proc.returncode == 2, proc.stderr[-2000:]
+    assert "Traceback" not in proc.stderr
+    assert message in proc.stderr.splitlines()[-1]
