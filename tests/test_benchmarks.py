@@ -4,23 +4,10 @@ figures their last line, one JSON object, repeats."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import pytest
 
-BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
-
-
-def _run(script: str, *args: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, str(BENCHMARKS / script), *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        check=False,
-    )
+from scripts import assert_usage_error, run_script
 
 
 @pytest.mark.parametrize(
@@ -36,14 +23,11 @@ def _run(script: str, *args: str, timeout: float = 300) -> subprocess.CompletedP
 def test_an_impossible_option_is_a_usage_error_not_a_traceback(
     script: str, args: list[str], message: str
 ) -> None:
-    proc = _run(script, *args, timeout=120)
-    assert proc.returncode == 2, proc.stderr[-2000:]
-    assert "Traceback" not in proc.stderr
-    assert message in proc.stderr.splitlines()[-1]
+    assert_usage_error(f"benchmarks/{script}", args, message)
 
 
 def test_sim_speed_replays_the_loops_very_motion_with_bare_mj_step() -> None:
-    proc = _run("sim_speed.py", "--seconds", "0.2", "--repeats", "1")
+    proc = run_script("benchmarks/sim_speed.py", "--seconds", "0.2", "--repeats", "1")
     assert proc.returncode == 0, proc.stderr[-2000:]
     lines = proc.stdout.strip().splitlines()
     figures = json.loads(lines[-1])

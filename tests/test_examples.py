@@ -4,21 +4,19 @@ from __future__ import annotations
 
 import importlib.util
 import json
-import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
+from scripts import assert_usage_error, run_script
+
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 def test_your_own_robot_learns_saves_and_assembles_through_the_robot_seam(tmp_path: Path) -> None:
-    script = EXAMPLES / "your_own_robot.py"
     args = ["--episodes", "2", "--ilc-cycles", "1", "--out", str(tmp_path)]
-    proc = subprocess.run(
-        [sys.executable, str(script), *args], capture_output=True, text=True, timeout=900, check=False
-    )
+    proc = run_script("examples/your_own_robot.py", *args, timeout=900)
     assert proc.returncode == 0, proc.stderr[-2000:]
     figures = json.loads(proc.stdout.strip().splitlines()[-1])
     assert figures["greedy_path_length"] == 2  # start -> junction -> out
@@ -33,10 +31,7 @@ def test_your_own_robot_learns_saves_and_assembles_through_the_robot_seam(tmp_pa
 
 
 def test_loop_diagnosis_sorts_every_run_into_one_class() -> None:
-    script = EXAMPLES / "loop_diagnosis.py"
-    proc = subprocess.run(
-        [sys.executable, str(script), "--runs", "3"], capture_output=True, text=True, timeout=300, check=False
-    )
+    proc = run_script("examples/loop_diagnosis.py", "--runs", "3")
     assert proc.returncode == 0, proc.stderr[-2000:]
     figures = json.loads(proc.stdout.strip().splitlines()[-1])
     assert len(figures["shapes"]) == 4
@@ -54,11 +49,7 @@ def test_the_turned_casing_config_changes_only_the_keys_it_gives() -> None:
 
 
 def test_your_own_scene_is_registered_and_the_peg_comes_out_of_its_bore() -> None:
-    script = EXAMPLES / "your_own_scene.py"
-    args = ["--episodes", "2", "--seed", "0"]
-    proc = subprocess.run(
-        [sys.executable, str(script), *args], capture_output=True, text=True, timeout=300, check=False
-    )
+    proc = run_script("examples/your_own_scene.py", "--episodes", "2", "--seed", "0")
     assert proc.returncode == 0, proc.stderr[-2000:]
     figures = json.loads(proc.stdout.strip().splitlines()[-1])
     # a straight bore has two key states: the start (inserted) and the target (out), one edge apart
@@ -96,18 +87,8 @@ def test_your_own_scenes_parameters_refuse_bad_values_by_name(monkeypatch: pytes
             params(**kwargs)
 
 
-def _run(script: str, *args: str, timeout: float = 300) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, str(EXAMPLES / script), *args],
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-        check=False,
-    )
-
-
 def test_loop_planning_gives_each_maze_a_fraction_per_method_with_its_settings() -> None:
-    proc = _run("loop_planning.py", "--runs", "2", "--sweeps", "1", "--smdp")
+    proc = run_script("examples/loop_planning.py", "--runs", "2", "--sweeps", "1", "--smdp")
     assert proc.returncode == 0, proc.stderr[-2000:]
     figures = json.loads(proc.stdout.strip().splitlines()[-1])["loop_planning"]
     assert (figures["sweeps"], figures["smdp"], figures["initial_q"], figures["runs"]) == (1, True, 0.0, 2)
@@ -120,7 +101,7 @@ def test_loop_planning_gives_each_maze_a_fraction_per_method_with_its_settings()
 
 
 def test_maze_state_counts_counts_every_run_once_per_variant() -> None:
-    proc = _run("maze_state_counts.py", "--runs-per-start", "1", "--random-runs", "3")
+    proc = run_script("examples/maze_state_counts.py", "--runs-per-start", "1", "--random-runs", "3")
     assert proc.returncode == 0, proc.stderr[-2000:]
     rows = json.loads(proc.stdout.strip().splitlines()[-1])["maze_state_counts"]
     assert [r["variant"] for r in rows] == [
@@ -133,7 +114,7 @@ def test_maze_state_counts_counts_every_run_once_per_variant() -> None:
     for r in rows:
         assert sum(r["states"].values()) == pytest.approx(1.0, abs=0.01)
         assert r["fraction_4_to_7"] + r["fraction_8_to_9"] <= 1.0 + 1e-9
-    proc = _run("maze_state_counts.py", "--per-cell", "--runs-per-start", "1")
+    proc = run_script("examples/maze_state_counts.py", "--per-cell", "--runs-per-start", "1")
     assert proc.returncode == 0, proc.stderr[-2000:]
     per_cell = json.loads(proc.stdout.strip().splitlines()[-1])["fraction_4_to_7_per_start_cell"]
     assert len(per_cell) == 31  # the paper maze's start cells
@@ -154,7 +135,4 @@ def test_maze_state_counts_counts_every_run_once_per_variant() -> None:
 def test_an_impossible_option_is_a_usage_error_not_a_traceback(
     script: str, args: list[str], message: str
 ) -> None:
-    proc = _run(script, *args, timeout=120)
-    assert proc.returncode == 2, proc.stderr[-2000:]
-    assert "Traceback" not in proc.stderr
-    assert message in proc.stderr.splitlines()[-1]
+    assert_usage_error(f"examples/{script}", args, message)
