@@ -338,6 +338,26 @@ def test_an_episode_ends_once_nothing_is_left_to_explore_and_no_target_is_known(
     assert not lrn.exhausted
 
 
+def test_an_action_dropped_before_it_was_explored_leaves_nothing_to_explore() -> None:
+    # A's "t" always fails, so it is dropped unexplored after max_failures; with A ↔ B explored there is
+    # then nothing left to explore and no target known: the search is exhausted, and the episode stops
+    # there instead of shuttling between A and B for its max_actions.
+    world = ToyWorld(
+        start="A",
+        links={"A": {"x": ("B", 1), "t": ("T", 1)}, "B": {"y": ("A", 1)}},
+        kinds={"A": StateKind.START, "B": StateKind.DECISION, "T": StateKind.TARGET},
+        failing={("A", "t")},
+    )
+    lrn = learner(world, 0, max_failures=2, max_actions=500)
+    stats = lrn.learn(10)
+    t = next(a for a in lrn.graph.states[0].actions if a.direction == "t")
+    assert t.dropped
+    assert t.edge is None
+    assert lrn.exhausted
+    assert sum(h.actions for h in stats) < 30  # a few explorations, two failures, then nothing
+    assert lrn.run_episode().actions == 0
+
+
 def test_greedy_path_is_undetermined_through_an_unexplored_best_action() -> None:
     lrn = learner(fork_world(), 0)
     assert lrn.greedy_path() is None  # nothing learned yet
