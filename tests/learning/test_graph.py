@@ -76,7 +76,7 @@ def test_plain_data_round_trip_through_a_codec() -> None:
         ({"states": [{"id": 0, "kind": "bend", "place": 0, "actions": []}]}, r"kind: 'bend'"),
         (
             {"states": [{"id": 0, "kind": "start", "place": 0, "actions": [{"destination": 4}]}]},
-            "destination",
+            r"destination: 4, expected a state id in \[0, 1\)",  # not "destination without edge"
         ),
         ({"states": [{"id": 0, "kind": "start", "place": 0, "actions": [{"failures": -1}]}]}, "failures"),
     ],
@@ -148,6 +148,8 @@ BAD_ENTRIES = [
         r"states\[0\]\.actions\[0\]\.destination: True, expected a state id in \[0, 3\)",
     ),
     ((*A0, "destination"), 1.0, r"states\[0\]\.actions\[0\]\.destination: 1\.0, expected a state id"),
+    # one past the last state: an IndexError at the first replay of the edge
+    ((*A0, "destination"), 3, r"states\[0\]\.actions\[0\]\.destination: 3, expected a state id in \[0, 3\)"),
     ((*A0, "failures"), True, r"states\[0\]\.actions\[0\]\.failures: True, expected a count >= 0"),
     (("states", 1, "id"), True, r"states\[1\]\.id: True, expected 1"),
     (("states", 0, "kind"), 5, r"states\[0\]\.kind: 5, expected one of start, decision, penalty, target"),
