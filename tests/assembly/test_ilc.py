@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 import pytest
@@ -86,6 +87,14 @@ def test_deadband_and_saturation() -> None:
     # moving the set point along -x)
     np.testing.assert_allclose(np.linalg.norm(offset, axis=1), 0.002, rtol=1e-9)
     assert np.all(offset[:, 0] < 0.0)
+    # saturated after the Q-filter: a step of error, which a second-order filter overshoots (by 4 % had
+    # it been saturated first), still never leaves the limit (a constant error cannot tell the two apart)
+    step = np.where(np.arange(n)[:, None] < n // 2, big, 0.0)
+    offset = ilc_update(
+        np.zeros((n, 3)), step, frames, 100.0, gain=0.5, deadband_width=0.0, cutoff=0.2, order=2, limit=0.002
+    )
+    assert np.linalg.norm(offset, axis=1).max() <= 0.002 + 1e-12
+    assert np.linalg.norm(offset, axis=1).max() > 0.0019
 
 
 def test_bin_by_progress_averages_and_fills_gaps() -> None:
@@ -298,6 +307,32 @@ def test_update_learns_as_before_from_valid_arguments() -> None:
         )
         np.testing.assert_array_equal(ilc.edges[0].position, expected)
         assert ilc.edges[0].position[:, 0].min() < 0.0
+        # ... and the rotation from the torques, with the torque settings (0.1 N·m is below the force
+        # deadband, 0.2, but above the torque one, 0.01)
+        expected = ilc_update(
+            np.zeros((200, 3)),
+            args["torque_error"],
+            args["frames_orientation"],
+            args["stiffness"][3:],
+            gain=cfg.gain,
+            deadband_width=cfg.torque_deadband,
+            cutoff=cfg.cutoff,
+            order=cfg.order,
+            limit=cfg.max_rotation,
+        )
+        np.testing.assert_array_equal(ilc.edges[0].rotation, expected)
+        assert ilc.edges[0].rotation[:, 0].min() < 0.0
+
+
+def test_update_saturates_the_rotation_at_max_rotation_deg() -> None:
+    """A torque error far beyond the stiffness turns the set point by max_rotation_deg (radians), not by
+    the translation's max_offset."""
+    cfg = ILCConfig(max_offset=0.003, max_rotation_deg=3.0)
+    ilc = ForceILC.zeros(1, cfg)
+    args = _ilc_arguments()
+    ilc.update(0, **{**args, "torque_error": 100.0 * args["force_error"]})  # 100 N·m over 30 N·m/rad
+    np.testing.assert_allclose(np.linalg.norm(ilc.edges[0].rotation, axis=1), math.radians(3.0), rtol=1e-9)
+    assert np.linalg.norm(ilc.edges[0].position, axis=1).max() <= cfg.max_offset + 1e-15
 
 
 def test_ilc_update_refuses_bad_arguments_naming_them() -> None:
