@@ -175,6 +175,22 @@ def test_search_that_cannot_free_the_part_finds_no_way() -> None:
     assert ex.reset().directions == ()
 
 
+def test_exploring_a_blocked_direction_fails_at_once_where_it_started() -> None:
+    """At the bulb's start only +rz is free: pushed down onto the casing's floor (−z) or turned against
+    the slot's wall (−rz) the part does not move, and the explorer says so (no edge, no state found
+    by probing where it stood; each a fraction of the time of a real edge)."""
+    ex = _bulb()
+    start = ex.reset()
+    for direction, name in (((-1.0, 0.0), "-z"), ((0.0, -1.0), "-rz")):
+        tr = ex.explore(start.place, direction)
+        assert not tr.ok
+        assert tr.reason == f"direction {name} is blocked"
+        assert tr.edge is None
+        assert tr.arrival.kind is StateKind.START
+        assert tr.duration < 2.0
+        assert ex.same_place(ex._place(), start.place)
+
+
 def test_time_budget_fails_the_edge_and_returns_to_the_origin() -> None:
     robot = PointMassRobot(bulb_slot())
     cfg = ExplorerConfig(edge_time_limit=0.8)
@@ -317,6 +333,29 @@ def test_maze_bend_junction_and_exit() -> None:
     assert out.arrival.kind is StateKind.TARGET
     assert out.edge.bends == 1  # west, then north out of the exit
     assert out.arrival.place.position[1] > 0.015
+
+
+def test_an_edge_of_more_bends_than_max_bends_fails_and_returns() -> None:
+    """A corridor that turns twice (north, west, north out of the exit) is one edge of two bends; with
+    max_bends = 1 the same exploration fails at the second bend (the guard against circling) and the
+    part is back at the start."""
+    layout = ["#E###", "#.###", "#...#", "###.#"]
+    for max_bends in (2, 1):
+        robot = PointMassRobot(grid_maze(layout, start_cell=(3, 3), corridor=0.003))
+        cfg = dataclasses.replace(MAZE_CONFIG, max_bends=max_bends)
+        ex = CompliantExplorer(robot, ("x", "y"), cfg, np.random.default_rng(0))
+        start = ex.reset()
+        tr = ex.explore(start.place, start.directions[0])
+        if max_bends == 2:
+            assert tr.ok, tr.reason
+            assert tr.arrival.kind is StateKind.TARGET
+            assert tr.edge.bends == 2
+        else:
+            assert not tr.ok
+            assert tr.edge is None
+            assert tr.reason == "more than 1 bends on one edge"
+            assert tr.arrival.kind is StateKind.START
+            assert ex.same_place(ex._place(), start.place)
 
 
 def test_an_edges_dmp_reproduces_its_path_through_a_bend() -> None:
@@ -684,6 +723,9 @@ def test_retrace_to_start_runs_the_path_back_instead_of_resetting_the_robot() ->
     state = ex.robot.state()
     assert np.linalg.norm(state.position - np.asarray(start.position)) < 0.5e-3
     assert abs(_angle(Pose.of(state.position, state.quaternion)) - _angle(start)) < 1.0
+    # at the start already: no way to go back, no return counted, and no reset of the robot either
+    ex.reset()
+    assert (ex.resets, ex.retraced_returns) == (1, 4)
 
 
 class _LastCommand(PointMassRobot):
