@@ -469,6 +469,7 @@ def test_the_bound_holds_where_the_integration_stops_being_stable() -> None:
             weights=np.zeros((20, 6)),
             beta_z=beta_z,
         )
+        assert d.beta_z == beta_z  # else the three cases are one
         u = stable_step_ratio(d.alpha_z, d.beta_z)
         state = d.start_state()
         for _ in range(3000):
