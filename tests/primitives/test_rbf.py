@@ -161,6 +161,25 @@ def test_activations_are_a_partition_of_unity_and_match_the_formula() -> None:
     np.testing.assert_array_equal(rbf_activations(0.0, c, h), rbf_activations(c[-1], c, h))
 
 
+def test_a_ridge_fit_is_the_regularised_least_squares() -> None:
+    """``ridge`` adds λ‖w‖² to the squared residual: the weights solve (AᵀA + λI) w = Aᵀy. Over samples
+    that cover only part of the phase (kernels with nothing under them) the plain fit's weights run to
+    10⁵; the ridge keeps them of the signal's size."""
+    c = kernel_centers(30, 2.0)
+    h = kernel_widths(c)
+    x = np.linspace(1.0, 0.6, 200)
+    y = np.sin(5.0 * x)
+    a = rbf_activations(x, c, h)
+    ridge = 1e-3
+    expected = np.linalg.solve(a.T @ a + ridge * np.eye(30), a.T @ y[:, None])
+    sig = PhaseSignal.fit(x, y, centers=c, widths=h, ridge=ridge)
+    np.testing.assert_allclose(sig.weights, expected, rtol=1e-9, atol=1e-12)
+    assert np.abs(sig.weights).max() < 10.0
+    plain = PhaseSignal.fit(x, y, centers=c, widths=h)
+    assert np.abs(plain.signal(x)[:, 0] - y).max() < 0.05  # the plain fit still fits the samples
+    assert np.abs(plain.weights).max() > 1e3
+
+
 def test_round_trip_is_exact(edge: tuple, dmp: CartesianDMP) -> None:
     t, _, _, force = edge
     sig = PhaseSignal.fit_on(dmp, _phase(dmp, t), force)
