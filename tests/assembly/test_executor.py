@@ -773,6 +773,21 @@ def test_a_wrench_that_is_no_number_stops_the_edge(monitor: bool) -> None:
     assert robot.time == pytest.approx(0.501 + config.settle_time, abs=2e-3)  # the first NaN step, a hold
 
 
+def test_a_replay_is_not_monitored_but_stops_at_the_safety_limit() -> None:
+    # A disassembly replay has no slow-down, back-off or retry, but the safety limits hold on it too: a
+    # push of 60 N (limit 40 N) from 0.5 s on stops the edge at once, the first step past the limit.
+    from takeapart.assembly.executor import disassemble
+
+    robot = _ScriptedRobot(lambda t: 0.0 if t < 0.5 else 60.0)
+    robot.position = np.asarray(_line_policy().edges[0].origin.position, dtype=float)
+    config = ExecutionConfig(recognise_home=False)
+    result = disassemble(robot, _line_policy(), config)  # type: ignore[arg-type]
+    assert not result.success
+    assert result.reason == "edge 0: stopped at the safety limit (60.0 N, 0.00 N·m)"
+    assert [e.kind for e in result.events] == ["giveup"]
+    assert robot.time == pytest.approx(0.501 + config.settle_time, abs=2e-3)  # the first step past, a hold
+
+
 @pytest.mark.parametrize("length", [0.4, 0.6, 0.8])
 def test_a_push_that_outlasts_the_back_off_is_waited_out(length: float) -> None:
     # 60 N for `length` s from t = 1 s: past the limit when the 0.5 s back-off ends (0.6, 0.8 s). A
