@@ -803,6 +803,21 @@ def test_a_push_that_outlasts_the_back_off_is_waited_out(length: float) -> None:
     assert all(e.force <= config.force_limit for e in retries)  # none into the limit
 
 
+def test_a_back_off_adds_its_time_to_the_edge_s_budget() -> None:
+    # A push that rises while the motion is slowed backs the edge off for 0.5 s; the retry, slower, ends
+    # at 4.3 s, past the budget of 1.9 x the 2 s edge + the 0.3 s hold (4.1 s) but within it + the
+    # back-off's 0.5 s: the edge is given the time its back-off took, not failed as a timeout.
+    config = ExecutionConfig(recognise_home=False, time_factor=1.9)
+    policy = _line_policy()
+    robot = _ScriptedRobot(lambda t: 150.0 * (t - 1.0) if 1.0 <= t < 1.2 else 0.0)
+    robot.position = np.asarray(policy.start.position, dtype=float)
+    result = assemble(robot, policy, config)  # type: ignore[arg-type]
+    assert result.success, result.reason
+    assert [e.kind for e in result.events] == ["slowdown", "backoff", "retry"]
+    budget = config.time_factor * policy.edges[0].reverse.tau + config.settle_time
+    assert budget < result.duration < budget + config.backoff_time
+
+
 def test_a_retry_holds_the_edge_s_end_for_the_whole_settle_time() -> None:
     # A push that rises below the limit while the robot holds the edge's end backs it off; the retry
     # reaches the end again and must hold it for settle_time, not what was left of it (0.14 s of 0.3).
