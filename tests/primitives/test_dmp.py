@@ -585,11 +585,12 @@ def test_fit_refuses_scalars_that_are_no_numbers_by_name(
         CartesianDMP.fit(t[:300], p[:300], q[:300], **kwargs)
 
 
-@pytest.mark.parametrize("key", ["tau", "alpha_z", "alpha_x"])
+@pytest.mark.parametrize("key", ["tau", "alpha_z", "beta_z", "alpha_x"])
 @pytest.mark.parametrize("bad", [None, [1.0], {"a": 1}])
 def test_from_dict_names_a_scalar_that_is_no_number(dmp: CartesianDMP, key: str, bad: object) -> None:
     """A skill file's null or list in place of a number: the error names the entry (it was a TypeError
-    'float() argument must be a string or a real number', naming none)."""
+    'float() argument must be a string or a real number', naming none; beta_z's null was taken for
+    alpha_z / 4, the constructor's default)."""
     with pytest.raises(PrimitiveInputError, match=f"{key}: expected a number"):
         CartesianDMP.from_dict({**dmp.to_dict(), key: bad})
 

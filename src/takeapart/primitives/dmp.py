@@ -782,6 +782,8 @@ class CartesianDMP:
         )
         keys += ("goal_position", "goal_quaternion", "weights")
         _check_dict(d, "CartesianDMP", keys)
+        if d["beta_z"] is None:  # to_dict writes the number; None would silently become α_z / 4
+            raise PrimitiveInputError("beta_z: expected a number, got None")
         weights = _numbers(d["weights"], "d['weights']")
         if weights.ndim != 2 or len(weights) != d["n_kernels"]:
             raise PrimitiveInputError(
