@@ -301,3 +301,27 @@ def test_kernel_widths_refuse_centres_that_give_no_finite_widths(centers: list) 
     # one centre was an IndexError; two equal gave an infinite width and NaN activations at the centre
     with pytest.raises(PrimitiveInputError, match="centers: expected shape"):
         kernel_widths(centers)
+
+
+@pytest.mark.parametrize(
+    ("centers", "widths", "gap"),
+    [
+        ([1.0, 0.0], [1e6, 1e6], 0.5),  # far apart for their widths: nothing between them
+        ([0.2, 1.0, 0.6], [1e5, 1e3, 1e5], 0.4),  # unsorted; the narrow pair 0.2, 0.6 leaves 0.4 bare
+    ],
+)
+def test_kernels_that_leave_a_gap_between_their_centres_are_refused(
+    centers: list[float], widths: list[float], gap: float
+) -> None:
+    """A skill file's widths edited to make the kernels not overlap: at phases between them every
+    activation was 0, and the signal NaN (0/0) in the middle of an assembly."""
+    n = len(centers)
+    with pytest.raises(PrimitiveInputError, match=f"at phase {gap:g} every kernel is 0"):
+        PhaseSignal(np.zeros((n, 1)), centers, widths)
+    with pytest.raises(PrimitiveInputError, match="every kernel is 0"):
+        rbf_activations(0.5, centers, widths)
+    # a broad kernel covers what narrow neighbours leave bare; overlapping kernels pass, the defaults too
+    PhaseSignal(np.zeros((3, 1)), [0.2, 1.0, 0.6], [10.0, 1e5, 1e5])
+    for n_kernels, alpha_x in ((2, 1.0), (3, 8.0), (30, 1.0), (200, 6.0)):
+        c = kernel_centers(n_kernels, alpha_x)
+        PhaseSignal(np.zeros((n_kernels, 1)), c, kernel_widths(c))

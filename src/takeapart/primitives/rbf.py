@@ -129,6 +129,8 @@ def rbf_activations(
         )
     if not np.all(h > 0.0):
         raise PrimitiveInputError("widths: expected positive values")
+    if normalize:
+        _check_coverage(c, h)
     xs = np.asarray(x, dtype=np.float64)
     if xs.ndim > 1 or not np.all(np.isfinite(xs)):
         raise PrimitiveInputError(f"x: expected a finite phase, a scalar or shape (T,); got shape {xs.shape}")
@@ -166,9 +168,26 @@ def _as_kernels(centers: npt.ArrayLike, widths: npt.ArrayLike) -> tuple[NDArray[
         raise PrimitiveInputError(
             "centers, widths: the kernels' exponents h c² overflow; expected smaller values"
         )
+    _check_coverage(c, h)
     c.setflags(write=False)
     h.setflags(write=False)
     return c, h
+
+
+def _check_coverage(c: NDArray[np.float64], h: NDArray[np.float64]) -> None:
+    """Refuse kernels that leave a phase between two neighbouring centres where every exponent is below
+    :data:`_MIN_EXPONENT` (all activations 0, so the normalised ones 0/0: a skill file's widths edited
+    to 1e6). Checked where the neighbours' exponents are equal, the lowest point of the two."""
+    order = np.argsort(c)
+    cs, rs = c[order], np.sqrt(h[order])
+    x = (rs[:-1] * cs[:-1] + rs[1:] * cs[1:]) / (rs[:-1] + rs[1:])
+    best = np.max(-h * (x[:, np.newaxis] - c) ** 2, axis=1, initial=-math.inf)
+    low = np.flatnonzero(best < _MIN_EXPONENT)
+    if low.size:
+        raise PrimitiveInputError(
+            f"centers, widths: at phase {x[low[0]]:.6g} every kernel is 0 (the normalised activations "
+            "would be 0/0); expected kernels that overlap between their centres"
+        )
 
 
 def _validate_samples(
