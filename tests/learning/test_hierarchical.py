@@ -782,3 +782,23 @@ def test_a_numpy_float_is_taken_as_a_float() -> None:
     config = LearningConfig(alpha=np.float32(0.5), gamma=np.float64(0.9))
     assert (config.alpha, config.gamma) == (0.5, 0.9)
     assert type(config.alpha) is float  # JSON-ready
+
+
+@pytest.mark.parametrize("reported", [StateKind.DECISION, StateKind.PENALTY])
+def test_the_first_state_is_the_start_whatever_kind_reset_reports(reported: StateKind) -> None:
+    """A lower level that cannot tell its start from a decision (the pin in a mid-corridor cell) may
+    report it as one: state 0 is still the start, the kind the skill file and the plots rely on, and the
+    episode begins from its ways as any start's (forcing the kind survived every test before)."""
+
+    class UnlabelledStart(ToyWorld):
+        def reset(self) -> Observation[str, str]:
+            return dataclasses.replace(super().reset(), kind=reported)
+
+    world = fork_world()
+    lrn = learner(UnlabelledStart(world.start, world.links, world.kinds), 0)
+    stats = lrn.run_episode()
+    start = lrn.graph.states[0]
+    assert (start.place, start.kind) == ("A", StateKind.START)
+    assert [a.direction for a in start.actions] == ["left", "right"]
+    assert stats.reached_target
+    assert [s.kind for s in lrn.graph.states].count(StateKind.START) == 1
