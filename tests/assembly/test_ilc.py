@@ -16,6 +16,7 @@ from takeapart.assembly.ilc import (
     deadband,
     ilc_update,
     progress_grid,
+    q_filter,
 )
 
 
@@ -358,3 +359,16 @@ def test_ilc_update_refuses_bad_arguments_naming_them() -> None:
         with pytest.raises(InputError, match=f"{name}: "):
             ilc_update(**{**good, name: bad}, **settings)  # type: ignore[arg-type]
     assert np.isfinite(ilc_update(**good, **settings)).all()  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("at", [0, 100, 199])
+def test_the_q_filter_damps_a_one_sample_spike_at_the_grid_s_ends_as_in_its_middle(at: int) -> None:
+    # A force spike in the last bin (a pin meeting a rim as the edge ends) must not pass into the
+    # correction unfiltered: mirrored ("even") padding damps it at either end as mid-grid (to 0.09 of
+    # it); odd padding, which extends the ramp into it, passed 0.96 of an end spike on.
+    cfg = ILCConfig()
+    spike = np.zeros((cfg.samples, 3))
+    spike[at] = 1.0
+    out = q_filter(spike, cfg.cutoff, cfg.order)
+    assert np.abs(out).max() < 0.1
+    assert out[at, 0] == pytest.approx(np.abs(out[:, 0]).max())  # no shift: zero phase
