@@ -26,6 +26,15 @@ def test_the_worst_random_casing_displacement_is_checked_too() -> None:
     sim_factory("bulb", stored, perturbations=Perturbations(casing_deg=3.0))  # within: no robot built yet
 
 
+def test_the_scene_s_grasp_offset_plus_the_random_grasp_is_checked_up_front() -> None:
+    """A skill's [scene] grasp offset adds to the random one: 8 mm + ±5 mm drew 12.6 mm in trial 1,
+    which the factory had accepted (it checked ±5 mm alone) and the trial's scene then refused."""
+    stored = dataclasses.replace(BulbSceneParams(), grasp_offset=(0.008, 0.0, 0.0))
+    with pytest.raises(InputError, match=r"grasp offset \[0.008, 0.0, 0.0\] plus the random one"):
+        sim_factory("bulb", stored, perturbations=Perturbations(grasp=0.005))
+    sim_factory("bulb", stored, perturbations=Perturbations(grasp=0.002))  # within: no robot built yet
+
+
 def test_each_trial_draws_its_own_perturbations_from_the_seed() -> None:
     """Trials ≥ 0 draw from (seed, trial): the same pair the same scene, another trial or seed
     another one; trials -1, -2, ... (the ILC cycles) are the deterministic scene with only the offset."""

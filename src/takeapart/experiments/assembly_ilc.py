@@ -642,14 +642,18 @@ def sim_factory(
         total[2],
         abs(total[3]) + perturb.casing_deg,
     )
+    # the scene's own grasp offset (a skill's [scene]) plus the random one
+    gx, gy, gz = params.grasp_offset
+    grasp_reach = (abs(gx) + perturb.grasp, abs(gy) + perturb.grasp, gz)
     try:
         base = dataclasses.replace(params, offset=total)
-        dataclasses.replace(base, offset=reach, grasp_offset=(perturb.grasp, perturb.grasp, 0.0))
+        dataclasses.replace(base, offset=reach, grasp_offset=grasp_reach)
     except ValueError as exc:
         raise InputError(
-            f"the scene's offset {list(params.offset)} plus the offset {list(offset)} and the random casing "
-            f"displacement (±{perturb.casing:g} m, ±{perturb.casing_deg:g}°) leave what the scene takes: "
-            f"{exc}"
+            f"the scene's offset {list(params.offset)} plus the offset {list(offset)}, the random casing "
+            f"displacement (±{perturb.casing:g} m, ±{perturb.casing_deg:g}°) and the scene's grasp offset "
+            f"{list(params.grasp_offset)} plus the random one (±{perturb.grasp:g} m) leave what the scene "
+            f"takes: {exc}"
         ) from None
 
     def make(trial: int) -> Robot:
