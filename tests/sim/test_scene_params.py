@@ -15,7 +15,7 @@ from takeapart.errors import ConfigError
 from takeapart.tasks import load_task
 from takeapart.worlds.sim.bulb_scene import BulbSceneParams, build_bulb_scene
 from takeapart.worlds.sim.maze_scene import MazeSceneParams
-from takeapart.worlds.sim.params import SlotGeometry
+from takeapart.worlds.sim.params import FINGER_CLEARANCE, SlotGeometry
 
 
 def _task(tmp_path: Path, scene: str, lines: str) -> Path:
@@ -210,3 +210,30 @@ def test_slots_packed_to_the_limit_leave_every_groove_free() -> None:
     for theta in (-0.7 * play, 0.0, far, far + 0.7 * play):
         depth = _overlap(model, data, casing, pos0, quat0, theta, 0.0)
         assert depth < 2e-5, f"groove blocked at {math.degrees(theta):.1f}° by {depth * 1e3:.3f} mm"
+
+
+def _fingertips_above_casing(params: BulbSceneParams) -> float:
+    """[m] from the top of the casing up to the lowest point of the gripper, at the start."""
+    _, model, data, casing, _, _ = _casing_at_start(params)
+    mujoco.mj_forward(model, data)
+    gripper = model.body("gripper").id
+    lowest = math.inf
+    for i in np.flatnonzero(model.geom_bodyid == gripper):
+        rot = data.geom_xmat[i].reshape(3, 3)
+        half = model.geom_size[i]
+        if model.geom_type[i] == mujoco.mjtGeom.mjGEOM_BOX:
+            lowest = min(lowest, data.geom_xpos[i][2] - np.abs(rot[2]) @ half)
+        else:  # the cylinder, upright
+            lowest = min(lowest, data.geom_xpos[i][2] - half[1])
+    return float(lowest - (data.xpos[casing][2] + params.insert_depth))
+
+
+def test_a_grasp_offset_up_the_bulb_keeps_the_fingertips_out_of_the_casing() -> None:
+    """A bulb sitting higher in the gripper brings the fingertips nearer the pins: 10 mm up with a
+    24.9 mm exit channel had them 4.9 mm inside the casing (the arm collides with nothing, so it went
+    through), and was accepted."""
+    with pytest.raises(ValueError, match=r"grasp_offset = \[0.0, 0.0, 0.01\] with insert_depth = 0.0249"):
+        BulbSceneParams(insert_depth=0.0249, grasp_offset=(0.0, 0.0, 0.01))
+    for grasp_z in (0.0, 0.005, 0.0099):  # the deepest exit channel each takes
+        params = BulbSceneParams(insert_depth=0.0249 - grasp_z, grasp_offset=(0.0, 0.0, grasp_z))
+        assert _fingertips_above_casing(params) >= FINGER_CLEARANCE - 1e-9

@@ -133,6 +133,15 @@ class BulbSceneParams(ScenePerturbations):
                 f"{int(360 // per_slot)} pins, or shorter grooves"
             )
         check_perturbations(self)
+        # a bulb that really sits higher in the gripper (grasp_offset z > 0) puts the fingertips lower
+        tips = GRASP_DEPTH - self.grasp_offset[2]
+        most = GRASP_DEPTH - FINGER_CLEARANCE - self.insert_depth
+        if self.insert_depth > tips - FINGER_CLEARANCE:
+            raise ValueError(
+                f"grasp_offset = {list(self.grasp_offset)} with insert_depth = {self.insert_depth}: the "
+                f"gripper's fingertips would be {tips * 1e3:g} mm above the pins and reach into the casing; "
+                f"expected a grasp_offset z of at most {most:.4f} m"
+            )
 
 
 def _positive(obj: object, *names: str) -> None:
