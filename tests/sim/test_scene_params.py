@@ -237,3 +237,22 @@ def test_a_grasp_offset_up_the_bulb_keeps_the_fingertips_out_of_the_casing() -> 
     for grasp_z in (0.0, 0.005, 0.0099):  # the deepest exit channel each takes
         params = BulbSceneParams(insert_depth=0.0249 - grasp_z, grasp_offset=(0.0, 0.0, grasp_z))
         assert _fingertips_above_casing(params) >= FINGER_CLEARANCE - 1e-9
+
+
+def test_a_single_pin_stays_in_the_wall_when_the_bulb_shifts_in_its_bore() -> None:
+    """One pin, a loose fit and a thin wall: the bulb shifted 2 mm away from its pin lifted straight out
+    through the groove's ceiling at 2.7–6.3° (the flat ring faces lie 0.42 mm beyond the bore there),
+    and was accepted; a thicker wall holds it."""
+    loose = {"pins": 1, "clearance": 0.002, "lock_angle_deg": 60.0}
+    with pytest.raises(ValueError, match=r"clearance = 0.002 with pins = 1 .* lifts straight out"):
+        BulbSceneParams(**loose, wall_thickness=0.0045)
+    params = BulbSceneParams(**loose, wall_thickness=0.006)
+    _, model, data, casing, pos0, quat0 = _casing_at_start(params)
+    away = -0.999 * params.clearance
+    for theta in np.radians(np.linspace(0.0, 45.0, 31)):
+        lifts = [
+            _overlap(model, data, casing, pos0 - np.array([away, 0.0, 0.0]), quat0, theta, z)
+            for z in np.linspace(0.0, params.insert_depth - 0.0005, 20)
+        ]
+        assert max(lifts) > 2e-5, f"lifted out through the ceiling at {math.degrees(theta):.1f}°"
+    model.body_pos[casing], model.body_quat[casing] = pos0, quat0

@@ -112,6 +112,16 @@ class BulbSceneParams(ScenePerturbations):
                 f"at least {MIN_DEAD_END_DEG}°"
             )
         geo = SlotGeometry.of(self)
+        # One pin: the bulb shifts the whole bore gap away from it, and the ring boxes' flat inner faces
+        # lie up to r_bore / cos(half a segment) from the axis: the pin's tip must still reach past them.
+        flat = geo.r_bore / math.cos(math.radians(MAX_SEGMENT_DEG) / 2)
+        if self.pins == 1 and geo.r_pin_tip - self.clearance <= flat:
+            raise ValueError(
+                f"clearance = {self.clearance} with pins = 1 and wall_thickness = {self.wall_thickness}: "
+                f"the bulb shifted by the clearance in its bore pulls its pin out of the casing wall, and "
+                f"lifts straight out; expected a clearance below {geo.r_pin_tip - flat:.4f} m, a thicker "
+                "wall or more pins"
+            )
         min_lock = math.degrees(geo.min_lock)
         if abs(self.lock_angle_deg) < min_lock:
             raise ValueError(
