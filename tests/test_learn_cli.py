@@ -129,7 +129,7 @@ def test_learn_bulb_on_the_simulated_panda(panda_run: Path) -> None:
     assert summary["greedy_path_length"] == [2]
     assert summary["peak_force_N"][0] < 40.0
     # The decision state, which the assembly retraces, lies within 1° of the exit channel's centre line
-    # (the lock angle, 30°; the channel's play is ±1.4°). The bundled task probes the junction from the
+    # (the lock angle, 30°; the channel's play is ±1.52°). The bundled task probes the junction from the
     # middle of the channel: this seed's state at 30.45° (29.51° with the fixed approach, which put
     # another seed's at 28.65°, docs/assembly.md).
     skill = load_skill(tmp_path / "skill.json")

@@ -184,7 +184,7 @@ _BULB = SceneKind(
     build="takeapart.worlds.sim.bulb_scene:build_bulb_scene",
     pointmass="takeapart.scenes:_bulb_analogue",
     plane=Plane("rz", "z", relative=True),  # Fig. 5 top: the casing gap unrolled
-    # the casing 0.5 mm and 1° off: the fit takes 0.3 mm of radial clearance and ±1.4° of channel play
+    # the casing 0.5 mm and 1° off: the fit takes 0.3 mm of radial clearance and ±1.52° of channel play
     demo_offset=(0.0005, 0.0, 0.0, 1.0),
 )
 _MAZE = SceneKind(

@@ -46,4 +46,4 @@ def test_another_bulb_scene_is_learned_without_retuning(
         (decision,) = [s for s in states if s.kind is StateKind.DECISION]
         angle, _ = plane_coordinates("bulb", decision.place, states[0].place)
         lock = raw["scene"]["lock_angle_deg"]
-        assert abs(angle - lock) < 1.0, (angle, lock)  # the channel's play is ±1.4° at 0.3 mm
+        assert abs(angle - lock) < 1.0, (angle, lock)  # the channel's play is ±1.52° at 0.3 mm
