@@ -132,6 +132,14 @@ def test_unknown_command_is_one_line_exit_2() -> None:
             "[assembly]\nslowdown_release_nu = 1.0",
             "[assembly] slowdown_release_nu = 1.0: expected at least slowdown_nu (0.8) and below 1",
         ),
+        # the ν ordering names both values (it said "expected 0 < backoff_nu < slowdown_nu ≤ 1", naming
+        # neither, and slowdown_nu = 1 passed it to be told slowdown_release_nu must be ≥ 1 and below 1)
+        (
+            "[assembly]\nslowdown_nu = 0.2",
+            "[assembly] backoff_nu = 0.25, slowdown_nu = 0.2: expected 0 < backoff_nu < slowdown_nu < 1",
+        ),
+        ("[assembly]\nslowdown_nu = 1", "[assembly] backoff_nu = 0.25, slowdown_nu = 1: expected 0 <"),
+        ("[assembly]\nbackoff_nu = 0.9", "[assembly] backoff_nu = 0.9, slowdown_nu = 0.8: expected 0 <"),
         ("ilc = 3", "[ilc] must be a table, got int"),
     ],
     ids=lambda v: v.split("\n")[-1] if "\n" in v or "=" in v else None,

@@ -130,8 +130,11 @@ class ExecutionConfig:
             raise ValueError(
                 f"slowdown_gain = {self.slowdown_gain}: expected at most {MAX_SLOWDOWN_GAIN:g} 1/N"
             )
-        if self.slowdown_nu > 1.0 or self.backoff_nu >= self.slowdown_nu:
-            raise ValueError("expected 0 < backoff_nu < slowdown_nu ≤ 1")
+        if not self.backoff_nu < self.slowdown_nu < 1.0:  # both named: either may be the one given
+            raise ValueError(
+                f"backoff_nu = {self.backoff_nu:g}, slowdown_nu = {self.slowdown_nu:g}: expected "
+                "0 < backoff_nu < slowdown_nu < 1 (slowdown_release_nu lies between slowdown_nu and 1)"
+            )
         if not self.slowdown_nu <= self.slowdown_release_nu < 1.0:
             # ν = 1 only without any deviation, which its low-pass approaches but never reaches
             raise ValueError(
