@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -64,6 +65,68 @@ def test_show_refuses_a_bad_skill_in_one_line(tmp_path: Path, capsys: pytest.Cap
         f"takeapart show: error: {bad}: corrupt: the number NaN is not finite or out of range; "
         "a skill holds finite numbers"
     )
+
+
+def _first_edge_array(body: dict[str, Any], *keys: str) -> dict[str, Any]:
+    for state in body["graph"]["states"]:
+        for action in state["actions"]:
+            if action.get("edge") is not None:
+                entry = action["edge"]
+                for key in keys:
+                    entry = entry[key]
+                return entry  # type: ignore[no-any-return]
+    raise AssertionError("no explored edge")
+
+
+@pytest.mark.parametrize(
+    ("keys", "edit", "expected"),
+    [  # numpy's messages named no array: "cannot reshape array of size 233 into shape (39,6)"
+        (
+            ("dmp", "weights"),
+            lambda a: a["data"].pop(),
+            "dmp.weights: 155 numbers for shape [26, 6]; expected 156",
+        ),
+        (
+            ("dmp", "goal_position"),
+            lambda a: a.pop("data"),
+            "dmp.goal_position: no 'data'; expected the array's",
+        ),
+        (  # was "could not convert string to float: '1'"
+            ("signals", "force", "widths"),
+            lambda a: a["data"].__setitem__(3, "1"),
+            "signals.force.widths: data[3] = '1': expected numbers (dtype float64)",
+        ),
+        (  # was "'str' object cannot be interpreted as an integer"
+            ("dmp", "start_position"),
+            lambda a: a.__setitem__("__ndarray__", "3"),
+            "dmp.start_position: shape '3': expected a list of non-negative integers",
+        ),
+        (  # was read as [False, False, True]: a goal 1 m up, silently
+            ("dmp", "goal_position"),
+            lambda a: a.__setitem__("dtype", "bool"),
+            "dmp.goal_position: data[0] = 0.0: expected true or false (dtype bool)",
+        ),
+    ],
+    ids=["short", "no-data", "string", "shape", "bool"],
+)
+def test_show_names_a_malformed_array_of_an_edge(
+    skill_file: Path,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    keys: tuple[str, ...],
+    edit: Any,
+    expected: str,
+) -> None:
+    from takeapart.skill import _checksum
+
+    document = json.loads(skill_file.read_text())
+    edit(_first_edge_array(document["skill"], *keys))
+    document["sha256"] = _checksum(document["skill"])  # hand-edited, the checksum made to fit
+    path = tmp_path / "edited.json"
+    path.write_text(json.dumps(document))
+    line = one_line_error(capsys, "show", path)
+    assert line.startswith(f"takeapart show: error: {path}: graph: states[")
+    assert f".edge: {expected}" in line
 
 
 def test_show_tells_what_a_stored_ilc_correction_holds(

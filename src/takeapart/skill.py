@@ -29,7 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from takeapart import __version__
-from takeapart.config import dataclass_from_mapping, is_utf8_text
+from takeapart.config import dataclass_from_mapping, is_utf8_text, shortened
 from takeapart.control.edges import Direction, RecordedEdge, is_direction
 from takeapart.control.explorer_config import ExplorerConfig
 from takeapart.control.probing import describe_direction
@@ -112,20 +112,48 @@ _DTYPES = ("float64", "int64", "bool")
 """The array types a skill file holds (this code writes float64; the others only for plain data)."""
 
 
-def _decode_arrays(obj: Any) -> Any:
+def _decode_arrays(obj: Any, where: str = "") -> Any:
+    """``obj`` with its encoded arrays decoded; a malformed one raises a ValueError naming its place in
+    ``obj`` (``dmp.weights``): numpy's own message named neither the array nor what was expected."""
     if isinstance(obj, dict):
         if "__ndarray__" in obj:
-            dtype = obj.get("dtype", "float64")
-            if dtype not in _DTYPES:
-                raise ValueError(f"an array of dtype {dtype!r}; expected one of {', '.join(_DTYPES)}")
             try:
-                return np.asarray(obj["data"], dtype=dtype).reshape(obj["__ndarray__"])
-            except OverflowError:  # an integer beyond int64 (an ArithmeticError, not a ValueError)
-                raise ValueError(f"a number beyond the range of an array of dtype {dtype}") from None
-        return {k: _decode_arrays(v) for k, v in obj.items()}
+                return _decode_array(obj)
+            except ValueError as exc:
+                raise ValueError(f"{where or 'an array'}: {exc}") from None
+        return {k: _decode_arrays(v, f"{where}.{k}" if where else str(k)) for k, v in obj.items()}
     if isinstance(obj, list):
-        return [_decode_arrays(v) for v in obj]
+        return [_decode_arrays(v, f"{where}[{i}]") for i, v in enumerate(obj)]
     return obj
+
+
+def _decode_array(obj: Mapping[str, Any]) -> np.ndarray:
+    dtype = obj.get("dtype", "float64")
+    if dtype not in _DTYPES:
+        raise ValueError(f"an array of dtype {dtype!r}; expected one of {', '.join(_DTYPES)}")
+    if "data" not in obj:
+        raise ValueError("no 'data'; expected the array's values beside its shape")
+    shape, data = obj["__ndarray__"], obj["data"]
+    if not isinstance(shape, list) or not all(type(n) is int and n >= 0 for n in shape):
+        raise ValueError(f"shape {shape!r:.60}: expected a list of non-negative integers")
+    # the values as _encode_arrays writes them: a flat list of the dtype's own kind (numpy would take
+    # 0.5 for an int64 0 and -2e-4 for a bool True)
+    kinds, what = {
+        "float64": ((int, float), "numbers"),
+        "int64": ((int,), "integers"),
+        "bool": ((bool,), "true or false"),
+    }[dtype]
+    if not isinstance(data, list):
+        raise ValueError(f"data = {shortened(data)}: expected a flat list of {what}")
+    for i, v in enumerate(data):
+        if not isinstance(v, kinds) or (isinstance(v, bool) and dtype != "bool"):
+            raise ValueError(f"data[{i}] = {shortened(v)}: expected {what} (dtype {dtype})")
+    if len(data) != math.prod(shape):
+        raise ValueError(f"{len(data)} numbers for shape {shape}; expected {math.prod(shape)}")
+    try:
+        return np.asarray(data, dtype=dtype).reshape(shape)
+    except OverflowError:  # an integer beyond int64 or a float (an ArithmeticError, not a ValueError)
+        raise ValueError(f"a number beyond the range of an array of dtype {dtype}") from None
 
 
 def _decode_direction(value: Any) -> Direction:
