@@ -129,6 +129,22 @@ def test_show_names_a_malformed_array_of_an_edge(
     assert f".edge: {expected}" in line
 
 
+@pytest.mark.parametrize("value", ["26", 26.5, None])
+def test_show_names_an_edges_n_kernels_that_is_no_integer(
+    skill_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str], value: object
+) -> None:
+    from takeapart.skill import _checksum
+
+    document = json.loads(skill_file.read_text())
+    _first_edge_array(document["skill"], "dmp")["n_kernels"] = value
+    document["sha256"] = _checksum(document["skill"])
+    path = tmp_path / "edited.json"
+    path.write_text(json.dumps(document))
+    line = one_line_error(capsys, "show", path)
+    # "26" was told "d['weights']: expected 26 rows (n_kernels), got shape (26, 6)", the shape it had
+    assert line.endswith(f".edge: edge: entry 'dmp': n_kernels: expected an integer ≥ 2, got {value!r}")
+
+
 def test_show_tells_what_a_stored_ilc_correction_holds(
     skill_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -784,6 +784,7 @@ class CartesianDMP:
         _check_dict(d, "CartesianDMP", keys)
         if d["beta_z"] is None:  # to_dict writes the number; None would silently become α_z / 4
             raise PrimitiveInputError("beta_z: expected a number, got None")
+        _check_n_kernels(d["n_kernels"])  # a "26" said: expected 26 rows (n_kernels), got shape (26, 6)
         weights = _numbers(d["weights"], "d['weights']")
         if weights.ndim != 2 or len(weights) != d["n_kernels"]:
             raise PrimitiveInputError(
