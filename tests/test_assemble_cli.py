@@ -36,17 +36,27 @@ def learned(tmp_path_factory: pytest.TempPathFactory) -> Path:
         (["--perturb", "grasp=1"], "--perturb 'grasp=1': grasp = 1: expected at most 0.01 m"),
         (["--perturb", "casing=1"], "--perturb 'casing=1': casing = 1: expected at most 0.01 m"),
         (["--perturb", "casing_deg=11"], "--perturb 'casing_deg=11': casing_deg = 11: expected at most 10°"),
-        (["--perturb", "sensor=nan"], "--perturb 'sensor=nan': sensor = nan: expected a non-negative number"),
+        (
+            ["--perturb", "sensor=nan"],
+            "--perturb 'sensor=nan': sensor = nan: expected a finite non-negative number",
+        ),
+        (
+            ["--perturb", "push=inf"],
+            "--perturb 'push=inf': push = inf: expected a finite non-negative number",
+        ),
         (
             ["--perturb", "sensor=6"],
             "--perturb 'sensor=6': sensor = 6: expected at most 5 N (a real wrist sensor's noise is below 1",
         ),
-        (["--perturb", "push=-5"], "--perturb 'push=-5': push = -5.0: expected a non-negative number"),
+        (["--perturb", "push=-5"], "--perturb 'push=-5': push = -5.0: expected a finite non-negative number"),
         (
             ["--perturb", "push=101"],
             "--perturb 'push=101': push = 101: expected at most 100 N (2.5 × the default safety limit)",
         ),
-        (["--perturb", "grasp=-0.001"], "--perturb 'grasp=-0.001': grasp = -0.001: expected a non-negative"),
+        (
+            ["--perturb", "grasp=-0.001"],
+            "--perturb 'grasp=-0.001': grasp = -0.001: expected a finite non-negative",
+        ),
         (["--perturb", "grasp="], "--perturb 'grasp=': ''; expected a number"),
         (["--perturb", "grasp=1_0"], "--perturb 'grasp=1_0': '1_0'; expected a number"),  # not 10
         (["--perturb", "friction=0.3:0.9:1"], "'0.3:0.9:1'; expected LO:HI (two numbers) or one number"),

@@ -451,3 +451,14 @@ def test_a_list_option_before_the_positional_is_named_as_what_took_it(
     )
     assert usage_error("assemble").endswith("required: SKILL")  # no --perturb, no hint
     assert usage_error("assemble", "--perturb", "grasp=0.001").endswith("required: SKILL")  # nothing taken
+
+
+def test_a_skill_file_given_for_a_task_file_is_named_as_one(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    wrong = tmp_path / "skill.json"
+    wrong.write_text('{"format": "takeapart-skill"}\n')
+    line = one_line_error(capsys, "learn", str(wrong), "--world", "pointmass", "--out", str(tmp_path / "o"))
+    assert line.startswith(
+        f"takeapart learn: error: {wrong}: not valid TOML (a skill file? expected a TOML task file): "
+    )

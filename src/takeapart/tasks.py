@@ -193,7 +193,8 @@ def load_task(name_or_path: str | Path) -> Task:
     except UnicodeDecodeError:
         raise ConfigError(f"{path}: not a text file (expected a TOML task file)") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: not valid TOML: {exc}") from None
+        hint = " (a skill file? expected a TOML task file)" if path.suffix.lower() == ".json" else ""
+        raise ConfigError(f"{path}: not valid TOML{hint}: {exc}") from None
     except RecursionError:
         raise ConfigError(f"{path}: not a task file (nested too deeply); expected TOML tables") from None
     except ValueError as exc:  # e.g. an integer of thousands of digits

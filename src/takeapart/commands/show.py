@@ -63,7 +63,7 @@ def overview_lines(o: dict[str, Any]) -> list[str]:
     header = f"{'state':>5}  {'kind':9} {'place':24} {'action':>8}  {'to':>3} {'Q':>8}  {'edge s':>6}  peak N"
     lines = [
         f"skill of task {o['task']} (scene {o['scene']}), searched {' '.join(o['search'])}; {learning}",
-        f"{len(o['states'])} states ({counts}); ILC correction: {ilc}",
+        f"{counted(len(o['states']), 'state')} ({counts}); ILC correction: {ilc}",
         "",
         header,
     ]

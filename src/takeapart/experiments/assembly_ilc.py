@@ -535,7 +535,7 @@ class Perturbations:
         for name, (limit, unit, why) in limits.items():
             value = getattr(self, name)
             if not (math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} = {value}: expected a non-negative number")
+                raise ValueError(f"{name} = {value}: expected a finite non-negative number")
             if value > limit:
                 raise ValueError(f"{name} = {value:g}: expected at most {limit:g}{unit} ({why})")
         if self.friction is not None:
