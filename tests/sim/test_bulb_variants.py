@@ -39,7 +39,7 @@ def test_another_bulb_scene_is_learned_without_retuning(
     assert run.greedy_path_length == path_length
     # issue 5: the shortest way after at most the second roll-out (Q0 = 11 sends roll-out 2 into the
     # dead end, if roll-out 1 went straight out)
-    assert 1 <= run.greedy_optimal_after <= 2
+    assert run.greedy_optimal_after in (1, 2)
     assert run.peak_force < task.task.force_limit
     if path_length == 2:
         states = run.skill.graph.states
