@@ -69,8 +69,8 @@ class ExecutionConfig:
     back above ``slowdown_release_nu``; the cap a retry puts on the speed is not a slow-down)."""
     slowdown_release_nu: float = 0.9
     """A slow-down has ended when the law's ν is back above this: the counting's hysteresis (sensor noise
-    makes ν dither about ``slowdown_nu``, and one crossing a dither counted up to 106 slow-downs in one
-    trial of the bulb). Only the count and the log depend on it, not the motion."""
+    makes ν dither about ``slowdown_nu``, and counting every downward crossing gave up to 106 slow-downs
+    in one trial of the bulb). Only the count and the log depend on it, not the motion."""
     backoff_nu: float = 0.25
     """Back off when the law has slowed below this and the deviation still rises ..."""
     rise_window: float = 0.1
