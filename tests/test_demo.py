@@ -147,7 +147,7 @@ def test_assemble_refuses_another_task_and_bad_arguments(demo: Path) -> None:
     learned = str(demo / "learn")
     cases = [
         (["assemble", learned, "--task", "maze"], "learned on task 'bulb'"),
-        (["assemble", learned, "--offset", "1,2"], "--offset '1,2': expected four numbers"),
+        (["assemble", learned, "--offset", "1,2"], "--offset '1,2': expected four finite numbers"),
         (["assemble", learned, "--perturb", "wind=3"], "--perturb 'wind=3': expected NAME=VALUE"),
         (["assemble", learned, "--perturb", "friction=0.9:0.3"], "friction"),
         (["assemble", str(demo / "nothing")], "no such skill file"),

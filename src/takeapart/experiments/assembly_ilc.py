@@ -608,7 +608,7 @@ def parse_offset(text: str) -> tuple[float, float, float, float]:
     except ValueError:
         values = ()
     if len(values) != 4 or not all(math.isfinite(v) for v in values):
-        raise InputError(f"--offset {text!r}: expected four numbers DX,DY,DZ,RZ_DEG (metres, degrees)")
+        raise InputError(f"--offset {text!r}: expected four finite numbers DX,DY,DZ,RZ_DEG (metres, degrees)")
     if max(abs(v) for v in values[:3]) > Perturbations.MAX_M or abs(values[3]) > Perturbations.MAX_DEG:
         raise InputError(
             f"--offset {text!r}: expected DX, DY, DZ within ±{Perturbations.MAX_M:g} m "
