@@ -88,7 +88,9 @@ class BulbSlot:
     """± rotation the bulb has at a groove end (slot gap over the pin's lever; with a single pin the
     bore's radial gap adds to it)."""
     axial_play: float
-    """± axial play [m] of the pin in the groove."""
+    """± axial play [m] of the pin in the groove: the clearance, with the bulb centred in its bore (a
+    single pin's bulb may also shift sideways, which lets the pin rise further: 2.5 mm for a 2 mm
+    clearance in a 6 mm wall, measured by a review)."""
     casing_top: float
     """z [m] of the casing's top face."""
 
