@@ -247,6 +247,17 @@ class _Evaluator:
         return out
 
 
+def _signals_at(evaluate: _Evaluator, x: float) -> NDArray[np.float64]:
+    """The normalised signals ``evaluate`` gives at the scalar phase ``x``, which must be finite (NaN
+    came out as NaN signals, inf as the values at x = 1)."""
+    xf = float(x)
+    if not math.isfinite(xf):
+        raise PrimitiveInputError(f"x: expected a finite phase, got {xf}")
+    out = evaluate(xf)
+    value: NDArray[np.float64] = out[:-1] / out[-1]
+    return value
+
+
 class PhaseSignal:
     """A vector signal encoded on the DMP phase: ``s(x) = Σ w_i ψ_i(x) / Σ ψ_i(x)`` (Sec. III).
 
@@ -321,12 +332,7 @@ class PhaseSignal:
     def signal(self, x: npt.ArrayLike) -> NDArray[np.float64]:
         """Evaluate ``s(x)``: shape ``(dim,)`` for a scalar phase, ``(T, dim)`` for an array of phases."""
         if np.ndim(x) == 0:
-            xf = float(x)  # type: ignore[arg-type]
-            if not math.isfinite(xf):
-                raise PrimitiveInputError(f"x: expected a finite phase, got {xf}")
-            out = self._eval(xf)
-            value: NDArray[np.float64] = out[:-1] / out[-1]
-            return value
+            return _signals_at(self._eval, x)  # type: ignore[arg-type]
         # einsum, not @: the same values for any number of BLAS threads (see _fixed_order_product)
         values: NDArray[np.float64] = np.einsum(
             "tn,nd->td", rbf_activations(x, self.centers, self.widths), self.weights
@@ -380,12 +386,7 @@ class PhaseSignalStack:
         Raises:
             PrimitiveInputError: ``x`` not finite, as :meth:`PhaseSignal.signal`.
         """
-        xf = float(x)
-        if not math.isfinite(xf):  # NaN came out as NaN signals, inf as the values at x = 1
-            raise PrimitiveInputError(f"x: expected a finite phase, got {xf}")
-        out = self._eval(xf)
-        value: NDArray[np.float64] = out[:-1] / out[-1]
-        return value
+        return _signals_at(self._eval, x)
 
     def signals(self, x: float) -> tuple[NDArray[np.float64], ...]:
         """Each signal at phase ``x``: a tuple of arrays of shape ``(dim_k,)`` (views of one array)."""
