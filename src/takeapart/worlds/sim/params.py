@@ -80,8 +80,7 @@ class BulbSceneParams(ScenePerturbations):
                 f"clearance = {self.clearance}: expected at most pin_radius = {self.pin_radius} "
                 "(a looser fit no longer holds the pins in the groove)"
             )
-        if not 0 < self.friction <= 2:  # the scene's contacts take no 0 (building.contact_settings)
-            raise ValueError(f"friction = {self.friction}: expected a coefficient above 0 and at most 2")
+        _check_friction(self.friction)
         if isinstance(self.pins, bool) or self.pins < 1:
             raise ValueError(f"pins = {self.pins}: expected at least 1 pin")
         if self.pin_radius * 2 >= self.wall_thickness:
@@ -152,6 +151,13 @@ class BulbSceneParams(ScenePerturbations):
                 f"gripper's fingertips would be {tips * 1e3:g} mm above the pins and reach into the casing; "
                 f"expected a grasp_offset z of at most {most:.4f} m"
             )
+
+
+def _check_friction(friction: float) -> None:
+    """A part's and its fixed part's sliding friction: above 0, as the scene's contacts take it
+    (building.contact_settings), and at most 2."""
+    if not 0 < friction <= 2:
+        raise ValueError(f"friction = {friction}: expected a coefficient above 0 and at most 2")
 
 
 def _positive(obj: object, *names: str) -> None:
@@ -283,8 +289,7 @@ class MazeSceneParams(ScenePerturbations):
                 f"{2 * (self.pin_radius + self.clearance) * 1e3:.1f} mm wide leaves walls under 4 mm in a "
                 f"{self.cell_size * 1e3:.0f} mm cell; expected a smaller pin or a larger cell_size"
             )
-        if not 0 < self.friction <= 2:  # the scene's contacts take no 0 (building.contact_settings)
-            raise ValueError(f"friction = {self.friction}: expected a coefficient above 0 and at most 2")
+        _check_friction(self.friction)
         check_perturbations(self)
         if not self.layout.strip():
             raise ValueError(f"layout = {self.layout!r}: expected 'paper' or a layout file")
