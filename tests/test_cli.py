@@ -415,6 +415,11 @@ def test_a_ctrl_c_while_the_libraries_import_is_one_line(
     monkeypatch.setattr(takeapart.cli, "build_parser", interrupted)
     assert main(["--help"]) == 130
     assert capsys.readouterr().err == "takeapart: interrupted\n"
+    # A command named (not imported yet) is named, as it is when the interrupt comes while it runs.
+    assert main(["learn", "bulb"]) == 130
+    assert capsys.readouterr().err == "takeapart learn: interrupted\n"
+    assert main(["nosuch"]) == 130
+    assert capsys.readouterr().err == "takeapart: interrupted\n"
 
 
 def test_an_unknown_option_names_the_command_it_was_given_to(capsys: pytest.CaptureFixture[str]) -> None:

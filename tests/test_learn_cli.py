@@ -212,6 +212,24 @@ def test_errors_are_one_line(tmp_path: Path) -> None:
     assert "--runs" in proc.stderr
 
 
+def _wait_for_workers(proc: subprocess.Popen[str], timeout: float = 120.0) -> None:
+    """Wait until ``proc`` has its worker processes (joblib's two workers, or the process has ended)."""
+    import time
+
+    import psutil
+
+    parent = psutil.Process(proc.pid)
+    deadline = time.monotonic() + timeout
+    while proc.poll() is None and time.monotonic() < deadline:
+        try:
+            if len(parent.children(recursive=True)) >= 2:
+                return
+        except psutil.NoSuchProcess:
+            return
+        time.sleep(0.05)
+    assert proc.poll() is not None, f"no worker processes within {timeout:g} s"
+
+
 def test_an_interrupted_parallel_run_says_so_in_one_line_and_leaves_the_last_results(tmp_path: Path) -> None:
     """Ctrl-C (SIGINT to the command) while runs go on in worker processes: exit status 130, the one
     line "interrupted" (no traceback of the process pool), the workers stopped, and the results of the
@@ -226,13 +244,16 @@ def test_an_interrupted_parallel_run_says_so_in_one_line_and_leaves_the_last_res
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     command = [sys.executable, "-m", "takeapart.cli", "learn", "bulb", "--world", "pointmass", "--runs", "2"]
     interrupted = 0
-    for delay in (1.0, 2.5):  # at the start of the runs, and while they step
+    for delay in (0.0, 1.5):  # as the workers start, and while they step
         proc = interruptible(
             [*command, "--jobs", "2", "--episodes", "3", "--out", str(out)],
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
             env={**os.environ, "MPLBACKEND": "Agg"},
         )
+        # Counted from the workers' start, not the command's: on a loaded machine the libraries' import
+        # took more than a fixed second, and the interrupt came before any worker existed.
+        _wait_for_workers(proc)
         time.sleep(delay)
         proc.send_signal(signal.SIGINT)
         _, stderr = proc.communicate(timeout=120)  # no hang

@@ -74,12 +74,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
+    given = _joined_offsets(sys.argv[1:] if argv is None else argv)
     try:
         parser = build_parser()
     except KeyboardInterrupt:  # while the libraries import, before any command runs
-        sys.stderr.write("takeapart: interrupted\n")
+        sys.stderr.write(f"{_prog(given)}: interrupted\n")
         return 130
-    given = _joined_offsets(sys.argv[1:] if argv is None else argv)
     _Parser.given = given
     args, unknown = parser.parse_known_args(given)
     if unknown:  # argparse would say "takeapart: error", not which command was given them
@@ -109,6 +109,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         sys.stderr.write(f"takeapart {args.command}: interrupted\n")
         return 130
+
+
+def _prog(given: Sequence[str]) -> str:
+    """``takeapart COMMAND`` when the first argument names a command (found without importing it), else
+    ``takeapart``: a Ctrl-C while the libraries import says which command it stopped, as one later does."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("takeapart.commands")
+    places = spec.submodule_search_locations if spec is not None else None
+    names = {m.name for m in pkgutil.iter_modules(places or [])}
+    if given and not given[0].startswith("_") and given[0] in names:
+        return f"takeapart {given[0]}"
+    return "takeapart"
 
 
 def _one_line(message: str) -> str:
