@@ -206,6 +206,9 @@ def test_the_rate_limit_spreads_a_torque_step_over_periods() -> None:
         ("quaternion", np.array([1.0, 1, 0, 0]), "unit quaternion"),
         ("position", np.array([0.0, np.nan, 0]), "finite"),
         ("frame_position", np.diag([1.0, 1, -1]), "rotation matrix"),
+        ("damping_ratio", -0.5, "≥ 0"),
+        ("damping_ratio", math.inf, "finite"),  # was accepted: ∞ · 0 velocity gave NaN torques
+        ("damping_ratio", "1.0", "finite"),  # was read by float() without a word
     ],
 )
 def test_a_malformed_command_is_refused_naming_the_field(field: str, value: np.ndarray, message: str) -> None:

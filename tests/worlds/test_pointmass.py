@@ -207,6 +207,7 @@ def test_bad_parameters_are_refused_by_name() -> None:
         ("frame_position", np.diag([1.0, 2.0, 1.0]), "rotation matrix"),
         ("frame_orientation", np.diag([1.0, 1.0, -1.0]), "rotation matrix"),
         ("stiffness", np.ones(5), "shape"),
+        ("damping_ratio", np.inf, "finite"),  # was accepted: NaN damping, then an AssertionError
     ],
 )
 def test_a_malformed_command_is_refused_as_the_panda_refuses_it(

@@ -294,8 +294,8 @@ def _check_gains(flat: dict[str, list[float]], damping_ratio: float) -> None:
                 f"ImpedanceCommand.{name}: expected a rotation matrix (orthonormal, det +1), "
                 f"got {np.reshape(flat[name], (3, 3)).tolist()}"
             )
-    if not damping_ratio >= 0:
-        raise ValueError(f"ImpedanceCommand.damping_ratio = {damping_ratio}: expected ≥ 0")
+    if not (is_real(damping_ratio) and 0 <= damping_ratio < math.inf):  # ∞ · 0 velocity is a NaN wrench
+        raise ValueError(f"ImpedanceCommand.damping_ratio = {damping_ratio!r}: expected a finite number ≥ 0")
 
 
 def validate_command(cmd: ImpedanceCommand) -> None:
@@ -403,12 +403,13 @@ class ImpedanceController:
         """
         flat = _flatten(cmd)
         _check_set_point(flat)
-        zeta = float(cmd.damping_ratio)
+        zeta = cmd.damping_ratio  # checked (by _check_gains) before float() could read a string
         stiffness = flat["stiffness"]
         key_p = (stiffness[:3], flat["frame_position"], zeta)
         key_o = (stiffness[3:], flat["frame_orientation"], zeta)
         if key_p != self._key_p or key_o != self._key_o:
             _check_gains(flat, zeta)
+            zeta = float(zeta)
             if key_p != self._key_p:
                 self._set_block(0, np.asarray(cmd.frame_position, dtype=float), stiffness[:3], zeta)
                 self._key_p = key_p
