@@ -139,6 +139,24 @@ def test_execute_replays_the_primitive_not_the_search(bulb_walk) -> None:
     assert second.arrival.kind is StateKind.TARGET
 
 
+def test_an_execution_that_ends_turned_away_says_by_how_many_degrees(bulb_walk) -> None:
+    """A replay that ends at the recorded position but not at its orientation fails, and the reason
+    gives the angle: it said only "0.1 mm from the recorded end (tolerance 10.5 mm)", which is within."""
+    ex, _, to_decision, *_ = bulb_walk
+    edge = to_decision.edge
+    turned = math.radians(_angle(edge.arrival) + 15.0)
+    elsewhere = dataclasses.replace(
+        edge, arrival=Pose(edge.arrival.position, (math.cos(turned / 2), 0.0, 0.0, math.sin(turned / 2)))
+    )
+    ex.reset()
+    tr = ex.execute(elsewhere)
+    assert not tr.ok
+    degrees = float(tr.reason.split(" mm and ")[1].split("°")[0])
+    assert 14.0 < degrees < 16.0, tr.reason
+    assert "10°" in tr.reason  # the angular tolerance it exceeded
+    ex.reset()
+
+
 def test_learner_over_the_explorer_finds_the_bulb_graph() -> None:
     """Algorithm 1 on the T-slot: at most the four states of Fig. 5, greedy path start → decision → target."""
     ex = _bulb(seed=1)

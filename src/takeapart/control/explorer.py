@@ -1366,10 +1366,10 @@ class CompliantExplorer:
             self._here = arrival
             return Transition(True, arrival, edge, self._steps - start_steps, self.sim_time - start_time)
         if not reason:
-            here = self._place()
+            metres, degrees = self._place().distance(goal)
             reason = (
-                f"the motion ended {math.dist(here.position, goal.position) * 1e3:.1f} mm from the recorded "
-                f"end of the edge (tolerance {cfg.place_tolerance * 1e3:.1f} mm)"
+                f"the motion ended {metres * 1e3:.1f} mm and {degrees:.1f}° from the recorded end of the "
+                f"edge (tolerance {cfg.place_tolerance * 1e3:.1f} mm and {cfg.place_tolerance_deg:g}°)"
             )
         rec = _Recorder()
         for i in range(done + 1):
