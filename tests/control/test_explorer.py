@@ -400,6 +400,30 @@ def test_an_edges_dmp_reproduces_its_path_through_a_bend() -> None:
     assert chord.max() > 0.01
 
 
+def test_an_edge_is_replayed_stiff_along_its_motion_both_ways() -> None:
+    """Executing an edge (Sec. IV: "used for on-line calculation of the rotation matrices R_p and R_o"),
+    the stiff axis of R_p follows the motion through the bend, forward along the DMP and back along the
+    reverse DMP, whose phase is mapped onto the forward one to read the tangent signals. Read at the
+    reverse DMP's own phase, the way back through the bend was stiff across the corridor on its first leg
+    (the tangent of the other leg): 13 % of its steps stiff along the motion, against 86 %."""
+    layout = ["#E###", "#...#", "##.##"]
+    robot = PointMassRobot(grid_maze(layout, start_cell=(2, 2), corridor=0.003))
+    ex = CompliantExplorer(robot, ("x", "y"), MAZE_CONFIG, np.random.default_rng(0))
+    start = ex.reset()
+    junction = ex.explore(start.place, start.directions[0]).arrival
+    west = next(d for d in junction.directions if _dominant(d, ex.search) == "-x")
+    edge = ex.explore(junction.place, west).edge
+    assert edge.bends == 1
+    for plan in ex._plans_of(edge):
+        velocity = np.gradient(plan.positions, axis=0)
+        speed = np.linalg.norm(velocity, axis=1)
+        moving = speed > 0.2 * speed.max()
+        stiff_axis = np.array([r[:, 0] for r in plan.frames_p])[moving]
+        along = np.abs(np.einsum("ij,ij->i", stiff_axis, velocity[moving] / speed[moving, None]))
+        assert np.mean(along > 0.9) > 0.75
+        assert np.all(np.array(plan.stiffness)[moving, 0] == MAZE_CONFIG.follow_stiffness)
+
+
 def test_an_opening_of_the_state_just_left_is_no_new_state() -> None:
     """Leaving a junction, a test pulse 2 mm out still reaches into the junction's other arm. Taken for
     a decision, that arrival is the junction itself (within the place tolerance): an edge into its own
