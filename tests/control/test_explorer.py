@@ -544,6 +544,7 @@ def test_edge_plain_data_round_trip(bulb_walk) -> None:
         ("signals", {"t_p": None}, "t_p, t_o, force, torque"),
         ("duration", float("nan"), "finite positive number"),
         ("duration", "1.0", "finite positive number"),
+        ("duration", 5.0, "expected the recorded motion time, the dmp's tau"),  # was taken (show said 5 s)
         ("bends", -1, "integer ≥ 0"),
         ("bends", True, "integer ≥ 0"),
         ("peak_force", [1.0], "finite number ≥ 0"),

@@ -142,6 +142,13 @@ class RecordedEdge:
         search = _edge_search(d["search"])
         k = len(search)
         samples = d.get("samples")
+        dmp = _edge_dmp(d["dmp"], "dmp")
+        duration = _edge_duration(d["duration"])
+        if not math.isclose(duration, dmp.tau, rel_tol=1e-9):
+            raise InputError(
+                f"edge: entry 'duration' = {duration:g} s: expected the recorded motion time, the dmp's tau "
+                f"({dmp.tau:g} s)"
+            )
         return cls(
             search=search,
             direction=_edge_direction(d["direction"], k, "'direction'"),
@@ -151,10 +158,10 @@ class RecordedEdge:
             arrival_kind=_edge_kind(d["arrival_kind"], "arrival_kind"),
             origin_directions=_edge_directions(d["origin_directions"], k, "origin_directions"),
             arrival_directions=_edge_directions(d["arrival_directions"], k, "arrival_directions"),
-            dmp=_edge_dmp(d["dmp"], "dmp"),
+            dmp=dmp,
             reverse_dmp=_edge_dmp(d["reverse_dmp"], "reverse_dmp"),
             signals=_edge_signals(d["signals"]),
-            duration=_edge_duration(d["duration"]),
+            duration=duration,
             bends=_edge_count(d["bends"], "bends"),
             peak_force=_edge_number(d["peak_force"], "peak_force"),
             peak_torque=_edge_number(d["peak_torque"], "peak_torque"),
