@@ -192,6 +192,14 @@ def test_grid_maze_corridors_and_exit() -> None:
 def test_bad_parameters_are_refused_by_name() -> None:
     with pytest.raises(InputError, match="mass"):
         PointMassParams(mass=0.0)
+    # NaN friction and noise were taken for none (NaN > 0 is false), a NaN wall damping gave NaN
+    # positions, an infinite mass no motion; a string was a TypeError
+    for name, value in (("friction", math.nan), ("force_noise", math.nan), ("wall_damping_ratio", math.nan)):
+        with pytest.raises(InputError, match=rf"^PointMassParams\.{name} = nan: expected a finite number >="):
+            PointMassParams(**{name: value})
+    for name, value in (("mass", math.inf), ("dt", math.inf), ("friction", "0.2")):
+        with pytest.raises(InputError, match=rf"^PointMassParams\.{name} = .*: expected a finite"):
+            PointMassParams(**{name: value})
     with pytest.raises(InputError, match="stiffness"):
         PointMassRobot(FREE).command(
             ImpedanceCommand(position=np.zeros(3), quaternion=np.array([1.0, 0, 0, 0]), stiffness=-np.ones(6))

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from takeapart.control.impedance import damping_from_stiffness, validate_gains, validate_set_point
 from takeapart.control.robot import ImpedanceCommand, RobotState
 from takeapart.errors import InputError
+from takeapart.geometry import is_real
 from takeapart.worlds.push import Push
 
 __all__ = [
@@ -125,14 +126,16 @@ class PointMassParams:
     """Saturation of the commanded torque [N·m]."""
 
     def __post_init__(self) -> None:
+        # Finite real numbers: a NaN friction or noise read as none (NaN > 0 is false), a NaN wall
+        # damping gave NaN positions, an infinite mass or step no motion at all.
         for name in ("mass", "inertia", "wall_stiffness", "dt", "stiction_speed", "max_force", "max_torque"):
-            if not getattr(self, name) > 0:
-                raise InputError(
-                    f"PointMassParams.{name} = {getattr(self, name)}: expected a positive number"
-                )
+            value = getattr(self, name)
+            if not (is_real(value) and 0 < value < _INF):
+                raise InputError(f"PointMassParams.{name} = {value!r}: expected a finite positive number")
         for name in ("wall_damping_ratio", "friction", "force_noise"):
-            if getattr(self, name) < 0:
-                raise InputError(f"PointMassParams.{name} = {getattr(self, name)}: expected >= 0")
+            value = getattr(self, name)
+            if not (is_real(value) and 0 <= value < _INF):
+                raise InputError(f"PointMassParams.{name} = {value!r}: expected a finite number >= 0")
 
 
 @dataclass
