@@ -585,6 +585,16 @@ def test_an_edge_whose_primitive_cannot_be_run_is_refused(bulb_walk, changes: di
     assert expected in str(exc.value)
 
 
+@pytest.mark.parametrize("changes", [{"alpha_x": 3.0}, {"tau": 5.0}])
+def test_an_edge_whose_reverse_is_not_of_the_same_motion_is_refused(bulb_walk, changes: dict) -> None:
+    """The reverse DMP is fitted with the dmp's τ and α_x, so that their phases map by x_f x_r = e^(−α_x)
+    (the reverse execution reads the tangent and force signals at the mapped phase); a stored reverse
+    of another α_x or τ was taken, and its replay read the signals at the wrong phases."""
+    edge = bulb_walk[2].edge.to_dict()
+    with pytest.raises(InputError, match=r"entry 'reverse_dmp': tau = .* expected the dmp's"):
+        RecordedEdge.from_dict({**edge, "reverse_dmp": {**edge["reverse_dmp"], **changes}})
+
+
 def test_an_edge_with_bad_samples_is_refused_naming_the_array(bulb_walk) -> None:
     edge = bulb_walk[2].edge
     times = np.linspace(0.0, 1.0, 5)

@@ -143,6 +143,13 @@ class RecordedEdge:
         k = len(search)
         samples = d.get("samples")
         dmp = _edge_dmp(d["dmp"], "dmp")
+        reverse_dmp = _edge_dmp(d["reverse_dmp"], "reverse_dmp")
+        if not (math.isclose(reverse_dmp.tau, dmp.tau, rel_tol=1e-9) and reverse_dmp.alpha_x == dmp.alpha_x):
+            raise InputError(
+                f"edge: entry 'reverse_dmp': tau = {reverse_dmp.tau:g} s, alpha_x = {reverse_dmp.alpha_x:g}; "
+                f"expected the dmp's ({dmp.tau:g} s, {dmp.alpha_x:g}): the reverse of the same motion, whose "
+                "phase maps onto the dmp's by x_f x_r = exp(-alpha_x)"
+            )
         duration = _edge_duration(d["duration"])
         if not math.isclose(duration, dmp.tau, rel_tol=1e-9):
             raise InputError(
@@ -159,7 +166,7 @@ class RecordedEdge:
             origin_directions=_edge_directions(d["origin_directions"], k, "origin_directions"),
             arrival_directions=_edge_directions(d["arrival_directions"], k, "arrival_directions"),
             dmp=dmp,
-            reverse_dmp=_edge_dmp(d["reverse_dmp"], "reverse_dmp"),
+            reverse_dmp=reverse_dmp,
             signals=_edge_signals(d["signals"]),
             duration=duration,
             bends=_edge_count(d["bends"], "bends"),
