@@ -506,6 +506,14 @@ def test_a_short_dead_end_at_a_bend_is_still_a_way() -> None:
     assert sorted(_dominant(d, ex.search) for d in out.arrival.directions) == ["+x", "+y", "-y"]
 
 
+def test_a_search_given_as_one_string_is_refused_naming_it() -> None:
+    """"rz" was read as the DOFs r and z ("search = ['r', 'z']: expected distinct DOFs ..."), and "xy"
+    as x and y without a word; a skill file's edge refuses a string search too."""
+    for search in ("rz", "xy"):
+        with pytest.raises(InputError, match=rf"^search = '{search}': expected a sequence of DOF names"):
+            CompliantExplorer(PointMassRobot(bulb_slot()), search)
+
+
 def test_explore_checks_its_direction() -> None:
     ex = _bulb()
     start = ex.reset()

@@ -266,6 +266,11 @@ class CompliantExplorer:
         force_limit: float = 40.0,
         torque_limit: float = 5.0,
     ) -> None:
+        if isinstance(search, str):  # "rz" is one DOF's name, not the DOFs r and z ("xy" passed for x, y)
+            raise InputError(
+                f"search = {search!r}: expected a sequence of DOF names among {' '.join(AXES)}, e.g. "
+                f"({search!r},), not one string"
+            )
         search = tuple(search)
         if not search or len(set(search)) != len(search) or any(a not in AXES for a in search):
             raise InputError(f"search = {list(search)}: expected distinct DOFs among {' '.join(AXES)}")
