@@ -519,6 +519,10 @@ def test_explore_checks_its_direction() -> None:
     start = ex.reset()
     with pytest.raises(InputError, match="unit vector"):
         ex.explore(start.place, (1.0, 1.0))
+    # booleans were read as 1 and 0 (explored as +z), strings failed in numpy ("could not convert")
+    for direction in ((True, False), ("0", "1")):
+        with pytest.raises(InputError, match=r"^direction .*: expected a unit vector of 2 components"):
+            ex.explore(start.place, direction)
 
 
 def test_edge_plain_data_round_trip(bulb_walk) -> None:

@@ -68,7 +68,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from takeapart.control.compliance import AXES, axis_stiffness, search_masks, subspace_frame
-from takeapart.control.edges import Direction, EdgeSamples, RecordedEdge
+from takeapart.control.edges import Direction, EdgeSamples, RecordedEdge, is_direction
 from takeapart.control.explorer_config import MAX_SHORT_TIME, ExplorerConfig
 from takeapart.control.probing import (
     angle_between,
@@ -381,11 +381,11 @@ class CompliantExplorer:
         """Follow the constraints from the state at ``place`` in ``direction`` until the next key state
         (Algorithm 1, lines 5-8), and record the edge as primitives."""
         origin = self._here_or(place)
-        u = np.asarray(direction, dtype=np.float64)
-        if u.shape != (len(self.search),) or not math.isclose(float(np.linalg.norm(u)), 1.0, rel_tol=1e-6):
+        if not is_direction(direction, len(self.search)):  # numbers only: not strings, not booleans
             raise InputError(
-                f"direction {direction}: expected a unit vector of {len(self.search)} components"
+                f"direction {direction!r}: expected a unit vector of {len(self.search)} components"
             )
+        u = np.asarray(direction, dtype=np.float64)
         start_steps, start_time = self._steps, self.sim_time
         rec = _Recorder()
         try:
