@@ -189,6 +189,20 @@ def test_grid_maze_corridors_and_exit() -> None:
         grid_maze(["#.#", "#.#"])
 
 
+def test_a_geometry_of_nan_is_refused_naming_the_value() -> None:
+    """A NaN passed every comparison of the geometry's checks and made boxes of NaN bounds (the part
+    then in contact everywhere, or nowhere); the bulb's message named none of its values."""
+    for name in ("exit_height", "clearance", "radius", "play_deg", "dead_end_deg", "lock_angle_deg"):
+        with pytest.raises(InputError, match=rf"^bulb_slot: {name} = nan: expected a finite"):
+            bulb_slot(**{name: math.nan})
+    with pytest.raises(InputError, match=r"^bulb_slot: play_deg = -1\.0: expected a finite number >= 0"):
+        bulb_slot(play_deg=-1.0)
+    with pytest.raises(InputError, match="a bound is NaN"):
+        Box((math.nan, 0.0, 0.0, 0.0), (1.0, 1.0, 1.0, 1.0))
+    with pytest.raises(InputError, match=r"radius = nan: expected a finite positive length"):
+        ConstraintGeometry(FREE.boxes, (0.0, 0.0, 0.0), radius=math.nan)
+
+
 def test_bad_parameters_are_refused_by_name() -> None:
     with pytest.raises(InputError, match="mass"):
         PointMassParams(mass=0.0)

@@ -60,6 +60,8 @@ class Box:
     def __post_init__(self) -> None:
         if len(self.lower) != 4 or len(self.upper) != 4:
             raise InputError("Box: lower and upper need 4 bounds each (x, y, z, r·θ_z)")
+        if any(math.isnan(x) for x in (*self.lower, *self.upper)):
+            raise InputError(f"Box: a bound is NaN: {self.lower}, {self.upper} (expected numbers, ±inf too)")
         if any(lo > hi for lo, hi in zip(self.lower, self.upper, strict=True)):
             raise InputError(f"Box: a lower bound exceeds its upper bound: {self.lower} > {self.upper}")
 
@@ -84,8 +86,8 @@ class ConstraintGeometry:
     def __post_init__(self) -> None:
         if not self.boxes:
             raise InputError("ConstraintGeometry: expected at least one box of free space")
-        if self.radius <= 0:
-            raise InputError(f"ConstraintGeometry.radius = {self.radius}: expected a positive length")
+        if not self.radius > 0 or self.radius == _INF:  # NaN too
+            raise InputError(f"ConstraintGeometry.radius = {self.radius}: expected a finite positive length")
 
     def bounds(self) -> tuple[FloatArray, FloatArray]:
         """``(lower, upper)``: (N, 4) arrays of the boxes' bounds."""
@@ -447,8 +449,20 @@ def bulb_slot(
     Laterally (x, y) the part is held in the bore with ± ``clearance``.
     The four key states: start (θ = 0), decision (the junction), penalty (the dead end), target (out).
     """
-    if exit_height <= 0 or clearance <= 0 or channel_half_width_deg <= 0 or play_deg < 0 or dead_end_deg < 0:
-        raise InputError("bulb_slot: exit_height, clearance, channel width must be > 0; play, dead end >= 0")
+    # Finite numbers (a NaN passed the comparisons and made a free space of NaN bounds).
+    for name, value, zero_ok in (
+        ("exit_height", exit_height, False),
+        ("clearance", clearance, False),
+        ("channel_half_width_deg", channel_half_width_deg, False),
+        ("radius", radius, False),
+        ("play_deg", play_deg, True),
+        ("dead_end_deg", dead_end_deg, True),
+    ):
+        if not (math.isfinite(value) and (value >= 0 if zero_ok else value > 0)):
+            least = ">= 0" if zero_ok else "> 0"
+            raise InputError(f"bulb_slot: {name} = {value!r}: expected a finite number {least}")
+    if not math.isfinite(lock_angle_deg):
+        raise InputError(f"bulb_slot: lock_angle_deg = {lock_angle_deg!r}: expected a finite angle")
     if abs(lock_angle_deg) <= channel_half_width_deg:
         raise InputError("bulb_slot: |lock_angle_deg| must exceed the channel's half-width")
     sign = 1.0 if lock_angle_deg > 0 else -1.0
