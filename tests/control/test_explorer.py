@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+from takeapart.control.compliance import edge_compliance
 from takeapart.control.edges import RecordedEdge
 from takeapart.control.explorer import (
     CompliantExplorer,
@@ -636,6 +637,34 @@ def test_subspace_frame_is_a_rotation_with_roles() -> None:
         assert np.allclose(held[np.asarray(mask)], 0.0)  # held columns lie outside the searched axes
     r, roles = subspace_frame((0.0, 0.0, 0.0), (False, False, True))
     assert list(roles) == [1, 2, 2]
+
+
+def test_edge_compliance_is_stiff_along_the_tangent_compliant_across_and_holds_the_rest() -> None:
+    """Eqs. 12-13 with the frames of Eqs. 4-9 (what a reverse execution for assembly runs with): the
+    bulb's search (z, rz) lifting along z is stiff along z (the first column of R_p), holds x and y, and
+    is compliant about z (no rotational tangent); turning about z it is the other way round; a motion
+    mostly rotational leaves its small translational part compliant; the free-space approach is held
+    in every direction."""
+    cfg = ExplorerConfig()
+    t_p = [(0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.6)]
+    t_o = [(0.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 0.8)]
+    frames_p, frames_o, k = edge_compliance(("z", "rz"), cfg, t_p, t_o)
+    lift, turn, mostly_turn = k
+    np.testing.assert_allclose(frames_p[0][:, 0], (0.0, 0.0, 1.0))
+    np.testing.assert_array_equal(lift[:3], [cfg.follow_stiffness, cfg.hold_stiffness, cfg.hold_stiffness])
+    assert sorted(lift[3:]) == [cfg.lateral_rot_stiffness, cfg.hold_rot_stiffness, cfg.hold_rot_stiffness]
+    z_axis = int(np.argmax(np.abs(frames_o[0][2])))  # the column about z
+    assert lift[3 + z_axis] == cfg.lateral_rot_stiffness
+    np.testing.assert_allclose(frames_o[1][:, 0], (0.0, 0.0, 1.0))
+    np.testing.assert_array_equal(
+        turn[3:], [cfg.follow_rot_stiffness, cfg.hold_rot_stiffness, cfg.hold_rot_stiffness]
+    )
+    assert turn[int(np.argmax(np.abs(frames_p[1][2])))] == cfg.lateral_stiffness  # along z: compliant
+    assert mostly_turn[0] == cfg.lateral_stiffness  # 0.36 of the tangent: not stiff along it
+    assert mostly_turn[3] == cfg.follow_rot_stiffness
+    _, _, held = edge_compliance(("z", "rz"), cfg, t_p, t_o, stiff_everywhere=True)
+    np.testing.assert_array_equal(held[:, :3], cfg.hold_stiffness)
+    np.testing.assert_array_equal(held[:, 3:], cfg.hold_rot_stiffness)
 
 
 def test_filter_turns_towards_the_motion_and_keeps_unit_norm() -> None:
