@@ -280,3 +280,12 @@ def test_a_controller_config_that_would_break_the_law_is_refused_naming_the_fiel
     gave NaN torques (∞ · 0); a NaN torque limit clipped nothing."""
     with pytest.raises(ValueError, match=rf"^{field} = .*expected (a )?finite"):
         ControllerConfig(**{field: value})
+
+
+@pytest.mark.parametrize("dt", [0.0, -0.001, math.nan, math.inf])
+def test_a_control_period_that_is_no_period_is_refused(dt: float) -> None:
+    """0 was a ZeroDivisionError, NaN "cannot convert float NaN to integer"; a negative period was
+    taken, and its negative torque step made the rate limiter move every torque by 1 N·m a period
+    whatever the law asked."""
+    with pytest.raises(ValueError, match=r"^dt = .*: expected the control period in seconds"):
+        ImpedanceController(7, dt)

@@ -346,6 +346,8 @@ class ImpedanceController:
         self, n_joints: int, dt: float, config: ControllerConfig | None = None, solve: Solve6 | None = None
     ) -> None:
         self.config = config if config is not None else ControllerConfig()
+        if not (is_real(dt) and 0 < dt < math.inf):  # a negative period made the rate limit drive τ
+            raise ValueError(f"dt = {dt!r}: expected the control period in seconds, a finite number > 0")
         if len(self.config.torque_limits) != n_joints:
             raise ValueError(
                 f"torque_limits has {len(self.config.torque_limits)} entries: "
