@@ -202,3 +202,29 @@ def test_a_bad_config_is_refused_naming_file_table_and_key(
     assert line.startswith(f"takeapart assemble: error: {config}: "), line
     assert message in line
     assert not out.exists()
+
+
+def test_a_config_whose_assembly_keys_do_not_fit_the_skill_s_is_refused_naming_both(
+    learned: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``--config``'s [assembly] keys are valid over the defaults, but not with the skill's own
+    (``backoff_nu`` above the skill's ``slowdown_nu``): one line naming the config, the table, the values
+    and the skill (a ValueError traceback before)."""
+    import dataclasses
+
+    from takeapart.skill import load_skill
+
+    skill = load_skill(learned / "skill.json")
+    cautious = {"backoff_nu": 0.2, "slowdown_nu": 0.5, "slowdown_release_nu": 0.6}
+    path = tmp_path / "cautious.json"
+    save_skill(dataclasses.replace(skill, assembly_config=cautious), path)
+    config = tmp_path / "tuned.toml"
+    config.write_text("[assembly]\nbackoff_nu = 0.6\n")
+    out = tmp_path / "out"
+    line = one_line_error(capsys, "assemble", path, "--config", config, "--out", out)
+    assert line.startswith(
+        f"takeapart assemble: error: {config}: [assembly] backoff_nu = 0.6, slowdown_nu = 0.5: expected "
+        "0 < backoff_nu < slowdown_nu < 1"
+    ), line
+    assert line.endswith(f"with the skill's assembly_config {cautious} ({path})"), line
+    assert not out.exists()

@@ -948,7 +948,13 @@ def run_assembly_from_skill(
         raise InputError(f"{source}: the stored ILC correction does not match the skill's path")
     # the skill's safety limits and [assembly] keys (its task file's), unless the config gives its own
     limits = {k: float(skill.learning.get(k, getattr(TaskSection(), k))) for k in SAFETY_LIMITS}
-    exe = ExecutionConfig(**{**limits, **skill.assembly_config, **given.assembly})
+    try:
+        exe = ExecutionConfig(**{**limits, **skill.assembly_config, **given.assembly})
+    except ValueError as exc:  # keys valid over the defaults, not with the skill's (backoff_nu < slowdown_nu)
+        raise InputError(
+            f"{given.source}: [assembly] {exc}; with the skill's assembly_config "
+            f"{skill.assembly_config} ({source})"
+        ) from None
     factory = sim_factory(skill.scene, params, offset=offset, perturbations=perturb, seed=seed)
     bar = Progress(ilc_cycles + 1 + trials, "assemble", "run", enabled=progress)
 
