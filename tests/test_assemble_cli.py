@@ -35,6 +35,7 @@ def learned(tmp_path_factory: pytest.TempPathFactory) -> Path:
         (["--offset", "0,0,0,-12"], "--offset '0,0,0,-12': expected DX, DY, DZ within ±0.01 m"),
         (["--offset", "nan,0,0,0"], "--offset 'nan,0,0,0': expected four finite numbers DX,DY,DZ,RZ_DEG"),
         (["--offset", "0,0,0"], "--offset '0,0,0': expected four finite numbers DX,DY,DZ,RZ_DEG"),
+        (["--offset", "0,0,0,0_5"], "--offset '0,0,0,0_5': expected four finite numbers"),  # not 5°
         (["--perturb", "grasp=1"], "--perturb 'grasp=1': grasp = 1: expected at most 0.01 m"),
         (["--perturb", "casing=1"], "--perturb 'casing=1': casing = 1: expected at most 0.01 m"),
         (["--perturb", "casing_deg=11"], "--perturb 'casing_deg=11': casing_deg = 11: expected at most 10°"),

@@ -603,8 +603,8 @@ def parse_perturbations(items: list[str]) -> Perturbations:
 def parse_offset(text: str) -> tuple[float, float, float, float]:
     """``"DX,DY,DZ,RZ_DEG"`` (metres, degrees) → a tuple; InputError on anything else."""
     parts = text.split(",")
-    try:
-        values = tuple(float(p) for p in parts)
+    try:  # no underscore: float() takes "0_5" for 5, as Python code (as --perturb refuses it)
+        values = () if "_" in text else tuple(float(p) for p in parts)
     except ValueError:
         values = ()
     if len(values) != 4 or not all(math.isfinite(v) for v in values):
