@@ -655,6 +655,15 @@ def test_a_part_that_is_not_home_is_not_recognised(home_policy: AssemblyPolicy) 
     assert outcome == (False, "not probed: the assembled state has two ways, as any point of a corridor", 0.0)
 
 
+def test_a_part_whose_sensor_reads_no_number_is_not_probed(home_policy: AssemblyPolicy) -> None:
+    """Home, but the force sensor reads NaN (a broken cable): the probe cannot see its safety limits, so
+    it does not push, and the note says why (it said the probing exceeded the safety limits)."""
+    robot = _DeadSensorAfter(GEOMETRY)
+    robot.dead_from = 0.0
+    outcome = recognise_home(robot, home_policy, ExecutionConfig())
+    assert outcome == (False, "not probed: the measured wrench is no finite number", 0.0)
+
+
 class _ScriptedRobot:
     """A robot that is where its set point is and feels a wrench scripted in time: the executor's rules
     alone, without contact dynamics."""

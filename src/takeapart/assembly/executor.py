@@ -538,6 +538,7 @@ def recognise_home(robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig
     tolerance of the assembled pose learned, the explorer's probe runs where the part is (every way,
     the DOFs not searched held where they are); the part is home when the probes find exactly the
     directions the start state had when it was learned (each within the direction tolerance of one).
+    A wrench that is no finite number (a broken sensor) is not probed: the safety limits cannot be seen.
     A start with two ways, as every point of a corridor has (a mid-corridor start of the maze: the
     explorer knew it only by where it began), is not told by probing, and is not recognised. Not in
     the paper: its robot's assembly is checked by eye.
@@ -550,6 +551,8 @@ def recognise_home(robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig
     if len(policy.home) == 2:
         return False, "not probed: the assembled state has two ways, as any point of a corridor", 0.0
     st = robot.state()
+    if not (np.isfinite(st.force).all() and np.isfinite(st.torque).all()):  # the probe's limits unseen
+        return False, "not probed: the measured wrench is no finite number", 0.0
     dp, da = Pose.of(st.position, st.quaternion).distance(policy.goal)
     if dp > cfg.place_tolerance or da > cfg.place_tolerance_deg:
         note = (
