@@ -761,6 +761,30 @@ def test_a_slow_down_is_counted_once_while_noise_dithers_about_its_threshold() -
     assert len(chatter) > 10
 
 
+class _ScriptedTorque(_ScriptedRobot):
+    """The scripted robot feeling its scripted wrench as a torque about x (and no force)."""
+
+    def state(self):  # type: ignore[no-untyped-def]
+        st = super().state()
+        return dataclasses.replace(st, force=np.zeros(3), torque=self.force)
+
+
+def test_a_torque_deviation_slows_the_motion_down_as_a_force_does() -> None:
+    # The law counts a torque deviation through F_tol / M_tol (2 N / 0.15 N·m): 0.45 N·m for 0.5 s, 0.3
+    # past M_tol, weighs as 4 N past F_tol, and ν falls to 1 / (1 + 0.2 · 4) = 0.56: one slow-down, and
+    # the edge takes longer. No force is measured, so without the torque term nothing would slow it.
+    config = ExecutionConfig(recognise_home=False)
+    policy = _line_policy()
+    robot = _ScriptedTorque(lambda t: 0.45 if 0.5 <= t < 1.0 else 0.0)
+    robot.position = np.asarray(policy.start.position, dtype=float)
+    result = assemble(robot, policy, config)  # type: ignore[arg-type]
+    assert result.success, result.reason
+    assert result.peak_force == 0.0
+    assert [e.kind for e in result.events] == ["slowdown"]
+    nominal = policy.edges[0].reverse.tau + config.settle_time
+    assert result.duration > nominal + 0.15  # half a second at ν ≈ 0.56
+
+
 @pytest.mark.parametrize("monitor", [True, False])
 def test_a_wrench_that_is_no_number_stops_the_edge(monitor: bool) -> None:
     # A force sensor that reads NaN from 0.5 s on (a broken cable, on a real arm): NaN > limit is False,
