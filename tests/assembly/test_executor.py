@@ -851,6 +851,19 @@ def test_a_back_off_adds_its_time_to_the_edge_s_budget() -> None:
     assert budget < result.duration < budget + config.backoff_time
 
 
+def test_a_time_factor_below_1_is_refused() -> None:
+    # Below 1 the budget (time_factor × the recorded duration + the hold) is shorter than the edge at
+    # full speed: 0.99 timed out the nominal assembly of the line ("did not finish within 2.3 s").
+    for factor in (0.99, 0.5, 1e-9):
+        with pytest.raises(ValueError, match=rf"^time_factor = {factor}: expected at least 1 \(below, every"):
+            ExecutionConfig(time_factor=factor)
+    policy = _line_policy()
+    robot = _ScriptedRobot(lambda t: 0.0)
+    robot.position = np.asarray(policy.start.position, dtype=float)
+    result = assemble(robot, policy, ExecutionConfig(recognise_home=False, time_factor=1.0))  # type: ignore[arg-type]
+    assert result.success, result.reason  # at 1, an unslowed edge finishes
+
+
 def test_a_retry_holds_the_edge_s_end_for_the_whole_settle_time() -> None:
     # A push that rises below the limit while the robot holds the edge's end backs it off; the retry
     # reaches the end again and must hold it for settle_time, not what was left of it (0.14 s of 0.3).

@@ -89,7 +89,8 @@ class ExecutionConfig:
     settle_time: float = 0.3
     """[s] held at the end of each edge."""
     time_factor: float = 8.0
-    """An edge fails when it takes longer than this × its recorded duration (plus back-offs)."""
+    """An edge fails when it takes longer than this × its recorded duration (plus back-offs); from 1 (an
+    edge at full speed takes its recorded duration) to :data:`MAX_TIME_FACTOR`."""
     position_tolerance: float = 0.0015
     """[m] the assembly succeeded when the part ends this close to the assembled pose ..."""
     angle_tolerance_deg: float = 3.0
@@ -123,6 +124,11 @@ class ExecutionConfig:
                 raise ValueError(problem)
         if self.time_factor > MAX_TIME_FACTOR:
             raise ValueError(f"time_factor = {self.time_factor}: expected at most {MAX_TIME_FACTOR:g}")
+        if self.time_factor < 1.0:  # an edge takes its recorded duration at full speed
+            raise ValueError(
+                f"time_factor = {self.time_factor}: expected at least 1 (below, every edge times out, "
+                "even one never slowed down)"
+            )
         for name, least in _LEAST.items():  # below these the monitoring reads every contact as a jam
             if getattr(self, name) < least:
                 raise ValueError(f"{name} = {getattr(self, name)}: expected at least {least:g}")
