@@ -527,6 +527,28 @@ def test_run_experiment_refuses_bad_jobs(policy: AssemblyPolicy, jobs: object) -
         run_experiment(policy, lambda t: PointMassRobot(GEOMETRY), trials=1, ilc_cycles=0, jobs=jobs)  # type: ignore[arg-type]
 
 
+@pytest.mark.parametrize(
+    ("counts", "message"),
+    [
+        ({"trials": 1, "ilc_cycles": -1}, "ilc_cycles = -1: expected an integer >= 0"),  # an IndexError
+        ({"trials": 1, "ilc_cycles": 1.5}, "ilc_cycles = 1.5: expected an integer >= 0"),
+        ({"trials": -2, "ilc_cycles": 0}, "trials = -2: expected an integer >= 0"),  # ran as 0 trials
+        ({"trials": 2.0, "ilc_cycles": 0}, "trials = 2.0: expected an integer >= 0"),
+        ({"trials": True, "ilc_cycles": 0}, "trials = True: expected an integer >= 0"),
+    ],
+)
+def test_run_experiment_refuses_bad_counts(policy: AssemblyPolicy, counts: dict, message: str) -> None:  # type: ignore[type-arg]
+    made: list[int] = []
+
+    def factory(trial: int) -> PointMassRobot:
+        made.append(trial)
+        return PointMassRobot(GEOMETRY)
+
+    with pytest.raises(InputError, match=f"^{re.escape(message)}$"):
+        run_experiment(policy, factory, **counts)
+    assert made == []  # refused before any robot moved
+
+
 def test_policy_refuses_a_path_that_is_not_a_disassembly(
     learned: tuple[list[RecordedEdge], ExplorerConfig],
 ) -> None:

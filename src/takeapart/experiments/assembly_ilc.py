@@ -228,9 +228,14 @@ def run_experiment(
             With ``jobs > 1`` the factory is sent to the workers, so it must make trial i's robot from
             i alone (as :func:`sim_factory` does), not from a state it changes: then the results do not
             depend on ``jobs``.
+
+    Raises:
+        InputError: ``trials`` or ``ilc_cycles`` not an integer ≥ 0, or ``jobs`` not one ≥ 1 (before any
+            robot is made).
     """
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise InputError(f"jobs = {jobs!r}: expected an integer >= 1")
+    for name, value, least in (("trials", trials, 0), ("ilc_cycles", ilc_cycles, 0), ("jobs", jobs, 1)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < least:
+            raise InputError(f"{name} = {value!r}: expected an integer >= {least}")
     if ilc is not None and ilc_config is not None and ilc_config != ilc.config:
         ilc = ilc.with_config(ilc_config)  # the correction kept, learned on under the new settings
     cfg = ilc.config if ilc is not None else (ilc_config or ILCConfig())
