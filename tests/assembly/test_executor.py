@@ -144,18 +144,36 @@ def test_the_set_point_holds_once_an_edge_has_ended(policy: AssemblyPolicy, dire
     assert np.linalg.norm(tail[0] - np.asarray(last.goal_position)) < 5e-5
 
 
+def _at_the_disassembled_pose(
+    geometry: ConstraintGeometry, policy: AssemblyPolicy, seed: int = 0
+) -> PointMassRobot:
+    """The point mass in ``geometry`` with the part where assembly begins, at the disassembled pose."""
+    q = policy.start.quaternion
+    placed = dataclasses.replace(
+        geometry, start_position=policy.start.position, start_angle=2.0 * math.atan2(q[3], q[0])
+    )
+    robot = PointMassRobot(placed, seed=seed)
+    robot.reset()
+    return robot
+
+
 def _blocked_robot(policy: AssemblyPolicy) -> PointMassRobot:
     # The casing turned by 6°: its exit channel (±1.4°) is nowhere near where the skill expects it.
     # The part starts where assembly begins, at the disassembled pose, in free space above it.
-    q = policy.start.quaternion
-    blocked = dataclasses.replace(
-        shifted(GEOMETRY, drz_deg=6.0),
-        start_position=policy.start.position,
-        start_angle=2.0 * math.atan2(q[3], q[0]),
+    return _at_the_disassembled_pose(shifted(GEOMETRY, drz_deg=6.0), policy, seed=4)
+
+
+def test_an_assembly_refuses_a_part_that_is_not_at_the_disassembled_pose(policy: AssemblyPolicy) -> None:
+    """The first set point is the reverse DMP's start: with the part still assembled it stepped across
+    the whole path, 93 N into the casing (past the 40 N limit) before the back-off."""
+    robot = PointMassRobot(GEOMETRY)
+    message = (
+        r"^the part is \d+\.\d mm and 3\d\.\d° from the disassembled pose where the assembly begins "
+        r"\(place tolerance 10\.5 mm, 10°\): expected it there \(replay the disassembly first, or place"
     )
-    robot = PointMassRobot(blocked, seed=4)
-    robot.reset()
-    return robot
+    with pytest.raises(InputError, match=message):
+        assemble(robot, policy)
+    assert robot.state().time == 0.0  # refused before any command
 
 
 def test_the_reference_is_the_recorded_wrench_sign_flipped_at_the_same_phase(
@@ -632,23 +650,25 @@ def test_a_part_home_in_a_turned_casing_is_recognised_by_probing(home_policy: As
     """A casing turned 3° (as far as the point mass's narrow channel lets the part in): the part locks
     home against the turned end stop, 1.25° beyond the pose learned (the rest is the slot's play), so a
     pose check of 0.5° fails; probed there it allows what the assembled state allowed, and the assembly
-    succeeds. Without the probe (or without the directions) the pose check decides."""
+    succeeds. Without the probe (or without the directions) the pose check decides. (Every assembly
+    here starts at the disassembled pose: they began with the part home, slammed 93 N by the first set
+    point, until assemble refused that.)"""
     (only,) = home_policy.home  # the bayonet's start: only the turn towards the junction
     assert describe_direction(only, home_policy.search) == "+rz"
     turned = shifted(GEOMETRY, drz_deg=3.0)
     tight = ExecutionConfig(angle_tolerance_deg=0.5)
-    result = assemble(PointMassRobot(turned), home_policy, tight)
+    result = assemble(_at_the_disassembled_pose(turned, home_policy), home_policy, tight)
     assert result.goal_error[1] > 1.0
     assert result.success, result.reason
     assert result.recognised == "recognised home by probing: it allows +rz, as the assembled state"
     unchecked = dataclasses.replace(tight, recognise_home=False)
     for policy, config in ((home_policy, unchecked), (dataclasses.replace(home_policy, home=()), tight)):
-        judged = assemble(PointMassRobot(turned), policy, config)
+        judged = assemble(_at_the_disassembled_pose(turned, policy), policy, config)
         assert not judged.success
         assert judged.reason.startswith("ended ")
         assert judged.recognised == ""
         assert result.duration > judged.duration + 0.5  # the probing's time is counted
-    nominal = assemble(PointMassRobot(GEOMETRY), home_policy, tight)
+    nominal = assemble(_at_the_disassembled_pose(GEOMETRY, home_policy), home_policy, tight)
     assert nominal.success
     assert nominal.recognised == ""  # the pose check passed: nothing probed
 

@@ -605,10 +605,21 @@ def assemble(
 
     Raises:
         InputError: ``corrections`` not one per edge of the policy, or one whose offsets are not
-            finite ``(samples, 3)`` arrays on that edge's grid.
+            finite ``(samples, 3)`` arrays on that edge's grid; the part farther than the explorer's
+            place tolerance from the disassembled pose (the first set point, the reverse DMP's start,
+            would then step across the path and slam the part into the fixed one).
     """
     if corrections is not None:
         _check_corrections(policy, corrections)
+    st = robot.state()
+    dp, da = Pose.of(st.position, st.quaternion).distance(policy.start)
+    cfg = policy.explorer
+    if not (dp <= cfg.place_tolerance and da <= cfg.place_tolerance_deg):
+        raise InputError(
+            f"the part is {dp * 1e3:.1f} mm and {da:.1f}° from the disassembled pose where the assembly "
+            f"begins (place tolerance {cfg.place_tolerance * 1e3:g} mm, {cfg.place_tolerance_deg:g}°): "
+            "expected it there (replay the disassembly first, or place the part there)"
+        )
     return _execute(
         robot, policy, config or ExecutionConfig(), reverse=True, corrections=corrections, observer=observer
     )
