@@ -200,3 +200,17 @@ def test_a_skill_whose_start_is_not_the_scene_s_is_refused_before_any_replay() -
     assert ", 20.0 mm and 0." in message
     assert "the bulb scene (0.0, 0.0, 0.0) mm (learned in world 'pointmass'" in message
     assert message.endswith("on the simulated Panda (takeapart learn --world sim)")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"grasp": "0.001"}, "grasp = '0.001': expected a number"),  # was: must be real number, not str
+        ({"friction": 0.5}, "friction = 0.5: expected a list of 2 numbers"),  # was: cannot unpack
+        ({"friction": (0.3,)}, "friction = [0.3]: expected a list of 2 numbers"),
+        ({"push": None}, "push = None: expected a number"),
+    ],
+)
+def test_perturbations_of_the_wrong_type_are_refused_naming_the_field(kwargs: dict, message: str) -> None:  # type: ignore[type-arg]
+    with pytest.raises(ValueError, match=f"^{message.replace('[', '.').replace(']', '.')}$"):
+        Perturbations(**kwargs)

@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 from takeapart.assembly.executor import ExecutionConfig, ExecutionResult, Observer, assemble, disassemble
 from takeapart.assembly.ilc import EdgeCorrection, ForceILC, ILCConfig, bin_by_progress
 from takeapart.assembly.policy import AssemblyPolicy
+from takeapart.config import check_field_types
 from takeapart.control.robot import Placeable, Robot, RobotState, check_state
 from takeapart.errors import InputError
 from takeapart.geometry import MAX_PART_DISPLACEMENT, MAX_PART_TURN_DEG, Pose
@@ -529,6 +530,7 @@ class Perturbations:
     """[N] the strongest push (2.5 × the default safety limit)."""
 
     def __post_init__(self) -> None:
+        check_field_types(self)  # a string or a lone number for friction: ValueError naming it
         scenes = f"the scenes take displacements within {self.MAX_M * 1e3:g} mm and {self.MAX_DEG:g}°"
         limits = {
             "grasp": (self.MAX_M, " m", scenes),
