@@ -358,6 +358,10 @@ def test_ilc_update_refuses_bad_arguments_naming_them() -> None:
     ):
         with pytest.raises(InputError, match=f"{name}: "):
             ilc_update(**{**good, name: bad}, **settings)  # type: ignore[arg-type]
+    # a negative deadband amplified the small errors, a negative limit flipped the offset's sign
+    for name, bad in (("deadband_width", -0.5), ("limit", -1.0), ("gain", math.nan), ("limit", "1")):
+        with pytest.raises(InputError, match=rf"^{name} = {bad!r}: expected a finite number ≥ 0$"):
+            ilc_update(**good, **{**settings, name: bad})  # type: ignore[arg-type]
     assert np.isfinite(ilc_update(**good, **settings)).all()  # type: ignore[arg-type]
 
 

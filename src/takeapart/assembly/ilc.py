@@ -222,8 +222,16 @@ def ilc_update(
 
     Raises:
         InputError: an argument of another shape than these (``n`` the offset's), not finite, or a
-            stiffness not > 0; the message names it.
+            stiffness not > 0; ``gain``, ``deadband_width`` or ``limit`` not a finite number ≥ 0 (a
+            negative deadband amplified the small errors, a negative limit flipped the offset); the
+            message names it.
     """
+    from takeapart.errors import InputError
+
+    for name, value in (("gain", gain), ("deadband_width", deadband_width), ("limit", limit)):
+        number = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
+        if not (number and math.isfinite(value) and value >= 0.0):
+            raise InputError(f"{name} = {value!r}: expected a finite number ≥ 0")
     delta = _checked(offset, "offset", (-1, 3))
     n = delta.shape[0]
     error = _checked(error, "error", (n, 3))
