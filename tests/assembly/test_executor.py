@@ -539,6 +539,22 @@ def test_a_mean_profile_is_null_where_no_assembly_measured(policy: AssemblyPolic
     assert figure.axes
 
 
+def test_continuing_an_ilc_leaves_the_given_correction_as_it_was(policy: AssemblyPolicy) -> None:
+    """The cycles learn on a copy: the correction given (an earlier experiment's, or a skill's) kept its
+    offsets and its count of cycles; learned on in place, an earlier experiment's record changed."""
+    from takeapart.assembly.ilc import ForceILC
+
+    given = ForceILC.zeros(policy.path_length)
+    world = shifted(GEOMETRY, dx=0.0005)
+    factory = lambda trial: PointMassRobot(world, seed=10)  # noqa: E731
+    experiment = run_experiment(policy, factory, trials=0, ilc_cycles=1, ilc=given)
+    assert experiment.ilc is not given
+    assert experiment.ilc.cycles == 1
+    assert any(e.position.any() for e in experiment.ilc.edges)  # it learned
+    assert given.cycles == 0
+    assert not any(e.position.any() or e.rotation.any() for e in given.edges)
+
+
 @pytest.mark.parametrize("jobs", [0, -1, 1.5, True])
 def test_run_experiment_refuses_bad_jobs(policy: AssemblyPolicy, jobs: object) -> None:
     with pytest.raises(InputError, match=r"^jobs = .*: expected an integer >= 1$"):

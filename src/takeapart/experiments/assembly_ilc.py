@@ -221,7 +221,8 @@ def run_experiment(
         factory: makes the robot of each trial (0, 1, …) and of each ILC cycle c (−1 − c: the
             deterministic scene; see :data:`RobotFactory`).
         disturbance: acts on each trial's assembly (not on the ILC cycles, nor on the replays).
-        ilc: a correction learned before (from the skill file): the cycles continue from it.
+        ilc: a correction learned before (from the skill file): the cycles continue from a copy of
+            it (:attr:`AssemblyExperiment.ilc`), ``ilc`` itself left as it was.
         progress: called with a short label after every cycle and trial (trials in order).
         film: film trial 0's assembly (:attr:`TrialResult.film`; the factory's robots must be the
             simulated Panda). The pictures read the simulation only: the trial is the same.
@@ -242,7 +243,8 @@ def run_experiment(
     cfg = ilc.config if ilc is not None else (ilc_config or ILCConfig())
     if any(e.samples != cfg.samples for e in policy.edges):
         raise ValueError(f"policy grids have {policy.edges[0].samples} samples, the ILC {cfg.samples}")
-    learner = ilc if ilc is not None else ForceILC.zeros(policy.path_length, cfg)
+    # a copy: the cycles learn on it, and the caller's correction (an earlier experiment's) stays as it was
+    learner = ilc.with_config(cfg) if ilc is not None else ForceILC.zeros(policy.path_length, cfg)
     prior_cycles = learner.cycles
     exe = execution or ExecutionConfig()
     n = cfg.samples
