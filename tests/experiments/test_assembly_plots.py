@@ -95,3 +95,34 @@ def test_a_continued_ilc_does_not_call_its_cycle_0_before_ilc() -> None:
     stored = _table(_cycles_summary([1.30], prior=2))
     assert "no ILC" not in stored
     assert "RMS force error, the stored correction of 2 cycles  1.30 N" in stored
+
+
+def test_where_ilc_worked_the_solid_lines_lie_on_the_dotted_ones() -> None:
+    """``forces.png`` draws the recorded disassembly wrench (dotted) and the assemblies sign-flipped
+    (solid: after ILC; dashed: before), each wrench column in its own colour on its own axes: an
+    assembly that met the reference exactly lies on the dotted line. (The curves' data was not checked:
+    every summary here was flat zeros.)"""
+    u = [0.25, 0.75, 1.25, 1.75]
+    reference = [[1.0 + i + j for j in range(6)] for i in range(4)]  # what assembly should measure
+    recorded = [[-v for v in row] for row in reference]  # the disassembly wrench: minus it
+    before = [[2.0 * v for v in row] for row in reference]
+    summary = {
+        **_cycles_summary([1.0, 0.0], prior=0),
+        "path_progress": u,
+        "reference_wrench": reference,
+        "disassembly_force_mean": recorded,
+        "assembly_force_mean_before_ilc": before,
+        "assembly_force_mean_after_ilc": reference,
+    }
+    figure = plot_assembly_forces(summary)
+    for row, ax in enumerate(figure.axes[:2]):
+        lines = {}
+        for line in ax.get_lines():
+            if list(line.get_xdata()) == u:
+                lines.setdefault(line.get_linestyle(), []).append(list(line.get_ydata()))
+        for j in range(3):
+            k = 3 * row + j
+            assert lines[":"][j] == [r[k] for r in recorded]  # learned disassembly
+            assert lines["-"][j] == lines[":"][j]  # after ILC, sign-flipped: on it
+            assert lines["--"][j] == [-r[k] for r in before]
+            assert lines["-."][j] == [r[k] for r in recorded]  # the replays, as measured
