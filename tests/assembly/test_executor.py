@@ -948,6 +948,17 @@ def test_policy_refuses_a_phase_grid_of_fewer_than_two_samples_or_not_whole(
     assert assembly_policy(edges, config, samples=2).edges[0].samples == 2
 
 
+def test_policy_refuses_a_free_space_stretch_that_is_no_length_or_angle(
+    learned: tuple[list[RecordedEdge], ExplorerConfig],
+) -> None:
+    # negative or NaN, no grid point was within it: the approach stayed compliant, silently
+    edges, config = learned
+    for name, bad in (("free_length", -0.01), ("free_length", math.nan), ("free_angle_deg", -2.0)):
+        with pytest.raises(InputError, match=rf"^{name} = {bad!r}: expected a finite number ≥ 0$"):
+            assembly_policy(edges, config, **{name: bad})  # type: ignore[arg-type]
+    assert assembly_policy(edges, config, free_length=0.01, free_angle_deg=0).path_length == len(edges)
+
+
 def test_assemble_refuses_corrections_that_do_not_fit_the_policy(policy: AssemblyPolicy) -> None:
     """Checked before the robot moves: an empty list was an IndexError, a wrong shape a broadcast error."""
     n = policy.edges[0].samples

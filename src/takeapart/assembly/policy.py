@@ -20,6 +20,7 @@ the same grid the ILC learns on, so the 1 kHz loop only looks values up.
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -145,11 +146,17 @@ def assembly_policy(
 
     Raises:
         InputError: an empty path, a path that does not end at the target, or edges that do not chain;
-            ``samples`` not an integer from 2 to :data:`~takeapart.assembly.ilc.MAX_SAMPLES`.
+            ``samples`` not an integer from 2 to :data:`~takeapart.assembly.ilc.MAX_SAMPLES`;
+            ``free_length`` or ``free_angle_deg`` not a finite number ≥ 0.
     """
     whole = isinstance(samples, int | np.integer) and not isinstance(samples, bool)
     if not (whole and 2 <= samples <= MAX_SAMPLES):
         raise InputError(f"samples = {samples!r}: expected an integer from 2 to {MAX_SAMPLES}")
+    for name, value in (("free_length", free_length), ("free_angle_deg", free_angle_deg)):
+        # a negative or NaN one left the approach compliant, silently (no grid point passes the test)
+        number = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
+        if value is not None and not (number and math.isfinite(value) and value >= 0.0):
+            raise InputError(f"{name} = {value!r}: expected a finite number ≥ 0")
     if not path:
         raise InputError("assembly policy: the disassembly path is empty (was the skill ever learned?)")
     if path[-1].arrival_kind is not StateKind.TARGET:
