@@ -331,3 +331,18 @@ def test_grid_graph_round_trips_through_json_exactly() -> None:
 def test_generate_maze_refuses_a_bad_loop_count(loops: object) -> None:
     with pytest.raises(InputError, match=r"generate_maze: loops=.*, expected an integer >= 0"):
         generate_maze(3, 3, np.random.default_rng(0), loops=loops)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    ("rooms", "match"),
+    [
+        ((2.5, 3), r"rooms_rows=2\.5, expected an integer >= 1"),
+        ((3, True), r"rooms_cols=True, expected an integer >= 1"),
+        (("3", 3), r"rooms_rows='3', expected an integer >= 1"),
+        ((3, 100), r"rooms_cols=100, expected at most 99 \(a layout has at most 200 cells a side\)"),
+    ],
+)
+def test_generate_maze_refuses_a_bad_room_count(rooms: tuple[object, object], match: str) -> None:
+    with pytest.raises(InputError, match=rf"generate_maze: {match}"):
+        generate_maze(*rooms, np.random.default_rng(0))  # type: ignore[arg-type]
+    assert generate_maze(np.int64(2), 3, np.random.default_rng(0)).shape == (5, 7)  # type: ignore[arg-type]

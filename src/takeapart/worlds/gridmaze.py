@@ -343,6 +343,15 @@ def generate_maze(
     layout: a perfect maze (a spanning tree, by randomised depth-first search) with ``loops`` extra
     walls knocked out (each closes a cycle) and one exit on ``exit_side`` (north, east, south or west).
     """
+    for name, rooms in (("rooms_rows", rooms_rows), ("rooms_cols", rooms_cols)):
+        if isinstance(rooms, bool | np.bool_) or not isinstance(rooms, int | np.integer):
+            raise InputError(f"generate_maze: {name}={rooms!r}, expected an integer >= 1")
+        if 2 * rooms + 1 > MAX_SIDE:
+            raise InputError(
+                f"generate_maze: {name}={rooms}, expected at most {(MAX_SIDE - 1) // 2} "
+                f"(a layout has at most {MAX_SIDE} cells a side)"
+            )
+    rooms_rows, rooms_cols = int(rooms_rows), int(rooms_cols)
     if rooms_rows < 1 or rooms_cols < 1 or rooms_rows * rooms_cols < 2:
         raise InputError(f"generate_maze: {rooms_rows}×{rooms_cols} rooms, expected at least 2 rooms")
     if exit_side not in EXIT_SIDES:
