@@ -117,6 +117,16 @@ def test_summary_has_the_issue_keys_and_consistent_values() -> None:
         for key in ("actions_mean", "actions_std", "moves_mean", "moves_std", "greedy_optimal_fraction"):
             assert len(v[key]) == 6
         assert v["states_min"] <= v["states_mean"] <= v["states_max"]
+        # The values are those of the runs, episode by episode (std over runs, population form).
+        runs = result.methods[m]
+        for key, per_run in (("actions", runs.actions), ("moves", runs.moves)):
+            assert v[f"{key}_mean"] == pytest.approx([np.mean(per_run[:, e]) for e in range(6)])
+            assert v[f"{key}_std"] == pytest.approx([np.std(per_run[:, e], ddof=0) for e in range(6)])
+        assert v["greedy_optimal_fraction"] == pytest.approx(
+            [np.mean(runs.greedy_optimal[:, e]) for e in range(6)]
+        )
+        assert (v["states_min"], v["states_max"]) == (runs.states.min(), runs.states.max())
+        assert v["states_mean"] == pytest.approx(np.mean(runs.states))
     # A flat action is one cell move; a hierarchical one is a whole corridor.
     assert s["methods"]["sarsa"]["actions_mean"] == s["methods"]["sarsa"]["moves_mean"]
     assert s["methods"]["hrl"]["moves_mean"][0] >= s["methods"]["hrl"]["actions_mean"][0]
