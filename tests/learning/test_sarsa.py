@@ -80,3 +80,21 @@ def test_q_table_grows_with_zeros_and_round_trips() -> None:
 def test_q_table_refuses_bad_data(data: object) -> None:
     with pytest.raises(InputError, match="Q table"):
         QTable.from_dict(data)
+
+
+@pytest.mark.parametrize(
+    ("data", "match"),
+    [
+        (
+            {"values": [[1.0]], "intial": 5.0},
+            r"^Q table: unknown key 'intial', expected among values, initial$",
+        ),
+        ({"values": [], "initial": "5"}, r"^Q table: initial: '5', expected a finite number$"),
+        ({"values": [[0.5], 3]}, r"^Q table: values\[1\]: 3, expected a list of finite numbers$"),
+        ({"values": [[0.5, 1.0, True]]}, r"^Q table: values\[0\]\[2\]: True, expected a finite number$"),
+    ],
+)
+def test_q_table_names_the_bad_entry_and_refuses_unknown_keys(data: object, match: str) -> None:
+    # A misspelt 'initial' would silently give Q0 = 0 to every action a resumed learner adds.
+    with pytest.raises(InputError, match=match):
+        QTable.from_dict(data)

@@ -127,14 +127,18 @@ class QTable:
         """Rebuild a table from :meth:`to_dict` output; raise :class:`InputError` on anything else."""
         if not isinstance(data, dict) or not isinstance(data.get("values"), list):
             raise InputError("Q table: expected a mapping with a list 'values'")
+        for key in data:
+            if key not in ("values", "initial"):
+                raise InputError(f"Q table: unknown key {key!r}, expected among values, initial")
         initial = data.get("initial", 0.0)
         if not (is_real(initial) and math.isfinite(initial)):
-            raise InputError("Q table: 'initial' must be a finite number")
+            raise InputError(f"Q table: initial: {initial!r:.40}, expected a finite number")
         table = cls(initial)
         for i, row in enumerate(data["values"]):
-            if not isinstance(row, list) or not all(
-                is_real(v) and math.isfinite(v) for v in row
-            ):
-                raise InputError(f"Q table: values[{i}]: expected a list of finite numbers")
+            if not isinstance(row, list):
+                raise InputError(f"Q table: values[{i}]: {row!r:.40}, expected a list of finite numbers")
+            for j, v in enumerate(row):
+                if not (is_real(v) and math.isfinite(v)):
+                    raise InputError(f"Q table: values[{i}][{j}]: {v!r:.40}, expected a finite number")
             table._rows.append([float(v) for v in row])
         return table
