@@ -160,6 +160,14 @@ def test_bad_arguments_are_named(kwargs: dict[str, object], name: str) -> None:
         run_maze_experiment(paper_layout(), **kwargs)  # type: ignore[arg-type]
 
 
+def test_numpy_integers_are_taken_as_ints() -> None:
+    # A count from numpy (np.arange, a loaded array) is an integer: it gives the Python int's result
+    # (and a JSON-able summary), not "np.int64(4), expected an integer >= 1".
+    plain = summary_from_result(run_maze_experiment(paper_layout(), runs=3, episodes=2, seed=4))
+    result = run_maze_experiment(paper_layout(), runs=np.int64(3), episodes=np.int32(2), seed=np.uint64(4))
+    assert json.dumps(summary_from_result(result)) == json.dumps(plain)
+
+
 def hand_built(west_moves: int, east_moves: int) -> tuple[MazeGraph, QTable]:
     """Start 0 with two routes (west, east) to junction 1, whose north edge reaches target 2."""
 

@@ -776,6 +776,7 @@ def test_a_numpy_integer_is_taken_as_an_int() -> None:
     assert (config.max_actions, config.max_failures) == (5, 2)
     assert type(config.max_actions) is int  # JSON-ready
     assert type(config.max_failures) is int
+    assert len(learner(fork_world()).learn(np.int64(3))) == 3  # type: ignore[arg-type]
 
 
 def test_a_numpy_float_is_taken_as_a_float() -> None:

@@ -146,7 +146,7 @@ def check_experiment_arguments(layout: Layout, *, runs: int, episodes: int, seed
     """Raise :class:`InputError` (or :class:`LayoutError`) naming the first impossible argument of
     :func:`run_maze_experiment`, so that a command can check before it starts a progress bar."""
     for name, value, low in (("runs", runs, 1), ("episodes", episodes, 1), ("seed", seed, 0)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer) or value < low:
             raise InputError(f"{name}: {value!r}, expected an integer >= {low}")
     if start not in START_MODES:
         raise InputError(f"start: {start!r}, expected one of {', '.join(START_MODES)}")
@@ -165,7 +165,7 @@ def run_seeds(
     """
     check_experiment_arguments(layout, runs=runs, episodes=1, seed=seed, start=start)
     candidates = layout.start_cells
-    for child in np.random.SeedSequence(seed).spawn(runs):
+    for child in np.random.SeedSequence(int(seed)).spawn(int(runs)):
         start_seq, *method_seqs = child.spawn(1 + len(METHODS))
         if start == "S":
             assert layout.start is not None  # checked above
@@ -192,6 +192,7 @@ def run_maze_experiment(
     other runs and the same seed gives the same result. ``progress`` is called after every run.
     """
     check_experiment_arguments(layout, runs=runs, episodes=episodes, seed=seed, start=start)
+    runs, episodes, seed = int(runs), int(episodes), int(seed)  # a numpy integer as a Python one
     cfg = config if config is not None else LearningConfig()
 
     shape = (runs, episodes)

@@ -361,7 +361,7 @@ class HierarchicalLearner(Generic[P, D, E]):
         self, episodes: int, callback: Callable[[int, EpisodeStats], None] | None = None
     ) -> list[EpisodeStats]:
         """Run ``episodes`` episodes; call ``callback(index, stats)`` after each (index from 0)."""
-        if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 0:
+        if isinstance(episodes, bool) or not isinstance(episodes, int | np.integer) or episodes < 0:
             raise InputError(f"episodes: {episodes!r}, expected an integer >= 0")
         history = []
         for i in range(episodes):

@@ -356,7 +356,7 @@ def generate_maze(
         raise InputError(f"generate_maze: {rooms_rows}×{rooms_cols} rooms, expected at least 2 rooms")
     if exit_side not in EXIT_SIDES:
         raise InputError(f"generate_maze: exit_side {exit_side!r}, expected one of {', '.join(EXIT_SIDES)}")
-    if isinstance(loops, bool) or not isinstance(loops, int) or loops < 0:
+    if isinstance(loops, bool | np.bool_) or not isinstance(loops, int | np.integer) or loops < 0:
         raise InputError(f"generate_maze: loops={loops!r}, expected an integer >= 0")
     grid = np.full((2 * rooms_rows + 1, 2 * rooms_cols + 1), WALL)
     grid[1::2, 1::2] = CORRIDOR
