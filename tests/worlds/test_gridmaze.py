@@ -133,8 +133,8 @@ def test_crlf_and_trailing_newlines_are_accepted() -> None:
 def test_two_exits_are_allowed_and_the_nearest_counts() -> None:
     layout = parse_layout("E...E\n")
     assert layout.exits == ((0, 0), (0, 4))
-    assert layout.exit_distance[(0, 1)] == 1
-    assert layout.exit_distance[(0, 2)] == 2
+    # each cell counts the exit nearer to it, the second one too
+    assert [layout.exit_distance[(0, c)] for c in range(5)] == [0, 1, 2, 1, 0]
 
 
 @pytest.mark.parametrize("layout", layouts(), ids=lambda lay: lay.name)
