@@ -16,7 +16,7 @@ from takeapart.experiments.maze_learning import (
     run_maze_experiment,
     summary_from_result,
 )
-from takeapart.experiments.plots import plot_maze_learning_curves
+from takeapart.experiments.plots import KIND_COLOURS, plot_maze_learning_curves, plot_maze_states
 from takeapart.learning.graph import DisassemblyGraph
 from takeapart.learning.hierarchical import LearningConfig
 from takeapart.learning.protocol import StateKind
@@ -269,3 +269,54 @@ def test_start_cells_vary_across_runs_and_are_shared_by_both_methods(monkeypatch
     assert starts["sarsa"] == starts["hrl"] == list(result.start_cells)
     assert len(set(result.start_cells)) >= 4  # drawn per run, from about 30 corridor cells
     assert [g.states[0].place for g in result.example_graphs.values()] == [result.start_cells[0]] * 2
+
+
+def test_maze_picture_shows_run_0_s_states_by_kind_numbered_from_1() -> None:
+    # Fig. 3, top: each state of run 0 a cell coloured by its kind (start yellow, decision light blue,
+    # penalty grey, target green) and numbered in discovery order from 1, flat SARSA left, HRL right.
+    from matplotlib.colors import to_hex
+    from matplotlib.patches import Rectangle
+
+    result = run_maze_experiment(paper_layout(), runs=2, episodes=3, seed=5)
+    fig = plot_maze_states(result)
+    panels = [ax for ax in fig.axes if ax.get_images()]
+    assert len(panels) == 2
+    for ax, method in zip(panels, METHODS, strict=True):
+        graph = result.example_graphs[method]
+        cells = {
+            (round(p.get_y() + 0.5), round(p.get_x() + 0.5)): to_hex(p.get_facecolor())
+            for p in ax.patches
+            if isinstance(p, Rectangle)
+        }
+        labels = {(round(t.get_position()[1]), round(t.get_position()[0])): t.get_text() for t in ax.texts}
+        assert cells == {s.place: KIND_COLOURS[s.kind.value] for s in graph.states}, method
+        assert labels == {s.place: str(s.id + 1) for s in graph.states}, method
+        assert ax.get_title().endswith(f": {len(graph)} states")
+    start = result.start_cells[0]
+    assert fig.get_suptitle().endswith(f"run 0, start at row {start[0]}, column {start[1]}")
+    yellow, light_blue, grey, green = "#f7d93c", "#9fd3f5", "#a6a6a6", "#5cc45c"
+    assert {"start": yellow, "decision": light_blue, "penalty": grey, "target": green} == KIND_COLOURS
+
+
+def test_learning_curves_plot_the_mean_actions_and_the_greedy_optimal_fraction() -> None:
+    # Fig. 3, bottom: per method the mean high-level actions per episode (shaded ± std), and on the
+    # twin axis the fraction of runs whose greedy policy is a shortest path (not merely gets out).
+    # Two exits, 3 and 4 cells from S: a greedy route that gets out need not be a shortest one.
+    layout = parse_layout("E..S...E\n", "two exits")
+    result = run_maze_experiment(layout, runs=6, episodes=4, seed=0, start="S")
+    assert not np.array_equal(result.methods["hrl"].greedy_optimal, result.methods["hrl"].greedy_exits)
+    fig = plot_maze_learning_curves(result)
+    panels = [ax for ax in fig.axes if ax.get_ylabel() == "high-level actions to reach the exit"]
+    twins = [ax for ax in fig.axes if ax.get_ylabel().startswith("fraction of runs")]
+    assert len(panels) == len(twins) == 2
+    for ax, twin, method in zip(panels, twins, METHODS, strict=True):
+        runs = result.methods[method]
+        [mean] = ax.get_lines()
+        assert mean.get_ydata().tolist() == pytest.approx(runs.actions.mean(axis=0).tolist())
+        [band] = ax.collections
+        low, high = band.get_paths()[0].vertices[:, 1].min(), band.get_paths()[0].vertices[:, 1].max()
+        std = runs.actions.std(axis=0)
+        assert high == pytest.approx(float((runs.actions.mean(axis=0) + std).max()))
+        assert low == pytest.approx(float(np.maximum(runs.actions.mean(axis=0) - std, 0).min()))
+        [fraction] = twin.get_lines()
+        assert fraction.get_ydata().tolist() == pytest.approx(runs.greedy_optimal.mean(axis=0).tolist())
