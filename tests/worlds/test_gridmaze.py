@@ -228,6 +228,16 @@ def test_lower_levels_refuse_impossible_requests() -> None:
         CorridorFollower(layout, (1, 1))
     with pytest.raises(InputError, match="not a corridor cell"):
         CellStepper(layout, (0, 8))
+    # (True, 0) == (1, 0) and (4.0, 0) == (4, 0) as dict keys: without the check they became places
+    # that GRID_CODEC cannot read back; a list was a bare "unhashable type" TypeError.
+    expected = r"^paper: start .*, expected a \(row, column\) pair of integers$"
+    for bad in [(True, 0), (4.0, 0), (4,), "40", None]:
+        with pytest.raises(InputError, match=expected):
+            CorridorFollower(layout, bad)  # type: ignore[arg-type]
+    for cell in ([4, 0], np.array([4, 0]), (np.int64(4), np.int32(0))):
+        level = CellStepper(layout, cell)  # type: ignore[arg-type]
+        assert level.start == (4, 0)
+        assert all(type(v) is int for v in level.reset().place)
 
 
 @pytest.mark.parametrize("layout", layouts(), ids=lambda lay: lay.name)

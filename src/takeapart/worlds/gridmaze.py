@@ -406,6 +406,12 @@ class _GridLevel:
     """What both grid lower levels share: the part's cell, observations, replay and reversal."""
 
     def __init__(self, layout: Layout, start: Cell) -> None:
+        pair = tuple(start) if isinstance(start, list | tuple | np.ndarray) else ()
+        if len(pair) != 2 or not all(
+            isinstance(v, int | np.integer) and not isinstance(v, bool | np.bool_) for v in pair
+        ):
+            raise InputError(f"{layout.name}: start {start!r}, expected a (row, column) pair of integers")
+        start = (int(pair[0]), int(pair[1]))  # a list from a file, numpy integers: the place is a tuple
         if start not in layout.open_directions or start in layout.exits:
             raise InputError(f"{layout.name}: start {start} is not a corridor cell (nor may it be an exit)")
         self.layout = layout
