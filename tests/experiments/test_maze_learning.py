@@ -160,6 +160,12 @@ def test_bad_arguments_are_named(kwargs: dict[str, object], name: str) -> None:
         run_maze_experiment(paper_layout(), **kwargs)  # type: ignore[arg-type]
 
 
+def test_a_layout_that_is_not_a_layout_is_named() -> None:
+    # A path or the name 'paper' was an AttributeError ('str' object has no attribute 'start_cells').
+    with pytest.raises(InputError, match=r"^layout: 'paper' \(a str\), expected a Layout: load_layout"):
+        run_maze_experiment("paper", runs=1, episodes=1)  # type: ignore[arg-type]
+
+
 def test_numpy_integers_are_taken_as_ints() -> None:
     # A count from numpy (np.arange, a loaded array) is an integer: it gives the Python int's result
     # (and a JSON-able summary), not "np.int64(4), expected an integer >= 1".

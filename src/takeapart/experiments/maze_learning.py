@@ -145,6 +145,11 @@ def _lower_level(method: str, layout: Layout, start: Cell) -> CellStepper | Corr
 def check_experiment_arguments(layout: Layout, *, runs: int, episodes: int, seed: int, start: str) -> None:
     """Raise :class:`InputError` (or :class:`LayoutError`) naming the first impossible argument of
     :func:`run_maze_experiment`, so that a command can check before it starts a progress bar."""
+    if not isinstance(layout, Layout):
+        raise InputError(
+            f"layout: {layout!r:.60} (a {type(layout).__name__}), expected a Layout: "
+            "load_layout(path or 'paper'), parse_layout(text) or generate_maze(...)"
+        )
     for name, value, low in (("runs", runs, 1), ("episodes", episodes, 1), ("seed", seed, 0)):
         if isinstance(value, bool | np.bool_) or not isinstance(value, int | np.integer) or value < low:
             raise InputError(f"{name}: {value!r}, expected an integer >= {low}")
