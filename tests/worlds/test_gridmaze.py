@@ -358,6 +358,12 @@ def test_generate_maze_refuses_a_bad_room_count(rooms: tuple[object, object], ma
     assert generate_maze(np.int64(2), 3, np.random.default_rng(0)).shape == (5, 7)  # type: ignore[arg-type]
 
 
+def test_generate_maze_refuses_a_seed_for_its_generator() -> None:
+    # generate_maze(3, 3, 0) was "AttributeError: 'int' object has no attribute 'integers'"
+    with pytest.raises(InputError, match=r"^generate_maze: rng is a int; expected a numpy Generator"):
+        generate_maze(3, 3, 0)  # type: ignore[arg-type]
+
+
 def test_generate_maze_takes_a_numpy_loop_count_as_an_int() -> None:
     plain = generate_maze(3, 3, np.random.default_rng(0), loops=2)
     assert generate_maze(3, 3, np.random.default_rng(0), loops=np.int64(2)) == plain  # type: ignore[arg-type]

@@ -358,6 +358,11 @@ def generate_maze(
         raise InputError(f"generate_maze: exit_side {exit_side!r}, expected one of {', '.join(EXIT_SIDES)}")
     if isinstance(loops, bool | np.bool_) or not isinstance(loops, int | np.integer) or loops < 0:
         raise InputError(f"generate_maze: loops={loops!r}, expected an integer >= 0")
+    if not all(callable(getattr(rng, m, None)) for m in ("integers", "choice")):
+        raise InputError(
+            f"generate_maze: rng is a {type(rng).__name__}; expected a numpy Generator "
+            "(np.random.default_rng(seed))"
+        )
     grid = np.full((2 * rooms_rows + 1, 2 * rooms_cols + 1), WALL)
     grid[1::2, 1::2] = CORRIDOR
     seen = np.zeros((rooms_rows, rooms_cols), dtype=bool)
