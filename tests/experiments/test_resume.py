@@ -136,6 +136,18 @@ def test_a_maze_run_goes_on_from_its_own_start_cell(tmp_path: Path) -> None:
     )
     assert skill_bytes(rest.runs[0].skill) == skill_bytes(whole.runs[0].skill)
     assert _without_wall_time(rest) == _without_wall_time(whole)
+    # the skill's start cell is where the run goes on from (the task leaves it open): a bad one is
+    # refused naming the skill and the cell, not met as an IndexError or a ValueError of the scene
+    for cell, expected in (
+        ([2], "start_cell = [2]: expected a list of 2 integers"),
+        ("ab", "start_cell = 'ab': expected a list of 2 integers"),
+        ([1, 1], "start_cell = [1, 1]: expected a corridor cell"),
+    ):
+        edited = dataclasses.replace(skill, scene_params={**skill.scene_params, "start_cell": cell})
+        with pytest.raises(InputError, match=re.escape(f"s.json: entry 'scene_params': {expected}")):
+            learn_task(
+                task, runs=1, episodes=1, seed=7, world="pointmass", resume=edited, resume_source="s.json"
+            )
 
 
 def test_what_cannot_go_on_is_refused_by_name(noisy_runs: tuple[Any, Any]) -> None:

@@ -650,6 +650,12 @@ def check_resumable(task: Any, skill: Any, world: str, source: str) -> None:
             f"{source}: learned with other settings than {task.source} gives: {differences[0]}{more}; "
             "expected the task the skill was learned on"
         )
+    cell = skill.scene_params.get("start_cell")
+    if _has_start_cell(task.scene) and task.scene.start_cell is None and cell is not None:
+        try:  # the run goes on from the skill's start cell, in the task's scene (as build_robot builds it)
+            dataclasses.replace(task.scene, start_cell=cell)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"{source}: entry 'scene_params': {exc}") from None
     for name in ("run_seed", "seed"):
         value = skill.learning.get(name)
         if isinstance(value, bool) or not isinstance(value, int) or value < 0:
