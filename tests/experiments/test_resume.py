@@ -387,9 +387,22 @@ def test_ctrl_c_keeps_the_finished_roll_outs_only_when_asked(noisy_runs: tuple[A
         )
         with pytest.raises(KeyboardInterrupt):
             learn_task(task, runs=1, episodes=5, seed=5, world="pointmass", on_episode=ctrl_c_after_two)
+        # one run with more jobs (learn --runs 1 --jobs 2) goes in this process too, and keeps them
+        kept_too = learn_task(
+            task,
+            runs=1,
+            episodes=5,
+            seed=5,
+            jobs=2,
+            world="pointmass",
+            on_episode=ctrl_c_after_two,
+            keep_on_interrupt=True,
+        )
     run = kept.runs[0]
     assert (kept.episodes, run.interrupted_during) == (2, 3)
     assert skill_bytes(run.skill) == skill_bytes(part.runs[0].skill)
+    assert (kept_too.episodes, kept_too.runs[0].interrupted_during) == (2, 3)
+    assert skill_bytes(kept_too.runs[0].skill) == skill_bytes(run.skill)
     summary = summary_from_results(kept)
     assert summary.pop("interrupted_during") == 3
     assert _without_wall_time(part) == {k: v for k, v in summary.items() if k != "wall_time_s"}

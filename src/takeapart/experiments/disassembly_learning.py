@@ -685,9 +685,9 @@ def learn_task(
     one run (``runs`` 1) of its own seed (``seed`` must be the skill's experiment seed) from its start
     cell; refused unless :func:`check_resumable`. The results are those of the whole run.
 
-    ``keep_on_interrupt``: with one run in this process (``runs`` and ``jobs`` 1), Ctrl-C gives the
-    run as it stood after its last finished roll-out (:func:`learn_run`); otherwise, and in a process
-    pool, KeyboardInterrupt ends everything.
+    ``keep_on_interrupt``: with one run (``runs`` 1, which goes in this process whatever ``jobs``),
+    Ctrl-C gives the run as it stood after its last finished roll-out (:func:`learn_run`); otherwise,
+    in a process pool, KeyboardInterrupt ends everything.
 
     ``progress`` is called with each finished run (in order); ``on_episode`` after each roll-out of any
     run (with ``jobs > 1`` from a thread of this process, as the workers report them, in no set order).
@@ -707,6 +707,7 @@ def learn_task(
             f"a film of {task.name!r} is made on the simulated Panda only (world 'sim'), not {world!r}"
         )
     keep_on_interrupt = keep_on_interrupt and runs == 1
+    jobs = min(jobs, runs)  # a process per run at most: one run goes in this process, keeping its roll-outs
     if resume is not None:
         check_resumable(task, resume, world, resume_source)
         if runs != 1 or seed != resume.learning["seed"]:
