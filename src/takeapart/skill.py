@@ -208,9 +208,17 @@ def restore_random_stream(rng: np.random.Generator, data: Any, where: str = "ran
         raise InputError(
             f"{where}: expected state, inc, uinteger as strings of decimal digits and has_uint32 0 or 1"
         )
-    numbers = {k: int(data[k]) for k in ("state", "inc", "uinteger")}
-    if not all(0 <= v < 2**128 for v in numbers.values()) or numbers["inc"] % 2 == 0:
-        raise InputError(f"{where}: expected 128-bit numbers and an odd increment (a PCG64 state)")
+    # at most 39 digits (2**128 - 1) before int(), which refuses thousands of them with a ValueError;
+    # uinteger is the spare 32-bit half of a draw, which numpy refuses above with an OverflowError
+    numbers = {k: int(data[k]) if len(data[k]) <= 39 else 2**128 for k in ("state", "inc", "uinteger")}
+    if (
+        not all(0 <= v < 2**128 for v in numbers.values())
+        or numbers["uinteger"] >= 2**32
+        or numbers["inc"] % 2 == 0
+    ):
+        raise InputError(
+            f"{where}: expected 128-bit numbers, a 32-bit uinteger and an odd increment (a PCG64 state)"
+        )
     rng.bit_generator.state = {
         "bit_generator": "PCG64",
         "state": {"state": numbers["state"], "inc": numbers["inc"]},

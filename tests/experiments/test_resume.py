@@ -253,7 +253,15 @@ BAD_RUNS = [
     ),
     (
         lambda r: r["random_streams"]["learner"].update(inc="2"),
-        "learner: expected 128-bit numbers and an odd",
+        "learner: expected 128-bit numbers, a 32-bit uinteger and an odd",
+    ),
+    (  # numpy's OverflowError: "value too large to convert to uint32_t"
+        lambda r: r["random_streams"]["learner"].update(uinteger=str(2**32)),
+        "learner: expected 128-bit numbers, a 32-bit uinteger and an odd",
+    ),
+    (  # int()'s ValueError: "Exceeds the limit (4300 digits) for integer string conversion"
+        lambda r: r["random_streams"]["explorer"].update(inc="1" * 5001),
+        "explorer: expected 128-bit numbers, a 32-bit uinteger and an odd",
     ),
     (lambda r: r["random_streams"]["explorer"].update(state=5), "explorer: expected state, inc, uinteger as"),
     (lambda r: r["random_streams"].update(robot={"bit_generator": "MT19937"}), "robot: {'bit_generator': "),
