@@ -385,6 +385,13 @@ def test_entries_that_do_not_fit_together_are_refused(skill: Skill, tmp_path: Pa
         (state_direction([1e300, 0.0]), unit),  # its squared length overflowed (OverflowError)
         (state_place(["0", 0, 0, 1, 0, 0, 0]), not_pose),
         (state_place([0, 0, 0, True, 0, 0, 0]), not_pose),
+        # numpy reads true as 1.0: a goal 1 m up, silently
+        (
+            edge_set("dmp", "goal_position", "data", value=[True, 0.0, 0.0]),
+            r"dmp.goal_position: data\[0\] = true: expected numbers \(dtype float64\)",
+        ),
+        # the same DOFs in another order: every direction has the right length, but in other axes
+        (lambda body: body.update(search=["rz", "z"]), r"edge explored in z rz; expected rz z"),
     ]
     for edit, message in cases:
         path = _graph_edited(skill, tmp_path, edit)
