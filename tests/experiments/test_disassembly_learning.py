@@ -56,6 +56,22 @@ def test_summary_has_the_issue_keys(results) -> None:
         assert key in s
     assert len(s["actions_mean"]) == 3
     assert len(s["states"]) == 2
+    # and their values are the runs' (issue 5): mean and std over runs of each roll-out's actions
+    runs = results.runs
+    for e in range(3):
+        column = [r.actions[e] for r in runs]
+        mean = sum(column) / len(runs)
+        assert s["actions_mean"][e] == pytest.approx(mean)
+        assert s["actions_std"][e] == pytest.approx((sum((a - mean) ** 2 for a in column) / len(runs)) ** 0.5)
+    assert s["actions"] == [list(r.actions) for r in runs]
+    assert s["states"] == [sum(r.state_kinds.values()) for r in runs]
+    assert s["state_kinds"] == [r.state_kinds for r in runs]
+    assert s["success"] == [r.reached[-1] for r in runs]
+    assert s["greedy_path_length"] == [r.greedy_path_length for r in runs]
+    assert s["greedy_optimal_after"] == [r.greedy_optimal_after for r in runs]
+    assert s["peak_force_N"] == pytest.approx([r.peak_force for r in runs], abs=1e-4)
+    assert s["sim_time_s"] == pytest.approx([r.sim_time for r in runs], abs=1e-3)
+    assert (s["runs"], s["episodes"], s["seed"], s["task"]) == (2, 3, 4, results.task)
 
 
 def test_same_seed_same_result() -> None:
