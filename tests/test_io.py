@@ -316,3 +316,28 @@ def test_a_link_to_nowhere_or_a_name_too_long_is_refused_before_any_work(tmp_pat
         check_writable_file(tmp_path / ("a" * 300 + ".png"))
     check_writable_dir(tmp_path / ("é" * 120))  # 240 bytes: a long name the file system takes
     assert sorted(p.name for p in tmp_path.iterdir()) == ["loop1", "loop2"]  # nothing made
+
+
+def test_every_content_is_on_disk_before_its_rename_and_the_rename_after(tmp_path: Path, monkeypatch) -> None:
+    """Each staged file is flushed to disk (fsync) before it is renamed over its destination, and the
+    folder after the rename: without the first, a crash after the rename could leave an empty skill."""
+    import stat
+
+    import takeapart.io as io_module
+
+    events: list[str] = []
+    real_fsync, real_replace = os.fsync, os.replace
+
+    def fsync(fd: int) -> None:
+        mode = os.fstat(fd).st_mode
+        events.append("sync file" if stat.S_ISREG(mode) else "sync folder" if stat.S_ISDIR(mode) else "?")
+        real_fsync(fd)
+
+    def replace(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> None:
+        events.append("rename")
+        real_replace(src, dst)
+
+    monkeypatch.setattr(io_module.os, "fsync", fsync)
+    monkeypatch.setattr(io_module.os, "replace", replace)
+    write_files_atomic({tmp_path / "a.json": b"a", tmp_path / "b.json": b"b"})
+    assert events == ["sync file", "sync file", "rename", "sync folder", "rename", "sync folder"]
