@@ -22,6 +22,7 @@ from takeapart.assembly.ilc import EdgeCorrection, progress_grid
 from takeapart.assembly.policy import AssemblyPolicy, assembly_policy
 from takeapart.control.edges import RecordedEdge
 from takeapart.control.explorer import CompliantExplorer, ExplorerConfig, describe_direction
+from takeapart.control.robot import RobotState
 from takeapart.errors import InputError
 from takeapart.experiments.assembly_ilc import TRACE_PERIOD, run_experiment, summary_of
 from takeapart.experiments.assembly_plots import plot_assembly_forces, plot_exceptions
@@ -144,15 +145,28 @@ def test_the_set_point_holds_once_an_edge_has_ended(policy: AssemblyPolicy, dire
     assert np.linalg.norm(tail[0] - np.asarray(last.goal_position)) < 5e-5
 
 
+class _PeakRecorder(PointMassRobot):
+    """The point mass, keeping the largest contact force and torque of every step it was stepped."""
+
+    most_force = 0.0
+    most_torque = 0.0
+
+    def step(self) -> RobotState:
+        st = super().step()
+        self.most_force = max(self.most_force, float(np.linalg.norm(st.force)))
+        self.most_torque = max(self.most_torque, float(np.linalg.norm(st.torque)))
+        return st
+
+
 def _at_the_disassembled_pose(
     geometry: ConstraintGeometry, policy: AssemblyPolicy, seed: int = 0
-) -> PointMassRobot:
+) -> _PeakRecorder:
     """The point mass in ``geometry`` with the part where assembly begins, at the disassembled pose."""
     q = policy.start.quaternion
     placed = dataclasses.replace(
         geometry, start_position=policy.start.position, start_angle=2.0 * math.atan2(q[3], q[0])
     )
-    robot = PointMassRobot(placed, seed=seed)
+    robot = _PeakRecorder(placed, seed=seed)
     robot.reset()
     return robot
 
@@ -673,10 +687,14 @@ def test_a_part_home_in_a_turned_casing_is_recognised_by_probing(home_policy: As
     assert describe_direction(only, home_policy.search) == "+rz"
     turned = shifted(GEOMETRY, drz_deg=3.0)
     tight = ExecutionConfig(angle_tolerance_deg=0.5)
-    result = assemble(_at_the_disassembled_pose(turned, home_policy), home_policy, tight)
+    robot = _at_the_disassembled_pose(turned, home_policy)
+    result = assemble(robot, home_policy, tight)
     assert result.goal_error[1] > 1.0
     assert result.success, result.reason
     assert result.recognised == "recognised home by probing: it allows +rz, as the assembled state"
+    # The probing is part of the assembly: its wrench counts in the peaks, as its time in the duration
+    # (the probes' torque, 0.28 N·m, passes the motion's 0.21).
+    assert (result.peak_force, result.peak_torque) == (robot.most_force, robot.most_torque)
     unchecked = dataclasses.replace(tight, recognise_home=False)
     for policy, config in ((home_policy, unchecked), (dataclasses.replace(home_policy, home=()), tight)):
         judged = assemble(_at_the_disassembled_pose(turned, policy), policy, config)

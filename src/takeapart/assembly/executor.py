@@ -189,7 +189,9 @@ class ExecutionResult:
     events: tuple[Event, ...]
     traces: tuple[EdgeTrace, ...]
     peak_force: float
+    """[N] the largest contact force measured, the probing for home (``recognised``) included."""
     peak_torque: float
+    """[N·m] the largest contact torque, likewise."""
     duration: float
     """[s] of robot time."""
     final: Pose
@@ -517,7 +519,8 @@ def _execute(
     recognised = ""
     probing = 0.0
     if reason and reverse and config.recognise_home and policy.home:
-        home, note, probing = recognise_home(robot, policy, config)
+        home, note, probing, peaks = _probe_home(robot, policy, config)
+        run.peak_force, run.peak_torque = max(run.peak_force, peaks[0]), max(run.peak_torque, peaks[1])
         if home:
             reason, recognised = "", note
         else:
@@ -553,19 +556,29 @@ def recognise_home(robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig
         ``(home, note, seconds)``: the note says what was found (for the reason of a failure, or the
         record); the robot time the probing took (0 when it did not probe).
     """
+    home, note, seconds, _ = _probe_home(robot, policy, config)
+    return home, note, seconds
+
+
+def _probe_home(
+    robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig
+) -> tuple[bool, str, float, tuple[float, float]]:
+    """:func:`recognise_home`, and the largest contact force and torque its probes met (0 when it did not
+    probe), which belong to the assembly's peaks as its time does to the duration."""
     cfg = policy.explorer
+    none = (0.0, 0.0)
     if len(policy.home) == 2:
-        return False, "not probed: the assembled state has two ways, as any point of a corridor", 0.0
+        return False, "not probed: the assembled state has two ways, as any point of a corridor", 0.0, none
     st = robot.state()
     if not (np.isfinite(st.force).all() and np.isfinite(st.torque).all()):  # the probe's limits unseen
-        return False, "not probed: the measured wrench is no finite number", 0.0
+        return False, "not probed: the measured wrench is no finite number", 0.0, none
     dp, da = Pose.of(st.position, st.quaternion).distance(policy.goal)
     if dp > cfg.place_tolerance or da > cfg.place_tolerance_deg:
         note = (
             f"not probed: {dp * 1e3:.1f} mm and {da:.1f}° from the assembled state (place tolerance "
             f"{cfg.place_tolerance * 1e3:g} mm, {cfg.place_tolerance_deg:g}°)"
         )
-        return False, note, 0.0
+        return False, note, 0.0, none
     explorer = CompliantExplorer(
         robot,
         policy.search,
@@ -575,8 +588,9 @@ def recognise_home(robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig
         torque_limit=config.torque_limit,
     )
     found = explorer.probe_here()
+    peaks = (explorer.peak_force, explorer.peak_torque)
     if found is None:
-        return False, "probing there exceeded the safety limits", explorer.sim_time
+        return False, "probing there exceeded the safety limits", explorer.sim_time, peaks
 
     def names(directions: Sequence[tuple[float, ...]]) -> str:
         return ", ".join(describe_direction(d, policy.search) for d in directions) or "no way"
@@ -587,9 +601,9 @@ def recognise_home(robot: Robot, policy: AssemblyPolicy, config: ExecutionConfig
     )
     if match and len(found) == len(policy.home):
         note = f"recognised home by probing: it allows {names(found)}, as the assembled state"
-        return True, note, explorer.sim_time
+        return True, note, explorer.sim_time, peaks
     note = f"probing found {names(found)} where the assembled state allows {names(policy.home)}"
-    return False, note, explorer.sim_time
+    return False, note, explorer.sim_time, peaks
 
 
 def assemble(
