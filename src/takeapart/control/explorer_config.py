@@ -49,7 +49,8 @@ class ExplorerConfig:
     """δ_r [deg]: the rotational counterpart of δ."""
     probe_count: int = 8
     """M: directions probed at a state in a search of two or more DOFs (a 1-DOF search probes ±; one
-    of k ≥ 4 DOFs at least 2k: ± each axis of a random frame,
+    of 3 DOFs at least :data:`~takeapart.control.probing.MIN_PROBES_3D`, 14, so that every direction
+    lies within 42° of a probe; one of k ≥ 4 DOFs at least 2k: ± each axis of a random frame,
     :func:`~takeapart.control.probing.probe_directions`)."""
     probe_angle_deg: float = 45.0
     """A probe counts only if its displacement lies within this angle of the pulse direction."""
