@@ -24,7 +24,7 @@ from takeapart.control.edges import RecordedEdge
 from takeapart.control.explorer import CompliantExplorer, ExplorerConfig, describe_direction
 from takeapart.control.robot import RobotState
 from takeapart.errors import InputError
-from takeapart.experiments.assembly_ilc import TRACE_PERIOD, run_experiment, summary_of
+from takeapart.experiments.assembly_ilc import TRACE_PERIOD, rms_text, run_experiment, summary_of
 from takeapart.experiments.assembly_plots import plot_assembly_forces, plot_exceptions
 from takeapart.geometry import Pose
 from takeapart.learning.hierarchical import HierarchicalLearner, LearningConfig
@@ -525,6 +525,40 @@ def test_a_trial_whose_sensor_dies_is_reported_not_lost(policy: AssemblyPolicy) 
     assert summary["final_force_N"][1] is None
     assert [e["force_N"] for e in summary["events"][1] if e["kind"] == "giveup"] == [None]
     plot_exceptions({**json.loads(text), "force_limit_N": 40.0})  # the give-up drawn without a force
+
+
+class _DeadSensorPlaceable(_DeadSensorAfter):
+    """A robot whose sensor is dead from its first step, and that can be put at a pose (a person hands
+    the part over when the replay fails, as the simulated Panda is placed)."""
+
+    dead_from = 0.0
+
+    def place(self, tcp_pose: Pose) -> RobotState:
+        q = tcp_pose.quaternion
+        angle = 2.0 * math.atan2(q[3], q[0])
+        g = dataclasses.replace(self.geometry, start_position=tcp_pose.position, start_angle=angle)
+        self.geometry = g
+        return self.reset()
+
+
+def test_an_ilc_cycle_that_measured_nothing_is_null_not_a_failed_summary(policy: AssemblyPolicy) -> None:
+    """A sensor dead from the start: the replay stops, the part is placed, and the assembly measures no
+    phase bin. Its RMS error is no number: null in the summary (its NaN made summary.json fail to write,
+    after the whole experiment), '-' in the table, and numpy's 'mean of empty slice' warning not given."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no RuntimeWarning from the RMS of nothing
+        dead = lambda trial: _DeadSensorPlaceable(GEOMETRY)  # noqa: E731
+        experiment = run_experiment(policy, dead, trials=0, ilc_cycles=0)
+    assert experiment.ilc_coverage == (0.0,)
+    summary = summary_of(experiment)
+    json.dumps(summary, allow_nan=False)  # as io.json_bytes writes it
+    assert summary["ilc_rms_force_error_N"] == [None]
+    assert summary["ilc_rms_torque_error_Nm"] == [None]
+    assert rms_text(summary["ilc_rms_force_error_N"]) == "-"  # type: ignore[arg-type]
+    assert rms_text([0.524, None, 0.187], 3) == "0.524 → - → 0.187"
+    plot_assembly_forces(summary)
 
 
 def test_a_mean_profile_is_null_where_no_assembly_measured(policy: AssemblyPolicy) -> None:

@@ -161,7 +161,15 @@ def reference_profile(policy: AssemblyPolicy) -> FloatArray:
 
 
 def _rms(error: FloatArray) -> float:
-    return float(np.sqrt(np.nanmean(np.sum(error**2, axis=1))))
+    """RMS over the phase bins measured (NaN, without numpy's warning, when none was: a dead sensor)."""
+    squares = np.sum(error**2, axis=1)
+    return float(np.sqrt(np.nanmean(squares))) if np.isfinite(squares).any() else math.nan
+
+
+def rms_text(values: Sequence[float | None], digits: int = 2) -> str:
+    """A summary's RMS errors per cycle for a table: ``0.52 → 0.35``, ``-`` for a cycle that measured
+    nothing (null in ``summary.json``)."""
+    return " → ".join("-" if v is None else f"{v:.{digits}f}" for v in values)
 
 
 def take_apart(
@@ -468,8 +476,8 @@ def summary_of(experiment: AssemblyExperiment) -> dict[str, object]:
             for trial in trials[:TRACED_TRIALS]
         ],
         "ilc_cycles": len(experiment.ilc_rms_force_error) - 1,
-        "ilc_rms_force_error_N": [round(v, 5) for v in experiment.ilc_rms_force_error],
-        "ilc_rms_torque_error_Nm": [round(v, 6) for v in experiment.ilc_rms_torque_error],
+        "ilc_rms_force_error_N": [_measured(v, 5) for v in experiment.ilc_rms_force_error],
+        "ilc_rms_torque_error_Nm": [_measured(v, 6) for v in experiment.ilc_rms_torque_error],
         "ilc_cycle_success": [c.success for c in experiment.cycle_results],
         "ilc_cycle_reasons": [c.reason for c in experiment.cycle_results],
         "ilc_cycle_recognised_home": [c.recognised for c in experiment.cycle_results],
@@ -778,7 +786,7 @@ class AssemblyRun:
             ("slow-downs / back-offs (trials)", f"{sum(s['slowdowns'])} / {sum(s['backoffs'])}"),
             (f"back-offs, cycles 0 → {cycles}", " ".join(str(n) for n in s["ilc_cycle_backoffs"])),
             *_recognised_rows(s),
-            (rms_label, " → ".join(f"{v:.2f}" for v in rms) + " N"),
+            (rms_label, rms_text(rms) + " N"),
             *_end_rows(s),
             ("results", self.out),
             *(

@@ -48,6 +48,8 @@ class DemoResult:
 
     def table(self) -> str:
         """A short table for the terminal."""
+        from takeapart.experiments.assembly_ilc import rms_text
+
         s = self.summary
         peaks = [v for v in s["assembly"]["peak_force_N"] if v is not None]
         rows = [
@@ -56,7 +58,7 @@ class DemoResult:
             ("greedy disassembly", f"{s['learning']['greedy_path_length']} steps"),
             ("assemblies", f"{sum(s['assembly']['success'])} / {s['assembly']['trials']}"),
             ("peak force (assembly)", f"{max(peaks):.1f} N" if peaks else "-"),
-            ("ILC RMS force error", " → ".join(f"{v:.2f}" for v in s["assembly"]["ilc_rms_force_error_N"])),
+            ("ILC RMS force error", rms_text(s["assembly"]["ilc_rms_force_error_N"])),
             ("wall time", f"{s['wall_time_s']:.0f} s"),
             ("report", str(self.out / "index.html")),
         ]
@@ -334,6 +336,7 @@ def _motion_section(summary: dict[str, Any], motion: str, title: str) -> Section
 
 
 def _index_html(folder: Path, summary: dict[str, Any]) -> str:
+    from takeapart.experiments.assembly_ilc import rms_text
     from takeapart.experiments.disassembly_learning import film_pace
 
     a = summary["assembly"]
@@ -349,7 +352,7 @@ def _index_html(folder: Path, summary: dict[str, Any]) -> str:
             ("peak force, assembly [N]", " ".join(f"{v:.1f}" for v in a["peak_force_N"] if v is not None)),
             ("slow-downs per trial", " ".join(str(v) for v in a["slowdowns"])),
             ("back-offs per trial", " ".join(str(v) for v in a["backoffs"])),
-            ("ILC RMS force error [N]", " → ".join(f"{v:.3f}" for v in a["ilc_rms_force_error_N"])),
+            ("ILC RMS force error [N]", rms_text(a["ilc_rms_force_error_N"], 3)),
             (
                 "casing offset after learning",
                 "{:.1f} mm, {:.1f} mm, {:.1f} mm, {:.1f}°".format(
