@@ -42,7 +42,9 @@ def _mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
-def test_a_set_point_step_settles_within_1mm_and_half_a_degree(scene) -> None:  # type: ignore[no-untyped-def]
+def test_a_set_point_step_settles_to_a_micrometre_and_a_thousandth_of_a_degree(scene) -> None:  # type: ignore[no-untyped-def]
+    """The law is model-based, so in statics it is exact (2e-8 m and 4e-5° here): c(q, q̇) + g(q)
+    compensated 1 % short left 0.29 mm and 0.014°, which the former 1 mm and 0.5° bounds let pass."""
     robot = PandaRobot(scene)
     start = robot.reset(_free_pose(scene))
     assert robot.data.ncon == 0
@@ -51,9 +53,9 @@ def test_a_set_point_step_settles_within_1mm_and_half_a_degree(scene) -> None:  
     robot.command(ImpedanceCommand(position=goal_p, quaternion=goal_q, stiffness=STIFF))
     for _ in range(2500):
         state = robot.step()
-    assert np.linalg.norm(state.position - goal_p) < 0.001
-    assert np.linalg.norm(quaternion_error(goal_q, state.quaternion)) < math.radians(0.5)
-    assert np.linalg.norm(state.velocity) < 1e-3
+    assert np.linalg.norm(state.position - goal_p) < 1e-6
+    assert np.linalg.norm(quaternion_error(goal_q, state.quaternion)) < math.radians(0.001)
+    assert np.linalg.norm(state.velocity) < 1e-5
 
 
 def _apply_force_at_tcp(robot: PandaRobot, force: np.ndarray) -> None:
@@ -89,9 +91,10 @@ def test_a_known_force_displaces_by_f_over_k_along_a_compliant_axis(scene) -> No
     cmd = ImpedanceCommand(position=np.zeros(3), quaternion=np.array([1.0, 0, 0, 0]), stiffness=k)
     force = np.array([0.0, 6.0, 0.0])
     moved = _displacement_under(robot, cmd, force)
-    assert moved[1] == pytest.approx(6.0 / 300.0, rel=0.10)
-    assert abs(moved[0]) < 0.1 * moved[1]
-    assert abs(moved[2]) < 0.1 * moved[1]
+    # exact in statics (4e-7 here); c + g compensated 1 % short was off by 5e-4, and 0.19 mm along z
+    assert moved[1] == pytest.approx(6.0 / 300.0, rel=1e-4)
+    assert abs(moved[0]) < 1e-4 * moved[1]
+    assert abs(moved[2]) < 1e-4 * moved[1]
 
 
 def test_stiff_and_compliant_directions_follow_r_p(scene) -> None:  # type: ignore[no-untyped-def]
@@ -106,11 +109,12 @@ def test_stiff_and_compliant_directions_follow_r_p(scene) -> None:  # type: igno
     force = np.array([5.0, 0.0, 0.0])  # along world x: neither axis of R_p
     moved = _displacement_under(robot, cmd, force)
     expected = r_p @ np.diag(1.0 / k[:3]) @ r_p.T @ force
-    assert np.linalg.norm(moved - expected) < 0.10 * np.linalg.norm(expected)
+    # exact in statics (1e-6 here); c + g compensated 1 % short was off by 0.028
+    assert np.linalg.norm(moved - expected) < 1e-4 * np.linalg.norm(expected)
     along_compliant = moved @ r_p[:, 1]
     along_stiff = moved @ r_p[:, 0]
-    assert along_compliant == pytest.approx(force @ r_p[:, 1] / 400.0, rel=0.10)
-    assert along_stiff == pytest.approx(force @ r_p[:, 0] / 4000.0, rel=0.2)
+    assert along_compliant == pytest.approx(force @ r_p[:, 1] / 400.0, rel=1e-4)
+    assert along_stiff == pytest.approx(force @ r_p[:, 0] / 4000.0, rel=1e-4)
 
 
 def test_wrist_sensor_wrench_matches_contact_force_in_a_static_press() -> None:
