@@ -133,9 +133,31 @@ def test_wrist_sensor_wrench_matches_contact_force_in_a_static_press() -> None:
         state = robot.step()
     truth = robot.contact_wrench_truth()
     assert np.linalg.norm(truth[:3]) > 20.0  # a real press
-    assert np.linalg.norm(state.force - truth[:3]) < 0.05 * np.linalg.norm(truth[:3])
-    assert np.linalg.norm(state.torque - truth[3:]) < 0.05 * np.linalg.norm(truth[3:]) + 1e-3
     assert np.linalg.norm(truth[3:]) > 0.5
+    # equal to 2e-6 N and 3e-7 N·m here (the bounds were 5 %: 1.2 N and 0.07 N·m)
+    assert np.linalg.norm(state.force - truth[:3]) < 1e-4
+    assert np.linalg.norm(state.torque - truth[3:]) < 1e-5
+
+
+def test_the_wrist_sensor_reads_no_wrench_in_fast_free_motion() -> None:
+    """Newton–Euler of gripper and part, every term: a fast turn about a skew axis with a translation
+    (ω over 2 rad/s, the part free) reads 1e-14. Without ω × I ω it read 3e-4 N·m, without I α or
+    m (a − g) far more; the static press and the push (no fast turn) left ω × I ω untested."""
+    robot = PandaRobot(build_bulb_scene(BulbSceneParams(grasp_offset=(0.002, -0.001, 0.001))))
+    start = robot.reset(_free_pose(robot.scene))
+    turn = _mul(_rot(np.array([1.0, 0.5, 0.3]), 0.5), start.quaternion)
+    robot.command(
+        ImpedanceCommand(
+            position=start.position + np.array([0.03, 0.02, -0.02]),
+            quaternion=turn,
+            stiffness=np.array([3000.0, 3000.0, 3000.0, 100.0, 100.0, 100.0]),
+        )
+    )
+    states = [robot.step() for _ in range(800)]
+    assert robot.data.ncon == 0
+    assert max(np.linalg.norm(s.angular_velocity) for s in states) > 2.0
+    assert max(np.abs(s.force).max() for s in states) < 1e-9
+    assert max(np.abs(s.torque).max() for s in states) < 1e-9
 
 
 def test_the_same_seed_gives_the_same_trajectory_step_for_step(scene) -> None:  # type: ignore[no-untyped-def]
