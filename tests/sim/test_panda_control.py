@@ -9,11 +9,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from takeapart.control.impedance import quaternion_error
+from takeapart.control.impedance import PANDA_TORQUE_LIMITS, quaternion_error
 from takeapart.control.robot import ImpedanceCommand
 from takeapart.geometry import Pose
 from takeapart.worlds.sim.bulb_scene import BulbSceneParams, build_bulb_scene
-from takeapart.worlds.sim.panda import PandaRobot
+from takeapart.worlds.sim.maze_scene import build_maze_scene
+from takeapart.worlds.sim.panda import CONTACT_SOLIMP, CONTACT_SOLREF, GRIPPER_MASS, PandaRobot
 
 STIFF = np.array([2000.0, 2000.0, 2000.0, 60.0, 60.0, 60.0])
 
@@ -234,6 +235,48 @@ def test_a_push_reads_on_the_wrist_sensor_as_the_force_it_is_for_as_long_as_it_l
         robot.push(peak, delay=-1.0, duration=0.4)
     with pytest.raises(ValueError, match="expected three finite numbers"):
         robot.push([1.0, math.nan, 0.0], delay=0.0, duration=0.4)
+
+
+@pytest.mark.parametrize("build", [build_bulb_scene, build_maze_scene], ids=["bulb", "maze"])
+def test_the_panda_is_the_torque_controlled_arm_docs_simulation_md_describes(build) -> None:  # type: ignore[no-untyped-def]
+    """Seven motors at the Panda's torque limits, no hand, no gravcomp, 1 ms implicitfast with pyramidal
+    cones, a 0.7 kg gripper, and only the part meeting the fixed part, with the contact settings of
+    sim-notes. Nothing checked these: ±87 N·m on every joint, or elliptic cones, failed no test."""
+    m = build().model
+    assert (m.nu, m.nv, m.ntendon, m.neq, m.nkey) == (7, 7, 0, 0, 0)
+    assert mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "hand") == -1
+    for i, limit in enumerate(PANDA_TORQUE_LIMITS):
+        assert m.actuator_trntype[i] == mujoco.mjtTrn.mjTRN_JOINT
+        assert m.joint(int(m.actuator_trnid[i, 0])).name == f"joint{i + 1}"
+        assert m.actuator_gear[i, 0] == 1.0
+        assert m.actuator_gainprm[i, 0] == 1.0
+        assert m.actuator_biastype[i] == mujoco.mjtBias.mjBIAS_NONE
+        assert m.actuator_ctrllimited[i]
+        assert list(m.actuator_ctrlrange[i]) == [-limit, limit]
+        assert not m.actuator_forcelimited[i]
+    assert not m.body_gravcomp.any()
+    assert m.opt.timestep == 0.001
+    assert m.opt.integrator == mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    assert m.opt.cone == mujoco.mjtCone.mjCONE_PYRAMIDAL
+    gripper, part, fixed = (m.body(n).id for n in ("gripper", "part", "fixed"))
+    assert m.body_parentid[gripper] == m.body("link7").id
+    assert m.body_parentid[part] == gripper
+    assert m.body_jntnum[gripper] == m.body_jntnum[part] == 0  # rigidly grasped
+    assert m.body_mass[gripper] == pytest.approx(GRIPPER_MASS)
+    for g in range(m.ngeom):
+        body = int(m.geom_bodyid[g])
+        if body == part:
+            assert m.geom_contype[g]
+            assert not m.geom_conaffinity[g]
+        elif body == fixed and m.geom_conaffinity[g]:
+            assert not m.geom_contype[g]
+        else:  # the arm, the gripper, the stand, the floor, the fixed part's pictures
+            assert m.geom_contype[g] == m.geom_conaffinity[g] == 0, m.geom(g).name
+        if m.geom_contype[g] or m.geom_conaffinity[g]:
+            assert m.geom_condim[g] == 3
+            assert m.geom_margin[g] == 0.0
+            np.testing.assert_array_equal(m.geom_solref[g], CONTACT_SOLREF)
+            np.testing.assert_array_equal(m.geom_solimp[g], CONTACT_SOLIMP)
 
 
 def test_the_robot_model_is_read_without_importing_its_package() -> None:
