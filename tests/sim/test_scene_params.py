@@ -132,6 +132,11 @@ def test_the_casing_free_space_is_the_slot(params: BulbSceneParams) -> None:
     assert free(0.0, 0.7 * c)
     assert not free(0.0, 1.5 * c + 1e-4)
     assert not free(0.0, -(1.5 * c + 1e-4))
+    # and so is the exit channel's side play (a channel 2 mm wider on one side passed all of this)
+    mid = params.insert_depth / 2  # the pins in the channel, above the groove's ceiling
+    for side in (-1.0, 1.0):
+        assert free(lock + side * 0.7 * play, mid)
+        assert not free(lock + side * 1.5 * play, mid), f"no channel wall on side {side:+.0f}"
     # outside: under the ceiling away from the channel, and well past the groove's ends
     for theta in np.linspace(lo, hi, 15):
         if abs(theta - lock) > math.radians(15.0):
