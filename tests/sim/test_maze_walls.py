@@ -65,7 +65,11 @@ def test_a_20N_push_does_not_pass_a_wall_but_moves_along_a_corridor(maze: PandaR
     for d in closed:
         moved = _push(maze, d)
         along = moved @ np.array([d[1], -d[0], 0.0])
-        assert along < clearance + 0.0005, f"pushed {DIRECTION_NAMES[d]} through a wall: {along * 1e3:.2f} mm"
+        # the play is the clearance, settled to 1 µm here (the bound was clearance + 0.5 mm: a corridor
+        # 1 mm wider than 2 (pin_radius + clearance) passed it)
+        assert abs(along - clearance) < 2e-5, (
+            f"pushed {DIRECTION_NAMES[d]}: moved {along * 1e3:.3f} mm, clearance {clearance * 1e3:g} mm"
+        )
     for d in open_dirs:
         moved = _push(maze, d)
         along = moved @ np.array([d[1], -d[0], 0.0])
