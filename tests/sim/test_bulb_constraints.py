@@ -7,6 +7,8 @@ and tighter fits, other friction, one pin with a long exit channel).
 
 from __future__ import annotations
 
+import math
+
 import pytest
 from simscript import move, yaw_deg
 
@@ -65,9 +67,12 @@ def test_pulling_straight_out_from_the_start_is_blocked(bulb: tuple[BulbScenePar
     robot.reset()
     leg = move(robot, (0.0, 0.0), (0.010, 0.0), ramp=0.5, hold=0.5)
     z = leg.final.position[2]
-    assert z < p.clearance + 0.0003  # stopped by the groove's ceiling after its axial play
-    # the contact force rose to what the spring pulls: K_z × remaining error, pointing back down
-    assert leg.final.force[2] == pytest.approx(-1000.0 * (0.010 - z), rel=0.1)
+    # stopped by the groove's ceiling after its axial play, the clearance: to 0.04 µm with two or three
+    # pins, 17 µm with one (the bulb tilts in its bore); the bound was clearance + 0.3 mm
+    assert abs(z - p.clearance) < 5e-5
+    # the contact force rose to what the spring pulls: K_z × remaining error, pointing back down (to 1e-8
+    # with two or three pins, 1.3e-4 with one)
+    assert leg.final.force[2] == pytest.approx(-1000.0 * (0.010 - z), rel=1e-3)
 
 
 def test_turning_the_wrong_way_is_blocked(bulb: tuple[BulbSceneParams, PandaRobot]) -> None:
@@ -77,8 +82,11 @@ def test_turning_the_wrong_way_is_blocked(bulb: tuple[BulbSceneParams, PandaRobo
     leg = move(robot, (0.0, 0.0), (0.0, wrong), ramp=0.7, hold=1.0)
     yaw = yaw_deg(leg.final.quaternion)
     play = robot.scene.free_space.angular_play_deg
-    assert abs(yaw) < play + 1.0
-    assert abs(leg.final.torque[2]) > 0.5 * 20.0 * abs(wrong - yaw) * 3.14159 / 180  # the casing holds it
+    # at the start's end of the groove after its angular play (0.02–0.08° more here, the contact's
+    # sink-in under 10 N·m; the bound was play + 1°)
+    assert abs(yaw) == pytest.approx(play, abs=0.25)
+    # the casing holds what the spring twists: K_rz × remaining error (to 1e-5 here)
+    assert abs(leg.final.torque[2]) == pytest.approx(20.0 * math.radians(abs(wrong - yaw)), rel=1e-3)
 
 
 def test_turning_past_the_junction_stops_at_the_dead_end(bulb: tuple[BulbSceneParams, PandaRobot]) -> None:
@@ -89,5 +97,5 @@ def test_turning_past_the_junction_stops_at_the_dead_end(bulb: tuple[BulbScenePa
     leg = move(robot, (0.0, 0.0), (0.0, end + sign * 15.0), ramp=1.5, hold=1.5)
     yaw = yaw_deg(leg.final.quaternion)
     play = robot.scene.free_space.angular_play_deg
-    assert yaw == pytest.approx(end + sign * play, abs=1.0)
+    assert yaw == pytest.approx(end + sign * play, abs=0.25)  # 0.02–0.1° here (the bound was 1°)
     assert abs(leg.final.position[2]) < 0.001  # still in the groove: it did not slip up the channel
