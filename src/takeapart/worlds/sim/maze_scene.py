@@ -104,7 +104,7 @@ def build_maze_scene(params: MazeSceneParams | None = None) -> Scene:
 
     Returns:
         The scene; ``free_space`` is a :class:`MazeMap`; ``key_states`` has ``start``, ``target`` (2.5
-        cells out of the exit, half a cell beyond the ring wall) and one ``junction r,c`` /
+        cells out from the exit cell's centre, a whole cell beyond the ring wall) and one ``junction r,c`` /
         ``dead end r,c`` per key cell (object frame).
     """
     p = params if params is not None else MazeSceneParams()
@@ -169,7 +169,7 @@ def build_maze_scene(params: MazeSceneParams | None = None) -> Scene:
     key = {"start": pose_at(fmap.cell_center(start))}
     for exit_cell in layout.exits:
         dr, dc = _exit_out(layout, exit_cell)
-        out = fmap.cell_center(exit_cell) + 2.5 * s * np.array([dc, -dr, 0.0])  # half a cell past the ring
+        out = fmap.cell_center(exit_cell) + 2.5 * s * np.array([dc, -dr, 0.0])  # a cell past the ring
         key["target" if len(layout.exits) == 1 else f"target {exit_cell[0]},{exit_cell[1]}"] = pose_at(out)
     for cell, dirs in layout.open_directions.items():
         if cell in layout.exits or cell == start:
