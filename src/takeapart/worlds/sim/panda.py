@@ -116,9 +116,10 @@ def panda_spec() -> tuple[mujoco.MjSpec, mujoco.MjsBody]:
         the part as a child body (no joint) carrying the ``tcp`` site.
     """
     spec = mujoco.MjSpec.from_file(str(panda_xml()))
-    spec.delete(spec.body("hand"))
+    # the keyframe before the hand: MuJoCo 3.3 kept a key whose joints a deleted body took along
     for element in [*spec.actuators, *spec.tendons, *spec.equalities, *spec.keys]:
         spec.delete(element)
+    spec.delete(spec.body("hand"))
     for exclude in list(spec.excludes):
         spec.delete(exclude)
     spec.option.timestep = 0.001
