@@ -236,6 +236,8 @@ def test_switch_keeps_the_pose_continuous_and_retraces(dmp: CartesianDMP) -> Non
     np.testing.assert_array_equal(switched.position, state.position)
     np.testing.assert_array_equal(switched.quaternion, state.quaternion)
     np.testing.assert_array_equal(switched.z, -state.z)
+    assert np.linalg.norm(state.eta) / dmp.tau > 0.1  # turning as well (rad/s)
+    np.testing.assert_array_equal(switched.eta, -state.eta)  # the angular velocity reverses too
     assert switched.x * state.x == pytest.approx(math.exp(-dmp.alpha_x))
     before = switched.position.copy()
     rev.step(switched, dt)
@@ -252,6 +254,29 @@ def test_switch_keeps_the_pose_continuous_and_retraces(dmp: CartesianDMP) -> Non
     before = again.position.copy()
     dmp.step(again, dt)
     assert np.linalg.norm(again.position - before) < 0.1e-3
+
+
+def test_switch_to_a_dmp_of_another_duration_reverses_the_velocity_and_clamps_the_phase(
+    dmp: CartesianDMP,
+) -> None:
+    """z' = −z τ'/τ and η' = −η τ'/τ: the velocity ṗ = z/τ and ω = η/τ reverse whatever the two
+    durations (the tests above switch between DMPs of equal τ, where the ratio is 1); and a forward run
+    past τ (x < e^{−α_x}) switches to the other's start, x' = 1, not past it."""
+    slower = CartesianDMP.from_dict({**dmp.to_dict(), "tau": 2.5 * dmp.tau})
+    state = dmp.start_state()
+    for _ in range(1300):
+        dmp.step(state, 1e-3)
+    switched = dmp.switch_state(state, to=slower)
+    np.testing.assert_allclose(switched.z / slower.tau, -state.z / dmp.tau, rtol=1e-15)
+    np.testing.assert_allclose(switched.eta / slower.tau, -state.eta / dmp.tau, rtol=1e-15)
+    assert np.linalg.norm(state.eta) > 0.0
+    back = slower.switch_state(switched, to=dmp)
+    np.testing.assert_allclose(back.z, state.z, rtol=1e-15)
+    np.testing.assert_allclose(back.eta, state.eta, rtol=1e-15)
+    for _ in range(2500):  # on to 3.8 s, past τ = 3 s
+        dmp.step(state, 1e-3)
+    assert state.x < math.exp(-dmp.alpha_x)
+    assert dmp.switch_state(state, to=slower).x == 1.0
 
 
 def test_switch_refuses_another_phase(dmp: CartesianDMP) -> None:
