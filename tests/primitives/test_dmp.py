@@ -198,6 +198,19 @@ def test_phase_stopping_slows_on_tracking_error_and_keeps_the_path(dmp: Cartesia
     assert math.log(s5.x) == pytest.approx(math.log(s3.x) / 2.0, rel=1e-9)
 
 
+def test_phase_stopping_takes_the_measured_quaternion_in_either_sign(dmp: CartesianDMP) -> None:
+    """q̃ and −q̃ are the same orientation (a simulator or sensor may report either): the tracking error
+    is the shorter rotation, 0.2 rad here, not the 2π − 0.2 rad of the other hemisphere."""
+    measured = quat_mul(quat_exp([0.1, 0.0, 0.0]), dmp.start_quaternion)
+    a, b, nominal = dmp.start_state(), dmp.start_state(), dmp.start_state()
+    dmp.step(a, 1e-3, actual_quaternion=measured)
+    dmp.step(b, 1e-3, actual_quaternion=-measured)
+    dmp.step(nominal, 1e-3)
+    np.testing.assert_array_equal(a._buf, b._buf)
+    assert a.x == b.x
+    assert math.log(b.x) == pytest.approx(math.log(nominal.x) / (1.0 + 100.0 * 0.2**2), rel=1e-9)
+
+
 def test_step_refuses_bad_arguments(dmp: CartesianDMP) -> None:
     state = dmp.start_state()
     for dt, nu in ((0.0, 1.0), (-1e-3, 1.0), (1e-3, -0.1), (1e-3, float("nan"))):
