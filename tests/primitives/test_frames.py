@@ -183,6 +183,23 @@ def test_rotation_axis_within_2_degrees_flips_and_rests(seed: int) -> None:
     assert f.tangent == settled  # 2.5 s at rest with 0.1° of noise: no drift
 
 
+def test_rotation_filter_takes_measured_quaternions_in_either_sign() -> None:
+    """q and −q are the same orientation, and a measured stream may switch sign between samples: the axis
+    is that of the sign-continuous stream (the increments 2 log(q ∗ q̄_anchor) are hemisphere-flipped)."""
+    axis = np.array([0.2, -0.3, 0.9]) / np.linalg.norm([0.2, -0.3, 0.9])
+    q = _rotation_path(np.arange(2000) * math.radians(20.0) * DT, axis, 7)
+    signs = np.where(np.random.default_rng(8).random(len(q)) < 0.3, -1.0, 1.0)
+    steady, flipped = RotationDirectionFilter(DT), RotationDirectionFilter(DT)
+    for k in range(len(q)):
+        a, b = steady.update(q[k]), flipped.update(signs[k] * q[k])
+        if a is None:
+            assert b is None
+        else:
+            assert b is not None
+            np.testing.assert_allclose(b, a, atol=1e-12)
+    assert _angle_deg(flipped.tangent, axis) < 2.0
+
+
 def test_frame_of_huge_and_infinite_tangents() -> None:
     """Finite components whose squares overflow give the frame of their direction; infinite ones are
     refused by name (fsum raised OverflowError and ValueError)."""
