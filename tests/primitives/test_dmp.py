@@ -292,6 +292,32 @@ def test_switch_to_a_dmp_of_another_duration_reverses_the_velocity_and_clamps_th
     assert dmp.switch_state(state, to=slower).x == 1.0
 
 
+def test_switch_to_a_dmp_of_the_other_quaternion_sign_turns_the_short_way(trajectory: tuple) -> None:
+    """A reverse DMP fitted to the reversed samples of a recording whose quaternions change sign (q and
+    −q are one orientation) has its quaternions in the other hemisphere. Switched to, the state took the
+    forward's sign, and the reverse's goal term, which takes no hemisphere choice, turned the remaining
+    45° the long way round, 315°, passing 180° from where it was."""
+    t, p, q = trajectory
+    forward = CartesianDMP.fit(t, p, q)
+    same = CartesianDMP.fit(t, p[::-1], q[::-1])
+    other = CartesianDMP.fit(t, p[::-1], -q[::-1])
+    assert float(same.goal_quaternion @ other.goal_quaternion) < 0.0
+    turned = []
+    for rev in (same, other):
+        state = forward.start_state()
+        for _ in range(1500):
+            forward.step(state, 1e-3)
+        switched = forward.switch_state(state, to=rev)
+        assert np.linalg.norm(rotation_error(switched.quaternion, state.quaternion)) < 1e-15  # same pose
+        worst = 0.0
+        for _ in range(1500):
+            rev.step(switched, 1e-3)
+            worst = max(worst, float(np.linalg.norm(rotation_error(switched.quaternion, state.quaternion))))
+        turned.append(math.degrees(worst))
+    assert turned[0] == pytest.approx(45.0, abs=0.5)  # back to the start orientation, 45° away
+    assert turned[1] == pytest.approx(turned[0], abs=0.1)
+
+
 def test_switch_refuses_another_phase(dmp: CartesianDMP) -> None:
     d = dmp.to_dict()
     d["alpha_x"] = 3.0

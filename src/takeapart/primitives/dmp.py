@@ -732,6 +732,11 @@ class CartesianDMP:
         commanded pose is continuous), and ``z' = −z τ'/τ``, ``η' = −η τ'/τ`` (the velocity reverses; with
         equal durations ``z_r = −z_f``). Returns a new state; ``state`` is left as it was.
 
+        The quaternion is taken as ``−q`` (the same orientation) if ``q`` lies in the other hemisphere from
+        ``to``'s goal: the goal term takes no hemisphere choice, so from ``q`` it would turn the long way
+        round (``to`` fitted to samples of the other sign, as a recording with a sign flip gives a reverse
+        fit on its reversed samples).
+
         Raises:
             PrimitiveInputError: the two DMPs have different ``α_x`` (no common phase map).
         """
@@ -740,10 +745,13 @@ class CartesianDMP:
                 f"to: alpha_x {to.alpha_x!r} differs from this DMP's {self.alpha_x!r}; no phase map"
             )
         ratio = -to.tau / self.tau
+        q = state.quaternion.copy()
+        if float(q @ to.goal_quaternion) < 0.0:
+            q = -q
         return DMPState(
             x=min(1.0, math.exp(-self.alpha_x) / state.x),
             position=state.position.copy(),
-            quaternion=state.quaternion.copy(),
+            quaternion=q,
             z=state.z * ratio,
             eta=state.eta * ratio,
             time=state.time,
