@@ -230,6 +230,18 @@ def test_filter_step_of_increments_whose_squares_overflow() -> None:
     assert tangent == (1.0, 0.0, 0.0)
 
 
+def test_an_initial_tangent_of_any_finite_non_zero_length_is_normalised() -> None:
+    """The squares of (1e200, 0, 0) overflowed: its norm was inf and the tangent (0, 0, 0), no unit
+    vector, whose frame() then raised; those of (1e-170, 0, 0) underflowed to a norm of 0, refused as zero."""
+    for cls in (DirectionFilter, RotationDirectionFilter):
+        for scale in (1e200, 1e-170, 1.0):
+            f = cls(DT, initial_tangent=(0.0, -3.0 * scale, 4.0 * scale))
+            assert f.tangent == pytest.approx((0.0, -0.6, 0.8), rel=1e-15)
+            np.testing.assert_allclose(f.frame()[:, 0], [0.0, -0.6, 0.8], rtol=1e-15)
+        with pytest.raises(PrimitiveInputError, match="initial_tangent: expected a non-zero vector"):
+            cls(DT, initial_tangent=(0.0, 0.0, 0.0))
+
+
 def test_rotation_filter_refuses_a_non_unit_quaternion() -> None:
     from takeapart.primitives import frames, quaternion
 

@@ -271,7 +271,7 @@ class _AnchoredFilter:
         """The current unit tangent (a 3-tuple), ``None`` until the first motion."""
         if initial_tangent is not None:
             tx, ty, tz = _as_vec3(initial_tangent, "initial_tangent")
-            n = math.sqrt(tx * tx + ty * ty + tz * tz)
+            n = math.hypot(tx, ty, tz)  # not √(Σ squares): (1e200, 0, 0) overflowed to a tangent of (0, 0, 0)
             if n == 0.0:
                 raise PrimitiveInputError("initial_tangent: expected a non-zero vector")
             self.tangent = (tx / n, ty / n, tz / n)
