@@ -377,19 +377,25 @@ def test_an_edge_of_more_bends_than_max_bends_fails_and_returns() -> None:
             assert ex.same_place(ex._place(), start.place)
 
 
-def test_an_edges_dmp_reproduces_its_path_through_a_bend() -> None:
-    """The primitive is the path, not only its end: rolled out, the DMP of an edge that turns a corner
-    stays within a millimetre of every recorded sample (the chord from its start to its end is 10 mm and
-    more away from the path: a DMP that had learned no shape would cut the corner through the wall)."""
+def _edge_through_a_bend(cfg: ExplorerConfig) -> tuple[PointMassRobot, CompliantExplorer, RecordedEdge]:
+    """The edge from a T-junction west, round the bend up to the exit, explored on the point mass."""
     layout = ["#E###", "#...#", "##.##"]
     robot = PointMassRobot(grid_maze(layout, start_cell=(2, 2), corridor=0.003))
-    cfg = dataclasses.replace(MAZE_CONFIG, keep_samples=True)
     ex = CompliantExplorer(robot, ("x", "y"), cfg, np.random.default_rng(0))
     start = ex.reset()
     junction = ex.explore(start.place, start.directions[0]).arrival
     west = next(d for d in junction.directions if _dominant(d, ex.search) == "-x")
     edge = ex.explore(junction.place, west).edge
+    assert edge is not None
     assert edge.bends == 1
+    return robot, ex, edge
+
+
+def test_an_edges_dmp_reproduces_its_path_through_a_bend() -> None:
+    """The primitive is the path, not only its end: rolled out, the DMP of an edge that turns a corner
+    stays within a millimetre of every recorded sample (the chord from its start to its end is 10 mm and
+    more away from the path: a DMP that had learned no shape would cut the corner through the wall)."""
+    robot, _, edge = _edge_through_a_bend(dataclasses.replace(MAZE_CONFIG, keep_samples=True))
     assert edge.samples is not None
     recorded = edge.samples.positions
     roll = edge.dmp.rollout(robot.dt)
@@ -407,14 +413,7 @@ def test_an_edge_is_replayed_stiff_along_its_motion_both_ways() -> None:
     reverse DMP, whose phase is mapped onto the forward one to read the tangent signals. Read at the
     reverse DMP's own phase, the way back through the bend was stiff across the corridor on its first leg
     (the tangent of the other leg): 13 % of its steps stiff along the motion, against 86 %."""
-    layout = ["#E###", "#...#", "##.##"]
-    robot = PointMassRobot(grid_maze(layout, start_cell=(2, 2), corridor=0.003))
-    ex = CompliantExplorer(robot, ("x", "y"), MAZE_CONFIG, np.random.default_rng(0))
-    start = ex.reset()
-    junction = ex.explore(start.place, start.directions[0]).arrival
-    west = next(d for d in junction.directions if _dominant(d, ex.search) == "-x")
-    edge = ex.explore(junction.place, west).edge
-    assert edge.bends == 1
+    _, ex, edge = _edge_through_a_bend(MAZE_CONFIG)
     for plan in ex._plans_of(edge):
         velocity = np.gradient(plan.positions, axis=0)
         speed = np.linalg.norm(velocity, axis=1)
@@ -508,7 +507,7 @@ def test_a_short_dead_end_at_a_bend_is_still_a_way() -> None:
 
 
 def test_a_search_given_as_one_string_is_refused_naming_it() -> None:
-    """"rz" was read as the DOFs r and z ("search = ['r', 'z']: expected distinct DOFs ..."), and "xy"
+    """ "rz" was read as the DOFs r and z ("search = ['r', 'z']: expected distinct DOFs ..."), and "xy"
     as x and y without a word; a skill file's edge refuses a string search too."""
     for search in ("rz", "xy"):
         with pytest.raises(InputError, match=rf"^search = '{search}': expected a sequence of DOF names"):
