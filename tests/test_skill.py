@@ -104,3 +104,29 @@ def test_a_skill_is_a_snapshot_with_the_tasks_safety_limits() -> None:
     learner.learn(2)
     assert [list(learner.q.row(s.id)) for s in learner.graph.states] != values_before  # it did learn on
     assert skill_bytes(skill) == before
+
+
+def test_arrays_of_other_dtypes_are_saved_as_a_skill_file_reads_them(learned, tmp_path) -> None:
+    """Arrays a caller adds (``skill_from_learner(extra=...)``) of float32, int32 or uint8 are written as
+    float64 and int64, their values kept, so the file loads (it was written as float32 and refused on
+    load); one with no such form (complex) is refused before anything is written."""
+    import dataclasses
+
+    from takeapart.errors import InputError
+
+    skill, _, _ = learned
+    extra = {
+        "f32": np.array([0.1, -2.5], dtype=np.float32),
+        "i32": np.array([[1, -2], [3, 4]], dtype=np.int32),
+        "u8": np.array([255], dtype=np.uint8),
+    }
+    widened = dataclasses.replace(skill, learning={**skill.learning, **extra})
+    again = load_skill(save_skill(widened, tmp_path / "skill.json"))
+    for name, value in extra.items():
+        got = again.learning[name]
+        assert got.dtype == (np.float64 if value.dtype.kind == "f" else np.int64), name
+        np.testing.assert_array_equal(got, value.astype(got.dtype))
+    bad = dataclasses.replace(skill, learning={**skill.learning, "c": np.array([1j])})
+    with pytest.raises(InputError, match=r"an array of dtype complex128 \[1\]: a skill file keeps"):
+        save_skill(bad, tmp_path / "bad.json")
+    assert not (tmp_path / "bad.json").exists()

@@ -63,7 +63,8 @@ SkillGraph = DisassemblyGraph[Pose, Direction, RecordedEdge]
 
 def _encode_arrays(obj: Any) -> Any:
     if isinstance(obj, np.ndarray):
-        return {"__ndarray__": list(obj.shape), "dtype": str(obj.dtype), "data": obj.ravel().tolist()}
+        arr = _readable_array(obj)
+        return {"__ndarray__": list(arr.shape), "dtype": str(arr.dtype), "data": arr.ravel().tolist()}
     if isinstance(obj, Mapping):
         return {str(k): _encode_arrays(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
@@ -71,6 +72,23 @@ def _encode_arrays(obj: Any) -> Any:
     if isinstance(obj, np.generic):
         return obj.item()
     return obj
+
+
+def _readable_array(a: np.ndarray) -> np.ndarray:
+    """``a`` as one of the dtypes a skill file reads back (:data:`_DTYPES`): other floats widened to
+    float64 and integers to int64, their values kept exactly (a float32 array was saved as such, and the
+    file then refused on load); InputError for an array that has no such form."""
+    kind = a.dtype.kind
+    if kind == "b" or a.dtype in (np.float64, np.int64):
+        return a
+    if kind == "f" and a.dtype.itemsize <= 8:  # float16, float32 (a longdouble would lose digits)
+        return a.astype(np.float64)
+    if kind in "iu" and (a.size == 0 or int(a.max()) <= np.iinfo(np.int64).max):
+        return a.astype(np.int64)
+    raise InputError(
+        f"an array of dtype {a.dtype} {list(a.shape)}: a skill file keeps arrays of real numbers, "
+        f"integers within int64 or booleans ({', '.join(_DTYPES)})"
+    )
 
 
 def scene_file_digests(params: Any) -> dict[str, str]:
