@@ -719,6 +719,10 @@ def test_config_refuses_impossible_values() -> None:
         ExplorerConfig(probe_duration=1e9)
     with pytest.raises(ValueError, match=r"edge_time_limit = 10000000\.0: expected at most 3600"):
         ExplorerConfig(edge_time_limit=1e7)
+    for name in ("retrace_length", "retrace_tolerance", "line_length", "confirm_distance"):  # counted in δ
+        with pytest.raises(ValueError, match=rf"^{name} = 1e\+300: expected at most 100 \(a length in δ"):
+            ExplorerConfig(**{name: 1e300})
+        assert getattr(ExplorerConfig(**{name: 100.0}), name) == 100.0
     # a pulse shorter than the stall check's delay is no error: it ends before the check (the default
     # probe_min_duration of 0.1 s must not refuse a task that only shortens the pulses)
     assert ExplorerConfig(probe_duration=0.08).probe_duration == 0.08

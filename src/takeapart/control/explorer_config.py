@@ -13,6 +13,7 @@ from takeapart.config import check_field_types
 from takeapart.control.edges import MAX_EDGE_TIME
 
 __all__ = [
+    "MAX_DELTAS",
     "MAX_FILTER_GAIN",
     "MAX_LENGTH",
     "MAX_PROBES",
@@ -242,6 +243,12 @@ class ExplorerConfig:
                         f"{name} = {getattr(self, name)}: expected at most {most:g} {unit} (the explorer's "
                         "distances are fractions of an opening)"
                     )
+        for name in _DELTA_LENGTHS:
+            if getattr(self, name) > MAX_DELTAS:
+                raise ValueError(
+                    f"{name} = {getattr(self, name)}: expected at most {MAX_DELTAS:g} (a length in δ, δ_r: "
+                    "the defaults are 0.5-8)"
+                )
         for name in _SHORT_TIMES:  # a typo here would stall a run on one probe or one stop
             if (getattr(self, name) or 0.0) > MAX_SHORT_TIME:
                 raise ValueError(f"{name} = {getattr(self, name)}: expected at most {MAX_SHORT_TIME:g} s")
@@ -295,6 +302,9 @@ _LENGTHS: tuple[str, ...] = (
 )
 MAX_LENGTH = 0.1
 """[m] the longest of the explorer's distances (δ, spacings, tolerances: millimetres by default)."""
+_DELTA_LENGTHS: tuple[str, ...] = ("retrace_length", "retrace_tolerance", "line_length", "confirm_distance")
+MAX_DELTAS = 100.0
+"""The longest of the explorer's lengths counted in δ (δ_r) (the defaults: 0.5-8); 1e300 was taken."""
 _TURNS: tuple[str, ...] = (
     "turn_threshold_deg",
     "test_spacing_deg",
