@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 from scipy.signal import butter, sosfiltfilt
 
 from takeapart.config import check_field_types
+from takeapart.geometry import is_real
 
 FloatArray = NDArray[np.float64]
 
@@ -229,8 +230,7 @@ def ilc_update(
     from takeapart.errors import InputError
 
     for name, value in (("gain", gain), ("deadband_width", deadband_width), ("limit", limit)):
-        number = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
-        if not (number and math.isfinite(value) and value >= 0.0):
+        if not (is_real(value) and math.isfinite(value) and value >= 0.0):
             raise InputError(f"{name} = {value!r}: expected a finite number ≥ 0")
     delta = _checked(offset, "offset", (-1, 3))
     n = delta.shape[0]

@@ -32,7 +32,7 @@ from takeapart.control.compliance import edge_compliance
 from takeapart.control.edges import Direction, RecordedEdge
 from takeapart.control.explorer_config import ExplorerConfig
 from takeapart.errors import InputError
-from takeapart.geometry import Pose
+from takeapart.geometry import Pose, is_real
 from takeapart.learning.protocol import StateKind
 from takeapart.primitives.dmp import CartesianDMP
 
@@ -154,8 +154,7 @@ def assembly_policy(
         raise InputError(f"samples = {samples!r}: expected an integer from 2 to {MAX_SAMPLES}")
     for name, value in (("free_length", free_length), ("free_angle_deg", free_angle_deg)):
         # a negative or NaN one left the approach compliant, silently (no grid point passes the test)
-        number = isinstance(value, int | float | np.integer | np.floating) and not isinstance(value, bool)
-        if value is not None and not (number and math.isfinite(value) and value >= 0.0):
+        if value is not None and not (is_real(value) and math.isfinite(value) and value >= 0.0):
             raise InputError(f"{name} = {value!r}: expected a finite number ≥ 0")
     if not path:
         raise InputError("assembly policy: the disassembly path is empty (was the skill ever learned?)")

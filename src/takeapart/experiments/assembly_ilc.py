@@ -246,13 +246,14 @@ def run_experiment(
     for name, value, least in (("trials", trials, 0), ("ilc_cycles", ilc_cycles, 0), ("jobs", jobs, 1)):
         if isinstance(value, bool) or not isinstance(value, int) or value < least:
             raise InputError(f"{name} = {value!r}: expected an integer >= {least}")
-    if ilc is not None and ilc_config is not None and ilc_config != ilc.config:
-        ilc = ilc.with_config(ilc_config)  # the correction kept, learned on under the new settings
+    if ilc is not None:
+        # a copy, learned on under the new settings if given: the cycles learn on it, and the caller's
+        # correction (an earlier experiment's, a skill's) stays as it was
+        ilc = ilc.with_config(ilc_config if ilc_config is not None else ilc.config)
     cfg = ilc.config if ilc is not None else (ilc_config or ILCConfig())
     if any(e.samples != cfg.samples for e in policy.edges):
         raise ValueError(f"policy grids have {policy.edges[0].samples} samples, the ILC {cfg.samples}")
-    # a copy: the cycles learn on it, and the caller's correction (an earlier experiment's) stays as it was
-    learner = ilc.with_config(cfg) if ilc is not None else ForceILC.zeros(policy.path_length, cfg)
+    learner = ilc if ilc is not None else ForceILC.zeros(policy.path_length, cfg)
     prior_cycles = learner.cycles
     exe = execution or ExecutionConfig()
     n = cfg.samples
